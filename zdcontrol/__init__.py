@@ -1,0 +1,69 @@
+"""zdcontrol: zeroing-dynamics tracking control on top of python-control.
+
+The data flow is symbolic model -> design -> blocks -> closed loop ->
+simulate -> analyse: :class:`AffineSystem` holds ``dx/dt = f(x) + G(x) u,
+y = h(x)``; its Lie derivatives give the relative degree and the ZD/ZGD/GD
+laws; :func:`zd_controller`, :func:`zgd_controller`, :func:`gd_controller`
+and :func:`reference` build python-control blocks; :func:`closed_loop` wires
+them with :func:`control.interconnect`; :func:`simulate` runs the loop.
+"""
+
+from . import plants
+from .affine import AffineSystem
+from .blocks import SymbolicIOSystem
+from .controllers import (
+    ControllerBlock,
+    ZDDesign,
+    gd_controller,
+    zd_controller,
+    zd_design,
+    zgd_controller,
+)
+from .exceptions import (
+    DBZWarning,
+    DesignError,
+    ModelError,
+    ReferenceSignalError,
+    RelativeDegreeError,
+    SimulationError,
+    SingularityError,
+    ZDControlError,
+)
+from .lie import RelativeDegree, lie_derivative, zd_coefficients
+from .loop import closed_loop
+from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .reference import reference, smooth_step
+from .simulate import initial_state, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AffineSystem",
+    "ControllerBlock",
+    "DBZWarning",
+    "DesignError",
+    "ModelError",
+    "ReferenceSignalError",
+    "RelativeDegree",
+    "RelativeDegreeError",
+    "SimulationError",
+    "SingularityError",
+    "SymbolicIOSystem",
+    "TrackingMetrics",
+    "ZDControlError",
+    "ZDDesign",
+    "closed_loop",
+    "convergence_time",
+    "gd_controller",
+    "initial_state",
+    "lie_derivative",
+    "plants",
+    "reference",
+    "simulate",
+    "smooth_step",
+    "tracking_metrics",
+    "zd_coefficients",
+    "zd_controller",
+    "zd_design",
+    "zgd_controller",
+]

@@ -1,0 +1,249 @@
+"""python-control blocks generated from sympy expressions.
+
+:class:`SymbolicIOSystem` is a :class:`control.NonlinearIOSystem` whose update
+and output functions are lambdified (with common-subexpression elimination)
+from sympy expressions that the block keeps, so that a backend can later fuse
+a whole interconnection into one function.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+import sympy as sp
+
+from .exceptions import SimulationError, SingularityError
+
+__all__ = ["TIME", "Guard", "SymbolicIOSystem"]
+
+#: The time symbol used by every time-varying block of zdcontrol.
+TIME = sp.Symbol("t", real=True)
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A divisor that must stay away from zero while a block is evaluated.
+
+    The guard trips when ``|expr| < tol`` or, when a numerator is given, when
+    ``|numerator / expr| > max_ratio`` (the quotient blows up before the
+    divisor reaches ``tol``, as near a singular set that is approached
+    asymptotically).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The divisor, in the block's inputs and states (and time).
+    tol : float
+        Absolute tolerance on ``|expr|``.
+    description : str
+        What the expression is, used in the error message.
+    numerator : sympy.Expr, default 0
+        What is divided by ``expr``.
+    max_ratio : float, default inf
+        Largest admissible ``|numerator / expr|``.
+    """
+
+    expr: sp.Expr
+    tol: float
+    description: str
+    numerator: sp.Expr = sp.S.Zero
+    max_ratio: float = float("inf")
+
+
+def _lambdify(args, exprs):
+    return sp.lambdify(args, list(exprs), modules="numpy", cse=True)
+
+
+class SymbolicIOSystem(ct.NonlinearIOSystem):
+    """A nonlinear I/O system defined by sympy expressions.
+
+    Parameters
+    ----------
+    states : sequence of sympy.Symbol
+        State symbols, in order (may be empty for a static block).
+    inputs : sequence of sympy.Symbol
+        Input symbols, in order.
+    dynamics : sequence of sympy.Expr
+        Right-hand side ``dx/dt``, one expression per state.
+    outputs : sequence of sympy.Expr
+        Output expressions.
+    params : mapping of sympy.Symbol to float, optional
+        Parameters that stay symbolic in the expressions, with their default
+        values. They can be overridden through python-control's ``params``
+        keyword, by name.
+    state_names, input_names, output_names : list of str, optional
+        Signal names; default to the symbol names (outputs default to
+        ``y[i]``).
+    name : str, optional
+        System name.
+    guards : sequence of Guard, optional
+        Divisors checked each time the outputs are evaluated (the block must
+        then have no states). A failing guard is recorded in
+        :attr:`singularity` (the outputs are then zero) and raised as
+        :class:`SingularityError` at the block's next evaluation at another
+        time, or by :func:`~zdcontrol.simulate` at the end of a run.
+    guard_state_slice : slice, optional
+        Which inputs to report as the plant state ``x`` in a
+        :class:`SingularityError` (default: all inputs).
+
+    Attributes
+    ----------
+    sym_states, sym_inputs, sym_dynamics, sym_outputs : tuple
+        The symbolic definition of the block.
+    sym_params : dict
+        Symbolic parameters and their default values.
+    singularity : SingularityError or None
+        The pending guard failure of the latest output evaluation, if any.
+    """
+
+    def __init__(
+        self,
+        *,
+        states: Sequence[sp.Symbol],
+        inputs: Sequence[sp.Symbol],
+        dynamics: Sequence[sp.Expr],
+        outputs: Sequence[sp.Expr],
+        params: Mapping[sp.Symbol, float] | None = None,
+        state_names: Sequence[str] | None = None,
+        input_names: Sequence[str] | None = None,
+        output_names: Sequence[str] | None = None,
+        name: str | None = None,
+        guards: Sequence[Guard] = (),
+        guard_state_slice: slice | None = None,
+    ):
+        self.sym_states = tuple(states)
+        self.sym_inputs = tuple(inputs)
+        self.sym_dynamics = tuple(sp.sympify(e) for e in dynamics)
+        self.sym_outputs = tuple(sp.sympify(e) for e in outputs)
+        self.sym_params = dict(params or {})
+        self.sym_time = TIME
+        self.guards = tuple(guards)
+        self.singularity: SingularityError | None = None
+        self._guard_slice = guard_state_slice or slice(None)
+        if len(self.sym_dynamics) != len(self.sym_states):
+            raise ValueError("one dynamics expression per state is required")
+        if self.guards and self.sym_states:
+            raise ValueError("guards are supported on static blocks only")
+
+        psyms = list(self.sym_params)
+        self._pnames = [str(p) for p in psyms]
+        self._pdefaults = [float(v) for v in self.sym_params.values()]
+        args = [TIME, list(self.sym_states), list(self.sym_inputs), psyms]
+        self._out_fun = _lambdify(args, self.sym_outputs)
+        self._upd_fun = _lambdify(args, self.sym_dynamics) if self.sym_states else None
+        self._guard_fun = (
+            _lambdify(args, [e for g in self.guards for e in (g.expr, g.numerator)])
+            if self.guards
+            else None
+        )
+        nstates = len(self.sym_states)
+        super().__init__(
+            self._update if nstates else None,
+            self._output,
+            params=dict(zip(self._pnames, self._pdefaults, strict=True)),
+            states=list(state_names or [str(s) for s in self.sym_states]) or None,
+            inputs=list(input_names or [str(s) for s in self.sym_inputs]) or 0,
+            outputs=list(output_names or [f"y[{i}]" for i in range(len(outputs))]),
+            name=name,
+        )
+
+    def _pvec(self, params):
+        if not params:
+            return self._pdefaults
+        return [
+            params.get(n, d) for n, d in zip(self._pnames, self._pdefaults, strict=True)
+        ]
+
+    def _guard_failure(self, t, x, u, p):
+        """Return the first failing guard as a SingularityError, or None."""
+        values = self._guard_fun(t, x, u, p)
+        for i, guard in enumerate(self.guards):
+            value, num = values[2 * i], values[2 * i + 1]
+            if abs(value) >= guard.tol and abs(num) <= guard.max_ratio * abs(value):
+                continue
+            seen = np.asarray(u, dtype=float)[self._guard_slice]
+            reason = (
+                f"fell below the tolerance {guard.tol:g}"
+                if not abs(value) >= guard.tol
+                else f"makes the law exceed {guard.max_ratio:g} in magnitude"
+            )
+            return SingularityError(
+                f"{self.name}: {guard.description} = {value:.3e} {reason} at "
+                f"t = {t:.6g} (x = {np.array2string(seen, precision=6)}); the "
+                "control law divides by it. Use a ZGD controller for a system in "
+                "Case II, or start away from the singular set.",
+                t=t,
+                x=seen,
+                tol=guard.tol,
+                value=value,
+            )
+        return None
+
+    def _finite(self, values, what, t):
+        arr = np.asarray(values, dtype=float).reshape(-1)
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(
+                f"{self.name}: non-finite {what} at t = {t:.6g}: {arr}", t=float(t)
+            )
+        return arr
+
+    def _update(self, t, x, u, params):
+        return self._finite(
+            self._upd_fun(t, x, u, self._pvec(params)), "state derivative", t
+        )
+
+    def _output(self, t, x, u, params):
+        p = self._pvec(params)
+        if self._guard_fun is not None and self._guard_trips(t, x, u, p):
+            return np.zeros(self.noutputs)
+        return self._finite(self._out_fun(t, x, u, p), "output", t)
+
+    def _guard_trips(self, t, x, u, p) -> bool:
+        # python-control evaluates static blocks several times per step, the
+        # first time with inputs that are not yet propagated (zeros). So a
+        # failing guard is only *pending* until the block is evaluated at the
+        # same time again: a later pass with valid inputs clears it, and a call
+        # at another time confirms it and raises.
+        pending = self.singularity
+        if pending is not None and pending.t != t:
+            self.singularity = None
+            raise pending
+        failure = self._guard_failure(t, x, u, p)
+        if failure is not None:
+            self.singularity = failure
+            return True
+        self.singularity = None
+        return False
+
+    @property
+    def expressions(self) -> dict:
+        """The block's symbolic definition as a dictionary.
+
+        Returns
+        -------
+        dict
+            Keys ``states``, ``inputs``, ``dynamics``, ``outputs``, ``params``
+            and ``time``.
+        """
+        return {
+            "states": self.sym_states,
+            "inputs": self.sym_inputs,
+            "dynamics": self.sym_dynamics,
+            "outputs": self.sym_outputs,
+            "params": dict(self.sym_params),
+            "time": self.sym_time,
+        }
+
+    def _repr_latex_(self) -> str:
+        rows = [
+            rf"\dot{{{sp.latex(s)}}} &= {sp.latex(e)}"
+            for s, e in zip(self.sym_states, self.sym_dynamics, strict=True)
+        ]
+        rows += [
+            rf"\mathrm{{{name}}} &= {sp.latex(e)}".replace("[", "_{").replace("]", "}")
+            for name, e in zip(self.output_labels, self.sym_outputs, strict=True)
+        ]
+        return r"$\begin{aligned}" + r"\\ ".join(rows) + r"\end{aligned}$"

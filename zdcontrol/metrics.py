@@ -1,0 +1,167 @@
+"""Tracking-performance metrics of a simulated loop."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.integrate import trapezoid
+
+__all__ = ["TrackingMetrics", "convergence_time", "tracking_metrics"]
+
+
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """Scalar figures of merit of one tracking run.
+
+    Attributes
+    ----------
+    iae, ise, itae : float
+        Integrals of ``|e|``, ``e^2`` and ``t |e|`` over the whole run.
+    max_error : float
+        ``max |e|`` for ``t >= t_transient``.
+    rms_residual : float
+        Root mean square of ``e`` for ``t >= t_transient`` (time-weighted).
+    settling_time : float
+        First time after which ``|e| <= tol`` until the end (``inf`` if the
+        error never settles).
+    peak_u : float
+        ``max |u|`` over the run.
+    energy_u : float
+        Integral of ``u^2`` over the run.
+    finished : bool
+        Whether the run reached its final time.
+    """
+
+    iae: float
+    ise: float
+    itae: float
+    max_error: float
+    rms_residual: float
+    settling_time: float
+    peak_u: float
+    energy_u: float
+    finished: bool = True
+
+    def as_dict(self) -> dict:
+        """The metrics as a plain dictionary.
+
+        Returns
+        -------
+        dict
+        """
+        return asdict(self)
+
+
+def _signal(response, name: str) -> np.ndarray:
+    labels = list(response.output_labels)
+    if name not in labels:
+        raise ValueError(f"response has no output {name!r}; outputs are {labels}")
+    return np.asarray(response.outputs)[labels.index(name)]
+
+
+def convergence_time(time, error, tol: float) -> float:
+    """First time after which ``|error| <= tol`` holds until the end.
+
+    Parameters
+    ----------
+    time : array_like
+        Sample times.
+    error : array_like
+        Error samples.
+    tol : float
+        Threshold, > 0.
+
+    Returns
+    -------
+    float
+        The time, or ``inf`` when the last sample is above ``tol``.
+
+    Examples
+    --------
+    >>> convergence_time([0, 1, 2, 3], [1.0, 0.5, 0.01, 0.001], 0.1)
+    2.0
+    """
+    if not tol > 0:
+        raise ValueError(f"tol must be > 0, got {tol}")
+    time = np.asarray(time, dtype=float)
+    above = np.flatnonzero(np.abs(np.asarray(error, dtype=float)) > tol)
+    if above.size == 0:
+        return float(time[0])
+    if above[-1] == time.size - 1:
+        return float("inf")
+    return float(time[above[-1] + 1])
+
+
+def tracking_metrics(
+    response,
+    t_transient: float = 0.0,
+    tol: float = 1e-3,
+    error: str = "e",
+    control: str = "u",
+    t_final: float | None = None,
+) -> TrackingMetrics:
+    """Compute the usual tracking metrics of a time response.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        A response with outputs named ``e`` and ``u`` (as returned by
+        :func:`~zdcontrol.simulate` on a :func:`~zdcontrol.closed_loop`).
+    t_transient : float, default 0.0
+        Start of the steady-state window for ``max_error`` and
+        ``rms_residual``.
+    tol : float, default 1e-3
+        Threshold of the settling (convergence) time.
+    error, control : str
+        Output names of the tracking error and the control input.
+    t_final : float, optional
+        The intended final time; when given, ``finished`` is whether the
+        response reached it.
+
+    Returns
+    -------
+    TrackingMetrics
+
+    Raises
+    ------
+    ValueError
+        If the signals are missing, ``t_transient`` lies beyond the last
+        sample, or the samples are not finite.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> t = np.linspace(0, 10, 10001)
+    >>> resp = ct.TimeResponseData(t, np.vstack([np.exp(-t), 0 * t]),
+    ...                            output_labels=["e", "u"])
+    >>> round(tracking_metrics(resp).iae, 4)
+    1.0
+    """
+    t = np.asarray(response.time, dtype=float)
+    e = _signal(response, error)
+    u = _signal(response, control)
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(u))):
+        raise ValueError("the response contains non-finite samples")
+    window = t >= t_transient
+    if not window.any():
+        raise ValueError(
+            f"t_transient = {t_transient} is after the last sample t = {t[-1]}"
+        )
+    tw, ew = t[window], e[window]
+    if tw.size > 1:
+        rms = float(np.sqrt(trapezoid(ew**2, tw) / (tw[-1] - tw[0])))
+    else:
+        rms = float(abs(ew[0]))
+    finished = True if t_final is None else bool(t[-1] >= t_final - 1e-12)
+    return TrackingMetrics(
+        iae=float(trapezoid(np.abs(e), t)),
+        ise=float(trapezoid(e**2, t)),
+        itae=float(trapezoid(t * np.abs(e), t)),
+        max_error=float(np.max(np.abs(ew))),
+        rms_residual=rms,
+        settling_time=convergence_time(t, e, tol),
+        peak_u=float(np.max(np.abs(u))),
+        energy_u=float(trapezoid(u**2, t)),
+        finished=finished,
+    )

@@ -1,0 +1,112 @@
+"""The single-link manipulator with a flexible joint, eqs. (17)-(18)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy as sp
+
+from ..affine import AffineSystem
+from ..exceptions import ModelError
+
+__all__ = ["TABLE1", "flexible_joint"]
+
+#: Table 1 of the paper (SI units); ``g`` is negative, as printed.
+TABLE1: dict[str, float] = {
+    "K_s": 1.61,
+    "J_h": 0.0021,
+    "J_l": 0.0059,
+    "K_m": 0.00767,
+    "K_g": 70.0,
+    "R_m": 2.6,
+    "m": 0.403,
+    "g": -9.81,
+    "h": 0.06,
+}
+
+
+def flexible_joint(
+    params: Mapping[str, float] | None = None,
+    output: str | sp.Expr = "linear",
+    name: str = "plant",
+) -> AffineSystem:
+    """The paper's flexible-joint manipulator as an :class:`AffineSystem`.
+
+    The model is eq. (17): ``x1`` is the hub angle, ``x3`` the joint
+    deflection, ``x2`` and ``x4`` their rates, ``u`` the motor voltage::
+
+        x1' = x2
+        x2' = Ks/Jh x3 - Km^2 Kg^2/(Rm Jh) x2 + Km Kg/(Rm Jh) u
+        x3' = x4
+        x4' = -Ks/Jh x3 + Km^2 Kg^2/(Rm Jh) x2 - Km Kg/(Rm Jh) u
+              - Ks/Jl x3 + m g h/Jl sin(x1 + x3)
+
+    Parameters
+    ----------
+    params : mapping of str to float, optional
+        Overrides of Table 1 (``K_s, J_h, J_l, K_m, K_g, R_m, m, g, h``).
+    output : {"linear", "nonlinear"} or sympy.Expr or str, default "linear"
+        ``"linear"`` is ``y1 = x1 + x3`` (relative degree 4),
+        ``"nonlinear"`` is ``y2 = x1**2 + x3**2`` (relative degree 2); any
+        expression of ``x1..x4`` is accepted too.
+    name : str, default "plant"
+        The system (and block) name.
+
+    Returns
+    -------
+    AffineSystem
+
+    Examples
+    --------
+    >>> plant = flexible_joint()
+    >>> plant.relative_degree().degree
+    4
+    """
+    x1, x2, x3, x4 = sp.symbols("x1:5", real=True)
+    Ks, Jh, Jl, Km, Kg, Rm, m, h = sp.symbols(
+        "K_s J_h J_l K_m K_g R_m m h", positive=True
+    )
+    g = sp.Symbol("g", negative=True)
+    values = dict(TABLE1)
+    for key, val in (params or {}).items():
+        if key not in values:
+            raise ModelError(f"unknown parameter {key!r}; known: {sorted(TABLE1)}")
+        values[key] = val
+    symbols = {
+        "K_s": Ks,
+        "J_h": Jh,
+        "J_l": Jl,
+        "K_m": Km,
+        "K_g": Kg,
+        "R_m": Rm,
+        "m": m,
+        "g": g,
+        "h": h,
+    }
+    for key in ("K_s", "J_h", "J_l", "K_m", "K_g", "R_m", "m", "h"):
+        if not values[key] > 0:
+            raise ModelError(f"{key} must be > 0 (Table 1 sign convention)")
+    if not values["g"] < 0:
+        raise ModelError("g must be < 0: the paper's convention is g = -9.81")
+
+    k_back = Km**2 * Kg**2 / (Rm * Jh)
+    k_in = Km * Kg / (Rm * Jh)
+    f = [
+        x2,
+        Ks / Jh * x3 - k_back * x2,
+        x4,
+        -Ks / Jh * x3 + k_back * x2 - Ks / Jl * x3 + m * g * h / Jl * sp.sin(x1 + x3),
+    ]
+    G = [0, k_in, 0, -k_in]
+    if isinstance(output, str) and output in ("linear", "nonlinear"):
+        hexpr = x1 + x3 if output == "linear" else x1**2 + x3**2
+    else:
+        hexpr = output
+    return AffineSystem(
+        [x1, x2, x3, x4],
+        f,
+        G,
+        hexpr,
+        {symbols[k]: v for k, v in values.items()},
+        name=name,
+    )

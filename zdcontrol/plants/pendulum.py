@@ -1,0 +1,51 @@
+"""A torque-driven damped pendulum, a small plant for examples and tests."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import sympy as sp
+
+from ..affine import AffineSystem
+from ..exceptions import ModelError
+
+__all__ = ["pendulum"]
+
+
+def pendulum(params: Mapping[str, float] | None = None, name: str = "pendulum"):
+    """A damped pendulum ``theta'' = -g/l sin(theta) - c theta' + u/(m l^2)``.
+
+    Parameters
+    ----------
+    params : mapping of str to float, optional
+        Overrides of ``g`` (9.81), ``l`` (1.0), ``m`` (1.0) and ``c`` (0.1).
+    name : str, default "pendulum"
+        System name.
+
+    Returns
+    -------
+    AffineSystem
+        States ``theta, omega``, output ``y = theta`` (relative degree 2,
+        Case I).
+
+    Examples
+    --------
+    >>> pendulum().relative_degree().degree
+    2
+    """
+    th, om = sp.symbols("theta omega", real=True)
+    g, length, m, c = sp.symbols("g l m c", positive=True)
+    values = {g: 9.81, length: 1.0, m: 1.0, c: 0.1}
+    by_name = {s.name: s for s in values}
+    for key, val in (params or {}).items():
+        if key not in by_name:
+            raise ModelError(f"unknown parameter {key!r}; known: {sorted(by_name)}")
+        values[by_name[key]] = val
+    return AffineSystem(
+        [th, om],
+        [om, -g / length * sp.sin(th) - c * om],
+        [0, 1 / (m * length**2)],
+        th,
+        values,
+        name=name,
+    )

@@ -1,0 +1,187 @@
+"""Reference generators: desired paths and their exact time derivatives."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from .blocks import TIME, SymbolicIOSystem
+from .exceptions import ReferenceSignalError
+
+__all__ = ["reference", "reference_signal_names", "smooth_step"]
+
+# Functions whose presence means sympy cannot certify smoothness.
+_NONSMOOTH = (
+    sp.Abs,
+    sp.sign,
+    sp.Heaviside,
+    sp.DiracDelta,
+    sp.Piecewise,
+    sp.Max,
+    sp.Min,
+    sp.floor,
+    sp.ceiling,
+    sp.frac,
+    sp.Mod,
+)
+
+
+def reference_signal_names(order: int, prefix: str = "yd") -> list[str]:
+    """Signal names ``yd[0] .. yd[order]`` of a reference of a given order.
+
+    Parameters
+    ----------
+    order : int
+        Highest derivative.
+    prefix : str, default "yd"
+        Signal base name.
+
+    Returns
+    -------
+    list of str
+    """
+    return [f"{prefix}[{k}]" for k in range(order + 1)]
+
+
+def _parse_path(expr) -> sp.Expr:
+    if isinstance(expr, str):
+        try:
+            expr = sp.sympify(expr, locals={"t": TIME})
+        except (sp.SympifyError, SyntaxError, TypeError) as exc:
+            raise ReferenceSignalError(
+                f"cannot parse the path {expr!r}: {exc}"
+            ) from exc
+    expr = sp.sympify(expr)
+    # Accept any symbol named t as time.
+    expr = expr.xreplace({s: TIME for s in expr.free_symbols if s.name == "t"})
+    stray = sorted(str(s) for s in expr.free_symbols - {TIME})
+    if stray:
+        raise ReferenceSignalError(
+            f"the path {expr} has free symbols {stray}; a reference may depend on "
+            "t only (substitute numbers for the other symbols)"
+        )
+    return expr
+
+
+def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
+    """A reference generator block: a desired path and its derivatives.
+
+    Parameters
+    ----------
+    expr : sympy.Expr or str
+        The desired path ``y_d(t)``, in the time symbol ``t``, for example
+        ``"pi*sin(t)/4 + pi/4"``.
+    order : int
+        Highest derivative to output (the relative degree ``r`` of the plant
+        for a ZD controller of order ``r``).
+    name : str, default "ref"
+        Block name.
+
+    Returns
+    -------
+    SymbolicIOSystem
+        No inputs, no states, outputs ``yd[0] .. yd[order]`` where ``yd[k]``
+        is the exact ``k``-th time derivative.
+
+    Raises
+    ------
+    ReferenceSignalError
+        If the path depends on symbols other than ``t``, is not certifiably
+        ``order`` times differentiable (its derivatives up to ``order``
+        contain ``Abs``, ``sign``, ``Heaviside``, ``DiracDelta``,
+        ``Piecewise``, ``Min``/``Max``, ``floor``...), or is not finite at
+        ``t = 0``.
+
+    Examples
+    --------
+    >>> ref = reference("sin(t)", 2)
+    >>> ref.output_labels
+    ['yd[0]', 'yd[1]', 'yd[2]']
+    """
+    if not isinstance(order, int) or order < 0:
+        raise ReferenceSignalError(f"order must be an integer >= 0, got {order!r}")
+    path = _parse_path(expr)
+    derivs = [path]
+    for _ in range(order):
+        derivs.append(sp.diff(derivs[-1], TIME))
+    for k, d in enumerate(derivs):
+        bad = sorted({type(a).__name__ for a in d.atoms(*_NONSMOOTH)})
+        if bad:
+            raise ReferenceSignalError(
+                f"the path {path} is not certifiably {order} times differentiable: "
+                f"its derivative of order {k} contains {', '.join(bad)}. A ZD "
+                f"controller of order {order} needs y_d and its first {order} "
+                "derivatives; use a smooth expression (see smooth_step for steps)."
+            )
+    block = SymbolicIOSystem(
+        states=[],
+        inputs=[],
+        dynamics=[],
+        outputs=derivs,
+        output_names=reference_signal_names(order),
+        name=name,
+    )
+    try:
+        start = np.asarray(block._out_fun(0.0, [], [], []), dtype=float)
+    except (ArithmeticError, ValueError):
+        start = np.array([np.nan])
+    if not np.all(np.isfinite(start)):
+        raise ReferenceSignalError(
+            f"the path {path} or one of its derivatives is not finite at t = 0: {start}"
+        )
+    block.path = path
+    block.order = order
+    return block
+
+
+def smooth_step(
+    amplitude: float = 1.0, order: int = 4, rate: float = 2.0, name: str = "ref"
+) -> SymbolicIOSystem:
+    """A smooth step reference that an order-``n`` ZD controller can follow.
+
+    The path is the unit-step response of the prefilter
+    ``(a / (s + a))**(n + 1)``, in closed form::
+
+        y_d(t) = A * (1 - exp(-a t) * sum_{k=0}^{n} (a t)^k / k!),  t >= 0
+
+    Its derivatives of order ``1..n`` are zero at ``t = 0`` (the prefilter
+    has relative degree ``n + 1``), so the path, extended by 0 before the
+    step, is ``n`` times continuously differentiable, which is what the ZD
+    law of order ``n`` needs; a plain step is not. The prefilter form was
+    chosen over a polynomial transition because it is analytic for ``t > 0``
+    (no breakpoint where the derivatives would need ``Piecewise``) and it is
+    the form a control engineer would wire in front of a loop.
+
+    Parameters
+    ----------
+    amplitude : float, default 1.0
+        Final value ``A``.
+    order : int, default 4
+        Derivatives to output; the relative degree of the plant.
+    rate : float, default 2.0
+        Prefilter pole ``a`` (1/s); larger is faster. The 10-90 % rise time is
+        roughly ``(n + 1) / a``.
+    name : str, default "ref"
+        Block name.
+
+    Returns
+    -------
+    SymbolicIOSystem
+        As :func:`reference`, with outputs ``yd[0] .. yd[order]``.
+
+    Examples
+    --------
+    >>> step = smooth_step(1.0, order=2, rate=5.0)
+    >>> float(step.path.subs("t", 0))
+    0.0
+    """
+    if not (math.isfinite(rate) and rate > 0):
+        raise ReferenceSignalError(f"rate must be finite and > 0, got {rate}")
+    if not math.isfinite(amplitude):
+        raise ReferenceSignalError(f"amplitude must be finite, got {amplitude}")
+    a = sp.Float(rate)
+    poly = sum((a * TIME) ** k / sp.factorial(k) for k in range(order + 1))
+    path = sp.Float(amplitude) * (1 - sp.exp(-a * TIME) * poly)
+    return reference(path, order, name=name)
