@@ -18,9 +18,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     from .reproduce import add_arguments as add_reproduce
 
-    add_reproduce(
-        sub.add_parser("reproduce", help="reproduce the paper's Figures 3-8")
-    )
+    add_reproduce(sub.add_parser("reproduce", help="reproduce the paper's Figures 3-8"))
     return parser
 
 

@@ -1,0 +1,59 @@
+"""Shared fixtures: the paper's plant with both outputs."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from zdcontrol.plants import TABLE1, flexible_joint
+
+
+@pytest.fixture(scope="session")
+def fj_linear():
+    return flexible_joint()
+
+
+@pytest.fixture(scope="session")
+def fj_nonlinear():
+    return flexible_joint(output="nonlinear")
+
+
+@pytest.fixture(scope="session")
+def table1():
+    return dict(TABLE1)
+
+
+@pytest.fixture(scope="session")
+def fj_symbols(fj_linear):
+    """States and parameters by name, as used in the plant."""
+    names = {s.name: s for s in fj_linear.states}
+    names |= {p.name: p for p in fj_linear.params}
+    return names
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20231605)
+
+
+def hand_rhs(x, u, p):
+    """Eq. (17) typed by hand from the paper, numerically."""
+    x1, x2, x3, x4 = x
+    kb = p["K_m"] ** 2 * p["K_g"] ** 2 / (p["R_m"] * p["J_h"])
+    ki = p["K_m"] * p["K_g"] / (p["R_m"] * p["J_h"])
+    mgh = p["m"] * p["g"] * p["h"]
+    return np.array(
+        [
+            x2,
+            p["K_s"] / p["J_h"] * x3 - kb * x2 + ki * u,
+            x4,
+            -p["K_s"] / p["J_h"] * x3
+            + kb * x2
+            - ki * u
+            - p["K_s"] / p["J_l"] * x3
+            + mgh / p["J_l"] * np.sin(x1 + x3),
+        ]
+    )
+
+
+def simplify_zero(expr) -> bool:
+    return sp.simplify(sp.expand_trig(sp.expand(expr))) == 0
