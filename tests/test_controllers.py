@@ -332,3 +332,44 @@ def test_loop_wiring_errors(fj_linear, ref4):
         zd.closed_loop(fj_linear, ctrl, zd.reference(REF1, 4, name="zd"))
     with pytest.raises(ModelError, match="matches no plant output"):
         zd.closed_loop(fj_linear, ctrl, zd.reference(REF1, 2))
+
+
+def test_zgd_law_for_y2_is_derived_not_printed(fj_nonlinear, fj_symbols):
+    """Errata (eqs. 22-26): the derived ZGD law is not the printed one."""
+    s = fj_symbols
+    x1, x2, x3, x4 = s["x1"], s["x2"], s["x3"], s["x4"]
+    Ks, Jh, Jl = s["K_s"], s["J_h"], s["J_l"]
+    kb = s["K_m"] ** 2 * s["K_g"] ** 2 / (s["R_m"] * Jh)
+    ki = s["K_m"] * s["K_g"] / (s["R_m"] * Jh)
+    mgh_sin = s["m"] * s["g"] * s["h"] / Jl * x3 * sp.sin(x1 + x3)
+    eta = 100.0
+    ctrl = zd.zgd_controller(fj_nonlinear, [2, 3], eta)
+    y0, y1, y2 = ctrl.design.reference_symbols
+    c1, c2 = 5, 6  # (z + 2)(z + 3) = z^2 + 5 z + 6
+    u = ctrl.sym_states[0]
+    half = (
+        x2**2
+        + x4**2
+        + Ks / Jh * x1 * x3
+        - kb * x1 * x2
+        - (Ks / Jh + Ks / Jl) * x3**2
+        + kb * x2 * x3
+        + mgh_sin
+    )
+    # by hand: L_f h2 = 2(x1 x2 + x3 x4), L_f^2 h2 = 2 half, L_G L_f h2 = 2 ki(x1 - x3)
+    J = 2 * half + c1 * 2 * (x1 * x2 + x3 * x4) + c2 * (x1**2 + x3**2)
+    J -= y2 + c1 * y1 + c2 * y0
+    a = 2 * ki * (x1 - x3)
+    assert sp.simplify(ctrl.law - (-eta * a * (a * u + J))) == 0
+    # eq. (26) as printed: half of every plant term but c_no2 h2 and y_d terms kept
+    J_printed = half + c1 * (x1 * x2 + x3 * x4) + c2 * (x1**2 + x3**2)
+    J_printed -= y2 + c1 * y1 + c2 * y0
+    printed = -eta * ki * (x1 - x3) * (ki * (x1 - x3) * u + J_printed)
+    # not a constant multiple of it: the ratio changes from one point to another
+    values = fj_nonlinear.params
+    ratios = []
+    for point in ((0.3, 0.1, -0.2, 0.4, 0.5), (0.1, -0.3, 0.4, 0.2, -1.0)):
+        at = dict(zip((x1, x2, x3, x4, u), point, strict=True)) | values
+        at |= {y0: 0.2, y1: 0.1, y2: -0.1}
+        ratios.append(float(ctrl.law.subs(at) / printed.subs(at)))
+    assert abs(ratios[0] - ratios[1]) > 1e-3 * abs(ratios[0])
