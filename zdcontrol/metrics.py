@@ -134,7 +134,7 @@ def tracking_metrics(
     >>> import numpy as np, control as ct
     >>> t = np.linspace(0, 10, 10001)
     >>> resp = ct.TimeResponseData(t, np.vstack([np.exp(-t), 0 * t]),
-    ...                            output_labels=["e", "u"])
+    ...                            output_labels=["e", "u"], issiso=False)
     >>> round(tracking_metrics(resp).iae, 4)
     1.0
     """

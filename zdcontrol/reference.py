@@ -174,8 +174,8 @@ def smooth_step(
     Examples
     --------
     >>> step = smooth_step(1.0, order=2, rate=5.0)
-    >>> float(step.path.subs("t", 0))
-    0.0
+    >>> [float(v) for v in step.output(0.0, [], [])]
+    [0.0, 0.0, 0.0]
     """
     if not (math.isfinite(rate) and rate > 0):
         raise ReferenceSignalError(f"rate must be finite and > 0, got {rate}")
