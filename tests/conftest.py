@@ -57,3 +57,22 @@ def hand_rhs(x, u, p):
 
 def simplify_zero(expr) -> bool:
     return sp.simplify(sp.expand_trig(sp.expand(expr))) == 0
+
+
+def eq23_bracket(s):
+    """The bracket of the paper's eq. (23), typed from the paper.
+
+    The derivation gives ``L_f^2 h2 = 2 * eq23_bracket`` (see docs/errata.md).
+    """
+    x1, x2, x3, x4 = s["x1"], s["x2"], s["x3"], s["x4"]
+    Ks, Jh, Jl = s["K_s"], s["J_h"], s["J_l"]
+    kb = s["K_m"] ** 2 * s["K_g"] ** 2 / (s["R_m"] * Jh)
+    return (
+        x2**2
+        + x4**2
+        + Ks / Jh * x1 * x3
+        - kb * x1 * x2
+        - (Ks / Jh + Ks / Jl) * x3**2
+        + kb * x2 * x3
+        + s["m"] * s["g"] * s["h"] / Jl * x3 * sp.sin(x1 + x3)
+    )

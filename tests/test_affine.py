@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 import sympy as sp
-from conftest import hand_rhs, simplify_zero
+from conftest import eq23_bracket, hand_rhs, simplify_zero
 from scipy.integrate import solve_ivp
 
 import zdcontrol as zd
@@ -55,20 +55,7 @@ def _hand_lie_fj(s):
         - Ks * mgh / Jl**2 * x3 * cs
         + mgh**2 / Jl**2 * sn * cs,
     ]
-    h2 = [
-        x1**2 + x3**2,
-        2 * (x1 * x2 + x3 * x4),
-        2
-        * (
-            x2**2
-            + x4**2
-            + Ks / Jh * x1 * x3
-            - kb * x1 * x2
-            - (Ks / Jh + Ks / Jl) * x3**2
-            + kb * x2 * x3
-            + mgh / Jl * x3 * sn
-        ),
-    ]
+    h2 = [x1**2 + x3**2, 2 * (x1 * x2 + x3 * x4), 2 * eq23_bracket(s)]
     return h1, h2
 
 
@@ -82,19 +69,7 @@ def test_lie_derivatives_match_hand_derivation(fj_linear, fj_nonlinear, fj_symbo
 
 def test_paper_eq23_misses_a_factor_two(fj_nonlinear, fj_symbols):
     """Errata: the paper's printed L_f^2 h2 (eq. 23) is half the derivation."""
-    s = fj_symbols
-    x1, x2, x3, x4 = s["x1"], s["x2"], s["x3"], s["x4"]
-    Ks, Jh, Jl = s["K_s"], s["J_h"], s["J_l"]
-    kb = s["K_m"] ** 2 * s["K_g"] ** 2 / (s["R_m"] * Jh)
-    printed = (
-        x2**2
-        + x4**2
-        + Ks / Jh * x1 * x3
-        - kb * x1 * x2
-        - (Ks / Jh + Ks / Jl) * x3**2
-        + kb * x2 * x3
-        + s["m"] * s["g"] * s["h"] / Jl * x3 * sp.sin(x1 + x3)
-    )
+    printed = eq23_bracket(fj_symbols)
     assert not simplify_zero(fj_nonlinear.lie_f(2) - printed)
     assert simplify_zero(fj_nonlinear.lie_f(2) - 2 * printed)
 

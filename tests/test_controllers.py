@@ -7,6 +7,7 @@ import control as ct
 import numpy as np
 import pytest
 import sympy as sp
+from conftest import eq23_bracket
 
 import zdcontrol as zd
 from zdcontrol import DesignError, ModelError, ReferenceSignalError, SingularityError
@@ -338,24 +339,13 @@ def test_zgd_law_for_y2_is_derived_not_printed(fj_nonlinear, fj_symbols):
     """Errata (eqs. 22-26): the derived ZGD law is not the printed one."""
     s = fj_symbols
     x1, x2, x3, x4 = s["x1"], s["x2"], s["x3"], s["x4"]
-    Ks, Jh, Jl = s["K_s"], s["J_h"], s["J_l"]
-    kb = s["K_m"] ** 2 * s["K_g"] ** 2 / (s["R_m"] * Jh)
-    ki = s["K_m"] * s["K_g"] / (s["R_m"] * Jh)
-    mgh_sin = s["m"] * s["g"] * s["h"] / Jl * x3 * sp.sin(x1 + x3)
+    ki = s["K_m"] * s["K_g"] / (s["R_m"] * s["J_h"])
     eta = 100.0
     ctrl = zd.zgd_controller(fj_nonlinear, [2, 3], eta)
     y0, y1, y2 = ctrl.design.reference_symbols
     c1, c2 = 5, 6  # (z + 2)(z + 3) = z^2 + 5 z + 6
     u = ctrl.sym_states[0]
-    half = (
-        x2**2
-        + x4**2
-        + Ks / Jh * x1 * x3
-        - kb * x1 * x2
-        - (Ks / Jh + Ks / Jl) * x3**2
-        + kb * x2 * x3
-        + mgh_sin
-    )
+    half = eq23_bracket(s)
     # by hand: L_f h2 = 2(x1 x2 + x3 x4), L_f^2 h2 = 2 half, L_G L_f h2 = 2 ki(x1 - x3)
     J = 2 * half + c1 * 2 * (x1 * x2 + x3 * x4) + c2 * (x1**2 + x3**2)
     J -= y2 + c1 * y1 + c2 * y0

@@ -333,12 +333,7 @@ def zgd_controller(
     >>> ctrl.state_labels
     ['u']
     """
-    eta = _check_eta(eta)
-    design = zd_design(system, lambdas)
-    u = sp.Symbol("u_" + name, real=True)
-    a = design.decoupling
-    law = -eta * a * (a * u + design.J)
-    return _block(design, name, law, state=u, kind="zgd", u0=u0)
+    return _gradient_controller(system, lambdas, eta, u0, name, "zgd")
 
 
 def gd_controller(
@@ -396,11 +391,17 @@ def gd_controller(
     >>> ctrl.kind
     'gd'
     """
+    return _gradient_controller(system, lambdas, eta, u0, name, "gd")
+
+
+def _gradient_controller(system, lambdas, eta, u0, name, kind) -> ControllerBlock:
+    """``du/dt = -eta a (a u + J)``; for GD, J without the path's derivatives."""
     eta = _check_eta(eta)
     design = zd_design(system, lambdas)
-    frozen = {s: 0 for s in design.reference_symbols[1:]}
-    J0 = design.J.subs(frozen)
+    J = design.J
+    if kind == "gd":
+        J = J.subs({s: 0 for s in design.reference_symbols[1:]})
     u = sp.Symbol("u_" + name, real=True)
     a = design.decoupling
-    law = -eta * a * (a * u + J0)
-    return _block(design, name, law, state=u, kind="gd", u0=u0)
+    law = -eta * a * (a * u + J)
+    return _block(design, name, law, state=u, kind=kind, u0=u0)
