@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 
 import control as ct
@@ -11,7 +12,7 @@ from .exceptions import ModelError, SimulationError
 
 __all__ = ["initial_state", "simulate"]
 
-BACKENDS = ("control",)
+BACKENDS = ("auto", "compiled", "control")
 
 
 def _subsystems(loop):
@@ -109,7 +110,7 @@ def simulate(
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
-    backend: str = "control",
+    backend: str = "auto",
     params: Mapping[str, float] | None = None,
     **kwargs,
 ) -> ct.TimeResponseData:
@@ -134,8 +135,19 @@ def simulate(
         "BDF", ...). Use "Radau" or "BDF" for stiff loops (ZGD, large eta).
     rtol, atol : float
         Solver tolerances.
-    backend : {"control"}, default "control"
+    backend : {"auto", "compiled", "control"}, default "auto"
         ``"control"`` uses :func:`control.input_output_response`.
+        ``"compiled"`` fuses the loop into one compiled right-hand side with
+        its analytic Jacobian (see :mod:`zdcontrol.compiled`; with
+        ``method="LSODA"`` it integrates with :func:`scipy.integrate.odeint`)
+        and falls back to python-control, with a
+        :class:`~zdcontrol.compiled.FallbackWarning` naming the block, for a
+        loop holding a block it cannot fuse. ``"compiled"`` uses numba when
+        it is installed (the first compilation of a loop then takes a second
+        or two, later processes load it from numba's disk cache); ``"auto"``
+        is the same compiled backend with plain generated Python code (no
+        JIT latency, the better choice for one-off runs; use ``"compiled"``
+        or :func:`~zdcontrol.simulate_many` for many runs of one loop).
     params : mapping, optional
         Parameter values passed to the blocks (plant parameters by name).
     **kwargs
@@ -144,7 +156,11 @@ def simulate(
     Returns
     -------
     control.TimeResponseData
-        With the loop's signal labels.
+        With the loop's signal labels, and the attributes ``backend`` (the
+        backend that ran: ``"compiled"`` or ``"control"``), ``compile_time``
+        (seconds of compilation spent by this call: 0.0 when the compiled
+        loop came from the cache or for python-control) and
+        ``integration_time`` (seconds).
 
     Raises
     ------
@@ -154,7 +170,8 @@ def simulate(
     SimulationError
         If the solver fails; the exception carries the last time reached.
     ModelError
-        For unknown state or input names.
+        For unknown state or input names, or (compiled backend) unknown
+        parameter names or an algebraic loop.
 
     Examples
     --------
@@ -173,6 +190,15 @@ def simulate(
         raise ValueError("timepts must be a 1-D increasing array of >= 2 times")
     x0 = initial_state(loop, X0)
     U = _inputs(loop, timepts, inputs)
+    if backend in ("auto", "compiled"):
+        from .compiled import simulate_compiled
+
+        resp = simulate_compiled(
+            loop, timepts, x0, U, method, rtol, atol, params, kwargs, backend
+        )
+        if resp is not None:
+            return resp
+    start = time.perf_counter()
     guarded = [s for s in _subsystems(loop) if hasattr(s, "singularity")]
     for block in guarded:
         block.singularity = None
@@ -201,6 +227,9 @@ def simulate(
         )
         _raise_singularity(guarded, error)
         raise error
+    resp.backend = "control"
+    resp.compile_time = 0.0
+    resp.integration_time = time.perf_counter() - start
     return resp
 
 
