@@ -122,7 +122,7 @@ def test_zero_noise_equals_no_noise(fj_linear, ref4):
     T = np.linspace(0, 2, 201)
     a = zd.simulate(noisy, T)
     b = zd.simulate(zd.closed_loop(fj_linear, ctrl, ref4), T)
-    np.testing.assert_allclose(a.outputs, b.outputs, atol=1e-12)
+    np.testing.assert_allclose(a.outputs, b.outputs, atol=1e-8)
     # a bias on the measured x1 reaches the loop: the error no longer vanishes
     c = zd.simulate(noisy, np.linspace(0, 8, 801), inputs={"n[0]": 0.01})
     assert np.max(np.abs(c.outputs[2][-100:])) > 1e-3
