@@ -1,0 +1,675 @@
+"""Linear baselines designed on the linearized plant: LQR and PID.
+
+Researchers compare the ZD family with what they would use otherwise: a
+controller designed on the Jacobian linearization of the plant at an
+operating point and run on the nonlinear plant. Everything here goes through
+python-control: :func:`control.find_operating_point`,
+:func:`control.linearize`, :func:`control.lqr`,
+:func:`control.create_statefbk_iosystem`. The exact symbolic Jacobian of the
+:class:`~zdcontrol.AffineSystem` is used to detect an output whose gradient
+vanishes at the operating point (finite differences would return a tiny,
+meaningless gradient there).
+
+Both controllers plug into :func:`~zdcontrol.closed_loop`: the LQR tracker
+reads the plant states and ``yd[0..n]``, the PID reads ``e = y - yd[0]``;
+both output ``u``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import control as ct
+import numpy as np
+import sympy as sp
+from scipy.optimize import brentq
+
+from .affine import AffineSystem
+from .blocks import SymbolicIOSystem
+from .exceptions import DesignError
+from .reference import reference_signal_names
+
+__all__ = [
+    "flat_reference_map",
+    "linearize",
+    "lqr_tracker",
+    "operating_point",
+    "pid_controller",
+]
+
+
+def _require_model(system) -> AffineSystem:
+    if not isinstance(system, AffineSystem):
+        raise DesignError(
+            f"a linear design needs an AffineSystem model, got {type(system).__name__}"
+        )
+    if system.ninputs != 1:
+        raise DesignError(
+            f"LQR/PID baselines are single-input; {system.name} has "
+            f"{system.ninputs} inputs"
+        )
+    return system
+
+
+def _point(system: AffineSystem, xeq, ueq) -> tuple[np.ndarray, np.ndarray]:
+    n = system.nstates
+    x = np.zeros(n) if xeq is None else np.asarray(xeq, dtype=float).reshape(-1)
+    u = np.zeros(1) if ueq is None else np.asarray(ueq, dtype=float).reshape(-1)
+    if x.size != n or u.size != 1:
+        raise DesignError(
+            f"the operating point needs {n} state values and 1 input value, got "
+            f"{x.size} and {u.size}"
+        )
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
+        raise DesignError("the operating point must be finite")
+    return x, u
+
+
+def operating_point(
+    system: AffineSystem,
+    y: float = 0.0,
+    params: Mapping[str, float] | None = None,
+    x0=None,
+    u0: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The equilibrium at which the output equals ``y``.
+
+    Solves ``f(x) + G(x) u = 0, h(x) = y`` with
+    :func:`control.find_operating_point` on the plant block.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        A single-input model.
+    y : float, default 0.0
+        The output value at the equilibrium.
+    params : mapping, optional
+        Parameter overrides, by name.
+    x0 : array_like, optional
+        Initial guess of the state (default: origin).
+    u0 : float, default 0.0
+        Initial guess of the input.
+
+    Returns
+    -------
+    xeq : numpy.ndarray
+        The equilibrium state.
+    ueq : numpy.ndarray
+        The equilibrium input, shape ``(1,)``.
+
+    Raises
+    ------
+    DesignError
+        If python-control's root finder does not converge.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> xeq, ueq = operating_point(flexible_joint(), y=0.0)
+    >>> bool(abs(xeq).max() < 1e-9 and abs(ueq[0]) < 1e-9)
+    True
+    """
+    system = _require_model(system)
+    block = system.to_iosys(params=params)
+    guess, uguess = _point(system, x0, u0)
+    y0 = np.zeros(block.noutputs)
+    y0[0] = float(y)
+    result = ct.find_operating_point(
+        block, guess, uguess, y0=y0, iy=[0], return_result=True
+    )
+    op = result[0] if isinstance(result, tuple) else result
+    res = op.result
+    states = np.asarray(op.states, dtype=float)
+    inputs = np.asarray(op.inputs, dtype=float).reshape(-1)
+    if not res.success or not np.all(np.isfinite(states)):
+        raise DesignError(
+            f"no equilibrium of {system.name} with output {y} found: {res.message}"
+        )
+    return states, inputs
+
+
+def linearize(
+    system: AffineSystem,
+    xeq=None,
+    ueq=None,
+    params: Mapping[str, float] | None = None,
+) -> ct.StateSpace:
+    """Linearize the plant with :func:`control.linearize`.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model.
+    xeq, ueq : array_like, optional
+        Operating point (default: origin, zero input).
+    params : mapping, optional
+        Parameter overrides, by name.
+
+    Returns
+    -------
+    control.StateSpace
+        Signals named as the plant block: input ``u``, outputs ``y`` then the
+        states, states ``x1 ..``; ``lin["y", "u"]`` is the SISO model. The
+        matrices approximate :meth:`AffineSystem.jacobians` (python-control
+        uses finite differences).
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> lin = linearize(flexible_joint())
+    >>> lin.output_labels[:2], round(float(lin.B[1, 0]), 3)
+    (['y', 'x1'], 98.333)
+    """
+    system = _require_model(system)
+    x, u = _point(system, xeq, ueq)
+    block = system.to_iosys(params=params)
+    return ct.linearize(block, x, u, copy_names=True, name=f"{system.name}_lin")
+
+
+def _check_output(system, x, u, params, lin) -> None:
+    """Raise DesignError when the linearized output cannot see the input."""
+    _, _, C = system.jacobians(x, u, params)
+    gradient = np.array(C, dtype=float).reshape(-1)
+    where = f"at x = {np.array2string(x, precision=4)}"
+    if not np.any(gradient):
+        raise DesignError(
+            f"the output y = {system.h} has a zero gradient dh/dx {where}: its "
+            "linearization is y = const, so a controller designed on it cannot "
+            "see the output. Linearize at another operating point, or use a "
+            "ZD/ZGD controller, which works with the nonlinear output."
+        )
+    if _relative_degree(lin) is None:
+        raise DesignError(
+            f"the linearization of y = {system.h} {where} has a zero transfer "
+            "function from u to y (C A^k B = 0 for k < n): the input does not "
+            "reach the output to first order there"
+        )
+
+
+def _relative_degree(lin) -> int | None:
+    A, B = np.asarray(lin.A), np.asarray(lin.B)[:, :1]
+    C = np.asarray(lin.C)[:1]
+    scale = np.linalg.norm(C) * np.linalg.norm(B)
+    normA = max(np.linalg.norm(A), 1.0)
+    row = C
+    for k in range(A.shape[0]):
+        if abs((row @ B).item()) > 1e-9 * scale * normA**k:
+            return k + 1
+        row = row @ A
+    return None
+
+
+def flat_reference_map(lin: ct.StateSpace) -> np.ndarray:
+    """The state and input reference that make the linear model follow ``yd``.
+
+    For a linear SISO model ``dx/dt = A x + B u``, ``y = C x`` of relative
+    degree ``n`` (the number of states), ``y`` is a flat output: ``y^{(k)} =
+    C A^k x`` for ``k < n`` and ``y^{(n)} = C A^n x + C A^{n-1} B u``. With
+    the observability matrix ``O = [C; C A; ...; C A^{n-1}]``, the reference
+    that produces ``yd`` exactly is::
+
+        x_ref = O^{-1} [yd, yd', ..., yd^{(n-1)}]
+        u_ref = (yd^{(n)} - C A^n x_ref) / (C A^{n-1} B)
+
+    Parameters
+    ----------
+    lin : control.StateSpace
+        The linear model; its first output is ``y`` and its first input
+        ``u`` (as returned by :func:`linearize`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``F`` of shape ``(n + 1, n + 1)`` with ``[dx_ref; du_ref] = F @
+        [dyd, yd', ..., yd^{(n)}]`` in deviations from the operating point.
+
+    Raises
+    ------
+    DesignError
+        If the relative degree of the linear model is less than ``n``: then
+        ``y`` is not a flat output and ``x_ref`` is not determined by ``yd``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> F = flat_reference_map(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0))
+    >>> F.tolist()
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, :1]
+    C = np.asarray(lin.C, dtype=float)[:1]
+    n = A.shape[0]
+    degree = _relative_degree(lin)
+    if degree != n:
+        raise DesignError(
+            f"the linear model has relative degree {degree} < {n} states: y is "
+            "not a flat output, so the state reference does not follow from yd "
+            "(use feedforward='static')"
+        )
+    rows = [C]
+    for _ in range(n):
+        rows.append(rows[-1] @ A)
+    Oinv = np.linalg.inv(ct.obsv(A, C))
+    F = np.zeros((n + 1, n + 1))
+    F[:n, :n] = Oinv
+    gain = (rows[n - 1] @ B).item()
+    F[n, :n] = -(rows[n] @ Oinv).reshape(-1) / gain
+    F[n, n] = 1.0 / gain
+    return F
+
+
+def _static_reference_map(lin: ct.StateSpace) -> np.ndarray:
+    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, :1]
+    C = np.asarray(lin.C, dtype=float)[:1]
+    n = A.shape[0]
+    M = np.block([[A, B], [C, np.zeros((1, 1))]])
+    try:
+        sol = np.linalg.solve(M, np.r_[np.zeros(n), 1.0])
+    except np.linalg.LinAlgError as exc:
+        raise DesignError(
+            "the linear model has a zero at s = 0: no static feed-forward exists"
+        ) from exc
+    return sol.reshape(n + 1, 1)
+
+
+def _default_q(lin: ct.StateSpace, integral_action: bool) -> np.ndarray:
+    C = np.asarray(lin.C, dtype=float)[:1]
+    n = C.shape[1]
+    Qx = 1e3 * C.T @ C + 1e-2 * np.eye(n)
+    if not integral_action:
+        return Qx
+    Q = np.zeros((n + 1, n + 1))
+    Q[:n, :n] = Qx
+    Q[n, n] = 1e5
+    return Q
+
+
+def lqr_tracker(
+    system: AffineSystem,
+    Q=None,
+    R=None,
+    integral_action: bool = True,
+    xeq=None,
+    ueq=None,
+    feedforward: str = "auto",
+    params: Mapping[str, float] | None = None,
+    name: str = "lqr",
+) -> ct.InterconnectedSystem:
+    """An LQR tracking controller with integral action, designed on the linearization.
+
+    The plant is linearized at ``(xeq, ueq)`` with :func:`linearize`; the gain
+    comes from :func:`control.lqr` with the integral of ``C (x - x_ref)`` as
+    an extra state (``C`` is the output gradient, so this is ``y - yd`` for a
+    linear output such as ``x1 + x3``), and the controller is
+    :func:`control.create_statefbk_iosystem`::
+
+        u = u_ref - K (x - x_ref) - K_i z,    dz/dt = C (x - x_ref)
+
+    The references ``x_ref, u_ref`` come from ``yd`` and its derivatives
+    (see :func:`flat_reference_map`), in an inner :func:`control.interconnect`
+    so that the result has the same inputs as a ZD controller.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model (its parameter values are used; the plant may differ).
+    Q : array_like, optional
+        State weight, ``(n + 1) x (n + 1)`` with integral action (the last
+        entry weights the integral state), else ``n x n``. Default:
+        ``1e3 C^T C + 1e-2 I`` on the states (an output error of about
+        0.03 rad costs as much as 1 V of input) and ``1e5`` on the integral
+        (which puts the integrator pole near ``-sqrt(1e5 / 1e3) = -10``).
+    R : float or array_like, optional
+        Input weight, default 1 (per V^2).
+    integral_action : bool, default True
+        Add the integrator on the tracking error (zero steady-state error
+        under constant disturbances and model errors).
+    xeq, ueq : array_like, optional
+        Operating point, an equilibrium (default: origin, zero input; see
+        :func:`operating_point`).
+    feedforward : {"auto", "flat", "static", "none"}, default "auto"
+        ``"flat"``: the full state reference from ``yd[0..n]``
+        (:func:`flat_reference_map`, needs a linear relative degree ``n``);
+        ``"static"``: the steady state for ``yd[0]`` only; ``"none"``: no
+        feed-forward (``x_ref = xeq``, ``u_ref = ueq``, integral action must
+        then remove the error). ``"auto"`` takes ``"flat"`` when possible,
+        else ``"static"``.
+    params : mapping, optional
+        Parameter overrides of the design model, by name.
+    name : str, default "lqr"
+        Block name.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Inputs: the plant's state names, then ``yd[0] .. yd[k]`` (``k = n``
+        for ``"flat"``, else 0); output ``u``; one state (the integrator)
+        with integral action. Attributes: ``K`` (the gain, integral gain
+        last), ``Q``, ``R``, ``poles`` (closed-loop eigenvalues of the
+        linear design), ``linearization``, ``xeq``, ``ueq``, ``feedforward``
+        and ``kind = "lqr"``.
+
+    Raises
+    ------
+    DesignError
+        If the operating point is not an equilibrium, the output has a zero
+        gradient there (e.g. ``x1**2 + x3**2`` at the origin), the weights
+        have wrong shapes, or the requested feed-forward is impossible.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> ctrl = lqr_tracker(flexible_joint())
+    >>> ctrl.input_labels[:4], ctrl.input_labels[-1], ctrl.output_labels
+    (['x1', 'x2', 'x3', 'x4'], 'yd[4]', ['u'])
+    >>> bool(max(ctrl.poles.real) < 0)
+    True
+    """
+    system = _require_model(system)
+    x, u = _point(system, xeq, ueq)
+    residual = np.array(
+        system.numeric(system.f + system.G * u[0], params).subs(
+            dict(zip(system.states, x, strict=True))
+        ),
+        dtype=float,
+    )
+    if np.max(np.abs(residual)) > 1e-8 * max(1.0, np.max(np.abs(x))):
+        raise DesignError(
+            f"(xeq, ueq) = ({x}, {u}) is not an equilibrium of {system.name} "
+            f"(dx/dt = {residual.reshape(-1)}); find one with operating_point()"
+        )
+    lin = linearize(system, x, u, params)
+    _check_output(system, x, u, params, lin)
+    if feedforward not in ("auto", "flat", "static", "none"):
+        raise DesignError(
+            f"feedforward must be 'auto', 'flat', 'static' or 'none', got "
+            f"{feedforward!r}"
+        )
+    if feedforward == "auto":
+        feedforward = "flat" if _relative_degree(lin) == system.nstates else "static"
+    n = system.nstates
+    names = system.state_names
+    model = ct.ss(
+        lin.A, lin.B[:, :1], np.eye(n), 0, inputs=["u"], outputs=names, states=names
+    )
+    C = np.asarray(lin.C, dtype=float)[:1]
+    Cint = C if integral_action else None
+    nq = n + 1 if integral_action else n
+    Q = _default_q(lin, integral_action) if Q is None else np.atleast_2d(Q)
+    R = np.eye(1) if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+    if Q.shape != (nq, nq):
+        raise DesignError(f"Q must be {nq} x {nq}, got shape {Q.shape}")
+    if R.shape != (1, 1) or not R[0, 0] > 0:
+        raise DesignError(f"R must be a positive scalar (1 x 1), got {R.tolist()}")
+    try:
+        K, _, poles = ct.lqr(model, Q, R, integral_action=Cint)
+    except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
+        raise DesignError(f"the LQR problem has no solution: {exc}") from exc
+
+    xd = [f"xd[{i}]" for i in range(n)]
+    feedback, _ = ct.create_statefbk_iosystem(
+        model,
+        K,
+        integral_action=Cint,
+        xd_labels=xd,
+        ud_labels=["ud"],
+        outputs=["u"],
+        states=["z"] if integral_action else None,
+        name=f"{name}_fb",
+    )
+    if feedforward == "flat":
+        F = flat_reference_map(lin)
+    elif feedforward == "static":
+        F = _static_reference_map(lin)
+    else:
+        F = np.zeros((n + 1, 1))
+    order = F.shape[1] - 1
+    point = dict(zip(system.states, x, strict=True))
+    yeq = float(system.numeric(system.h, params).subs(point))
+    yd_names = reference_signal_names(order)
+    offset = np.r_[x, u[0]]
+    shift = np.zeros(order + 1)
+    shift[0] = yeq
+
+    yd_syms = sp.symbols(f"yd0:{order + 1}", real=True)
+    refs = sp.Matrix(offset) + sp.Matrix(F) * (sp.Matrix(yd_syms) - sp.Matrix(shift))
+    ff = SymbolicIOSystem(
+        states=[],
+        inputs=yd_syms,
+        dynamics=[],
+        outputs=list(refs),
+        input_names=yd_names,
+        output_names=[*xd, "ud"],
+        name=f"{name}_ff",
+    )
+    ctrl = ct.interconnect(
+        [ff, feedback],
+        inputs=[*names, *yd_names],
+        outputs=["u"],
+        name=name,
+    )
+    ctrl.K, ctrl.Q, ctrl.R, ctrl.poles = np.asarray(K), Q, R, np.asarray(poles)
+    ctrl.linearization, ctrl.xeq, ctrl.ueq = lin, x, u
+    ctrl.feedforward, ctrl.kind = feedforward, "lqr"
+    return ctrl
+
+
+def _pid_bracket(w, td, ratio: float, N: float):
+    s = 1j * w
+    return 1 + 1 / (s * ratio * td) + s * td / (1 + s * td / N)
+
+
+def _frequency_response(lin: ct.StateSpace, ws: np.ndarray) -> np.ndarray:
+    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, 0]
+    C, D = np.asarray(lin.C, dtype=float)[0], float(np.asarray(lin.D)[0, 0])
+    eye = np.eye(A.shape[0])
+    return np.array([C @ np.linalg.solve(1j * w * eye - A, B) + D for w in ws])
+
+
+def _pid_at(wc: float, Gjw: complex, phase: float, pm, ratio, N):
+    """PID gains giving the phase margin ``pm`` (rad) at crossover ``wc``.
+
+    ``Gjw`` is the plant's response at ``wc`` and ``phase`` its unwrapped
+    phase there.
+    """
+    lead = -math.pi + pm - phase
+    grid = np.logspace(-6, 4, 2000) / wc
+    phases = np.angle(_pid_bracket(wc, grid, ratio, N))
+    top = int(np.argmax(phases))
+    if not phases[0] < lead < phases[top]:
+        return None
+    td = brentq(
+        lambda v: np.angle(_pid_bracket(wc, v, ratio, N)) - lead, grid[0], grid[top]
+    )
+    kp = 1.0 / abs(_pid_bracket(wc, td, ratio, N) * Gjw)
+    return kp, kp / (ratio * td), kp * td, td / N
+
+
+def _closed_loop_matrix(lin: ct.StateSpace, kp, ki, kd, tf) -> np.ndarray:
+    """State matrix of the linear loop with ``u = -PID(y)``, ``yd = 0``.
+
+    The PID's states are the integral of ``e`` and the derivative filter
+    ``xf' = (e - xf)/tf``, whose output is ``kp e + ki xi + kd (e - xf)/tf``.
+    """
+    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, :1]
+    C = np.asarray(lin.C, dtype=float)[:1]
+    n = A.shape[0]
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n] = A - (kp + kd / tf) * B @ C
+    M[:n, n] = -ki * B[:, 0]
+    M[:n, n + 1] = kd / tf * B[:, 0]
+    M[n, :n] = C[0]
+    M[n + 1, :n] = C[0] / tf
+    M[n + 1, n + 1] = -1.0 / tf
+    return M
+
+
+def _gain_margin(ws, L) -> float:
+    """Smallest ``1/|L|`` where the unwrapped loop phase crosses -180 deg (mod 360)."""
+    phase = np.unwrap(np.angle(L))
+    k = np.floor((phase + np.pi) / (2 * np.pi))
+    cross = np.flatnonzero(np.diff(k) != 0)
+    if cross.size == 0:
+        return math.inf
+    return float(np.min(1.0 / np.abs(L[cross])))
+
+
+def _auto_crossover(lin, pm, gain_margin, ratio, N):
+    ws = np.logspace(-3, 4, 1400)
+    Gjw = _frequency_response(lin, ws)
+    phase = np.unwrap(np.angle(Gjw))
+    beyond = np.flatnonzero(phase < -math.pi + pm)
+    top = min(beyond[0] + 150, ws.size - 1) if beyond.size else ws.size - 1
+    best = None
+    for i in range(max(top - 600, 0), top + 1, 3):
+        design = _pid_at(ws[i], Gjw[i], phase[i], pm, ratio, N)
+        if design is None:
+            continue
+        kp, ki, kd, tf = design
+        L = Gjw * (kp + ki / (1j * ws) + kd * 1j * ws / (tf * 1j * ws + 1))
+        stable = np.all(np.linalg.eigvals(_closed_loop_matrix(lin, *design)).real < 0)
+        if stable and _gain_margin(ws, L) >= gain_margin:
+            best = (float(ws[i]), design)
+    if best is None:
+        raise DesignError(
+            f"no crossover frequency gives a {math.degrees(pm):.0f} deg phase margin "
+            f"with a gain margin >= {gain_margin}; give the gains or a crossover"
+        )
+    return best
+
+
+def pid_controller(
+    system: AffineSystem,
+    kp: float | None = None,
+    ki: float | None = None,
+    kd: float | None = None,
+    tf: float | None = None,
+    phase_margin: float = 60.0,
+    crossover: float | None = None,
+    gain_margin: float = 2.0,
+    ti_td_ratio: float = 4.0,
+    N: float = 10.0,
+    xeq=None,
+    ueq=None,
+    params: Mapping[str, float] | None = None,
+    name: str = "pid",
+) -> ct.StateSpace:
+    """A PID with filtered derivative acting on ``e``, tuned on the linearization.
+
+    ``u = -(Kp + Ki/s + Kd s/(Tf s + 1)) e`` with ``e = y - yd[0]``.
+
+    Tuning (when the gains are not all given) is by a phase-margin target on
+    the linearized model ``G(s)`` (``y/u`` at the operating point): with the
+    usual ratios ``Ti = Kp/Ki = ti_td_ratio * Td`` and ``Tf = Td / N``
+    (``Td = Kd/Kp``), at a crossover ``wc`` the PID must add the phase
+    ``-180 deg + phase_margin - arg G(j wc)``, which fixes ``Td`` (the
+    phase of ``1 + 1/(j w Ti) + j w Td/(1 + j w Td/N)`` rises monotonically
+    with ``Td`` up to its maximum; the smallest solution is taken), and
+    ``|C(j wc) G(j wc)| = 1`` fixes ``Kp``. Without ``crossover``, the
+    highest ``wc`` is taken for which this design has a gain margin of at
+    least ``gain_margin`` and a stable closed loop (a log-spaced scan up
+    to about five times the frequency where the plant's phase reaches
+    ``-180 deg + phase_margin``).
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The design model.
+    kp, ki, kd : float, optional
+        Gains. If all three are given, no tuning is done.
+    tf : float, optional
+        Derivative filter time constant (default: from the tuning, or
+        ``kd / (kp N)`` for given gains, or ``1e-3`` when ``kp = 0``).
+    phase_margin : float, default 60.0
+        Target phase margin, in degrees.
+    crossover : float, optional
+        Gain crossover frequency in rad/s (default: see above).
+    gain_margin : float, default 2.0
+        Minimum gain margin (absolute, 2 = 6 dB) of the automatic crossover.
+    ti_td_ratio : float, default 4.0
+        ``Ti / Td`` (4 is the classical Ziegler-Nichols ratio).
+    N : float, default 10.0
+        Derivative filter ratio ``Td / Tf``.
+    xeq, ueq : array_like, optional
+        Operating point of the linearization (default: origin). The
+        integrator absorbs the equilibrium input, so no offset is added.
+    params : mapping, optional
+        Parameter overrides of the design model.
+    name : str, default "pid"
+        Block name.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``e``, output ``u``, two states. Attributes ``kp, ki, kd, tf``,
+        ``crossover`` (None for given gains), ``margins``
+        (``(gm, pm_deg, wcg, wcp)`` of :func:`control.margin` on the linear
+        loop), ``poles`` (closed-loop poles of the linear loop),
+        ``linearization`` and ``kind = "pid"``.
+
+    Raises
+    ------
+    DesignError
+        If the output gradient vanishes at the operating point, the gains are
+        negative or not finite, no crossover meets the targets, or the given
+        crossover cannot reach the phase margin.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> pid = pid_controller(flexible_joint())
+    >>> pid.input_labels, pid.output_labels
+    (['e'], ['u'])
+    >>> bool(pid.margins[0] >= 2.0 and abs(pid.margins[1] - 60) < 0.5)
+    True
+    """
+    system = _require_model(system)
+    x, u = _point(system, xeq, ueq)
+    lin = linearize(system, x, u, params)
+    _check_output(system, x, u, params, lin)
+    given = (kp, ki, kd)
+    wc = None
+    if all(v is not None for v in given):
+        kp, ki, kd = (float(v) for v in given)
+        if tf is None:
+            tf = kd / (kp * N) if kp > 0 and kd > 0 else 1e-3
+    elif any(v is not None for v in given):
+        raise DesignError("give all of kp, ki, kd, or none of them (to tune)")
+    else:
+        if not 0 < phase_margin < 90:
+            raise DesignError(
+                f"phase_margin must be in (0, 90) deg, got {phase_margin}"
+            )
+        pm = math.radians(phase_margin)
+        if crossover is not None:
+            wc = float(crossover)
+            design = None
+            if math.isfinite(wc) and wc > 0:
+                ws = np.logspace(math.log10(wc) - 5, math.log10(wc), 500)
+                Gjw = _frequency_response(lin, ws)
+                phase = float(np.unwrap(np.angle(Gjw))[-1])
+                design = _pid_at(wc, Gjw[-1], phase, pm, ti_td_ratio, N)
+            if design is None:
+                raise DesignError(
+                    f"a PID cannot give a {phase_margin} deg phase margin at "
+                    f"{crossover} rad/s on this plant (the phase it must add is "
+                    "outside its range); choose another crossover"
+                )
+        else:
+            wc, design = _auto_crossover(lin, pm, gain_margin, ti_td_ratio, N)
+        kp, ki, kd, tf_tuned = design
+        tf = tf_tuned if tf is None else tf
+    for label, v in (("kp", kp), ("ki", ki), ("kd", kd)):
+        if not (math.isfinite(v) and v >= 0):
+            raise DesignError(f"{label} must be finite and >= 0, got {v}")
+    if not (math.isfinite(tf) and tf > 0):
+        raise DesignError(f"tf must be finite and > 0, got {tf}")
+    s = ct.tf("s")
+    law = kp + ki / s + kd * s / (tf * s + 1)
+    pid = ct.ss(-law, inputs=["e"], outputs=["u"], name=name)
+    pid.kp, pid.ki, pid.kd, pid.tf, pid.crossover = kp, ki, kd, tf, wc
+    pid.margins = tuple(float(v) for v in ct.margin(ct.ss(law) * lin[0, 0]))
+    pid.poles = np.linalg.eigvals(_closed_loop_matrix(lin, kp, ki, kd, tf))
+    pid.linearization, pid.kind = lin, "pid"
+    return pid
