@@ -10,7 +10,9 @@ them with :func:`control.interconnect`; :func:`simulate` runs the loop.
 
 from . import plants
 from .affine import AffineSystem
+from .batch import simulate_many
 from .blocks import SymbolicIOSystem
+from .compiled import CompiledLoop, FallbackWarning, compile_loop
 from .controllers import (
     ControllerBlock,
     ZDDesign,
@@ -39,9 +41,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AffineSystem",
+    "CompiledLoop",
     "ControllerBlock",
     "DBZWarning",
     "DesignError",
+    "FallbackWarning",
     "ModelError",
     "ReferenceSignalError",
     "RelativeDegree",
@@ -53,6 +57,7 @@ __all__ = [
     "ZDControlError",
     "ZDDesign",
     "closed_loop",
+    "compile_loop",
     "convergence_time",
     "gd_controller",
     "initial_state",
@@ -60,6 +65,7 @@ __all__ = [
     "plants",
     "reference",
     "simulate",
+    "simulate_many",
     "smooth_step",
     "tracking_metrics",
     "zd_coefficients",

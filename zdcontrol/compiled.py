@@ -155,7 +155,10 @@ def _form(sys_: ct.InputOutputSystem, syms: _Symbols) -> _Form:
 def _state_space_form(sys_: ct.StateSpace, syms: _Symbols) -> _Form:
     if sys_.isdtime(strict=True):
         raise _Unfusable(sys_.name, "is a discrete-time system")
-    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in sys_.ABCD)
+    A, B, C, D = (
+        np.atleast_2d(np.asarray(M, dtype=float))
+        for M in (sys_.A, sys_.B, sys_.C, sys_.D)
+    )
     if not all(np.all(np.isfinite(M)) for M in (A, B, C, D)):
         raise ModelError(f"{sys_.name}: non-finite entries in its state-space matrices")
     xs, us = syms.new("x", sys_.nstates), syms.new("u", sys_.ninputs)
@@ -313,19 +316,28 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
         ]
         return lines
 
-    def body(exprs, indent="    "):
+    def body(exprs, indent="    ", first=0):
+        # With ``first`` > 0, the common subexpressions the first ``first``
+        # expressions need come before the others (``lines[:split]``), so the
+        # guards can be checked before anything divides by their divisor.
         repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
-        lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in repl]
-        return lines, [printer.doprint(e) for e in red]
+        need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
+        for s, e in reversed(repl):
+            if s in need:
+                need |= e.free_symbols
+        early = [(s, e) for s, e in repl if s in need]
+        late = [(s, e) for s, e in repl if s not in need]
+        lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in early + late]
+        return lines, [printer.doprint(e) for e in red], len(early)
 
     guard_exprs = [e for g in form.guards for e in (g.expr, g.numerator)]
     src = [_HEADER.format(name=name)]
 
     # right-hand side with the guards
     exprs = [*guard_exprs, *form.dynamics]
-    lines, red = body(exprs)
+    lines, red, split = body(exprs, first=len(guard_exprs))
     src += ["", "def rhs(t, x, p, T, U, st):", "    st[1] = t"]
-    src += unpack(lambda i: f"x[{i}]", exprs) + lines
+    src += unpack(lambda i: f"x[{i}]", exprs) + lines[:split]
     for gi, g in enumerate(form.guards):
         ratio = "math.inf" if math.isinf(g.max_ratio) else repr(g.max_ratio)
         src += [
@@ -337,6 +349,7 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
             "        st[3:] = x",
             "        raise ValueError('zdcontrol: guard')",
         ]
+    src += lines[split:]
     src.append(f"    out = np.empty({n})")
     src += [f"    out[{i}] = {e}" for i, e in enumerate(red[len(guard_exprs) :])]
     src += [
@@ -349,7 +362,7 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
 
     # Jacobian
     jac = [sp.diff(f, x) for f in form.dynamics for x in form.states]
-    lines, red = body(jac)
+    lines, red, _ = body(jac)
     src += ["", "", "def jac(t, x, p, T, U, st):"]
     src += unpack(lambda i: f"x[{i}]", jac) + lines
     src.append(f"    out = np.empty(({n}, {n}))")
@@ -358,7 +371,7 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
 
     # outputs and guard values at the sample times
     exprs = [*form.outputs, *guard_exprs]
-    lines, red = body(exprs, "        ")
+    lines, red, _ = body(exprs, "        ")
     src += [
         "",
         "",
@@ -374,7 +387,7 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
 
     # what each guard's block saw as the plant state (for error messages)
     seen = [e for g in form.guards for e in g.seen]
-    lines, red = body(seen)
+    lines, red, _ = body(seen)
     src += ["", "", "def seen(t, x, p, T, U):"]
     src += unpack(lambda i: f"x[{i}]", seen) + lines
     src.append(f"    return [{', '.join(red)}]")
@@ -536,20 +549,17 @@ class CompiledLoop:
         x, p = np.zeros(n), np.array(list(self.param_defaults.values()), dtype=float)
         T, U, st = np.array([0.0, 1.0]), np.zeros((m, 2)), np.zeros(3 + n)
         fn = self._functions()
-        for key in ("rhs", "jac"):
-            try:
-                fn[key](0.0, x, p, T, U, st)
-            except (ValueError, ArithmeticError):
-                pass
-        fn["outputs"](
-            T,
-            np.zeros((n, 2)),
-            p,
-            T,
-            U,
+        Y, G = (
             np.zeros((len(self.output_labels), 2)),
             np.zeros((2 * len(self._guards), 2)),
         )
+        with np.errstate(all="ignore"):
+            for key in ("rhs", "jac"):
+                try:
+                    fn[key](0.0, x, p, T, U, st)
+                except (ValueError, ArithmeticError):
+                    pass
+            fn["outputs"](T, np.zeros((n, 2)), p, T, U, Y, G)
 
     def param_vector(self, params: Mapping[str, float] | None = None) -> np.ndarray:
         """The parameter vector for given overrides (by name).
@@ -672,15 +682,19 @@ class CompiledLoop:
         p = np.ascontiguousarray(p, dtype=float)
         st = np.zeros(3 + self.nstates)
         args = (p, T, U, st)
-        if self.nstates == 0:
-            X = np.zeros((0, T.size))
-        elif method == "LSODA" and set(kwargs) <= set(_ODEINT_KEYWORDS):
-            X = self._odeint(fn, T, x0, args, rtol, atol, kwargs)
-        else:
-            X = self._solve_ivp(fn, T, x0, args, method, rtol, atol, kwargs)
-        Y = np.zeros((len(self.output_labels), T.size))
-        G = np.zeros((2 * len(self._guards), T.size))
-        fn["outputs"](T, X, p, T, U, Y, G)
+        # Without numba the generated code computes with numpy scalars: an
+        # overflow or a division by zero gives inf/nan, which the guards and
+        # the finiteness checks turn into the library's errors.
+        with np.errstate(all="ignore"):
+            if self.nstates == 0:
+                X = np.zeros((0, T.size))
+            elif method == "LSODA" and set(kwargs) <= set(_ODEINT_KEYWORDS):
+                X = self._odeint(fn, T, x0, args, rtol, atol, kwargs)
+            else:
+                X = self._solve_ivp(fn, T, x0, args, method, rtol, atol, kwargs)
+            Y = np.zeros((len(self.output_labels), T.size))
+            G = np.zeros((2 * len(self._guards), T.size))
+            fn["outputs"](T, X, p, T, U, Y, G)
         self._check_samples(fn, T, X, Y, G, args)
         return X, Y
 
@@ -754,13 +768,18 @@ class CompiledLoop:
         if code > 0:
             return self._singularity(fn, code - 1, t, st[3:].copy(), args, (st[2],))
         what = "state derivative" if code == -1 else f"value ({exc})"
-        return SimulationError(f"{self.name}: non-finite {what} at t = {t:.6g}", t=t)
+        where = f" (x = {np.array2string(st[3:], precision=6)})" if code else ""
+        return SimulationError(
+            f"{self.name}: non-finite {what} at t = {t:.6g}{where}", t=t
+        )
 
     def _singularity(self, fn, gi, t, x, args, values):
         p, T, U, _ = args
         block, description, tol, max_ratio, nseen = self._guards[gi]
         start = sum(g[4] for g in self._guards[:gi])
-        seen = np.asarray(fn["seen"](t, x, p, T, U)[start : start + nseen], float)
+        with np.errstate(all="ignore"):
+            seen = fn["seen"](t, x, p, T, U)[start : start + nseen]
+        seen = np.asarray(seen, dtype=float)
         value = float(values[0])
         reason = (
             f"fell below the tolerance {tol:g}"
