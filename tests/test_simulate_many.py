@@ -1,0 +1,97 @@
+"""simulate_many: many runs of one compiled loop, serial or over processes."""
+
+import sys
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+
+import control as ct
+import numpy as np
+import pytest
+
+import zdcontrol as zd
+
+
+@pytest.fixture(scope="module")
+def loop(fj_linear):
+    ctrl = zd.zd_controller(fj_linear, 10)
+    return zd.closed_loop(fj_linear, ctrl, zd.reference("pi*sin(t)/4 + pi/4", 4))
+
+
+@pytest.fixture(scope="module")
+def starts():
+    rng = np.random.default_rng(4)
+    names = ["x1", "x2", "x3", "x4"]
+    return [dict(zip(names, v, strict=True)) for v in rng.uniform(-1, 1, (6, 4))]
+
+
+T = np.linspace(0, 1, 51)
+
+
+def test_three_processes_equal_serial_runs(loop, starts):
+    serial = [zd.simulate(loop, T, X0=x0, backend="auto") for x0 in starts]
+    with ProcessPoolExecutor(3) as pool:
+        runs = zd.simulate_many(
+            loop, T, X0s=starts, executor=pool, progress=False, jit=False, chunksize=1
+        )
+    assert len(runs) == len(starts)
+    for run, ref in zip(runs, serial, strict=True):
+        np.testing.assert_array_equal(run.states, ref.states)
+        np.testing.assert_array_equal(run.outputs, ref.outputs)
+        assert run.output_labels == ref.output_labels
+
+
+def test_int_executor_and_numba(loop, starts):
+    pytest.importorskip("numba")
+    serial = zd.simulate_many(loop, T, X0s=starts[:3], progress=False)
+    pooled = zd.simulate_many(loop, T, X0s=starts[:3], executor=2, progress=False)
+    for a, b in zip(serial, pooled, strict=True):
+        np.testing.assert_array_equal(a.outputs, b.outputs)
+    control = zd.simulate(loop, T, X0=starts[0], backend="control")
+    np.testing.assert_allclose(serial[0].outputs, control.outputs, atol=1e-6)
+
+
+def test_parameter_sets_and_combined_response(loop):
+    params = [{"K_s": 1.4}, {"K_s": 1.61}, {"K_s": 1.8}]
+    combined = zd.simulate_many(
+        loop, T, params=params, combine=True, progress=False, jit=False
+    )
+    assert isinstance(combined, ct.TimeResponseData)
+    assert combined.ntraces == 3
+    assert combined.outputs.shape == (8, 3, T.size)
+    for i, p in enumerate(params):
+        one = zd.simulate(loop, T, params=p, backend="auto")
+        np.testing.assert_array_equal(combined.outputs[:, i, :], one.outputs)
+    # the ZD law cancels the plant exactly only for the nominal K_s, so the
+    # model-mismatch runs must differ from it
+    assert not np.allclose(combined.outputs[2, 0], combined.outputs[2, 1])
+
+
+def test_errors_returned_in_place(fj_nonlinear):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.DBZWarning)
+        ctrl = zd.zd_controller(fj_nonlinear, [5, 5])
+    loop = zd.closed_loop(fj_nonlinear, ctrl, zd.reference("0.3 + 0.1*sin(t)", 2))
+    starts = [{"x1": 0.5}, {"x1": 0.3, "x3": 0.3}]
+    runs = zd.simulate_many(
+        loop, T, X0s=starts, errors="return", progress=False, jit=False
+    )
+    assert isinstance(runs[0], ct.TimeResponseData)
+    assert isinstance(runs[1], zd.SingularityError)
+    assert runs[1].t == 0.0
+    np.testing.assert_array_equal(runs[1].x, [0.3, 0, 0.3, 0])
+    with pytest.raises(zd.SingularityError):
+        zd.simulate_many(loop, T, X0s=starts, progress=False, jit=False)
+
+
+def test_progress_counter_without_tqdm(loop, starts, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    zd.simulate_many(loop, T, X0s=starts[:3], progress=True, jit=False)
+    assert "3/3 runs" in capsys.readouterr().err
+
+
+def test_bad_arguments(loop, starts):
+    with pytest.raises(ValueError, match="params has 1"):
+        zd.simulate_many(loop, T, X0s=starts[:2], params=[{}], progress=False)
+    with pytest.raises(ValueError, match="errors"):
+        zd.simulate_many(loop, T, errors="ignore", progress=False)
