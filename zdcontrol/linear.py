@@ -232,10 +232,12 @@ def flat_reference_map(lin: ct.StateSpace) -> np.ndarray:
 
     Examples
     --------
+    A double integrator ``y'' = u``: ``x_ref = (yd, yd')`` and ``u_ref = yd''``.
+
     >>> import control as ct
     >>> F = flat_reference_map(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0))
-    >>> F.tolist()
-    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    >>> bool(np.array_equal(F, np.eye(3)))
+    True
     """
     A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, :1]
     C = np.asarray(lin.C, dtype=float)[:1]

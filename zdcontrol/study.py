@@ -505,7 +505,7 @@ def overlay_plot(
     >>> import numpy as np, control as ct
     >>> t = np.linspace(0, 1, 11)
     >>> resp = ct.TimeResponseData(t, np.vstack([t, t, 0 * t + 1e-3, -t]),
-    ...                            output_labels=["y", "yd", "e", "u"])
+    ...                            output_labels=["y", "yd", "e", "u"], issiso=False)
     >>> fig = overlay_plot({"demo": resp}, "ramp")
     >>> [ax.get_ylabel()[:6] for ax in fig.axes]
     ['output', 'tracki', 'contro']
@@ -581,9 +581,10 @@ def step_table(
     >>> import numpy as np, control as ct
     >>> t = np.linspace(0, 20, 20001)
     >>> y = 1 - np.exp(-t)
-    >>> resp = ct.TimeResponseData(t, np.vstack([y, y]), output_labels=["y", "yd"])
-    >>> row = step_table({"first order": resp}, 1.0).iloc[1]
-    >>> round(row.rise_time, 2), round(row.settling_time, 2)   # ln 9, ln 50
+    >>> resp = ct.TimeResponseData(t, np.vstack([y, y]), output_labels=["y", "yd"],
+    ...                            issiso=False)
+    >>> row = step_table({"first order": resp}, 1.0).iloc[1]  # ln 9, ln 50
+    >>> float(round(row.rise_time, 2)), float(round(row.settling_time, 2))
     (2.2, 3.91)
     """
     pd = _pandas()
