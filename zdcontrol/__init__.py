@@ -32,10 +32,26 @@ from .exceptions import (
     ZDControlError,
 )
 from .lie import RelativeDegree, lie_derivative, zd_coefficients
+from .linear import (
+    flat_reference_map,
+    linearize,
+    lqr_tracker,
+    operating_point,
+    pid_controller,
+)
 from .loop import closed_loop
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .reference import reference, smooth_step
 from .simulate import initial_state, simulate
+from .study import (
+    Scenario,
+    compare,
+    default_controllers,
+    default_scenarios,
+    overlay_plot,
+    saturation,
+    step_table,
+)
 
 __version__ = "0.1.0"
 
@@ -50,6 +66,7 @@ __all__ = [
     "ReferenceSignalError",
     "RelativeDegree",
     "RelativeDegreeError",
+    "Scenario",
     "SimulationError",
     "SingularityError",
     "SymbolicIOSystem",
@@ -57,16 +74,27 @@ __all__ = [
     "ZDControlError",
     "ZDDesign",
     "closed_loop",
+    "compare",
     "compile_loop",
     "convergence_time",
+    "default_controllers",
+    "default_scenarios",
+    "flat_reference_map",
     "gd_controller",
     "initial_state",
     "lie_derivative",
+    "linearize",
+    "lqr_tracker",
+    "operating_point",
+    "overlay_plot",
+    "pid_controller",
     "plants",
     "reference",
+    "saturation",
     "simulate",
     "simulate_many",
     "smooth_step",
+    "step_table",
     "tracking_metrics",
     "zd_coefficients",
     "zd_controller",

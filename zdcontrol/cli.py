@@ -19,6 +19,11 @@ def _parser() -> argparse.ArgumentParser:
     from .reproduce import add_arguments as add_reproduce
 
     add_reproduce(sub.add_parser("reproduce", help="reproduce the paper's Figures 3-8"))
+    from .study import add_arguments as add_compare
+
+    add_compare(
+        sub.add_parser("compare", help="compare ZD/ZGD/GD/PID/LQR over scenarios")
+    )
     return parser
 
 
