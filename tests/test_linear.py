@@ -177,7 +177,8 @@ def test_partial_gains_are_refused(plant):
 def test_nonlinear_loop_tracks_smooth_step(plant, lqr, pid, which):
     ctrl = lqr if which == "lqr" else pid
     order = 4 if which == "lqr" else 0
-    loop = zd.closed_loop(plant, ctrl, zd.smooth_step(0.5, order, rate=2.0))
+    path = zd.smooth_step(0.5, 4, rate=2.0).path  # the same path for both
+    loop = zd.closed_loop(plant, ctrl, zd.reference(path, order))
     resp = zd.simulate(loop, np.linspace(0, 8, 401), backend=BACKEND)
     e = resp.outputs[list(resp.output_labels).index("e")]
     assert abs(e[-1]) < 1e-5

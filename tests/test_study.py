@@ -113,6 +113,13 @@ def test_step_table_never_reaching_is_inf_not_nan():
     assert row.steady_state_error == pytest.approx(0.5)
 
 
+def test_step_scenario_gives_one_path_to_every_controller():
+    sc = Scenario("st", step=0.5, t_final=1.0)
+    assert sc.reference(0).path == sc.reference(4).path
+    with pytest.raises(zd.ReferenceSignalError, match="step_order"):
+        sc.reference(5)
+
+
 def test_saturation_block():
     sat = saturation(1.5)
     out = [float(sat.output(0, [], [v])[0]) for v in (-4.0, -1.0, 0.2, 9.0)]

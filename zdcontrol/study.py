@@ -34,7 +34,12 @@ import sympy as sp
 from .affine import AffineSystem
 from .blocks import SymbolicIOSystem
 from .controllers import gd_controller, zd_controller, zgd_controller
-from .exceptions import ModelError, SimulationError, SingularityError
+from .exceptions import (
+    ModelError,
+    ReferenceSignalError,
+    SimulationError,
+    SingularityError,
+)
 from .linear import lqr_tracker, pid_controller
 from .loop import closed_loop
 from .metrics import tracking_metrics
@@ -95,6 +100,11 @@ class Scenario:
         ``path``.
     step_rate : float, default 2.0
         Prefilter pole of the smooth step (1/s).
+    step_order : int, default 4
+        Smoothness of the smooth step (its derivatives up to this order
+        start at zero). Every controller follows the same path, whatever
+        number of derivatives it reads, so this must be at least the highest
+        derivative any controller reads (4 for the flexible joint's ``y1``).
     plant_params : mapping, optional
         Plant parameter overrides (the controllers keep their design model),
         for model-mismatch studies.
@@ -121,6 +131,7 @@ class Scenario:
     t_final: float = 20.0
     step: float | None = None
     step_rate: float = 2.0
+    step_order: int = 4
     plant_params: Mapping[str, float] | None = field(default=None)
     noise_std: float = 0.0
     disturbance: float = 0.0
@@ -160,10 +171,23 @@ class Scenario:
         Returns
         -------
         SymbolicIOSystem
+
+        Raises
+        ------
+        ReferenceSignalError
+            If a smooth-step scenario is asked for more derivatives than its
+            ``step_order``.
         """
-        if self.step is not None:
-            return smooth_step(self.step, order, self.step_rate)
-        return reference(self.path, order)
+        if self.step is None:
+            return reference(self.path, order)
+        if order > self.step_order:
+            raise ReferenceSignalError(
+                f"scenario {self.name}: the smooth step is {self.step_order} times "
+                f"smoothly differentiable at t = 0, the controller reads {order} "
+                "derivatives; raise step_order"
+            )
+        path = smooth_step(self.step, self.step_order, self.step_rate).path
+        return reference(path, order)
 
 
 def saturation(limit: float, name: str = "sat") -> SymbolicIOSystem:
