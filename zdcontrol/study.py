@@ -265,7 +265,8 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     """The scenarios of the default study of the flexible joint (``y1``).
 
     ``path1`` and ``path2`` are the paper's two linear-output paths; ``step``
-    a smooth step of 0.5 rad; ``mismatch`` is ``path1`` on a plant with
+    a smooth step of 0.5 rad (prefilter pole at 4 rad/s, 10-90 % rise of about
+    1.3 s); ``mismatch`` is ``path1`` on a plant with
     ``J_l`` 20 % larger and ``K_s`` 20 % smaller than the design model;
     ``noise`` adds white noise of standard deviation 1e-3 (rad, rad/s) to the
     measurements; ``disturbance`` a 0.5 V step at the plant input from mid
@@ -287,7 +288,13 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     return [
         Scenario("path1", p1, T, description="paper path y1d = pi sin(t)/4 + pi/4"),
         Scenario("path2", "sin(t)*exp(-t/20)", T, description="paper path y1d"),
-        Scenario("step", step=0.5, t_final=T, description="smooth step of 0.5 rad"),
+        Scenario(
+            "step",
+            step=0.5,
+            step_rate=4.0,
+            t_final=T,
+            description="smooth step of 0.5 rad, prefilter (4/(s+4))^5",
+        ),
         Scenario(
             "mismatch",
             p1,
