@@ -48,6 +48,8 @@ from .reference import reference, smooth_step
 from .simulate import BACKENDS, simulate
 
 __all__ = [
+    "ETA",
+    "LAMBDA",
     "METRICS",
     "Scenario",
     "add_arguments",
@@ -225,8 +227,14 @@ def saturation(limit: float, name: str = "sat") -> SymbolicIOSystem:
     )
 
 
+#: ZD design parameter of the default study (every ``lambda_i``).
+LAMBDA = 10.0
+#: ZGD/GD gain of the default study.
+ETA = 1e-5
+
+
 def default_controllers(
-    plant: AffineSystem | None = None, lam: float = 10.0, eta: float = 1e-5
+    plant: AffineSystem | None = None, lam: float = LAMBDA, eta: float = ETA
 ) -> dict[str, ct.InputOutputSystem]:
     """The five controllers of the default study, designed on ``plant``.
 
@@ -287,7 +295,12 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     mismatch = {"J_l": 0.0059 * 1.2, "K_s": 1.61 * 0.8}
     return [
         Scenario("path1", p1, T, description="paper path y1d = pi sin(t)/4 + pi/4"),
-        Scenario("path2", "sin(t)*exp(-t/20)", T, description="paper path y1d"),
+        Scenario(
+            "path2",
+            "sin(t)*exp(-t/20)",
+            T,
+            description="paper path y1d = sin(t) exp(-t/20)",
+        ),
         Scenario(
             "step",
             step=0.5,
@@ -694,14 +707,38 @@ def _markdown(table, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
+def _design_notes(controllers) -> list[str]:
+    notes = []
+    for cname, ctrl in controllers.items():
+        kind = getattr(ctrl, "kind", None)
+        if kind == "pid":
+            gm, pm, _, wc = ctrl.margins
+            notes.append(
+                f"- {cname}: kp = {ctrl.kp:.4g}, ki = {ctrl.ki:.4g}, kd = "
+                f"{ctrl.kd:.4g}, tf = {ctrl.tf:.3g} s; crossover {wc:.3g} rad/s, "
+                f"phase margin {pm:.3g} deg, gain margin {gm:.3g}"
+            )
+        elif kind == "lqr":
+            gains = ", ".join(f"{k:.4g}" for k in np.ravel(ctrl.K))
+            slowest = float(np.max(ctrl.poles.real))
+            notes.append(
+                f"- {cname}: K = [{gains}] (integral gain last), feed-forward "
+                f"{ctrl.feedforward}, slowest closed-loop pole real part "
+                f"{slowest:.3g}"
+            )
+    return notes
+
+
 def _run_cli(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scenarios = default_scenarios(quick=args.quick)
     rate = 50.0 if args.quick else 100.0
     responses: dict = {}
+    controllers = default_controllers()
     table = compare(
-        scenarios=scenarios,
+        controllers,
+        scenarios,
         samples_per_second=rate,
         backend=args.backend,
         plot_dir=out,
@@ -717,10 +754,16 @@ def _run_cli(args) -> int:
         "# Comparative tracking study",
         "",
         "Plant: flexible-joint manipulator (Table 1), output y1 = x1 + x3. "
-        "Controllers: ZD/ZGD/GD (lambda = 10, eta = 1e-5), PID and LQR designed "
-        "on the linearization at the origin. Metrics over the whole run "
-        "(iae, ise, itae, energy_u, peak_u) and after t_final/2 (max_error, "
-        f"rms_residual); settling_time to |e| <= 1e-3. Backend: {args.backend}.",
+        f"Controllers: ZD/ZGD/GD (lambda = {LAMBDA:g}, eta = {ETA:g}), PID and "
+        "LQR designed on the linearization at the origin. The plant starts at "
+        "rest in x = 0. Metrics over the whole run (iae, ise, itae, energy_u, "
+        "peak_u) and after t_final/2 (max_error, rms_residual); settling_time "
+        "to |e| <= 1e-3; u is the controller's command (before the saturation "
+        f"block). Backend: {args.backend}.",
+        "",
+        "## Linear designs",
+        "",
+        *_design_notes(controllers),
         "",
         "## Scenarios",
         "",
