@@ -1,0 +1,138 @@
+"""Sphinx configuration of the zdcontrol documentation.
+
+Build with ``sphinx-build -W --keep-going -b html docs docs/_build/html``.
+The notebooks (``docs/notebooks`` links to ``notebooks/``) and the pages
+written as MyST notebooks are executed by myst-nb, with a cache in
+``docs/_build/.jupyter_cache`` so that an unchanged page is not run again.
+"""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+
+from docutils import nodes
+from docutils.statemachine import StringList
+from sphinx.util.docutils import SphinxDirective
+from sphinx.util.nodes import nested_parse_with_titles
+
+import zdcontrol
+
+HERE = Path(__file__).resolve().parent
+
+project = "zdcontrol"
+author = "zdcontrol developers"
+copyright = "2026, zdcontrol developers"
+release = zdcontrol.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+    "myst_nb",
+]
+exclude_patterns = ["_build", "**/.ipynb_checkpoints", "Thumbs.db", ".DS_Store"]
+html_theme = "alabaster"
+html_theme_options = {
+    "description": "Zeroing-dynamics tracking control",
+    "fixed_sidebar": True,
+}
+html_static_path: list[str] = []
+
+# API reference: numpydoc renders the docstrings; members are listed by autodoc.
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"
+
+# Markdown pages and notebooks.
+myst_enable_extensions = ["dollarmath", "amsmath"]
+myst_heading_anchors = 3
+nb_execution_mode = "cache"
+nb_execution_cache_path = str(HERE / "_build" / ".jupyter_cache")
+nb_execution_timeout = 300
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_merge_streams = True
+
+# Pages written by other parts of the project; the toctree skips the missing.
+OPTIONAL_PAGES = ("reproduction", "errata")
+
+# The stages of DESIGN.md's data flow, in order, as module -> section title.
+API_SECTIONS = {
+    "zdcontrol.affine": "Symbolic model",
+    "zdcontrol.lie": "Lie derivatives and the relative degree",
+    "zdcontrol.controllers": "Design: ZD, ZGD and GD controllers",
+    "zdcontrol.blocks": "Blocks",
+    "zdcontrol.reference": "Reference generators",
+    "zdcontrol.loop": "Closed loop",
+    "zdcontrol.simulate": "Simulation",
+    "zdcontrol.compiled": "Compiled backend",
+    "zdcontrol.batch": "Batch runs",
+    "zdcontrol.metrics": "Metrics",
+    "zdcontrol.linear": "Linear baselines: LQR and PID",
+    "zdcontrol.study": "Comparative studies",
+    "zdcontrol.plants": "Plants",
+    "zdcontrol.exceptions": "Exceptions and warnings",
+}
+
+
+def _directive(name: str, obj) -> list[str]:
+    target = f"zdcontrol.{name}"
+    if inspect.ismodule(obj):
+        return [f".. automodule:: {obj.__name__}", "   :members:", ""]
+    if inspect.isclass(obj) and issubclass(obj, BaseException):
+        return [f".. autoexception:: {target}", ""]
+    if inspect.isclass(obj):
+        return [f".. autoclass:: {target}", "   :members:", ""]
+    if callable(obj):
+        return [f".. autofunction:: {target}", ""]
+    return [f".. autodata:: {target}", "   :no-value:", ""]
+
+
+def _module_of(obj) -> str:
+    if inspect.ismodule(obj):
+        return obj.__name__
+    module = getattr(obj, "__module__", "") or ""
+    return (
+        module.rsplit(".", 1)[0] if module.startswith("zdcontrol.plants.") else module
+    )
+
+
+class PublicAPI(SphinxDirective):
+    """Document every name of ``zdcontrol.__all__``, grouped by module."""
+
+    def run(self) -> list[nodes.Node]:
+        groups: dict[str, list[str]] = {}
+        for name in zdcontrol.__all__:
+            obj = getattr(zdcontrol, name)
+            groups.setdefault(_module_of(obj), []).append(name)
+        order = [m for m in API_SECTIONS if m in groups]
+        order += sorted(m for m in groups if m not in API_SECTIONS)
+        lines: list[str] = []
+        for module in order:
+            title = API_SECTIONS.get(module, module)
+            lines += [title, "-" * len(title), ""]
+            if module != "zdcontrol.plants":
+                lines += [f"From ``{module}``.", ""]
+            for name in groups[module]:
+                lines += _directive(name, getattr(zdcontrol, name))
+        node = nodes.section()
+        node.document = self.state.document
+        nested_parse_with_titles(self.state, StringList(lines, "<zdcontrol-api>"), node)
+        return node.children
+
+
+def _skip_missing_pages(app, docname, source):
+    if docname != "index":
+        return
+    for page in OPTIONAL_PAGES:
+        if not (Path(app.srcdir) / f"{page}.md").exists():
+            source[0] = source[0].replace(f"\n{page}\n", "\n")
+
+
+def setup(app):
+    app.add_directive("zdcontrol-api", PublicAPI)
+    app.connect("source-read", _skip_missing_pages)
+    return {"parallel_read_safe": True}
