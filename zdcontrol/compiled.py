@@ -874,16 +874,17 @@ class CompiledLoop:
         -------
         control.TimeResponseData
         """
+        # a static loop has no state trajectory, as in python-control
         resp = ct.TimeResponseData(
             T,
             Y,
-            X,
+            X if self.nstates else None,
             U,
             params=dict(params or {}),
             issiso=self.issiso,
             output_labels=self.output_labels,
             input_labels=self.input_labels,
-            state_labels=self.state_labels,
+            state_labels=self.state_labels or None,
             sysname=self.name,
             title="Input/output response for " + self.name,
             transpose=False,

@@ -132,7 +132,13 @@ def simulate(
         callable of ``timepts``.
     method : str, default "LSODA"
         :func:`scipy.integrate.solve_ivp` method ("LSODA", "RK45", "Radau",
-        "BDF", ...). Use "Radau" or "BDF" for stiff loops (ZGD, large eta).
+        "BDF", ...). Use "Radau" or "BDF" for stiff loops (ZGD, large eta)
+        with the python-control backend. The compiled backends give the
+        implicit methods the analytic Jacobian and run "LSODA" in ODEPACK
+        (:func:`scipy.integrate.odeint`), which switches to BDF with that
+        Jacobian on stiff stretches: for a stiff ZGD loop it is much faster
+        than "Radau"/"BDF", whose steps go through SciPy's Python loop
+        (``benchmarks/README.md``).
     rtol, atol : float
         Solver tolerances.
     backend : {"auto", "compiled", "control"}, default "auto"
