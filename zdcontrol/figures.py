@@ -1,0 +1,343 @@
+"""Paper-style figures of the reproduction (matplotlib, Agg backend).
+
+Each ``figure*`` function takes the data that :mod:`zdcontrol.reproduce`
+collected for one figure and returns a :class:`matplotlib.figure.Figure` with
+sub-panels labelled (a), (b), ... as in the paper: actual (red, solid) versus
+desired (blue, dashed) output, control input, tracking error and log10 of the
+residual. Infeasible intervals of a path are shaded grey.
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = [
+    "FIGURE_MAKERS",
+    "figure_convergence",
+    "figure_linear",
+    "figure_zd_failure",
+    "figure_zgd",
+    "save",
+]
+
+_ACTUAL = {"color": "tab:red", "lw": 1.4}
+_DESIRED = {"color": "tab:blue", "ls": "--", "lw": 1.4}
+_FLOOR = 1e-16
+
+
+def _panel(ax, letter: str, title: str, ylabel: str, xlabel: str = "t (s)"):
+    ax.set_title(f"({letter}) {title}", fontsize=10, loc="left")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _log_residual(ax, run, tol=None, label=None, **style):
+    res = np.maximum(np.abs(run.signals["e"]), _FLOOR)
+    ax.plot(run.time, np.log10(res), label=label or run.label, **(style or _ACTUAL))
+    if tol is not None:
+        ax.axhline(np.log10(tol), color="k", ls=":", lw=1, label=f"|e| = {tol:g}")
+
+
+def _shade(ax, feasibility, label=True):
+    for i, (a, b) in enumerate(feasibility["infeasible_intervals"]):
+        ax.axvspan(
+            a,
+            b,
+            color="0.85",
+            zorder=0,
+            label="path below y2's range" if (label and i == 0) else None,
+        )
+
+
+def _stop_marker(ax, run):
+    if run.status != "completed":
+        ax.axvline(
+            run.t_stop,
+            color="k",
+            ls="-.",
+            lw=1,
+            label=f"{run.status} at {run.t_stop:.3g} s",
+        )
+
+
+def figure_linear(data: dict) -> Figure:
+    """Figures 3 and 5: ZD (a-d) and the GD comparison (e-f).
+
+    Parameters
+    ----------
+    data : dict
+        ``zd``, ``gd`` (:class:`~zdcontrol.reproduce.Run`) and ``scenario``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    zd, gd, sc = data["zd"], data["gd"], data["scenario"]
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), layout="constrained")
+    a, b, c, d, e, f = axes.ravel()
+    for ax, run, name in ((a, zd, "ZD"), (e, gd, "GD")):
+        ax.plot(run.time, run.signals["y"], label=f"y1 = x1 + x3 ({name})", **_ACTUAL)
+        ax.plot(
+            run.time, run.signals["yd"], label=f"desired {sc.path_name}", **_DESIRED
+        )
+        _panel(
+            ax,
+            "a" if name == "ZD" else "e",
+            f"{name}: actual y1 and desired path",
+            "y1 (rad)",
+        )
+        ax.legend(fontsize=8)
+    b.plot(zd.time, zd.signals["u"], label="u (ZD)", **_ACTUAL)
+    _panel(b, "b", "ZD: control input", "u (V)")
+    b.legend(fontsize=8)
+    for ax, run, letter in ((c, zd, "c"), (f, gd, "f")):
+        ax.plot(
+            run.time, run.signals["e"], label=f"e = y1 - y1d ({run.label})", **_ACTUAL
+        )
+        ax.axhline(0, color="k", lw=0.6)
+        _panel(ax, letter, f"{run.label}: tracking error", "e (rad)")
+        ax.legend(fontsize=8)
+    _log_residual(d, zd, sc.tol, label="ZD")
+    _log_residual(d, gd, label="GD", color="tab:green", lw=1.0)
+    d.axvline(sc.t_transient, color="0.5", ls="--", lw=1, label="end of transient")
+    _panel(d, "d", "log10 of the residual |e|", "log10 |e| (log10 rad)")
+    d.legend(fontsize=8)
+    fig.suptitle(f"{sc.key}: {sc.title} (lambda = {sc.controllers[0].lambdas:g})")
+    return fig
+
+
+def figure_convergence(data: dict) -> Figure:
+    """Figure 4: trajectories for lambda = 5 (a) and 10 (b), times (c, d).
+
+    Parameters
+    ----------
+    data : dict
+        ``runs`` (lambda -> list of runs), ``per_lambda`` and ``scenario``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    sc, runs, per = data["scenario"], data["runs"], data["per_lambda"]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), layout="constrained")
+    (a, b), (c, d) = axes
+    cmap = plt.get_cmap("viridis")
+    for ax, (lam, lam_runs), letter in zip((a, b), runs.items(), "ab", strict=True):
+        for k, run in enumerate(lam_runs):
+            ax.plot(
+                run.time,
+                run.signals["y"],
+                color=cmap(k / max(len(lam_runs) - 1, 1)),
+                lw=0.9,
+            )
+        ref = lam_runs[0]
+        ax.plot(
+            ref.time,
+            ref.signals["yd"],
+            label=f"desired {sc.path_name}",
+            color="k",
+            ls="--",
+            lw=1.6,
+        )
+        _panel(
+            ax,
+            letter,
+            f"ZD, lambda = {lam:g}: y1 from {len(lam_runs)} initial states",
+            "y1 (rad)",
+        )
+        ax.legend(fontsize=8)
+    for k, (lam, lam_runs) in enumerate(runs.items()):
+        for run in lam_runs:
+            c.plot(
+                run.time,
+                np.log10(np.maximum(np.abs(run.signals["e"]), _FLOOR)),
+                color=f"C{k}",
+                lw=0.7,
+                alpha=0.7,
+                label=f"lambda = {lam:g}" if run is lam_runs[0] else None,
+            )
+    c.axhline(np.log10(sc.tol), color="k", ls=":", lw=1, label=f"|e| = {sc.tol:g}")
+    _panel(c, "c", "log10 of the residual |e|", "log10 |e| (log10 rad)")
+    c.legend(fontsize=8)
+    labels = list(per)
+    times = [per[k]["convergence_times"] for k in labels]
+    d.boxplot(times)
+    d.set_xticks(range(1, len(labels) + 1), [f"lambda = {k}" for k in labels])
+    for i, ts in enumerate(times, start=1):
+        d.plot(
+            np.full(len(ts), i) + np.linspace(-0.08, 0.08, len(ts)),
+            ts,
+            "o",
+            ms=3,
+            alpha=0.6,
+        )
+    d.set_title(
+        f"(d) convergence time (|e| <= {sc.tol:g} from then on)",
+        fontsize=10,
+        loc="left",
+    )
+    d.set_ylabel("convergence time (s)")
+    d.grid(True, alpha=0.3)
+    fig.suptitle(f"{sc.key}: {sc.title}")
+    return fig
+
+
+def figure_zd_failure(data: dict) -> Figure:
+    """Figure 6: ZD on the nonlinear output until it fails.
+
+    Parameters
+    ----------
+    data : dict
+        ``zd`` (run), ``scenario`` and ``feasibility``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    run, sc, feas = data["zd"], data["scenario"], data["feasibility"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
+    a, b, c = axes
+    t_end = min(sc.horizon, max(run.t_stop * 2.5, 8.0))
+    tt = np.linspace(0, t_end, 1001)
+    from .paper import path_function
+
+    yd = path_function(sc.path)[0](tt)
+    _shade(
+        a,
+        {
+            "infeasible_intervals": [
+                iv for iv in feas["infeasible_intervals"] if iv[0] < t_end
+            ]
+        },
+    )
+    a.plot(run.time, run.signals["y"], label="y2 = x1^2 + x3^2 (ZD)", **_ACTUAL)
+    a.plot(tt, yd, label=f"desired {sc.path_name}", **_DESIRED)
+    _stop_marker(a, run)
+    _panel(a, "a", "actual y2 and desired path", "y2 (rad^2)")
+    a.legend(fontsize=8)
+    b.plot(run.time, run.signals["u"], label="u (ZD)", **_ACTUAL)
+    _stop_marker(b, run)
+    b.set_yscale("symlog", linthresh=1.0)
+    _panel(b, "b", "control input (symlog scale)", "u (V)")
+    b.legend(fontsize=8)
+    diff = np.maximum(np.abs(run.signals["x1"] - run.signals["x3"]), _FLOOR)
+    c.semilogy(
+        run.time, diff, label="|x1 - x3| (a(x) is proportional to it)", **_ACTUAL
+    )
+    _stop_marker(c, run)
+    _panel(
+        c, "c", "distance to the DBZ set x1 = x3 (not in the paper)", "|x1 - x3| (rad)"
+    )
+    c.legend(fontsize=8)
+    fig.suptitle(f"{sc.key}: {sc.title}")
+    return fig
+
+
+def figure_zgd(data: dict) -> Figure:
+    """Figures 7 and 8: ZGD on the paper's path (a-d), feasible variant (e-f).
+
+    Parameters
+    ----------
+    data : dict
+        ``zgd`` and ``variant`` runs, ``scenario``, ``variant_scenario``,
+        ``feasibility`` and ``theorem3``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    run, sc, feas = data["zgd"], data["scenario"], data["feasibility"]
+    vrun, vsc, th = data["variant"], data["variant_scenario"], data["theorem3"]
+    from .paper import path_function
+
+    tt = np.linspace(0, sc.horizon, 2001)
+    yd = path_function(sc.path)[0](tt)
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8), layout="constrained")
+    a, b, c, d, e, f = axes.ravel()
+    for ax in (a, c, d):
+        _shade(ax, feas, label=ax is a)
+    a.plot(run.time, run.signals["y"], label="y2 = x1^2 + x3^2 (ZGD)", **_ACTUAL)
+    a.plot(tt, yd, label=f"desired {sc.path_name}", **_DESIRED)
+    _stop_marker(a, run)
+    a.set_ylim(min(-1.1, yd.min() - 0.1), max(1.6, yd.max() + 0.3))
+    _panel(a, "a", "actual y2 and desired path", "y2 (rad^2)")
+    a.legend(fontsize=8)
+    b.plot(run.time, run.signals["u"], label="u (ZGD)", **_ACTUAL)
+    _stop_marker(b, run)
+    b.set_yscale("symlog", linthresh=1.0)
+    _panel(b, "b", "control input (symlog scale)", "u (V)")
+    b.legend(fontsize=8)
+    c.plot(run.time, run.signals["e"], label="e = y2 - y2d", **_ACTUAL)
+    c.plot(
+        tt,
+        np.maximum(-yd, 0),
+        color="k",
+        ls=":",
+        lw=1,
+        label="unavoidable |e| (= -y2d < 0)",
+    )
+    _stop_marker(c, run)
+    c.set_ylim(-1.2, 1.2)
+    _panel(c, "c", "tracking error (clipped to +-1.2)", "e (rad^2)")
+    c.legend(fontsize=8)
+    _log_residual(d, run, label="ZGD")
+    _stop_marker(d, run)
+    _panel(d, "d", "log10 of the residual |e| (grey: infeasible)", "log10 |e|")
+    d.legend(fontsize=8)
+    vt = np.linspace(0, vsc.horizon, 2001)
+    e.plot(vrun.time, vrun.signals["y"], label="y2 (ZGD)", **_ACTUAL)
+    e.plot(vt, path_function(vsc.path)[0](vt), label=f"desired {vsc.path}", **_DESIRED)
+    _panel(e, "e", "NOT IN THE PAPER: feasible variant, y2 and path", "y2 (rad^2)")
+    e.legend(fontsize=8)
+    _log_residual(f, vrun, label="ZGD, feasible variant")
+    if th:
+        f.axhline(
+            np.log10(th["bound"]),
+            color="k",
+            ls="--",
+            lw=1,
+            label=f"Theorem 3 bound (corrected) {th['bound']:.2g}",
+        )
+    f.axvline(vsc.t_transient, color="0.5", ls=":", lw=1, label="end of transient")
+    _panel(f, "f", "NOT IN THE PAPER: log10 |e| vs Theorem 3", "log10 |e|")
+    f.legend(fontsize=8)
+    eta = sc.controllers[0].eta
+    fig.suptitle(
+        f"{sc.key}: {sc.title} (lambda = {sc.controllers[0].lambdas:g}, eta = {eta:g})"
+    )
+    return fig
+
+
+#: Figure key -> function making it.
+FIGURE_MAKERS = {
+    "figure3": figure_linear,
+    "figure4": figure_convergence,
+    "figure5": figure_linear,
+    "figure6": figure_zd_failure,
+    "figure7": figure_zgd,
+    "figure8": figure_zgd,
+}
+
+
+def save(fig: Figure, path: str | os.PathLike, dpi: int = 110) -> None:
+    """Write a figure to a PNG file and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : path
+        Output file.
+    dpi : int, default 110
+        Resolution.
+    """
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)

@@ -1,0 +1,606 @@
+"""The paper's Figures 3-8 as scenarios, with every choice in one place.
+
+Each :class:`Scenario` holds what one figure needs: the plant and its output,
+the controller(s), the desired path, the lambdas, eta, the initial state, the
+horizon and the solver settings, and, in :attr:`Scenario.reasons`, why each
+value was chosen where the paper is silent (it gives lambda only for
+Figure 4, and no eta, initial state or horizon at all). :data:`SCENARIOS`
+maps ``"figure3"`` .. ``"figure8"`` to them; :mod:`zdcontrol.reproduce` runs
+them.
+
+The module also holds two analysis helpers the reproduction needs:
+:func:`output_lower_bound` (``y2 = x1^2 + x3^2`` cannot go below 0) and
+:func:`infeasible_intervals` (where a desired path goes below it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import sympy as sp
+from scipy.optimize import brentq
+
+from .affine import AffineSystem
+from .blocks import TIME
+from .controllers import ControllerBlock, gd_controller, zd_controller, zgd_controller
+from .exceptions import DesignError, ReferenceSignalError
+from .loop import closed_loop
+from .plants import flexible_joint
+from .reference import reference
+
+__all__ = [
+    "PATHS",
+    "SCENARIOS",
+    "ControllerSpec",
+    "Scenario",
+    "SolverSettings",
+    "feasible_variant",
+    "infeasible_intervals",
+    "output_lower_bound",
+    "path_function",
+]
+
+#: The paper's desired paths (Section 5), as sympy-parsable strings in ``t``.
+PATHS: dict[str, str] = {
+    "y1d,s1": "pi*sin(t)/4 + pi/4",
+    "y1d,s2": "sin(t)*exp(-t/20)",
+    "y2d,s1": "sin(0.1*pi*t)*cos(0.2*pi*t)",
+    "y2d,s2": "sin(0.5*t)*exp(-t/5)",
+}
+
+#: Offset and scale of the feasible variants of the y2 paths (not in the
+#: paper): ``0.5 + 0.25 * y2d`` stays in [0.25, 0.75], inside the range of
+#: ``y2 = x1^2 + x3^2`` and away from ``y2 = 0``, where ``x1 = x3 = 0`` and the
+#: decoupling term ``a(x) ~ (x1 - x3)`` must vanish.
+VARIANT_OFFSET, VARIANT_SCALE = 0.5, 0.25
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Integration settings of a scenario.
+
+    Attributes
+    ----------
+    method : str
+        :func:`~zdcontrol.simulate` method.
+    rtol, atol : float
+        Tolerances.
+    dt : float
+        Output sample spacing (s); the solver's steps are adaptive.
+    """
+
+    method: str = "LSODA"
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    dt: float = 0.01
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of a scenario.
+
+    Attributes
+    ----------
+    kind : {"zd", "zgd", "gd"}
+        Which law: :func:`~zdcontrol.zd_controller`,
+        :func:`~zdcontrol.zgd_controller` or :func:`~zdcontrol.gd_controller`.
+    lambdas : float or tuple of float
+        ZD design parameters (one value is repeated over the relative degree).
+    eta : float, optional
+        Gradient gain (ZGD and GD only).
+    u0 : float, default 0.0
+        Initial control value (ZGD and GD only).
+    """
+
+    kind: str
+    lambdas: float | tuple = 10.0
+    eta: float | None = None
+    u0: float = 0.0
+
+    def build(self, system: AffineSystem, name: str | None = None) -> ControllerBlock:
+        """Build the controller block for a model.
+
+        Parameters
+        ----------
+        system : AffineSystem
+            The model the controller is designed on.
+        name : str, optional
+            Block name (default: the kind).
+
+        Returns
+        -------
+        ControllerBlock
+
+        Raises
+        ------
+        DesignError
+            For an unknown kind, or a missing eta for ZGD/GD.
+        """
+        name = name or self.kind
+        if self.kind == "zd":
+            return zd_controller(system, self.lambdas, name=name)
+        if self.kind not in ("zgd", "gd"):
+            raise DesignError(f"unknown controller kind {self.kind!r}")
+        if self.eta is None:
+            raise DesignError(f"a {self.kind.upper()} controller needs eta")
+        make = zgd_controller if self.kind == "zgd" else gd_controller
+        return make(system, self.lambdas, eta=self.eta, u0=self.u0, name=name)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one of the paper's figures needs.
+
+    Attributes
+    ----------
+    key : str
+        ``"figure3"`` .. ``"figure8"`` (or a variant's key).
+    title : str
+        What the figure shows.
+    output : {"linear", "nonlinear"}
+        ``y1 = x1 + x3`` or ``y2 = x1^2 + x3^2``.
+    path_name : str
+        The paper's name of the desired path (``"y1d,s1"``...).
+    path : str
+        The desired path, in ``t``.
+    controllers : tuple of ControllerSpec
+        The controllers run on this scenario (the first is the figure's
+        main one; GD is the comparison of Figures 3 and 5).
+    x0 : dict
+        Initial plant state by name (missing states are 0).
+    horizon : float
+        Final time (s).
+    t_transient : float
+        Start of the steady-state window for residuals (s).
+    tol : float
+        Band of the convergence (settling) time.
+    solver : SolverSettings
+        Integration settings.
+    claim : str
+        What the paper says about the figure.
+    reasons : dict of str to str
+        Why each value the paper leaves open was chosen.
+    in_paper : bool
+        False for the feasible variants added by this reproduction.
+    n_initial : int
+        Number of random initial states (Figure 4), else 0.
+    seed : int
+        Seed of those initial states.
+    lambda_values : tuple of float
+        The lambdas compared (Figure 4).
+    eta_sweep : tuple of float
+        Gains of a sensitivity sweep of the main ZGD controller (Figures 7-8).
+    divergence_bound : float
+        A run is declared diverged when a state (rad, rad/s) or ``u`` (V)
+        exceeds this magnitude.
+    segment : float or None
+        Integrate in pieces of this length (s) and check the bound after each
+        (None: one piece), so that a diverging run stops early.
+    """
+
+    key: str
+    title: str
+    output: str
+    path_name: str
+    path: str
+    controllers: tuple
+    x0: Mapping = field(default_factory=dict)
+    horizon: float = 20.0
+    t_transient: float = 5.0
+    tol: float = 1e-3
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    claim: str = ""
+    reasons: Mapping = field(default_factory=dict)
+    in_paper: bool = True
+    n_initial: int = 0
+    seed: int = 0
+    lambda_values: tuple = ()
+    eta_sweep: tuple = ()
+    divergence_bound: float = 1e3
+    segment: float | None = None
+
+    def plant(self) -> AffineSystem:
+        """The flexible-joint manipulator with this scenario's output.
+
+        Returns
+        -------
+        AffineSystem
+        """
+        return flexible_joint(output=self.output)
+
+    def reference(self, order: int):
+        """The desired path as a reference block of a given order.
+
+        Parameters
+        ----------
+        order : int
+            Highest derivative (the relative degree).
+
+        Returns
+        -------
+        SymbolicIOSystem
+        """
+        return reference(self.path, order)
+
+    def loop(self, spec: ControllerSpec, system: AffineSystem | None = None):
+        """The closed loop of one controller on this scenario.
+
+        Parameters
+        ----------
+        spec : ControllerSpec
+            The controller.
+        system : AffineSystem, optional
+            The plant model (default :meth:`plant`).
+
+        Returns
+        -------
+        control.InterconnectedSystem
+        """
+        system = system or self.plant()
+        ctrl = spec.build(system)
+        return closed_loop(system, ctrl, self.reference(ctrl.design.degree))
+
+    def timepts(self, horizon: float | None = None) -> np.ndarray:
+        """Output sample times ``0, dt, ..., horizon``.
+
+        Parameters
+        ----------
+        horizon : float, optional
+            Final time (default :attr:`horizon`).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        horizon = self.horizon if horizon is None else horizon
+        n = round(horizon / self.solver.dt)
+        return np.linspace(0.0, horizon, n + 1)
+
+    def quick(self) -> Scenario:
+        """The reduced version used by ``zdcontrol reproduce --quick``.
+
+        Shorter horizons (still past :attr:`t_transient`), coarser samples,
+        fewer random initial states and no eta sweep.
+
+        Returns
+        -------
+        Scenario
+        """
+        return replace(
+            self,
+            horizon=min(self.horizon, QUICK_HORIZON.get(self.key, self.horizon)),
+            solver=replace(self.solver, dt=max(self.solver.dt, 0.02)),
+            n_initial=min(self.n_initial, 8),
+            eta_sweep=(),
+        )
+
+
+def output_lower_bound(system: AffineSystem) -> float | None:
+    """A lower bound of the output ``h(x)`` over the whole state space.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model.
+
+    Returns
+    -------
+    float or None
+        0.0 when sympy proves ``h >= 0`` (with Table 1 values), else None
+        (no bound known, every real path is reachable as far as the sign is
+        concerned).
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> output_lower_bound(flexible_joint(output="nonlinear"))
+    0.0
+    >>> output_lower_bound(flexible_joint()) is None
+    True
+    """
+    h = system.numeric(system.h)
+    return 0.0 if h.is_nonnegative else None
+
+
+def path_function(path):
+    """A desired path as a numpy function of ``t`` and its sympy expression.
+
+    Parameters
+    ----------
+    path : str or sympy.Expr
+        The path in ``t``.
+
+    Returns
+    -------
+    function, sympy.Expr
+
+    Raises
+    ------
+    ReferenceSignalError
+        If the path depends on anything but ``t``.
+
+    Examples
+    --------
+    >>> fun, expr = path_function("sin(t)")
+    >>> float(fun(0.0))
+    0.0
+    """
+    expr = sp.sympify(path, locals={"t": TIME}) if isinstance(path, str) else path
+    expr = sp.sympify(expr)
+    expr = expr.xreplace({s: TIME for s in expr.free_symbols if s.name == "t"})
+    if expr.free_symbols - {TIME}:
+        raise ReferenceSignalError(f"the path {expr} depends on more than t")
+    return sp.lambdify(TIME, expr, modules="numpy"), expr
+
+
+def infeasible_intervals(
+    path, horizon: float, level: float = 0.0, samples: int = 4001
+) -> list[tuple[float, float]]:
+    """The sub-intervals of ``[0, horizon]`` where a path is below ``level``.
+
+    Sign changes of ``path - level`` are bracketed on a uniform grid of
+    ``samples`` points and each crossing is refined with Brent's method to
+    machine precision; a touching zero without a sign change bounds no
+    interval. An interval cut by the ends of the horizon starts or ends there.
+
+    Parameters
+    ----------
+    path : str or sympy.Expr
+        The desired path in ``t``.
+    horizon : float
+        Final time, > 0.
+    level : float, default 0.0
+        The lower bound of the output (see :func:`output_lower_bound`).
+    samples : int, default 4001
+        Grid size of the bracketing; it must resolve the shortest interval.
+
+    Returns
+    -------
+    list of (float, float)
+        Open intervals ``(start, end)`` in increasing order.
+
+    Raises
+    ------
+    ReferenceSignalError
+        If the path is not a finite function of ``t`` on the grid.
+
+    Examples
+    --------
+    >>> infeasible_intervals("sin(t)", 10.0)  # (pi, 2 pi), (3 pi, 10]
+    [(3.14159..., 6.28318...), (9.42477..., 10.0)]
+    """
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"horizon must be finite and > 0, got {horizon}")
+    fun, _ = path_function(path)
+
+    def g(t):
+        return float(fun(t)) - level
+
+    grid = np.linspace(0.0, horizon, samples)
+    values = np.array([g(t) for t in grid])
+    if not np.all(np.isfinite(values)):
+        raise ReferenceSignalError(f"the path {path} is not finite on [0, {horizon}]")
+    sign = np.sign(values)
+    # Zeros on grid points take the sign of the next non-zero sample.
+    for i in range(sign.size - 2, -1, -1):
+        if sign[i] == 0:
+            sign[i] = sign[i + 1]
+    crossings = []
+    for i in np.flatnonzero(sign[:-1] != sign[1:]):
+        a, b = grid[i], grid[i + 1]
+        root = a if values[i] == 0 else brentq(g, a, b, xtol=1e-14, rtol=1e-15)
+        crossings.append((float(root), int(sign[i + 1])))
+    intervals, start = [], 0.0 if sign[0] < 0 else None
+    for root, new_sign in crossings:
+        if new_sign < 0:
+            start = root
+        elif start is not None:
+            intervals.append((start, root))
+            start = None
+    if start is not None:
+        intervals.append((start, float(horizon)))
+    return intervals
+
+
+def _variant(path_name: str) -> str:
+    return f"{VARIANT_OFFSET} + {VARIANT_SCALE}*({PATHS[path_name]})"
+
+
+#: Quick-mode horizons (s): every run still passes its transient window.
+QUICK_HORIZON = {
+    "figure3": 8.0,
+    "figure4": 6.0,
+    "figure5": 8.0,
+    "figure6": 4.0,
+    "figure7": 10.0,
+    "figure8": 10.0,
+}
+
+_LINEAR_REASONS = {
+    "lambdas": "lambda = 10 for all four orders: the paper gives no value for "
+    "Figures 3 and 5; 10 is the larger of the two values of its Figure 4, so "
+    "the run doubles as Figure 4b with one initial state.",
+    "x0": "x = 0: the manipulator at rest, hub and joint undeflected; the "
+    "paper gives no initial state.",
+    "horizon": "20 s: more than three periods of sin(t), long enough to show the "
+    "steady state after the transient (the paper gives no horizon).",
+    "t_transient": "5 s: with lambda = 10 the exact error (Theorem 2) is "
+    "below 1e-15 of its initial size by then.",
+    "solver": "LSODA, rtol 1e-9, atol 1e-11: the steady-state residual of a ZD "
+    "loop is pure integration error (the error ODE has e = 0 as its solution), "
+    "so the tolerance sets the residual; the report shows a tolerance sweep.",
+    "gd": "GD as defined in zdcontrol.controllers.gd_controller (the ZGD law "
+    "without the desired path's derivatives), same lambdas, eta = 1e-5: "
+    "eta*a^2 = 7.2e3 1/s, so u follows the frozen-target minimiser within a "
+    "millisecond and what remains is the missing derivative information "
+    "(the report shows that 1e-6 .. 1e-4 give the same error).",
+    "tol": "1e-3 rad: the convergence band of the settling times.",
+}
+
+_NONLINEAR_REASONS = {
+    "lambdas": "lambda = 5 for both orders: the paper gives none; 5 is the "
+    "smaller value of its Figure 4.",
+    "x0": "x1 = 0.5 rad, others 0: off the DBZ set x1 = x3 (at x = 0 the "
+    "decoupling term is 0, ZD cannot start and ZGD stays at rest forever "
+    "since du/dt = 0 there); the paper gives no initial state.",
+    "horizon": "20 s: one full period of sin(0.1 pi t) cos(0.2 pi t) and four "
+    "time constants of exp(-t/5).",
+    "t_transient": "5 s: residuals are measured on the feasible part of "
+    "[5 s, horizon] only.",
+    "solver": "LSODA, rtol 1e-8, atol 1e-10, integrated in 0.25 s pieces: "
+    "a run is stopped (and reported as diverged) as soon as a state or u "
+    "exceeds 1e3 in magnitude, far outside any physical range of this "
+    "manipulator.",
+    "tol": "1e-3: the convergence band of the settling times.",
+}
+
+_ZGD_REASONS = {
+    "eta": "eta = 10: the paper gives none; on the feasible variant it gives a "
+    "steady-state error of a few 1e-5, the accuracy the paper claims (about "
+    "1e-4). The report also sweeps eta over 0.01 .. 100.",
+    "u0": "u(0) = 0 V.",
+    "variant": f"not in the paper: y2d = {VARIANT_OFFSET} + {VARIANT_SCALE} * the "
+    "paper's path, which stays in [0.25, 0.75], inside the range of y2 and "
+    "away from y2 = 0 (where x1 = x3 = 0 and a(x) vanishes), so that the "
+    "ZGD behaviour and the Theorem 3 bound can be seen.",
+}
+
+
+def _linear(key, title, path_name, claim) -> Scenario:
+    return Scenario(
+        key=key,
+        title=title,
+        output="linear",
+        path_name=path_name,
+        path=PATHS[path_name],
+        controllers=(ControllerSpec("zd", 10.0), ControllerSpec("gd", 10.0, 1e-5)),
+        claim=claim,
+        reasons=_LINEAR_REASONS,
+    )
+
+
+def _nonlinear(key, title, path_name, controllers, claim, **kw) -> Scenario:
+    reasons = dict(_NONLINEAR_REASONS)
+    if any(c.kind == "zgd" for c in controllers):
+        reasons |= _ZGD_REASONS
+    return Scenario(
+        key=key,
+        title=title,
+        output="nonlinear",
+        path_name=path_name,
+        path=PATHS[path_name],
+        controllers=controllers,
+        x0={"x1": 0.5},
+        solver=SolverSettings(rtol=1e-8, atol=1e-10),
+        claim=claim,
+        reasons=reasons,
+        segment=0.25,
+        **kw,
+    )
+
+
+_ZGD = ControllerSpec("zgd", 5.0, 10.0)
+
+#: The paper's Figures 3-8.
+SCENARIOS: dict[str, Scenario] = {
+    "figure3": _linear(
+        "figure3",
+        "ZD and GD, linear output y1 = x1 + x3, path y1d,s1",
+        "y1d,s1",
+        "y1 tracks y1d,s1 after a short time; the maximal steady-state residual "
+        "is about 1e-5; GD takes longer to converge and its error keeps "
+        "changing around zero (Figures 3a-3f).",
+    ),
+    "figure4": replace(
+        _linear(
+            "figure4",
+            "ZD with lambda = 5 and lambda = 10 from random initial states",
+            "y1d,s1",
+            "The convergence time decreases as the lambdas increase from 5 to 10 "
+            "(Figures 4a, 4b; many initial states).",
+        ),
+        controllers=(ControllerSpec("zd", 5.0), ControllerSpec("zd", 10.0)),
+        lambda_values=(5.0, 10.0),
+        n_initial=24,
+        seed=4,
+        horizon=10.0,
+        t_transient=8.0,
+        reasons={
+            **_LINEAR_REASONS,
+            "lambdas": "lambda = 5 and 10 for all four orders, as in the paper.",
+            "x0": "24 initial states drawn with numpy default_rng(seed=4): "
+            "x1 ~ U(0, pi/2) rad (the 'narrow space' of Section 5.1.1), "
+            "x3 ~ U(-0.1, 0.1) rad, x2, x4 ~ U(-1, 1) rad/s.",
+            "horizon": "10 s: every run has converged by then.",
+            "t_transient": "8 s.",
+        },
+    ),
+    "figure5": _linear(
+        "figure5",
+        "ZD and GD, linear output y1 = x1 + x3, path y1d,s2",
+        "y1d,s2",
+        "y1 tracks y1d,s2 after a short time; the maximal steady-state residual "
+        "is about 1e-5; ZD outperforms GD (Figures 5a-5e).",
+    ),
+    "figure6": _nonlinear(
+        "figure6",
+        "ZD, nonlinear output y2 = x1^2 + x3^2, path y2d,s1",
+        "y2d,s1",
+        (ControllerSpec("zd", 5.0),),
+        "The ZD controller cannot solve the tracking problem because of the DBZ "
+        "problem (Figures 6a, 6b).",
+    ),
+    "figure7": _nonlinear(
+        "figure7",
+        "ZGD, nonlinear output y2 = x1^2 + x3^2, path y2d,s1",
+        "y2d,s1",
+        (_ZGD,),
+        "y2 tracks y2d,s1 after a short time; the maximal steady-state residual "
+        "is about 1e-4 (Figures 7a-7d).",
+        eta_sweep=(0.01, 0.1, 1.0, 10.0, 100.0),
+    ),
+    "figure8": _nonlinear(
+        "figure8",
+        "ZGD, nonlinear output y2 = x1^2 + x3^2, path y2d,s2",
+        "y2d,s2",
+        (_ZGD,),
+        "y2 tracks y2d,s2 after a short time; the maximal steady-state residual "
+        "is about 1e-4 (Figures 8a-8d).",
+        eta_sweep=(0.01, 0.1, 1.0, 10.0, 100.0),
+    ),
+}
+
+
+def feasible_variant(scenario: Scenario) -> Scenario:
+    """The feasible variant of a y2 scenario (not in the paper).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        ``SCENARIOS["figure7"]`` or ``SCENARIOS["figure8"]``.
+
+    Returns
+    -------
+    Scenario
+        The same controller, initial state and horizon on the path
+        ``VARIANT_OFFSET + VARIANT_SCALE * y2d``.
+
+    Examples
+    --------
+    >>> feasible_variant(SCENARIOS["figure8"]).path
+    '0.5 + 0.25*(sin(0.5*t)*exp(-t/5))'
+    """
+    return replace(
+        scenario,
+        key=scenario.key + "-variant",
+        title=scenario.title + " -- feasible variant (not in the paper)",
+        path_name=f"{VARIANT_OFFSET} + {VARIANT_SCALE} {scenario.path_name}",
+        path=_variant(scenario.path_name),
+        claim="(not in the paper) Theorem 3: limsup |e| <= R_m J_h gamma beta / "
+        "(2 eta K_m K_g alpha lambda1 lambda2), corrected factor.",
+        in_paper=False,
+        eta_sweep=(),
+    )
