@@ -37,6 +37,8 @@ html_theme = "alabaster"
 html_theme_options = {
     "description": "Zeroing-dynamics tracking control",
     "fixed_sidebar": True,
+    "page_width": "1180px",
+    "sidebar_width": "230px",
 }
 html_static_path: list[str] = []
 
