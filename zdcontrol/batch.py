@@ -209,8 +209,8 @@ def simulate_many(
     >>> runs = zd.simulate_many(loop, np.linspace(0, 1, 11),
     ...                         X0s=[{"x1": 0.1}, {"x1": -0.1}],
     ...                         progress=False, jit=False)
-    >>> [r.states[0, 0] for r in runs]
-    [np.float64(0.1), np.float64(-0.1)]
+    >>> [float(r.states[0, 0]) for r in runs]
+    [0.1, -0.1]
     """
     if errors not in ("raise", "return"):
         raise ValueError(f"errors must be 'raise' or 'return', got {errors!r}")

@@ -66,8 +66,8 @@ class FallbackWarning(UserWarning):
     """The compiled backend could not fuse a loop and python-control runs it."""
 
 
-class _Unfusable(Exception):
-    """Internal: a block the compiled backend cannot fuse, and why."""
+class _Unfusable(ModelError):
+    """A block the compiled backend cannot fuse, and why (a ModelError)."""
 
     def __init__(self, block: str, reason: str):
         super().__init__(f"block {block!r} {reason}")
@@ -177,12 +177,10 @@ def _symbolic_form(sys_: SymbolicIOSystem, syms: _Symbols) -> _Form:
     exprs = [*sys_.sym_dynamics, *sys_.sym_outputs]
     for g in sys_.guards:
         exprs += [g.expr, sp.sympify(g.numerator)]
-    known = set(mapping) | {TIME}
-    stray = sorted(
-        {str(s) for e in exprs for s in e.free_symbols} - set(map(str, known))
-    )
-    if stray or any(s not in known for e in exprs for s in e.free_symbols):
-        raise _Unfusable(sys_.name, f"has undeclared free symbols {stray}")
+    stray = {s for e in exprs for s in e.free_symbols} - set(mapping) - {TIME}
+    if stray:
+        names = sorted(map(str, stray))
+        raise _Unfusable(sys_.name, f"has undeclared free symbols {names}")
     dyn = [e.xreplace(mapping) for e in sys_.sym_dynamics]
     out = [e.xreplace(mapping) for e in sys_.sym_outputs]
     seen = tuple(us[sys_._guard_slice])
@@ -464,8 +462,20 @@ class CompiledLoop:
     """A loop fused into one compiled right-hand side, Jacobian and output map.
 
     Build it with :func:`compile_loop` (or let :func:`~zdcontrol.simulate` do
-    it). It is picklable (it carries its generated source, not the loop), so
-    it can be sent to worker processes.
+    it), which caches it per loop. It is picklable (it carries its generated
+    source, not the loop), so it can be sent to worker processes.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop (see :func:`compile_loop`).
+    jit : bool, optional
+        Use numba (default: when it is installed).
+
+    Raises
+    ------
+    ModelError
+        If a block cannot be fused or the loop has an algebraic loop.
 
     Attributes
     ----------
@@ -480,9 +490,11 @@ class CompiledLoop:
     jit : bool
         Whether the functions are numba-compiled.
     fuse_time : float
-        Seconds spent composing the blocks and deriving the Jacobian (sympy).
+        Seconds spent in sympy: composing the blocks, deriving the Jacobian,
+        eliminating common subexpressions and printing the source.
     build_time : float
-        Seconds spent generating, loading and compiling (numba) the code.
+        Seconds spent loading the source and compiling it (numba, or loading
+        numba's disk cache).
     source : str
         The generated Python source.
     """
@@ -806,10 +818,12 @@ class CompiledLoop:
                 raise self._singularity(
                     fn, gi, float(T[k]), X[:, k], args, values=(float(v[k]),)
                 )
-        if not np.all(np.isfinite(Y)):
-            k = int(np.argmax(~np.all(np.isfinite(Y), axis=0)))
+        finite = np.all(np.isfinite(Y), axis=0) & np.all(np.isfinite(X), axis=0)
+        if not np.all(finite):
+            k = int(np.argmax(~finite))
             raise SimulationError(
-                f"{self.name}: non-finite output at t = {T[k]:.6g}", t=float(T[k])
+                f"{self.name}: non-finite state or output at t = {T[k]:.6g}",
+                t=float(T[k]),
             )
 
     def simulate(
