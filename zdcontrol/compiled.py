@@ -29,6 +29,21 @@ A block the backend cannot fuse (an opaque :func:`control.nlsys` with Python
 update/output functions, a discrete-time block) makes
 :func:`~zdcontrol.simulate` fall back to python-control with a
 :class:`FallbackWarning` that names the block.
+
+Compiled loops are cached in memory per loop object (and per ``jit``), and
+numba keeps its machine code on disk (in ``$ZDCONTROL_CACHE_DIR``, default
+``~/.cache/zdcontrol``), so a new process compiles a known loop in a fraction
+of a second. Compilation is reported apart from integration: a response of
+the compiled backend has ``compile_time`` (seconds of compilation spent by
+that call; 0.0 when the loop came from the cache) and ``integration_time``;
+a :class:`CompiledLoop` has ``fuse_time`` (sympy) and ``build_time`` (numba).
+
+Guards (:class:`~zdcontrol.blocks.Guard`) are checked at every evaluation of
+the right-hand side, before anything divides by them, and at the sample
+times; a failing guard raises :class:`~zdcontrol.SingularityError` with the
+time and the plant state, as the python-control backend does. A non-finite
+derivative or a solver failure raises :class:`~zdcontrol.SimulationError`
+with the time reached.
 """
 
 from __future__ import annotations
