@@ -369,8 +369,8 @@ def infeasible_intervals(
 
     Examples
     --------
-    >>> infeasible_intervals("sin(t)", 10.0)  # (pi, 2 pi), (3 pi, 10]
-    [(3.14159..., 6.28318...), (9.42477..., 10.0)]
+    >>> [(round(a, 6), round(b, 6)) for a, b in infeasible_intervals("sin(t)", 10.0)]
+    [(3.141593, 6.283185), (9.424778, 10.0)]
     """
     if not (math.isfinite(horizon) and horizon > 0):
         raise ValueError(f"horizon must be finite and > 0, got {horizon}")
@@ -380,7 +380,8 @@ def infeasible_intervals(
         return float(fun(t)) - level
 
     grid = np.linspace(0.0, horizon, samples)
-    values = np.array([g(t) for t in grid])
+    with np.errstate(all="ignore"):
+        values = np.array([g(t) for t in grid])
     if not np.all(np.isfinite(values)):
         raise ReferenceSignalError(f"the path {path} is not finite on [0, {horizon}]")
     sign = np.sign(values)
@@ -402,7 +403,8 @@ def infeasible_intervals(
             start = None
     if start is not None:
         intervals.append((start, float(horizon)))
-    return intervals
+    # A zero at the very end of the horizon bounds no interval of positive length.
+    return [(a, b) for a, b in intervals if b - a > 1e-9 * horizon]
 
 
 def _variant(path_name: str) -> str:
@@ -414,7 +416,7 @@ QUICK_HORIZON = {
     "figure3": 8.0,
     "figure4": 6.0,
     "figure5": 8.0,
-    "figure6": 4.0,
+    "figure6": 6.0,
     "figure7": 10.0,
     "figure8": 10.0,
 }
@@ -527,7 +529,7 @@ SCENARIOS: dict[str, Scenario] = {
         n_initial=24,
         seed=4,
         horizon=10.0,
-        t_transient=8.0,
+        t_transient=5.0,
         reasons={
             **_LINEAR_REASONS,
             "lambdas": "lambda = 5 and 10 for all four orders, as in the paper.",
@@ -535,7 +537,8 @@ SCENARIOS: dict[str, Scenario] = {
             "x1 ~ U(0, pi/2) rad (the 'narrow space' of Section 5.1.1), "
             "x3 ~ U(-0.1, 0.1) rad, x2, x4 ~ U(-1, 1) rad/s.",
             "horizon": "10 s: every run has converged by then.",
-            "t_transient": "8 s.",
+            "t_transient": "5 s: every run from these initial states is "
+            "within 1e-3 rad by 3.1 s (lambda = 5).",
         },
     ),
     "figure5": _linear(

@@ -1,0 +1,165 @@
+"""``zdcontrol reproduce``: files, schema, the paper's claims, CLI errors."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from zdcontrol.cli import main
+from zdcontrol.reproduce import parse_figures
+
+KEYS = [f"figure{n}" for n in range(3, 9)]
+ENTRY_KEYS = {
+    "title",
+    "in_paper",
+    "claim",
+    "measured",
+    "verdict",
+    "why",
+    "scenario",
+    "errata",
+    "png",
+    "seconds",
+    "summary",
+}
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "results"
+    status = main(["reproduce", "--quick", "--out", str(out)])
+    assert status == 0
+    return out, json.loads((out / "results.json").read_text())
+
+
+def test_writes_every_promised_file(quick_run):
+    out, _ = quick_run
+    for key in KEYS:
+        png = out / f"{key}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", key
+        assert png.stat().st_size > 20_000, key
+    report = (out / "report.md").read_text()
+    assert "docs/errata.md" in report
+    assert "not in the paper" in report
+    for key in KEYS:
+        assert f"## {key}" in report and f"({key}.png)" in report
+
+
+def test_results_schema(quick_run):
+    _, results = quick_run
+    assert list(results) == KEYS
+    for key, entry in results.items():
+        assert ENTRY_KEYS <= set(entry), key
+        assert entry["verdict"] in ("reproduced", "better", "not reproduced")
+        assert entry["in_paper"] is True and entry["png"] == f"{key}.png"
+        assert entry["why"] and entry["claim"] and entry["errata"]
+        assert entry["scenario"]["reasons"] and entry["scenario"]["quick"] is True
+    for key in ("figure6", "figure7", "figure8"):
+        feas = results[key]["feasibility"]
+        assert feas["output_lower_bound"] == 0.0
+        assert all(a < b for a, b in feas["infeasible_intervals"])
+    for key in ("figure7", "figure8"):
+        variant = results[key]["feasible_variant"]
+        assert variant["in_paper"] is False
+
+
+@pytest.mark.parametrize("key", ["figure3", "figure5"])
+def test_zd_residual_claim_and_gd_slower(quick_run, key):
+    _, results = quick_run
+    m = results[key]["measured"]
+    assert m["zd"]["max_residual_after_transient"] <= 1e-5
+    zd_time = m["zd"]["convergence_time"]
+    gd_time = m["gd"]["convergence_time"]  # None: never within the horizon
+    assert zd_time is not None and zd_time < 3.0
+    assert gd_time is None or gd_time > zd_time
+    assert (
+        m["gd"]["max_residual_after_transient"]
+        > 100 * m["zd"]["max_residual_after_transient"]
+    )
+    # The steady-state residual is integration error: looser tolerance, larger.
+    by_rtol = m["zd_residual_by_rtol"]
+    assert by_rtol["0.001"] > by_rtol["1e-06"] > by_rtol["1e-09"]
+
+
+def test_figure4_larger_lambda_converges_faster(quick_run):
+    _, results = quick_run
+    m = results["figure4"]["measured"]
+    per = m["per_lambda"]
+    assert m["n_initial"] == len(per["5"]["convergence_times"]) >= 8
+    assert per["10"]["median"] < per["5"]["median"]
+    # Measured times agree with Theorem 2's closed-form error on the sample grid.
+    dt = results["figure4"]["scenario"]["solver"]["dt"]
+    for v in per.values():
+        assert v["max_abs_difference_to_closed_form"] <= dt + 1e-12
+
+
+def test_figure6_zd_fails_before_the_path_leaves_the_range(quick_run):
+    _, results = quick_run
+    m = results["figure6"]["measured"]
+    assert m["status"] == "singular"
+    # cos(0.2 pi t) = 0 at t = 2.5: the path reaches 0, y2 = 0 needs x1 = x3 = 0.
+    horizon = results["figure6"]["scenario"]["horizon"]
+    assert m["first_infeasible_interval"] == pytest.approx([2.5, min(7.5, horizon)])
+    assert 2.0 < m["singularity"]["t"] < 2.5
+    assert m["case"] == 2 and m["dbz_set"] == ["Eq(x1, x3)"]
+
+
+def test_figures7_8_feasibility_and_theorem3(quick_run):
+    _, results = quick_run
+    horizon = results["figure7"]["scenario"]["horizon"]
+    assert horizon == 10.0
+    f7 = results["figure7"]["feasibility"]["infeasible_intervals"]
+    f8 = results["figure8"]["feasibility"]["infeasible_intervals"]
+    assert len(f7) == len(f8) == 1
+    assert f7[0] == pytest.approx([2.5, 7.5])
+    assert f8[0] == pytest.approx([2 * math.pi, horizon])
+    for key in ("figure7", "figure8"):
+        th = results[key]["feasible_variant"]["measured"]["theorem3"]
+        assert th["max_abs_error_after_transient"] <= th["bound"]
+        assert th["bound"] == pytest.approx(th["bound_from_corrected_formula"])
+        assert th["bound_as_printed"] == pytest.approx(2 * th["bound"])
+
+
+def test_parse_figures():
+    assert parse_figures(None) == [3, 4, 5, 6, 7, 8]
+    assert parse_figures("8, figure3,3") == [3, 8]
+    for bad in ("9", "3,x", ""):
+        with pytest.raises(ValueError, match="unknown figure"):
+            parse_figures(bad)
+
+
+def test_cli_unknown_figure(tmp_path, capsys):
+    status = main(["reproduce", "--figures", "3,9", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert status != 0
+    assert len(err.splitlines()) == 1 and "unknown figure '9'" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_unwritable_out_dir(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    status = main(["reproduce", "--figures", "3", "--out", str(blocker / "sub")])
+    err = capsys.readouterr().err.strip()
+    assert status != 0
+    assert len(err.splitlines()) == 1 and "zdcontrol reproduce: error:" in err
+
+
+def test_console_entry_point_unknown_figure(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run(
+        [sys.executable, "-m", "zdcontrol.cli", "reproduce", "--figures", "2"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode != 0
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "unknown figure" in proc.stderr
