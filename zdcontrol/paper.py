@@ -269,9 +269,13 @@ class Scenario:
         -------
         Scenario
         """
+        horizon = min(self.horizon, QUICK_HORIZON.get(self.key, self.horizon))
+        reasons = dict(self.reasons)
+        reasons["horizon"] = f"{reasons.get('horizon', '')} Quick mode: {horizon:g} s."
         return replace(
             self,
-            horizon=min(self.horizon, QUICK_HORIZON.get(self.key, self.horizon)),
+            horizon=horizon,
+            reasons=reasons,
             solver=replace(self.solver, dt=max(self.solver.dt, 0.02)),
             n_initial=min(self.n_initial, 8),
             eta_sweep=(),

@@ -10,10 +10,11 @@ returns the results. Each entry of ``results.json`` holds:
 the horizon), ``verdict`` (``"reproduced"``, ``"better"`` or ``"not
 reproduced"``), ``why``, ``scenario`` (every setting and the reason for it),
 ``errata`` (the printed formulas corrected for this figure, see
-``docs/errata.md``), ``png`` and ``seconds``; the nonlinear-output figures
-add ``feasibility`` (the output's lower bound and the computed infeasible
-intervals of the path) and, for Figures 7 and 8, ``feasible_variant`` (a run
-that is *not in the paper*, with the Theorem 3 bound).
+``docs/errata.md``), ``png``, ``seconds`` and ``summary`` (one line); the
+nonlinear-output figures add ``feasibility`` (the output's lower bound and
+the computed infeasible intervals of the path) and, for Figures 7 and 8,
+``feasible_variant`` (a run that is *not in the paper*, with the Theorem 3
+bound).
 """
 
 from __future__ import annotations
@@ -300,6 +301,8 @@ def _metrics(run: Run, t_transient: float, tol: float) -> dict:
 def _fmt(value, digits: int = 2) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "never"
+    if value == 0:
+        return "0"
     return (
         f"{value:.{digits}e}"
         if abs(value) < 1e-2 or abs(value) >= 1e4
@@ -721,11 +724,20 @@ def _zgd_figure(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
             "through a(x) ~ (x1 - x3) until u or a state exceeds "
             f"{scenario.divergence_bound:g}."
         )
+        if res is not None:
+            why += (
+                f" Before that, on the feasible part after {scenario.t_transient:g} s, "
+                f"its maximal error is {_fmt(res)} (paper: about 1e-4)."
+            )
+    why += (
+        " Started at rest (x = 0, where a(x) = 0) ZGD never moves: max |u| = "
+        f"{_fmt(numbers['from_rest_max_abs_u'])} V over 2 s."
+    )
     if sweep:
         why += (
             f" Sweeping eta over {', '.join(sweep)}: "
             + (
-                f"only eta = {', '.join(survivors)} stay bounded, with feasible "
+                f"only eta = {', '.join(survivors)} stay(s) bounded, with feasible "
                 "errors "
                 + ", ".join(
                     _fmt(sweep[k]["max_residual_feasible_after_transient"])
