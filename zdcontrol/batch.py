@@ -37,29 +37,15 @@ def _as_list(value, name: str) -> list | None:
     raise ValueError(f"{name} must be a sequence (one entry per run), got {value!r}")
 
 
-def _error_payload(exc: Exception):
-    if isinstance(exc, SingularityError):
-        return ("singularity", str(exc), exc.t, exc.x, exc.tol, exc.value)
-    if isinstance(exc, SimulationError):
-        return ("simulation", str(exc), exc.t)
-    raise exc
-
-
-def _rebuild(payload) -> Exception:
-    if payload[0] == "singularity":
-        return SingularityError(*payload[1:])
-    return SimulationError(*payload[1:])
-
-
 def _run_chunk(compiled, timepts, U, tasks, method, rtol, atol, kwargs):
-    """Worker: integrate each ``(index, x0, p)``; errors come back as data."""
+    """Worker: integrate each ``(index, x0, p)``; errors come back as values."""
     out = []
     for index, x0, p in tasks:
         start = time.perf_counter()
         try:
             X, Y = compiled.integrate(timepts, x0, p, U, method, rtol, atol, **kwargs)
         except (SingularityError, SimulationError) as exc:
-            out.append((index, None, None, _error_payload(exc), 0.0))
+            out.append((index, None, None, exc, 0.0))
             continue
         out.append((index, X, Y, None, time.perf_counter() - start))
     return out
@@ -270,9 +256,9 @@ def simulate_many(
         if error is None:
             responses.append(compiled.response(T, X, Y, Uarr, p_list[index], elapsed))
         elif errors == "raise":
-            raise _rebuild(error)
+            raise error
         else:
-            responses.append(_rebuild(error))
+            responses.append(error)
     first = next((r for r in responses if isinstance(r, ct.TimeResponseData)), None)
     if first is not None:
         first.compile_time = spent

@@ -53,6 +53,45 @@ class Guard:
     max_ratio: float = float("inf")
 
 
+def singularity_error(
+    block: str, description: str, tol: float, max_ratio: float, t: float, x, value
+) -> SingularityError:
+    """The error raised when a guard of a block trips (for every backend).
+
+    Parameters
+    ----------
+    block : str
+        Name of the block.
+    description, tol, max_ratio
+        Those of the :class:`Guard` that tripped.
+    t : float
+        Time.
+    x : array_like
+        Plant state seen by the block.
+    value : float
+        The divisor's value.
+
+    Returns
+    -------
+    SingularityError
+    """
+    reason = (
+        f"fell below the tolerance {tol:g}"
+        if not abs(value) >= tol
+        else f"makes the law exceed {max_ratio:g} in magnitude"
+    )
+    return SingularityError(
+        f"{block}: {description} = {value:.3e} {reason} at t = {t:.6g} "
+        f"(x = {np.array2string(np.asarray(x, dtype=float), precision=6)}); the "
+        "control law divides by it. Use a ZGD controller for a system in Case II, "
+        "or start away from the singular set.",
+        t=t,
+        x=x,
+        tol=tol,
+        value=value,
+    )
+
+
 def _lambdify(args, exprs):
     return sp.lambdify(args, list(exprs), modules="numpy", cse=True)
 
@@ -87,7 +126,8 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         time, or by :func:`~zdcontrol.simulate` at the end of a run.
     guard_state_slice : slice, optional
         Which inputs to report as the plant state ``x`` in a
-        :class:`SingularityError` (default: all inputs).
+        :class:`SingularityError` (default: all inputs); kept as
+        ``guard_slice``.
 
     Attributes
     ----------
@@ -122,7 +162,7 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         self.sym_time = TIME
         self.guards = tuple(guards)
         self.singularity: SingularityError | None = None
-        self._guard_slice = guard_state_slice or slice(None)
+        self.guard_slice = guard_state_slice or slice(None)
         if len(self.sym_dynamics) != len(self.sym_states):
             raise ValueError("one dynamics expression per state is required")
         if self.guards and self.sym_states:
@@ -164,21 +204,9 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
             value, num = values[2 * i], values[2 * i + 1]
             if abs(value) >= guard.tol and abs(num) <= guard.max_ratio * abs(value):
                 continue
-            seen = np.asarray(u, dtype=float)[self._guard_slice]
-            reason = (
-                f"fell below the tolerance {guard.tol:g}"
-                if not abs(value) >= guard.tol
-                else f"makes the law exceed {guard.max_ratio:g} in magnitude"
-            )
-            return SingularityError(
-                f"{self.name}: {guard.description} = {value:.3e} {reason} at "
-                f"t = {t:.6g} (x = {np.array2string(seen, precision=6)}); the "
-                "control law divides by it. Use a ZGD controller for a system in "
-                "Case II, or start away from the singular set.",
-                t=t,
-                x=seen,
-                tol=guard.tol,
-                value=value,
+            seen = np.asarray(u, dtype=float)[self.guard_slice]
+            return singularity_error(
+                self.name, guard.description, guard.tol, guard.max_ratio, t, seen, value
             )
         return None
 

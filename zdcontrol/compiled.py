@@ -66,8 +66,8 @@ import sympy as sp
 from scipy.integrate import odeint, solve_ivp
 from sympy.printing.pycode import PythonCodePrinter
 
-from .blocks import TIME, SymbolicIOSystem
-from .exceptions import ModelError, SimulationError, SingularityError
+from .blocks import TIME, SymbolicIOSystem, singularity_error
+from .exceptions import ModelError, SimulationError
 
 __all__ = ["CompiledLoop", "FallbackWarning", "compile_loop", "numba_available"]
 
@@ -198,7 +198,7 @@ def _symbolic_form(sys_: SymbolicIOSystem, syms: _Symbols) -> _Form:
         raise _Unfusable(sys_.name, f"has undeclared free symbols {names}")
     dyn = [e.xreplace(mapping) for e in sys_.sym_dynamics]
     out = [e.xreplace(mapping) for e in sys_.sym_outputs]
-    seen = tuple(us[sys_._guard_slice])
+    seen = tuple(us[sys_.guard_slice])
     guards = [
         _GuardSpec(
             sys_.name,
@@ -807,21 +807,8 @@ class CompiledLoop:
         with np.errstate(all="ignore"):
             seen = fn["seen"](t, x, p, T, U)[start : start + nseen]
         seen = np.asarray(seen, dtype=float)
-        value = float(values[0])
-        reason = (
-            f"fell below the tolerance {tol:g}"
-            if not abs(value) >= tol
-            else f"makes the law exceed {max_ratio:g} in magnitude"
-        )
-        return SingularityError(
-            f"{block}: {description} = {value:.3e} {reason} at t = {t:.6g} "
-            f"(x = {np.array2string(seen, precision=6)}); the control law divides "
-            "by it. Use a ZGD controller for a system in Case II, or start away "
-            "from the singular set.",
-            t=t,
-            x=seen,
-            tol=tol,
-            value=value,
+        return singularity_error(
+            block, description, tol, max_ratio, t, seen, float(values[0])
         )
 
     def _check_samples(self, fn, T, X, Y, G, args):

@@ -57,6 +57,9 @@ class SimulationError(ZDControlError, RuntimeError):
         super().__init__(message)
         self.t = t
 
+    def __reduce__(self):
+        return (type(self), (str(self), self.t))
+
 
 class SingularityError(ZDControlError, ArithmeticError):
     """A controller reached a point where its law divides by (almost) zero.
@@ -81,6 +84,9 @@ class SingularityError(ZDControlError, ArithmeticError):
         self.x = np.asarray(x, dtype=float).copy()
         self.tol = float(tol)
         self.value = float(value)
+
+    def __reduce__(self):
+        return (type(self), (str(self), self.t, self.x, self.tol, self.value))
 
 
 class DBZWarning(UserWarning):
