@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 import sympy as sp
 from conftest import eq23_bracket, hand_rhs, simplify_zero
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 import zdcontrol as zd
@@ -290,3 +292,11 @@ def test_latex_display(fj_linear):
     text = fj_linear._repr_latex_()
     assert text.startswith("$") and text.endswith("$")
     assert "K_{s}" in text and "J_{h}" in text
+
+
+@settings(max_examples=50, deadline=None, derandomize=True)
+@given(st.lists(st.floats(0.01, 50.0), min_size=1, max_size=6))
+def test_zd_coefficients_equal_numpy_poly(lams):
+    """Second method: numpy's polynomial from the roots -lambda_i."""
+    expected = np.poly(-np.asarray(lams))[1:]
+    np.testing.assert_allclose(zd.zd_coefficients(lams), expected, rtol=1e-10)
