@@ -282,7 +282,7 @@ def figure_zgd(data: dict) -> Figure:
         color="k",
         ls=":",
         lw=1,
-        label="unavoidable |e| (= -y2d < 0)",
+        label="least possible e (-y2d where y2d < 0)",
     )
     _stop_marker(c, run)
     c.set_ylim(-1.2, 1.2)
