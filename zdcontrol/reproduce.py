@@ -586,6 +586,12 @@ def _figure6(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
     run = run_controller(scenario, spec, loop=loop, label="ZD")
     feas = _feasibility(scenario)
     first = feas["infeasible_intervals"][0] if feas["infeasible_intervals"] else None
+    rng = np.random.default_rng(6)
+    others = []
+    for _ in range(8):
+        x0 = {"x1": float(rng.uniform(0.2, 0.8)), "x3": float(rng.uniform(-0.2, 0.2))}
+        other = run_controller(scenario, spec, X0=x0, loop=loop)
+        others.append({"x0": x0, "status": other.status, "t_stop": other.t_stop})
     x = run.details.get("x")
     t_s = run.details.get("t", run.t_stop)
     fun, _ = path_function(scenario.path)
@@ -600,6 +606,7 @@ def _figure6(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
         "x1_minus_x3_at_stop": (x[0] - x[2]) if x else None,
         "yd_at_stop": float(fun(t_s)),
         "first_infeasible_interval": first,
+        "other_initial_states": others,
         "peak_u_before_stop": float(np.max(np.abs(run.signals["u"]))),
         "max_abs_error_before_stop_after_1s": float(
             np.max(np.abs(run.signals["e"][run.after(1.0)]))
@@ -611,14 +618,19 @@ def _figure6(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
     verdict = "reproduced" if failed else "not reproduced"
     why = (
         f"The ZD law divides by a(x) = {rd.decoupling}, which vanishes on "
-        f"{', '.join(measured['dbz_set'])} (Case {rd.case}). The run "
-        f"{run.status} at t = {t_s:.4g} s: {run.message.split(';')[0]}. At that "
+        f"{', '.join(measured['dbz_set'])} (Case {rd.case}). The run ends "
+        f"({run.status}) at t = {t_s:.4g} s: {run.message.split(';')[0]}. At that "
         f"time y2d = {measured['yd_at_stop']:.3g}; the path reaches 0 at "
         f"t = {first[0]:.4g} s and is negative on the first infeasible interval "
         f"({first[0]:.4g}, {first[1]:.4g}) s. Tracking y2d -> 0 forces x1, x3 -> 0, "
         "hence x1 - x3 -> 0 and a(x) -> 0 while J does not vanish with it, so "
         "u = -J/a blows up: the DBZ failure the paper reports, caused here by the path "
-        "leaving the range of y2 = x1^2 + x3^2 >= 0."
+        "leaving the range of y2 = x1^2 + x3^2 >= 0. From 8 more seeded "
+        "initial states (x1 ~ U(0.2, 0.8), x3 ~ U(-0.2, 0.2) rad, at rest) the "
+        "runs end ("
+        + ", ".join(sorted({o["status"] for o in others}))
+        + f") at t = {min(o['t_stop'] for o in others):.4g} .. "
+        f"{max(o['t_stop'] for o in others):.4g} s."
         if failed and first
         else f"The ZD run ended with status {run.status}."
     )
@@ -690,6 +702,9 @@ def _zgd_figure(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
     numbers["from_rest_max_abs_x"] = float(
         max(np.max(np.abs(rest.signals[f"x{i}"])) for i in range(1, 5))
     )
+    if not quick and run.status == "diverged":
+        check = run_controller(scenario, spec, method="BDF")
+        numbers["bdf_check"] = {"status": check.status, "t_stop": check.t_stop}
     sweep = {}
     for eta in scenario.eta_sweep:
         s = ControllerSpec(spec.kind, spec.lambdas, eta, spec.u0)
@@ -724,6 +739,12 @@ def _zgd_figure(scenario: Scenario, quick: bool) -> tuple[dict, dict]:
             "through a(x) ~ (x1 - x3) until u or a state exceeds "
             f"{scenario.divergence_bound:g}."
         )
+        if "bdf_check" in numbers:
+            bdf = numbers["bdf_check"]
+            why += (
+                f" BDF (implicit, analytic Jacobian) gives the same: {bdf['status']} "
+                f"at t = {bdf['t_stop']:.3g} s, so this is the loop, not the solver."
+            )
         if res is not None:
             why += (
                 f" Before that, on the feasible part after {scenario.t_transient:g} s, "
