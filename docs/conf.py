@@ -134,7 +134,14 @@ def _skip_missing_pages(app, docname, source):
             source[0] = source[0].replace(f"\n{page}\n", "\n")
 
 
+def _reread_index(app, env, added, changed, removed):
+    # The index's toctree depends on which optional pages exist, the API page
+    # on zdcontrol.__all__: both are cheap to read again.
+    return ["index", "api"]
+
+
 def setup(app):
     app.add_directive("zdcontrol-api", PublicAPI)
     app.connect("source-read", _skip_missing_pages)
+    app.connect("env-get-outdated", _reread_index)
     return {"parallel_read_safe": True}
