@@ -86,7 +86,8 @@ def test_infeasible_intervals_of_y2ds2_match_closed_form_zeros():
 def test_infeasible_intervals_edges_and_levels():
     # A zero exactly at the horizon bounds nothing; a path starting below the
     # level starts an interval at 0; a level shifts the crossings.
-    assert infeasible_intervals(PATHS["y2d,s1"], 10.0) == pytest.approx([(2.5, 7.5)])
+    found = infeasible_intervals(PATHS["y2d,s1"], 10.0)
+    np.testing.assert_allclose(found, [(2.5, 7.5)], atol=1e-9)
     found = infeasible_intervals("cos(t)", 5.0, level=0.5)
     np.testing.assert_allclose(found, [(PI / 3, 5.0)], atol=1e-9)
     np.testing.assert_allclose(infeasible_intervals("t - 1", 3.0), [(0.0, 1.0)])
