@@ -137,6 +137,31 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         Symbolic parameters and their default values.
     singularity : SingularityError or None
         The pending guard failure of the latest output evaluation, if any.
+
+    Raises
+    ------
+    ValueError
+        If the number of dynamics expressions differs from the number of
+        states, or a block with states has guards.
+
+    Examples
+    --------
+    A first-order lag ``dx/dt = -a x + u`` whose pole ``a`` stays a
+    parameter:
+
+    >>> import sympy as sp
+    >>> x, u, a = sp.symbols("x u a")
+    >>> lag = SymbolicIOSystem(states=[x], inputs=[u], dynamics=[-a * x + u],
+    ...                        outputs=[x], params={a: 2.0}, output_names=["y"],
+    ...                        name="lag")
+    >>> lag.state_labels, lag.input_labels, lag.output_labels, lag.params
+    (['x'], ['u'], ['y'], {'a': 2.0})
+    >>> float(lag.dynamics(0, [1.0], [0.5])[0])
+    -1.5
+    >>> float(lag.dynamics(0, [1.0], [0.5], params={"a": 1.0})[0])
+    -0.5
+    >>> lag.sym_dynamics
+    (-a*x + u,)
     """
 
     def __init__(

@@ -78,7 +78,27 @@ _JACOBIAN_METHODS = ("Radau", "BDF", "LSODA")
 
 
 class FallbackWarning(UserWarning):
-    """The compiled backend could not fuse a loop and python-control runs it."""
+    """The compiled backend could not fuse a loop and python-control runs it.
+
+    Examples
+    --------
+    An opaque :func:`control.nlsys` block (Python functions, no symbolic
+    form) cannot be fused:
+
+    >>> import warnings, numpy as np, control as ct, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> gain = ct.nlsys(None, lambda t, x, u, p: u, inputs="v", outputs="w",
+    ...                 name="gain")
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4), actuator=gain)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     resp = zd.simulate(loop, np.linspace(0, 0.5, 11))
+    >>> [w.category.__name__ for w in caught]
+    ['FallbackWarning']
+    >>> resp.outputs.shape
+    (8, 11)
+    """
 
 
 class _Unfusable(ModelError):
@@ -95,6 +115,12 @@ def numba_available() -> bool:
     Returns
     -------
     bool
+
+    Examples
+    --------
+    >>> import importlib.util
+    >>> numba_available() == (importlib.util.find_spec("numba") is not None)
+    True
     """
     return importlib.util.find_spec("numba") is not None
 
@@ -512,6 +538,24 @@ class CompiledLoop:
         numba's disk cache).
     source : str
         The generated Python source.
+
+    Examples
+    --------
+    >>> import pickle, numpy as np, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> compiled = CompiledLoop(loop, jit=False)
+    >>> compiled.nstates, compiled.output_labels
+    (4, ['y', 'yd', 'e', 'u', 'x1', 'x2', 'x3', 'x4'])
+    >>> compiled.param_defaults["K_s"]
+    1.61
+    >>> copy = pickle.loads(pickle.dumps(compiled))  # as sent to a worker
+    >>> T = np.linspace(0, 1, 11)
+    >>> resp = copy.simulate(T, np.zeros(4))
+    >>> reference = zd.simulate(loop, T, backend="control")
+    >>> bool(np.allclose(resp.outputs, reference.outputs, atol=1e-8))
+    True
     """
 
     def __init__(self, loop: ct.InputOutputSystem, jit: bool | None = None):

@@ -44,7 +44,10 @@ __all__ = [
 class ZDDesign:
     """The symbolic ingredients shared by the ZD, ZGD and GD laws.
 
-    Attributes
+    Build it with :func:`zd_design`. Each parameter is kept as the attribute
+    of the same name.
+
+    Parameters
     ----------
     system : AffineSystem
         The model the controller is designed on.
@@ -63,6 +66,19 @@ class ZDDesign:
         ``yd[0] .. yd[r]``.
     case : int
         1 or 2 (see :class:`~zdcontrol.RelativeDegree`).
+
+    Examples
+    --------
+    With all ``lambda_i = 10`` the coefficients are those of ``(s + 10)^4``:
+
+    >>> import zdcontrol as zd
+    >>> design = zd.zd_design(zd.plants.flexible_joint(), 10)
+    >>> design.degree, design.case, design.lambdas
+    (4, 1, (10.0, 10.0, 10.0, 10.0))
+    >>> design.coefficients
+    (40.0, 600.0, 4000.0, 10000.0)
+    >>> design.reference_symbols
+    (yd0, yd1, yd2, yd3, yd4)
     """
 
     system: AffineSystem
@@ -109,6 +125,22 @@ def zd_design(system: AffineSystem, lambdas) -> ZDDesign:
         If the system has more than one input or the lambdas are invalid.
     RelativeDegreeError
         If the system has no relative degree.
+
+    Examples
+    --------
+    The nonlinear output ``y2 = x1^2 + x3^2`` has relative degree 2, Case II;
+    the coefficients are those of ``(s + 5)^2``:
+
+    >>> from zdcontrol.plants import flexible_joint
+    >>> design = zd_design(flexible_joint(output="nonlinear"), 5)
+    >>> design.degree, design.case, design.coefficients
+    (2, 2, (10.0, 25.0))
+    >>> design.decoupling
+    2*K_g*K_m*(x1 - x3)/(J_h*R_m)
+    >>> zd_design(flexible_joint(), [1.0, 2.0])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.DesignError: ...
     """
     if not isinstance(system, AffineSystem):
         raise DesignError(
@@ -190,6 +222,15 @@ def _block(
 class ControllerBlock(SymbolicIOSystem):
     """A ZD, ZGD or GD controller block (a :class:`SymbolicIOSystem`).
 
+    Build it with :func:`zd_controller`, :func:`zgd_controller` or
+    :func:`gd_controller`, which set the attributes below.
+
+    Parameters
+    ----------
+    **kwargs
+        The keywords of :class:`SymbolicIOSystem` (``states``, ``inputs``,
+        ``dynamics``, ``outputs``, ``params``, ...).
+
     Attributes
     ----------
     kind : str
@@ -201,6 +242,17 @@ class ControllerBlock(SymbolicIOSystem):
         The derivation it comes from.
     x0 : dict
         Default initial state (``{"u": u0}`` for the dynamic controllers).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> ctrl = zd.zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
+    >>> isinstance(ctrl, zd.ControllerBlock), ctrl.kind, ctrl.x0
+    (True, 'zgd', {'u': 0.0})
+    >>> ctrl.input_labels
+    ['x1', 'x2', 'x3', 'x4', 'yd[0]', 'yd[1]', 'yd[2]', 'yd[3]', 'yd[4]']
+    >>> ctrl.state_labels, ctrl.output_labels, ctrl.design.degree
+    (['u'], ['u'], 4)
     """
 
     def _repr_latex_(self) -> str:

@@ -23,23 +23,77 @@ __all__ = [
 
 
 class ZDControlError(Exception):
-    """Base class of every exception raised by zdcontrol."""
+    """Base class of every exception raised by zdcontrol.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.zd_controller(zd.plants.flexible_joint(), -1.0)
+    ... except zd.ZDControlError as err:
+    ...     print(type(err).__name__)
+    DesignError
+    """
 
 
 class ModelError(ZDControlError, ValueError):
-    """The symbolic model is malformed (shapes, symbols, parameters, affinity)."""
+    """The symbolic model is malformed (shapes, symbols, parameters, affinity).
+
+    Examples
+    --------
+    >>> import sympy as sp, zdcontrol as zd
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> zd.AffineSystem([x1, x2], [x2], [[0], [1]], x1)
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ModelError: f has 1 entries but there are 2 states
+    """
 
 
 class RelativeDegreeError(ZDControlError, ValueError):
-    """The output has no (well-defined) relative degree with respect to the input."""
+    """The output has no (well-defined) relative degree with respect to the input.
+
+    Examples
+    --------
+    A constant output is never affected by the input:
+
+    >>> import sympy as sp, zdcontrol as zd
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> system = zd.AffineSystem([x1, x2], [x2, 0], [[0], [1]], sp.Integer(1))
+    >>> try:
+    ...     system.relative_degree()
+    ... except zd.RelativeDegreeError as err:
+    ...     print(str(err).split(":")[0])
+    the output 1 of plant has no relative degree
+    """
 
 
 class DesignError(ZDControlError, ValueError):
-    """A controller design parameter is invalid (number or sign of gains, ...)."""
+    """A controller design parameter is invalid (number or sign of gains, ...).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.zd_controller(zd.plants.flexible_joint(), -1.0)
+    ... except zd.DesignError as err:
+    ...     print(isinstance(err, ValueError), str(err).split(" (")[0])
+    True every lambda must be finite and > 0
+    """
 
 
 class ReferenceSignalError(ZDControlError, ValueError):
-    """A desired path cannot serve as a reference of the requested order."""
+    """A desired path cannot serve as a reference of the requested order.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.reference("k*sin(t)", 4)
+    ... except zd.ReferenceSignalError as err:
+    ...     print(str(err).split(";")[0])
+    the path k*sin(t) has free symbols ['k']
+    """
 
 
 class SimulationError(ZDControlError, RuntimeError):
@@ -51,6 +105,16 @@ class SimulationError(ZDControlError, RuntimeError):
         What went wrong.
     t : float, optional
         The last time the solver reached, when known.
+
+    Examples
+    --------
+    The error keeps its time through pickling (for worker processes):
+
+    >>> import pickle
+    >>> err = SimulationError("the step size became too small", t=1.5)
+    >>> copy = pickle.loads(pickle.dumps(err))
+    >>> str(copy), copy.t, isinstance(copy, RuntimeError)
+    ('the step size became too small', 1.5, True)
     """
 
     def __init__(self, message: str, t: float | None = None):
@@ -76,6 +140,23 @@ class SingularityError(ZDControlError, ArithmeticError):
         Tolerance below which the divisor was considered zero.
     value : float
         The divisor's value at ``(t, x)``.
+
+    Examples
+    --------
+    The ZD law of ``y2 = x1^2 + x3^2`` divides by ``a(x) ~ (x1 - x3)``, which
+    is zero at the rest state:
+
+    >>> import warnings, numpy as np, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint(output="nonlinear")
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", zd.DBZWarning)
+    ...     ctrl = zd.zd_controller(plant, 5.0)
+    >>> loop = zd.closed_loop(plant, ctrl, zd.reference("sin(t)", 2))
+    >>> try:
+    ...     zd.simulate(loop, np.linspace(0, 1, 11))
+    ... except zd.SingularityError as err:
+    ...     print(err.t, err.x, err.value, err.tol)
+    0.0 [0. 0. 0. 0.] 0.0 1e-06
     """
 
     def __init__(self, message: str, t: float, x, tol: float, value: float):
@@ -90,4 +171,15 @@ class SingularityError(ZDControlError, ArithmeticError):
 
 
 class DBZWarning(UserWarning):
-    """A control law divides by a term that vanishes somewhere (Case II)."""
+    """A control law divides by a term that vanishes somewhere (Case II).
+
+    Examples
+    --------
+    >>> import warnings, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint(output="nonlinear")
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     ctrl = zd.zd_controller(plant, 5.0)
+    >>> [w.category.__name__ for w in caught]
+    ['DBZWarning']
+    """

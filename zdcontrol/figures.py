@@ -79,6 +79,21 @@ def figure_linear(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    With one-second runs (the reproduction uses the whole horizon):
+
+    >>> from zdcontrol.paper import SCENARIOS
+    >>> from zdcontrol.reproduce import run_controller
+    >>> sc = SCENARIOS["figure3"]
+    >>> zd_run, gd_run = (run_controller(sc, s, horizon=1.0) for s in sc.controllers)
+    >>> fig = figure_linear({"zd": zd_run, "gd": gd_run, "scenario": sc})
+    >>> [ax.get_title(loc="left")[:3] for ax in fig.axes]
+    ['(a)', '(b)', '(c)', '(d)', '(e)', '(f)']
+    >>> fig.axes[0].get_title(loc="left")
+    '(a) ZD: actual y1 and desired path'
+    >>> plt.close(fig)
     """
     zd, gd, sc = data["zd"], data["gd"], data["scenario"]
     fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), layout="constrained")
@@ -125,6 +140,25 @@ def figure_convergence(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    One short run per lambda and made-up convergence times:
+
+    >>> from zdcontrol.paper import SCENARIOS
+    >>> from zdcontrol.reproduce import run_controller
+    >>> sc = SCENARIOS["figure4"]
+    >>> runs = {s.lambdas: [run_controller(sc, s, horizon=1.0)]
+    ...         for s in sc.controllers}
+    >>> per_lambda = {"5": {"convergence_times": [2.0, 2.5]},
+    ...               "10": {"convergence_times": [1.0, 1.2]}}
+    >>> fig = figure_convergence({"runs": runs, "per_lambda": per_lambda,
+    ...                           "scenario": sc})
+    >>> [ax.get_title(loc="left")[:3] for ax in fig.axes]
+    ['(a)', '(b)', '(c)', '(d)']
+    >>> [t.get_text() for t in fig.axes[3].get_xticklabels()]
+    ['lambda = 5', 'lambda = 10']
+    >>> plt.close(fig)
     """
     sc, runs, per = data["scenario"], data["runs"], data["per_lambda"]
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), layout="constrained")
@@ -201,6 +235,25 @@ def figure_zd_failure(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from zdcontrol.paper import SCENARIOS, infeasible_intervals
+    >>> from zdcontrol.reproduce import run_controller
+    >>> sc = SCENARIOS["figure6"]
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     run = run_controller(sc, sc.controllers[0], horizon=1.0)
+    >>> intervals = infeasible_intervals(sc.path, sc.horizon)
+    >>> feasibility = {"infeasible_intervals": intervals}
+    >>> feasibility["infeasible_intervals"][0]
+    (2.5, 7.5)
+    >>> fig = figure_zd_failure({"zd": run, "scenario": sc,
+    ...                          "feasibility": feasibility})
+    >>> [ax.get_title(loc="left")[:3] for ax in fig.axes]
+    ['(a)', '(b)', '(c)']
+    >>> plt.close(fig)
     """
     run, sc, feas = data["zd"], data["scenario"], data["feasibility"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
@@ -253,6 +306,28 @@ def figure_zgd(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from zdcontrol.paper import SCENARIOS, feasible_variant, infeasible_intervals
+    >>> from zdcontrol.reproduce import run_controller
+    >>> sc = SCENARIOS["figure7"]
+    >>> variant = feasible_variant(sc)
+    >>> intervals = infeasible_intervals(sc.path, sc.horizon)
+    >>> data = {
+    ...     "zgd": run_controller(sc, sc.controllers[0], horizon=1.0),
+    ...     "variant": run_controller(variant, variant.controllers[0], horizon=1.0),
+    ...     "scenario": sc,
+    ...     "variant_scenario": variant,
+    ...     "feasibility": {"infeasible_intervals": intervals},
+    ...     "theorem3": None,
+    ... }
+    >>> fig = figure_zgd(data)
+    >>> [ax.get_title(loc="left")[:3] for ax in fig.axes]
+    ['(a)', '(b)', '(c)', '(d)', '(e)', '(f)']
+    >>> fig.get_suptitle().split(" (")[-1]
+    'lambda = 5, eta = 10)'
+    >>> plt.close(fig)
     """
     run, sc, feas = data["zgd"], data["scenario"], data["feasibility"]
     vrun, vsc, th = data["variant"], data["variant_scenario"], data["theorem3"]
@@ -338,6 +413,22 @@ def save(fig: Figure, path: str | os.PathLike, dpi: int = 110) -> None:
         Output file.
     dpi : int, default 110
         Resolution.
+
+    Returns
+    -------
+    None
+        The file is written and ``fig`` closed.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> fig, ax = plt.subplots(figsize=(2, 2))
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     save(fig, os.path.join(out, "plot.png"), dpi=50)
+    ...     os.listdir(out)
+    ['plot.png']
+    >>> plt.fignum_exists(fig.number)
+    False
     """
     fig.savefig(path, dpi=dpi)
     plt.close(fig)

@@ -42,6 +42,11 @@ def lie_derivative(
     sympy.Expr
         ``L_f^k h``, expanded.
 
+    Raises
+    ------
+    ValueError
+        If ``k < 0``.
+
     Examples
     --------
     >>> import sympy as sp
@@ -63,7 +68,10 @@ def lie_derivative(
 class RelativeDegree:
     """The relative degree of a single-output system and its decoupling term.
 
-    Attributes
+    Returned by :meth:`AffineSystem.relative_degree`; ``int()`` of it is the
+    degree. Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     degree : int
         The relative degree ``r``: the first ``r`` with ``L_G L_f^{r-1} h`` not
@@ -77,6 +85,18 @@ class RelativeDegree:
     dbz_set : list of sympy.Eq or None
         For Case II, the set where the decoupling term vanishes, as equations
         in the states (for example ``[Eq(x1, x3)]``); ``None`` in Case I.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> rd = flexible_joint().relative_degree()
+    >>> rd.degree, rd.case, rd.dbz_set
+    (4, 1, None)
+    >>> rd.decoupling
+    K_g*K_m*K_s/(J_h*J_l*R_m)
+    >>> rd2 = flexible_joint(output="nonlinear").relative_degree()
+    >>> int(rd2), rd2.case, rd2.dbz_set
+    (2, 2, [Eq(x1, x3)])
     """
 
     degree: int

@@ -14,7 +14,10 @@ __all__ = ["TrackingMetrics", "convergence_time", "tracking_metrics"]
 class TrackingMetrics:
     """Scalar figures of merit of one tracking run.
 
-    Attributes
+    Computed by :func:`tracking_metrics`. Each parameter is kept as the
+    attribute of the same name.
+
+    Parameters
     ----------
     iae, ise, itae : float
         Integrals of ``|e|``, ``e^2`` and ``t |e|`` over the whole run.
@@ -29,8 +32,25 @@ class TrackingMetrics:
         ``max |u|`` over the run.
     energy_u : float
         Integral of ``u^2`` over the run.
-    finished : bool
+    finished : bool, default True
         Whether the run reached its final time.
+
+    Examples
+    --------
+    For ``e = exp(-t)`` and ``u = 1`` on ``[0, 10]``: IAE ``1 - exp(-10)``,
+    ISE ``(1 - exp(-20)) / 2``, settling time ``ln 1000`` for ``tol = 1e-3``:
+
+    >>> import numpy as np, control as ct, zdcontrol as zd
+    >>> t = np.linspace(0, 10, 10001)
+    >>> resp = ct.TimeResponseData(t, np.vstack([np.exp(-t), 1 + 0 * t]),
+    ...                            output_labels=["e", "u"], issiso=False)
+    >>> m = zd.tracking_metrics(resp, t_transient=5.0)
+    >>> isinstance(m, zd.TrackingMetrics), m.finished
+    (True, True)
+    >>> round(m.iae, 4), round(m.ise, 4), round(m.settling_time, 2)
+    (1.0, 0.5, 6.91)
+    >>> round(m.peak_u, 6), round(m.energy_u, 6), sorted(m.as_dict())[:3]
+    (1.0, 10.0, ['energy_u', 'finished', 'iae'])
     """
 
     iae: float
@@ -76,6 +96,11 @@ def convergence_time(time, error, tol: float) -> float:
     -------
     float
         The time, or ``inf`` when the last sample is above ``tol``.
+
+    Raises
+    ------
+    ValueError
+        If ``tol`` is not > 0.
 
     Examples
     --------

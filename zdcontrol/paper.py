@@ -62,14 +62,23 @@ VARIANT_OFFSET, VARIANT_SCALE = 0.5, 0.25
 class SolverSettings:
     """Integration settings of a scenario.
 
-    Attributes
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
-    method : str
+    method : str, default "LSODA"
         :func:`~zdcontrol.simulate` method.
-    rtol, atol : float
+    rtol, atol : float, default 1e-9, 1e-11
         Tolerances.
-    dt : float
+    dt : float, default 0.01
         Output sample spacing (s); the solver's steps are adaptive.
+
+    Examples
+    --------
+    >>> SolverSettings()
+    SolverSettings(method='LSODA', rtol=1e-09, atol=1e-11, dt=0.01)
+    >>> SCENARIOS["figure3"].quick().solver.dt
+    0.02
     """
 
     method: str = "LSODA"
@@ -82,7 +91,9 @@ class SolverSettings:
 class ControllerSpec:
     """One controller of a scenario.
 
-    Attributes
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     kind : {"zd", "zgd", "gd"}
         Which law: :func:`~zdcontrol.zd_controller`,
@@ -93,6 +104,18 @@ class ControllerSpec:
         Gradient gain (ZGD and GD only).
     u0 : float, default 0.0
         Initial control value (ZGD and GD only).
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> spec = ControllerSpec("zgd", 5.0, eta=10.0)
+    >>> block = spec.build(flexible_joint(output="nonlinear"))
+    >>> block.kind, block.name, block.x0, block.input_labels[-3:]
+    ('zgd', 'zgd', {'u': 0.0}, ['yd[0]', 'yd[1]', 'yd[2]'])
+    >>> ControllerSpec("gd").build(flexible_joint())
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.DesignError: a GD controller needs eta
     """
 
     kind: str
@@ -134,7 +157,10 @@ class ControllerSpec:
 class Scenario:
     """Everything one of the paper's figures needs.
 
-    Attributes
+    Each parameter is kept as the attribute of the same name; :data:`SCENARIOS`
+    holds the paper's.
+
+    Parameters
     ----------
     key : str
         ``"figure3"`` .. ``"figure8"`` (or a variant's key).
@@ -179,6 +205,18 @@ class Scenario:
     segment : float or None
         Integrate in pieces of this length (s) and check the bound after each
         (None: one piece), so that a diverging run stops early.
+
+    Examples
+    --------
+    >>> sc = SCENARIOS["figure3"]
+    >>> sc.output, sc.path_name, sc.path
+    ('linear', 'y1d,s1', 'pi*sin(t)/4 + pi/4')
+    >>> [spec.kind for spec in sc.controllers]
+    ['zd', 'gd']
+    >>> sc.horizon, len(sc.timepts()), sc.quick().horizon
+    (20.0, 2001, 8.0)
+    >>> sc.loop(sc.controllers[0]).output_labels
+    ['y', 'yd', 'e', 'u', 'x1', 'x2', 'x3', 'x4']
     """
 
     key: str
@@ -368,6 +406,8 @@ def infeasible_intervals(
 
     Raises
     ------
+    ValueError
+        If ``horizon`` is not finite and > 0.
     ReferenceSignalError
         If the path is not a finite function of ``t`` on the grid.
 

@@ -171,6 +171,11 @@ def smooth_step(
     SymbolicIOSystem
         As :func:`reference`, with outputs ``yd[0] .. yd[order]``.
 
+    Raises
+    ------
+    ReferenceSignalError
+        If ``rate`` is not finite and > 0 or ``amplitude`` is not finite.
+
     Examples
     --------
     >>> step = smooth_step(1.0, order=2, rate=5.0)

@@ -85,7 +85,10 @@ _THEOREM3_ERRATUM = (
 class Run:
     """One simulated controller on one scenario.
 
-    Attributes
+    Made by :func:`run_controller`. Each parameter is kept as the attribute of
+    the same name.
+
+    Parameters
     ----------
     label : str
         What ran (for legends).
@@ -105,6 +108,16 @@ class Run:
         ``t``, ``value``, ``x`` of a singularity.
     seconds : float
         Wall time of the simulation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 2, 5)
+    >>> run = Run("demo", t, {"e": np.exp(-t)}, "completed", 2.0)
+    >>> run.after(1.0)
+    array([False, False,  True,  True,  True])
+    >>> run.time[run.after(1.0, mask=run.signals["e"] < 0.25)]
+    array([1.5, 2. ])
     """
 
     label: str
@@ -181,6 +194,30 @@ def run_controller(
     Returns
     -------
     Run
+
+    Examples
+    --------
+    The ZD controller of Figure 3 over its first second:
+
+    >>> from zdcontrol.paper import SCENARIOS
+    >>> sc = SCENARIOS["figure3"]
+    >>> run = run_controller(sc, sc.controllers[0], horizon=1.0)
+    >>> run.label, run.status, run.t_stop, run.time.shape
+    ('ZD', 'completed', 1.0, (101,))
+    >>> sorted(run.signals)
+    ['e', 'u', 'x1', 'x2', 'x3', 'x4', 'y', 'yd']
+
+    A singularity ends the run instead of raising (Figure 6's ZD law divides
+    by zero at its initial state's DBZ set ``x1 = x3``):
+
+    >>> import warnings
+    >>> sc6 = SCENARIOS["figure6"]
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")
+    ...     run = run_controller(sc6, sc6.controllers[0], X0={"x1": 0.0},
+    ...                          horizon=1.0)
+    >>> run.status, run.details["t"]
+    ('singular', 0.0)
     """
     loop = loop if loop is not None else scenario.loop(spec)
     timepts = scenario.timepts(horizon)
@@ -986,6 +1023,23 @@ def reproduce(
         For an unknown figure.
     OSError
         If ``out`` cannot be created or written.
+
+    Examples
+    --------
+    Figure 3 in quick mode (about a second):
+
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     results = reproduce(out, figures=[3], quick=True)
+    ...     files = sorted(os.listdir(out))
+    >>> files
+    ['figure3.png', 'report.md', 'results.json']
+    >>> list(results)
+    ['figure3']
+    >>> reproduce(out, figures=[9])
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown figure(s) [9]; choose from [3, 4, 5, 6, 7, 8]
     """
     from .figures import FIGURE_MAKERS, save
 
@@ -1055,6 +1109,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ----------
     parser : argparse.ArgumentParser
         The sub-command's parser.
+
+    Returns
+    -------
+    None
+        The arguments and the ``run`` default are added to ``parser``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="zdcontrol reproduce")
+    >>> add_arguments(parser)
+    >>> args = parser.parse_args(["--quick", "--figures", "3,4"])
+    >>> args.out, args.figures, args.quick, callable(args.run)
+    ('zdcontrol-results', '3,4', True, True)
     """
     parser.add_argument(
         "--out",

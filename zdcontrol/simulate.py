@@ -41,6 +41,25 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
     ------
     ModelError
         For a state name that is unknown or ambiguous.
+
+    Examples
+    --------
+    The ZGD controller's state ``u`` starts at its ``u0``:
+
+    >>> import zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> ctrl = zd.zgd_controller(plant, 10, eta=1e-5, u0=0.5)
+    >>> loop = zd.closed_loop(plant, ctrl, zd.reference("sin(t)", 4))
+    >>> loop.state_labels
+    ['plant_x1', 'plant_x2', 'plant_x3', 'plant_x4', 'zgd_u']
+    >>> initial_state(loop)
+    array([0. , 0. , 0. , 0. , 0.5])
+    >>> initial_state(loop, {"x1": 0.1, "zgd_u": 0.0})
+    array([0.1, 0. , 0. , 0. , 0. ])
+    >>> initial_state(loop, {"x9": 1.0})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ModelError: unknown state 'x9' in X0; ...
     """
     labels = list(loop.state_labels)
     defaults = np.zeros(len(labels))

@@ -126,6 +126,25 @@ class Scenario:
         Seed of the noise generator.
     description : str, default ""
         One line for the report.
+
+    Raises
+    ------
+    ModelError
+        For a name that is not an identifier, both or neither of ``path`` and
+        ``step``, a ``t_final`` that is not > 0, a negative ``noise_std`` or
+        a ``saturation`` that is not > 0.
+
+    Examples
+    --------
+    >>> sc = Scenario("ramp", path="0.1*t", t_final=4.0)
+    >>> sc.transient
+    2.0
+    >>> sc.reference(4).output_labels
+    ['yd[0]', 'yd[1]', 'yd[2]', 'yd[3]', 'yd[4]']
+    >>> Scenario("bad", path="sin(t)", step=1.0)
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ModelError: scenario bad: give exactly one of path, step
     """
 
     name: str
@@ -207,6 +226,11 @@ def saturation(limit: float, name: str = "sat") -> SymbolicIOSystem:
     SymbolicIOSystem
         Input ``v``, output ``w``; usable as ``closed_loop(..., actuator=)``.
 
+    Raises
+    ------
+    ModelError
+        If ``limit`` is not finite and > 0.
+
     Examples
     --------
     >>> sat = saturation(2.0)
@@ -258,6 +282,16 @@ def default_controllers(
     -------
     dict of str to control.InputOutputSystem
         Keys ``ZD, ZGD, GD, PID, LQR``.
+
+    Examples
+    --------
+    >>> controllers = default_controllers()
+    >>> list(controllers)
+    ['ZD', 'ZGD', 'GD', 'PID', 'LQR']
+    >>> [c.output_labels for c in controllers.values()]
+    [['u'], ['u'], ['u'], ['u'], ['u']]
+    >>> controllers["PID"].input_labels, controllers["ZGD"].x0
+    (['e'], {'u': 0.0})
     """
     plant = flexible_joint() if plant is None else plant
     return {
@@ -289,6 +323,13 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     Returns
     -------
     list of Scenario
+
+    Examples
+    --------
+    >>> [sc.name for sc in default_scenarios()]
+    ['path1', 'path2', 'step', 'mismatch', 'noise', 'disturbance', 'saturation']
+    >>> {sc.t_final for sc in default_scenarios(quick=True)}
+    {6.0}
     """
     T = 6.0 if quick else 20.0
     p1 = "pi*sin(t)/4 + pi/4"
@@ -620,6 +661,11 @@ def step_table(
         ``undershoot`` (in %), ``peak``, ``peak_time``,
         ``steady_state_error`` (``|y(T) - final_value|``).
 
+    Raises
+    ------
+    ValueError
+        If ``final_value`` is zero or not finite.
+
     Examples
     --------
     >>> import numpy as np, control as ct
@@ -793,6 +839,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     ----------
     parser : argparse.ArgumentParser
         The sub-command's parser.
+
+    Returns
+    -------
+    None
+        The arguments and the ``run`` default are added to ``parser``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="zdcontrol compare")
+    >>> add_arguments(parser)
+    >>> args = parser.parse_args(["--out", "results", "--quick"])
+    >>> args.out, args.quick, args.backend in BACKENDS, callable(args.run)
+    ('results', True, True, True)
     """
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument(

@@ -56,6 +56,13 @@ def flexible_joint(
     -------
     AffineSystem
 
+    Raises
+    ------
+    ModelError
+        For an unknown parameter name, a Table 1 parameter other than ``g``
+        that is not > 0, ``g >= 0``, or an output that uses symbols other
+        than the states and parameters.
+
     Examples
     --------
     >>> plant = flexible_joint()

@@ -28,6 +28,11 @@ def pendulum(params: Mapping[str, float] | None = None, name: str = "pendulum"):
         States ``theta, omega``, output ``y = theta`` (relative degree 2,
         Case I).
 
+    Raises
+    ------
+    ModelError
+        For an unknown parameter name.
+
     Examples
     --------
     >>> pendulum().relative_degree().degree
