@@ -276,3 +276,17 @@ def test_cli_writes_table_markdown_and_plots(tmp_path, monkeypatch):
     assert (tmp_path / "sine.png").exists() and (tmp_path / "step.png").exists()
     steps = pd.read_csv(tmp_path / "step_info.csv")
     assert list(steps.controller) == ["reference", "ZD"]
+
+
+def test_compare_reports_progress(capsys):
+    plant = flexible_joint()
+    compare(
+        {"ZD": zd.zd_controller(plant, 10)},
+        [Scenario("a", "sin(t)", 0.5), Scenario("b", "cos(t)", 0.5)],
+        plant,
+        samples_per_second=20,
+        progress=True,
+    )
+    lines = capsys.readouterr().err.splitlines()
+    assert [line.split(":")[0] for line in lines] == ["[1/2] a / ZD", "[2/2] b / ZD"]
+    assert all(": ok (" in line for line in lines)

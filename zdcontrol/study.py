@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -434,6 +435,7 @@ def compare(
     backend: str | None = None,
     plot_dir: str | Path | None = None,
     responses: dict | None = None,
+    progress: bool = False,
     **sim_kw,
 ):
     """Run every controller on every scenario and tabulate the metrics.
@@ -464,6 +466,9 @@ def compare(
         When given, filled with the responses keyed by ``(controller,
         scenario)`` (failed runs are absent), for further plots or
         :func:`step_table`.
+    progress : bool, default False
+        Print one line per run (``[k/N] scenario / controller: status``) to
+        standard error.
     **sim_kw
         More keywords for :func:`~zdcontrol.simulate` (``method``, ``rtol``,
         ``atol``...).
@@ -504,6 +509,7 @@ def compare(
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
     rows, store = [], {}
+    total = len(scenarios) * len(controllers)
     for scenario in scenarios:
         for cname, controller in controllers.items():
             row = {
@@ -538,6 +544,13 @@ def compare(
                 store[cname, scenario.name] = resp
             row["wall_time"] = time.perf_counter() - start
             rows.append(row)
+            if progress:
+                print(
+                    f"[{len(rows)}/{total}] {scenario.name} / {cname}: "
+                    f"{row['status']} ({row['wall_time']:.2f} s)",
+                    file=sys.stderr,
+                    flush=True,
+                )
     table = pd.DataFrame(rows)
     if responses is not None:
         responses.update(store)
@@ -789,6 +802,7 @@ def _run_cli(args) -> int:
         backend=args.backend,
         plot_dir=out,
         responses=responses,
+        progress=True,
     )
     table.to_csv(out / "comparison.csv", index=False)
     step = next(s for s in scenarios if s.name == "step")
