@@ -9,10 +9,10 @@ from functools import cached_property
 import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
-from .exceptions import ModelError, RelativeDegreeError
+from .exceptions import DesignError, ModelError, RelativeDegreeError
 from .lie import RelativeDegree, classify_decoupling, lie_derivative
 
-__all__ = ["AffineSystem"]
+__all__ = ["AffineSystem", "require_siso"]
 
 
 def _as_symbol(item, what: str) -> sp.Symbol:
@@ -33,6 +33,44 @@ def _parse(item, namespace: dict, what: str) -> sp.Expr:
         return sp.sympify(item)
     except sp.SympifyError as exc:
         raise ModelError(f"{what} is not a sympy expression: {item!r}") from exc
+
+
+def require_siso(system, purpose: str) -> AffineSystem:
+    """Check that a design gets a single-input :class:`AffineSystem` model.
+
+    Parameters
+    ----------
+    system : object
+        What the caller was given.
+    purpose : str
+        The design, for the messages (for example ``"a ZD design"``).
+
+    Returns
+    -------
+    AffineSystem
+        ``system`` itself.
+
+    Raises
+    ------
+    DesignError
+        If ``system`` is not an :class:`AffineSystem` or has several inputs.
+
+    Examples
+    --------
+    >>> require_siso("plant", "a ZD design")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.DesignError: a ZD design needs an AffineSystem model, got str
+    """
+    if not isinstance(system, AffineSystem):
+        raise DesignError(
+            f"{purpose} needs an AffineSystem model, got {type(system).__name__}"
+        )
+    if system.ninputs != 1:
+        raise DesignError(
+            f"{purpose} is single-input; {system.name} has {system.ninputs} inputs"
+        )
+    return system
 
 
 class AffineSystem:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .affine import AffineSystem
+from .affine import AffineSystem, require_siso
 from .blocks import Guard, SymbolicIOSystem
 from .exceptions import DBZWarning, DesignError
 from .lie import validate_lambdas, zd_coefficients
@@ -142,15 +142,7 @@ def zd_design(system: AffineSystem, lambdas) -> ZDDesign:
     ...
     zdcontrol.exceptions.DesignError: ...
     """
-    if not isinstance(system, AffineSystem):
-        raise DesignError(
-            f"a ZD design needs an AffineSystem model, got {type(system).__name__}"
-        )
-    if system.ninputs != 1:
-        raise DesignError(
-            f"ZD/ZGD/GD controllers are single-input; {system.name} has "
-            f"{system.ninputs} inputs"
-        )
+    require_siso(system, "a ZD design")
     rd = system.relative_degree()
     r = rd.degree
     lams = validate_lambdas(lambdas, r)

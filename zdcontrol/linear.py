@@ -25,7 +25,7 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import brentq
 
-from .affine import AffineSystem
+from .affine import AffineSystem, require_siso
 from .blocks import SymbolicIOSystem
 from .exceptions import DesignError
 from .reference import reference_signal_names
@@ -37,19 +37,6 @@ __all__ = [
     "operating_point",
     "pid_controller",
 ]
-
-
-def _require_model(system) -> AffineSystem:
-    if not isinstance(system, AffineSystem):
-        raise DesignError(
-            f"a linear design needs an AffineSystem model, got {type(system).__name__}"
-        )
-    if system.ninputs != 1:
-        raise DesignError(
-            f"LQR/PID baselines are single-input; {system.name} has "
-            f"{system.ninputs} inputs"
-        )
-    return system
 
 
 def _point(system: AffineSystem, xeq, ueq) -> tuple[np.ndarray, np.ndarray]:
@@ -110,7 +97,7 @@ def operating_point(
     >>> bool(abs(xeq).max() < 1e-9 and abs(ueq[0]) < 1e-9)
     True
     """
-    system = _require_model(system)
+    system = require_siso(system, "a linear design")
     block = system.to_iosys(params=params)
     guess, uguess = _point(system, x0, u0)
     y0 = np.zeros(block.noutputs)
@@ -161,7 +148,7 @@ def linearize(
     >>> lin.output_labels[:2], round(float(lin.B[1, 0]), 3)
     (['y', 'x1'], 98.333)
     """
-    system = _require_model(system)
+    system = require_siso(system, "a linear design")
     x, u = _point(system, xeq, ueq)
     block = system.to_iosys(params=params)
     return ct.linearize(block, x, u, copy_names=True, name=f"{system.name}_lin")
@@ -368,7 +355,7 @@ def lqr_tracker(
     >>> bool(max(ctrl.poles.real) < 0)
     True
     """
-    system = _require_model(system)
+    system = require_siso(system, "a linear design")
     x, u = _point(system, xeq, ueq)
     residual = np.array(
         system.numeric(system.f + system.G * u[0], params).subs(
@@ -626,7 +613,7 @@ def pid_controller(
     >>> bool(pid.margins[0] >= 2.0 and abs(pid.margins[1] - 60) < 0.5)
     True
     """
-    system = _require_model(system)
+    system = require_siso(system, "a linear design")
     x, u = _point(system, xeq, ueq)
     lin = linearize(system, x, u, params)
     _check_output(system, x, u, params, lin)
