@@ -180,14 +180,22 @@ def test_zd_on_dbz_set_raises(fj_nonlinear, zd_y2):
     assert isinstance(info.value, ArithmeticError)
 
 
-def test_zd_near_dbz_set_reports_the_time(fj_nonlinear, zd_y2):
+@pytest.mark.parametrize("backend", ["control", "auto"])
+@pytest.mark.parametrize("x0", [(0.0, 0.55), (0.31, 0.30)])
+def test_zd_near_dbz_set_reports_the_time(fj_nonlinear, zd_y2, x0, backend):
     loop = zd.closed_loop(fj_nonlinear, zd_y2, zd.reference("0.3 + 0.1*sin(t)", 2))
     with pytest.raises(SingularityError, match=r"at t = \d") as info:
-        zd.simulate(loop, np.linspace(0, 10, 101), X0={"x1": 0.0, "x3": 0.55})
+        zd.simulate(
+            loop,
+            np.linspace(0, 10, 101),
+            X0={"x1": x0[0], "x3": x0[1]},
+            backend=backend,
+        )
     assert 0 < info.value.t < 10
     x = info.value.x
-    # where it stopped, the decoupling term is small against the demanded input
+    # where it stopped, x1 - x3 is small and the demanded input explodes
     assert abs(x[0] - x[2]) < 0.1
+    assert abs(x[1]) > 10
 
 
 @pytest.fixture(scope="module")
