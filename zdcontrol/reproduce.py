@@ -890,10 +890,16 @@ def parse_figures(text: str | None) -> list[int]:
 
 def _prepare_out(out: str | os.PathLike) -> Path:
     path = Path(out)
-    path.mkdir(parents=True, exist_ok=True)
-    probe = path / ".zdcontrol-write-test"
-    probe.write_text("")
-    probe.unlink()
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".zdcontrol-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OSError(
+            f"cannot write the results to {str(path)!r} ({exc.strerror or exc}); "
+            "choose another --out directory"
+        ) from exc
     return path
 
 
