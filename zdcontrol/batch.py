@@ -22,7 +22,7 @@ import numpy as np
 
 from .compiled import FallbackWarning, _compiled
 from .exceptions import SimulationError, SingularityError
-from .simulate import _inputs, initial_state, simulate
+from .simulate import _inputs, _timepts, initial_state, simulate
 
 __all__ = ["simulate_many"]
 
@@ -206,9 +206,7 @@ def simulate_many(
     nruns = len(x_list if x_list is not None else p_list or [None])
     x_list = x_list if x_list is not None else [None] * nruns
     p_list = p_list if p_list is not None else [params] * nruns
-    T = np.asarray(timepts, dtype=float)
-    if T.ndim != 1 or T.size < 2 or np.any(np.diff(T) <= 0):
-        raise ValueError("timepts must be a 1-D increasing array of >= 2 times")
+    T = _timepts(timepts)
     x0s = [initial_state(loop, x0) for x0 in x_list]
     U = _inputs(loop, T, inputs)
 

@@ -104,6 +104,14 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
     return x
 
 
+def _timepts(timepts) -> np.ndarray:
+    """Sample times as a float array, checked to be 1-D and increasing."""
+    T = np.asarray(timepts, dtype=float)
+    if T.ndim != 1 or T.size < 2 or np.any(np.diff(T) <= 0):
+        raise ValueError("timepts must be a 1-D increasing array of >= 2 times")
+    return T
+
+
 def _inputs(loop, timepts, inputs):
     n, T = loop.ninputs, len(timepts)
     if n == 0:
@@ -210,9 +218,7 @@ def simulate(
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
-    timepts = np.asarray(timepts, dtype=float)
-    if timepts.ndim != 1 or timepts.size < 2 or np.any(np.diff(timepts) <= 0):
-        raise ValueError("timepts must be a 1-D increasing array of >= 2 times")
+    timepts = _timepts(timepts)
     x0 = initial_state(loop, X0)
     U = _inputs(loop, timepts, inputs)
     if backend in ("auto", "compiled"):

@@ -43,7 +43,7 @@ from .exceptions import (
 )
 from .linear import lqr_tracker, pid_controller
 from .loop import closed_loop
-from .metrics import tracking_metrics
+from .metrics import _signal, tracking_metrics
 from .plants import flexible_joint
 from .reference import reference, smooth_step
 from .simulate import BACKENDS, simulate
@@ -539,7 +539,7 @@ def compare(
                 )
                 row.update({k: getattr(metrics, k) for k in METRICS})
                 row["t_end"] = float(resp.time[-1])
-                if np.max(np.abs(_output(resp, "e"))) > divergence:
+                if np.max(np.abs(_signal(resp, "e"))) > divergence:
                     row["status"] = "diverged"
                 store[cname, scenario.name] = resp
             row["wall_time"] = time.perf_counter() - start
@@ -620,7 +620,7 @@ def overlay_plot(
         if resp is None or cname in notes:
             continue
         t = resp.time
-        out = {k: _output(resp, k) for k in ("y", "yd", "e", "u")}
+        out = {k: _signal(resp, k) for k in ("y", "yd", "e", "u")}
         if not ref_drawn:
             ax_y.plot(t, out["yd"], "k--", lw=1.5, label="desired $y_d$")
             ref_drawn = True
@@ -693,10 +693,10 @@ def step_table(
     pd = _pandas()
     if not (math.isfinite(final_value) and final_value != 0):
         raise ValueError(f"final_value must be finite and non-zero, got {final_value}")
-    curves = [(name, resp.time, _output(resp, "y")) for name, resp in responses.items()]
+    curves = [(name, resp.time, _signal(resp, "y")) for name, resp in responses.items()]
     if curves:
         first = next(iter(responses.values()))
-        curves.insert(0, ("reference", first.time, _output(first, "yd")))
+        curves.insert(0, ("reference", first.time, _signal(first, "yd")))
     rows = []
     for cname, t, y in curves:
         info = _step_info(y, t, final_value, settling_threshold, rise_limits)
@@ -743,13 +743,6 @@ def _step_info(y, t, final_value, settling_threshold, rise_limits) -> dict:
         "Peak": float(abs(y[k])),
         "PeakTime": float(t[k]),
     }
-
-
-def _output(resp, signal: str) -> np.ndarray:
-    labels = list(resp.output_labels)
-    if signal not in labels:
-        raise ValueError(f"response has no output {signal!r}; outputs are {labels}")
-    return np.asarray(resp.outputs)[labels.index(signal)]
 
 
 def _markdown(table, digits: int = 4) -> str:
