@@ -22,8 +22,13 @@ from .controllers import (
     zgd_controller,
 )
 from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    CacheWarning,
     DBZWarning,
     DesignError,
+    DivergenceError,
+    ExpressionError,
     ModelError,
     ReferenceSignalError,
     RelativeDegreeError,
@@ -41,6 +46,7 @@ from .linear import (
 )
 from .loop import closed_loop
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .outcome import RunOutcome
 from .reference import reference, smooth_step
 from .simulate import initial_state, simulate
 from .study import (
@@ -57,15 +63,21 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AffineSystem",
+    "ArgumentError",
+    "ArgumentTypeError",
+    "CacheWarning",
     "CompiledLoop",
     "ControllerBlock",
     "DBZWarning",
     "DesignError",
+    "DivergenceError",
+    "ExpressionError",
     "FallbackWarning",
     "ModelError",
     "ReferenceSignalError",
     "RelativeDegree",
     "RelativeDegreeError",
+    "RunOutcome",
     "Scenario",
     "SimulationError",
     "SingularityError",

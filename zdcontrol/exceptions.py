@@ -11,8 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "ArgumentError",
+    "ArgumentTypeError",
+    "CacheWarning",
     "DBZWarning",
     "DesignError",
+    "DivergenceError",
+    "ExpressionError",
     "ModelError",
     "ReferenceSignalError",
     "RelativeDegreeError",
@@ -36,6 +41,40 @@ class ZDControlError(Exception):
     """
 
 
+class ArgumentError(ZDControlError, ValueError):
+    """An argument has the right type but a value zdcontrol cannot use.
+
+    Raised for NaN/inf numbers, values out of range, empty sequences, unknown
+    option strings and unknown names (parameters, inputs, states).
+
+    Examples
+    --------
+    >>> import numpy as np, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> try:
+    ...     zd.simulate(loop, np.linspace(0, 1, 11), rtol=float("nan"))
+    ... except zd.ArgumentError as err:
+    ...     print(isinstance(err, ValueError))
+    True
+    """
+
+
+class ArgumentTypeError(ZDControlError, TypeError):
+    """An argument has a type zdcontrol does not accept.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.zd_controller(zd.plants.flexible_joint(), "55")
+    ... except zd.ArgumentTypeError as err:
+    ...     print(isinstance(err, TypeError))
+    True
+    """
+
+
 class ModelError(ZDControlError, ValueError):
     """The symbolic model is malformed (shapes, symbols, parameters, affinity).
 
@@ -47,6 +86,25 @@ class ModelError(ZDControlError, ValueError):
     Traceback (most recent call last):
     ...
     zdcontrol.exceptions.ModelError: f has 1 entries but there are 2 states
+    """
+
+
+class ExpressionError(ModelError):
+    """A string or sympy expression is not one zdcontrol accepts.
+
+    Strings are parsed through a whitelist (numbers, known names, arithmetic,
+    calls of known functions) before sympy sees them; anything else
+    (attributes, subscripts, lambdas, unknown functions), complex values and
+    constructs the code printers cannot handle raise this error.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.reference("__import__('os').system('echo hi')", 2)
+    ... except zd.ExpressionError as err:
+    ...     print(isinstance(err, ValueError))
+    True
     """
 
 
@@ -117,12 +175,33 @@ class SimulationError(ZDControlError, RuntimeError):
     ('the step size became too small', 1.5, True)
     """
 
-    def __init__(self, message: str, t: float | None = None):
+    def __init__(self, message: str, t: float | None = None, x=None):
         super().__init__(message)
-        self.t = t
+        self.t = None if t is None else float(t)
+        self.x = None if x is None else np.asarray(x, dtype=float).copy()
 
     def __reduce__(self):
-        return (type(self), (str(self), self.t))
+        return (type(self), (str(self), self.t, self.x))
+
+
+class DivergenceError(SimulationError):
+    """A state or signal of the loop left the divergence bound.
+
+    Parameters
+    ----------
+    message : str
+        What diverged, and the bound.
+    t : float, optional
+        The time the bound was first exceeded.
+    x : array_like, optional
+        The loop state at that time.
+
+    Examples
+    --------
+    >>> err = DivergenceError("|x1| exceeded 1e3", t=2.5, x=[1e3, 0.0])
+    >>> isinstance(err, SimulationError), err.t
+    (True, 2.5)
+    """
 
 
 class SingularityError(ZDControlError, ArithmeticError):
@@ -182,4 +261,15 @@ class DBZWarning(UserWarning):
     ...     ctrl = zd.zd_controller(plant, 5.0)
     >>> [w.category.__name__ for w in caught]
     ['DBZWarning']
+    """
+
+
+class CacheWarning(UserWarning):
+    """The compiled-code cache could not be used; compiling in memory instead.
+
+    Examples
+    --------
+    >>> import warnings, zdcontrol as zd
+    >>> issubclass(zd.CacheWarning, UserWarning)
+    True
     """
