@@ -25,6 +25,7 @@ __all__ = [
     "check_mapping",
     "check_real",
     "check_real_array",
+    "override_values",
 ]
 
 
@@ -303,3 +304,63 @@ def check_mapping(value, name: str, *, allowed: Iterable[str] | None = None) -> 
                     f"unknown name {key!r} in {name}; the known names are {known}"
                 )
     return result
+
+
+def override_values(defaults: Mapping[str, float], overrides, what: str) -> dict:
+    """Return ``defaults`` with some values replaced by name.
+
+    The one place where parameter values are overridden by name (models,
+    plants, compiled loops).
+
+    Parameters
+    ----------
+    defaults : mapping of str to float
+        The known names and their default values, in order.
+    overrides : mapping or None
+        Name (a string, or an object with a ``name`` such as a sympy symbol)
+        to new value; every value must be a finite real number.
+    what : str
+        What the names belong to, for the message (``"the parameters of
+        plant"``).
+
+    Returns
+    -------
+    dict of str to float
+        Every name of ``defaults``, in order, with its value.
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``overrides`` is not a mapping or a value is not a real number.
+    ArgumentError
+        For an unknown name or a NaN/inf value.
+
+    Examples
+    --------
+    >>> override_values({"a": 1.0, "b": 2.0}, {"b": 3}, "the parameters")
+    {'a': 1.0, 'b': 3.0}
+    >>> override_values({"a": 1.0}, {"c": 3}, "the parameters")
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentError: unknown name 'c' in the parameters; known: ['a']
+    """
+    values = {str(k): float(v) for k, v in defaults.items()}
+    if overrides is None:
+        return values
+    if not isinstance(overrides, Mapping):
+        raise ArgumentTypeError(
+            f"overrides of {what} must be a dict (name -> value), got "
+            f"{type(overrides).__name__}"
+        )
+    for key, value in overrides.items():
+        name = getattr(key, "name", key)
+        if not isinstance(name, str):
+            raise ArgumentTypeError(
+                f"names in {what} must be strings, got {type(key).__name__} {key!r}"
+            )
+        if name not in values:
+            raise ArgumentError(
+                f"unknown name {name!r} in {what}; known: {sorted(values)}"
+            )
+        values[name] = check_real(value, f"{name} (in {what})")
+    return values
