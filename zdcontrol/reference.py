@@ -45,6 +45,56 @@ def reference_signal_names(order: int, prefix: str = "yd") -> list[str]:
     return [f"{prefix}[{k}]" for k in range(order + 1)]
 
 
+def reference_symbols(order: int) -> tuple[sp.Symbol, ...]:
+    """The sympy symbols ``yd0 .. yd{order}`` that stand for ``yd[0] .. yd[order]``.
+
+    Control laws are written in these symbols; the block built from a law
+    maps them to the signals of :func:`reference_signal_names`, in order.
+
+    Parameters
+    ----------
+    order : int
+        Highest derivative.
+
+    Returns
+    -------
+    tuple of sympy.Symbol
+
+    Examples
+    --------
+    >>> reference_symbols(2)
+    (yd0, yd1, yd2)
+    """
+    return tuple(sp.symbols(f"yd0:{order + 1}", real=True))
+
+
+def signal_index(name: str, prefix: str = "yd") -> int | None:
+    """The derivative order ``k`` of a signal named ``prefix[k]``, else None.
+
+    Parameters
+    ----------
+    name : str
+        A signal name such as ``"yd[3]"`` (a loop may prefix it with a block
+        name and a delimiter, which are ignored when they end in ``prefix``).
+    prefix : str, default "yd"
+        Signal base name.
+
+    Returns
+    -------
+    int or None
+
+    Examples
+    --------
+    >>> signal_index("yd[3]"), signal_index("ref_yd[0]"), signal_index("u")
+    (3, 0, None)
+    """
+    head, sep, tail = name.rpartition("[")
+    if not sep or not tail.endswith("]") or not head.endswith(prefix):
+        return None
+    digits = tail[:-1]
+    return int(digits) if digits.isdigit() else None
+
+
 def _parse_path(expr) -> sp.Expr:
     if isinstance(expr, str):
         try:
