@@ -9,6 +9,7 @@ written as MyST notebooks are executed by myst-nb, with a cache in
 from __future__ import annotations
 
 import inspect
+import sys
 from pathlib import Path
 
 from docutils import nodes
@@ -19,6 +20,7 @@ from sphinx.util.nodes import nested_parse_with_titles
 import zdcontrol
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE / "_ext"))
 
 project = "zdcontrol"
 author = "zdcontrol developers"
@@ -28,19 +30,25 @@ version = release
 
 extensions = [
     "sphinx.ext.autodoc",
-    "sphinx.ext.mathjax",
+    "mathml",
     "numpydoc",
     "myst_nb",
 ]
+# Math is rendered to MathML at build time (docs/_ext/mathml.py): the pages
+# load no script from a CDN and show their formulas offline.
+html_math_renderer = "mathml"
 exclude_patterns = ["_build", "**/.ipynb_checkpoints", "Thumbs.db", ".DS_Store"]
-html_theme = "alabaster"
+html_theme = "pydata_sphinx_theme"
+html_title = "zdcontrol"
 html_theme_options = {
-    "description": "Zeroing-dynamics tracking control",
-    "fixed_sidebar": True,
-    "page_width": "1180px",
-    "sidebar_width": "230px",
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
 }
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["mathml.css"]
 
 # API reference: numpydoc renders the docstrings; members are listed by autodoc.
 numpydoc_show_class_members = False
