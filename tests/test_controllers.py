@@ -86,7 +86,8 @@ def test_zd_law_is_eq14(fj_linear):
     L = [fj_linear.lie_f(k) for k in range(5)]
     J = L[4] + 10 * L[3] + 35 * L[2] + 50 * L[1] + 24 * L[0]
     J -= yd[4] + 10 * yd[3] + 35 * yd[2] + 50 * yd[1] + 24 * yd[0]
-    assert sp.simplify(ctrl.law + J / d.decoupling) == 0
+    assert sp.simplify(d.law + J / d.decoupling) == 0
+    assert d.kind == "zd" and d.states == () and d.dynamics == ()
     assert ctrl.input_labels == ["x1", "x2", "x3", "x4"] + [
         f"yd[{k}]" for k in range(5)
     ]
@@ -248,8 +249,9 @@ def test_zgd_initial_control_default(fj_nonlinear):
 def test_gd_uses_no_reference_derivatives(fj_linear):
     ctrl = zd.gd_controller(fj_linear, 10, eta=1e-6)
     yd = ctrl.design.reference_symbols
-    assert ctrl.law.has(yd[0])
-    assert not any(ctrl.law.has(s) for s in yd[1:])
+    dudt = ctrl.design.dynamics[0]
+    assert dudt.has(yd[0])
+    assert not any(dudt.has(s) for s in yd[1:])
 
 
 # -- reference generators ----------------------------------------------------------
@@ -358,7 +360,9 @@ def test_zgd_law_for_y2_is_derived_not_printed(fj_nonlinear, fj_symbols):
     J = 2 * half + c1 * 2 * (x1 * x2 + x3 * x4) + c2 * (x1**2 + x3**2)
     J -= y2 + c1 * y1 + c2 * y0
     a = 2 * ki * (x1 - x3)
-    assert sp.simplify(ctrl.law - (-eta * a * (a * u + J))) == 0
+    law = ctrl.design.dynamics[0]
+    assert ctrl.design.law == u
+    assert sp.simplify(law - (-eta * a * (a * u + J))) == 0
     # eq. (26) as printed: half of every plant term but c_no2 h2 and y_d terms kept
     J_printed = half + c1 * (x1 * x2 + x3 * x4) + c2 * (x1**2 + x3**2)
     J_printed -= y2 + c1 * y1 + c2 * y0
@@ -369,5 +373,5 @@ def test_zgd_law_for_y2_is_derived_not_printed(fj_nonlinear, fj_symbols):
     for point in ((0.3, 0.1, -0.2, 0.4, 0.5), (0.1, -0.3, 0.4, 0.2, -1.0)):
         at = dict(zip((x1, x2, x3, x4, u), point, strict=True)) | values
         at |= {y0: 0.2, y1: 0.1, y2: -0.1}
-        ratios.append(float(ctrl.law.subs(at) / printed.subs(at)))
+        ratios.append(float(law.subs(at) / printed.subs(at)))
     assert abs(ratios[0] - ratios[1]) > 1e-3 * abs(ratios[0])

@@ -15,7 +15,9 @@ from .blocks import SymbolicIOSystem
 from .compiled import CompiledLoop, FallbackWarning, compile_loop
 from .controllers import (
     ControllerBlock,
+    ControllerDesign,
     ZDDesign,
+    controller_block,
     gd_controller,
     zd_controller,
     zd_design,
@@ -68,6 +70,7 @@ __all__ = [
     "CacheWarning",
     "CompiledLoop",
     "ControllerBlock",
+    "ControllerDesign",
     "DBZWarning",
     "DesignError",
     "DivergenceError",
@@ -88,6 +91,7 @@ __all__ = [
     "closed_loop",
     "compare",
     "compile_loop",
+    "controller_block",
     "convergence_time",
     "default_controllers",
     "default_scenarios",

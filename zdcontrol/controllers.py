@@ -1,11 +1,10 @@
-"""ZD, ZGD and GD tracking controllers as python-control blocks.
+"""ZD-type tracking controllers as python-control blocks.
 
-All three start from the same derivation (Theorem 1 of the paper). With the
-relative degree ``r``, ``a(x) = L_G L_f^{r-1} h`` and the coefficients
-``c_k`` of eq. (5), the ZD error equation ``e^{(r)} + c_1 e^{(r-1)} + ... +
-c_r e = 0`` reads ``a(x) u + J(x, t) = 0`` (eq. 15) with::
-
-    J(x, t) = L_f^r h + sum_k c_k L_f^{r-k} h - (yd^{(r)} + sum_k c_k yd^{(r-k)})
+Every controller here is a :class:`ControllerBlock` built by the one public
+constructor :func:`controller_block` from a :class:`~zdcontrol.ZDDesign`
+(what is derived from the model, see :mod:`zdcontrol.design`) and a law
+(an expression in the plant states, the reference symbols ``yd0 .. ydr``
+and the controller's own states):
 
 - ZD (eq. 14): ``u = -J / a``, a static law.
 - ZGD (eq. 16): ``du/dt = -eta a (a u + J)``, gradient dynamics on
@@ -13,26 +12,38 @@ c_r e = 0`` reads ``a(x) u + J(x, t) = 0`` (eq. 15) with::
 - GD: the conventional gradient-dynamics controller the paper compares with,
   which uses no time-derivative information of the desired path (see
   :func:`gd_controller`).
+
+A new ZD variant is written the same way (see the example of
+:func:`controller_block`).
 """
 
 from __future__ import annotations
 
-import math
 import warnings
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
 
 import sympy as sp
 
-from .affine import AffineSystem, require_siso
-from .blocks import Guard, SymbolicIOSystem
-from .exceptions import DBZWarning, DesignError
-from .lie import validate_lambdas, zd_coefficients
+from .affine import AffineSystem
+from .blocks import TIME, Guard, SymbolicIOSystem
+from .design import ZDDesign, zd_design
+from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    DBZWarning,
+    DesignError,
+    ExpressionError,
+    ModelError,
+)
 from .reference import reference_signal_names
+from .validation import check_mapping, check_real
 
 __all__ = [
     "ControllerBlock",
+    "ControllerDesign",
     "ZDDesign",
+    "controller_block",
     "gd_controller",
     "zd_controller",
     "zd_design",
@@ -41,215 +52,358 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class ZDDesign:
-    """The symbolic ingredients shared by the ZD, ZGD and GD laws.
+class ControllerDesign(ZDDesign):
+    """A :class:`~zdcontrol.ZDDesign` completed by a control law.
 
-    Build it with :func:`zd_design`. Each parameter is kept as the attribute
-    of the same name.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The model the controller is designed on.
-    degree : int
-        Relative degree ``r`` (the order of the ZD model).
-    lambdas : tuple of float
-        The ZD design parameters.
-    coefficients : tuple of float
-        ``c_1 .. c_r`` of eq. (5).
-    decoupling : sympy.Expr
-        ``a(x) = L_G L_f^{r-1} h`` (symbolic parameters).
-    J : sympy.Expr
-        ``J(x, t)`` of eq. (15) (symbolic parameters), in the states and the
-        reference symbols ``yd[0] .. yd[r]``.
-    reference_symbols : tuple of sympy.Symbol
-        ``yd[0] .. yd[r]``.
-    case : int
-        1 or 2 (see :class:`~zdcontrol.RelativeDegree`).
-
-    Examples
-    --------
-    With all ``lambda_i = 10`` the coefficients are those of ``(s + 10)^4``:
-
-    >>> import zdcontrol as zd
-    >>> design = zd.zd_design(zd.plants.flexible_joint(), 10)
-    >>> design.degree, design.case, design.lambdas
-    (4, 1, (10.0, 10.0, 10.0, 10.0))
-    >>> design.coefficients
-    (40.0, 600.0, 4000.0, 10000.0)
-    >>> design.reference_symbols
-    (yd0, yd1, yd2, yd3, yd4)
-    """
-
-    system: AffineSystem
-    degree: int
-    lambdas: tuple
-    coefficients: tuple
-    decoupling: sp.Expr
-    J: sp.Expr
-    reference_symbols: tuple
-    case: int
-
-    def numeric(self, expr) -> sp.Expr:
-        """Substitute the model's parameter values into an expression.
-
-        Parameters
-        ----------
-        expr : sympy.Expr
-
-        Returns
-        -------
-        sympy.Expr
-        """
-        return self.system.numeric(expr)
-
-
-def zd_design(system: AffineSystem, lambdas) -> ZDDesign:
-    """Derive the ZD ingredients ``a(x)`` and ``J(x, t)`` for a SISO system.
+    The record behind every :class:`ControllerBlock` (its ``design``
+    attribute), built by :func:`controller_block`. It holds every field of
+    the :class:`~zdcontrol.ZDDesign` it comes from, then the fields below
+    (all expressions keep the model's parameters symbolic).
 
     Parameters
-    ----------
-    system : AffineSystem
-        A single-input single-output model.
-    lambdas : float or sequence of float
-        ZD design parameters; one per order of the relative degree, or a
-        single number to repeat.
-
-    Returns
-    -------
-    ZDDesign
-
-    Raises
-    ------
-    DesignError
-        If the system has more than one input or the lambdas are invalid.
-    RelativeDegreeError
-        If the system has no relative degree.
-
-    Examples
-    --------
-    The nonlinear output ``y2 = x1^2 + x3^2`` has relative degree 2, Case II;
-    the coefficients are those of ``(s + 5)^2``:
-
-    >>> from zdcontrol.plants import flexible_joint
-    >>> design = zd_design(flexible_joint(output="nonlinear"), 5)
-    >>> design.degree, design.case, design.coefficients
-    (2, 2, (10.0, 25.0))
-    >>> design.decoupling
-    2*K_g*K_m*(x1 - x3)/(J_h*R_m)
-    >>> zd_design(flexible_joint(), [1.0, 2.0])  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.DesignError: ...
-    """
-    require_siso(system, "a ZD design")
-    rd = system.relative_degree()
-    r = rd.degree
-    lams = validate_lambdas(lambdas, r)
-    c = zd_coefficients(lams)
-    yd = sp.symbols(f"yd0:{r + 1}", real=True)
-    plant_part = system.lie_f(r) + sum(
-        ck * system.lie_f(r - k) for k, ck in enumerate(c, start=1)
-    )
-    ref_part = yd[r] + sum(ck * yd[r - k] for k, ck in enumerate(c, start=1))
-    return ZDDesign(
-        system, r, lams, c, rd.decoupling, plant_part - ref_part, yd, rd.case
-    )
-
-
-def _check_eta(eta) -> float:
-    try:
-        value = float(eta)
-    except (TypeError, ValueError) as exc:
-        raise DesignError(f"eta must be a number, got {eta!r}") from exc
-    if not (math.isfinite(value) and value > 0):
-        raise DesignError(
-            f"eta must be finite and > 0 (it is the gradient-dynamics gain), got {eta}"
-        )
-    return value
-
-
-def _block(
-    design: ZDDesign,
-    name: str,
-    law: sp.Expr,
-    *,
-    state: sp.Symbol | None = None,
-    guards: Sequence[Guard] = (),
-    kind: str,
-    u0: float = 0.0,
-) -> ControllerBlock:
-    system = design.system
-    inputs = [*system.states, *design.reference_symbols]
-    input_names = [*system.state_names, *reference_signal_names(design.degree)]
-    numeric_law = design.numeric(law)
-    block = ControllerBlock(
-        states=[state] if state is not None else [],
-        inputs=inputs,
-        dynamics=[numeric_law] if state is not None else [],
-        outputs=[state if state is not None else numeric_law],
-        state_names=["u"] if state is not None else None,
-        input_names=input_names,
-        output_names=["u"],
-        name=name,
-        guards=[
-            Guard(
-                design.numeric(g.expr),
-                g.tol,
-                g.description,
-                design.numeric(g.numerator),
-                g.max_ratio,
-            )
-            for g in guards
-        ],
-        guard_state_slice=slice(0, system.nstates),
-    )
-    block.design = design
-    block.kind = kind
-    block.law = law
-    block.x0 = {"u": float(u0)} if state is not None else {}
-    return block
-
-
-class ControllerBlock(SymbolicIOSystem):
-    """A ZD, ZGD or GD controller block (a :class:`SymbolicIOSystem`).
-
-    Build it with :func:`zd_controller`, :func:`zgd_controller` or
-    :func:`gd_controller`, which set the attributes below.
-
-    Parameters
-    ----------
-    **kwargs
-        The keywords of :class:`SymbolicIOSystem` (``states``, ``inputs``,
-        ``dynamics``, ``outputs``, ``params``, ...).
-
-    Attributes
     ----------
     kind : str
-        ``"zd"``, ``"zgd"`` or ``"gd"``.
+        What the law is (``"zd"``, ``"zgd"``, ``"gd"``, or a variant's name).
     law : sympy.Expr
-        The control law (``u`` for ZD, ``du/dt`` otherwise) with the model's
-        parameters kept symbolic.
-    design : ZDDesign
-        The derivation it comes from.
-    x0 : dict
-        Default initial state (``{"u": u0}`` for the dynamic controllers).
+        The control ``u``, in the plant states, the reference symbols and the
+        controller's states.
+    states : tuple of sympy.Symbol
+        The controller's own states (empty for a static law).
+    dynamics : tuple of sympy.Expr
+        Their time derivatives.
+    state_names : tuple of str
+        Their signal names.
+    x0 : tuple of float
+        Their default initial values.
+    guards : tuple of Guard
+        Divisors checked during a simulation.
+    settings : dict
+        The law's own numbers (``eta``, ``tol``, ``umax`` ...), for display.
 
     Examples
     --------
     >>> import zdcontrol as zd
     >>> ctrl = zd.zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
-    >>> isinstance(ctrl, zd.ControllerBlock), ctrl.kind, ctrl.x0
+    >>> d = ctrl.design
+    >>> d.kind, d.degree, d.state_names, d.x0, d.settings
+    ('zgd', 4, ('u',), (0.0,), {'eta': 1e-05})
+    """
+
+    kind: str
+    law: sp.Expr
+    states: tuple
+    dynamics: tuple
+    state_names: tuple
+    x0: tuple
+    guards: tuple
+    settings: dict
+
+    @property
+    def zd(self) -> ZDDesign:
+        """The :class:`~zdcontrol.ZDDesign` this law completes."""
+        return ZDDesign(**{f.name: getattr(self, f.name) for f in fields(ZDDesign)})
+
+
+class ControllerBlock(SymbolicIOSystem):
+    """A ZD-type controller block (a :class:`~zdcontrol.SymbolicIOSystem`).
+
+    Build it with :func:`controller_block` (or :func:`zd_controller`,
+    :func:`zgd_controller`, :func:`gd_controller`). Its inputs are the plant's
+    state names, then ``yd[0] .. yd[r]``; its output is ``u``; its states are
+    the law's own states. The parameters of the model are baked in.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The complete record; the block is rebuilt from it (also when it is
+        unpickled).
+    name : str
+        Block name.
+
+    Attributes
+    ----------
+    design : ControllerDesign
+        The derivation and the law.
+    x0 : dict
+        Default initial state by state name (read by
+        :func:`~zdcontrol.initial_state`).
+
+    Examples
+    --------
+    >>> import pickle, zdcontrol as zd
+    >>> ctrl = zd.zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
+    >>> isinstance(ctrl, zd.ControllerBlock), ctrl.design.kind, ctrl.x0
     (True, 'zgd', {'u': 0.0})
     >>> ctrl.input_labels
     ['x1', 'x2', 'x3', 'x4', 'yd[0]', 'yd[1]', 'yd[2]', 'yd[3]', 'yd[4]']
     >>> ctrl.state_labels, ctrl.output_labels, ctrl.design.degree
     (['u'], ['u'], 4)
+    >>> copy = pickle.loads(pickle.dumps(ctrl))
+    >>> copy.design.dynamics == ctrl.design.dynamics, copy.x0
+    (True, {'u': 0.0})
     """
 
+    def __init__(self, design: ControllerDesign, name: str):
+        if not isinstance(design, ControllerDesign):
+            raise ArgumentTypeError(
+                f"design must be a ControllerDesign (build the block with "
+                f"controller_block), got {type(design).__name__}"
+            )
+        system = design.system
+        num = design.numeric
+        super().__init__(
+            states=design.states,
+            inputs=[*system.states, *design.reference_symbols],
+            dynamics=[num(e) for e in design.dynamics],
+            outputs=[num(design.law)],
+            state_names=list(design.state_names) or None,
+            input_names=[
+                *system.state_names,
+                *reference_signal_names(design.degree),
+            ],
+            output_names=["u"],
+            name=name,
+            guards=[
+                Guard(num(g.expr), g.tol, g.description, num(g.numerator), g.max_ratio)
+                for g in design.guards
+            ],
+            guard_state_slice=slice(0, system.nstates),
+        )
+        self.design = design
+
+    @property
+    def x0(self) -> dict:
+        """Default initial state, by state name."""
+        return dict(zip(self.design.state_names, self.design.x0, strict=True))
+
+    def __reduce__(self):
+        return (_rebuild, (self.design, self.name, dict(self.params)))
+
     def _repr_latex_(self) -> str:
-        lhs = "u" if self.kind == "zd" else r"\dot{u}"
-        return rf"${lhs} = {sp.latex(self.law)}$"
+        d = self.design
+        rows = [
+            rf"\dot{{{sp.latex(s)}}} &= {sp.latex(e)}"
+            for s, e in zip(d.states, d.dynamics, strict=True)
+        ]
+        rows.append(rf"u &= {sp.latex(d.law)}")
+        return r"$\begin{aligned}" + r"\\ ".join(rows) + r"\end{aligned}$"
+
+
+def _rebuild(design: ControllerDesign, name: str, params: dict) -> ControllerBlock:
+    block = ControllerBlock(design, name)
+    block.params = params
+    return block
+
+
+_BAD_ATOMS = (sp.I, sp.zoo, sp.oo, sp.nan, -sp.oo)
+
+
+def _expression(value, what: str) -> sp.Expr:
+    if isinstance(value, str):
+        raise ArgumentTypeError(
+            f"{what} must be a sympy expression, got the string {value!r}; build "
+            "it from design.system.states, design.reference_symbols and your "
+            "own sympy symbols"
+        )
+    if isinstance(value, bool) or not isinstance(value, sp.Basic | int | float):
+        raise ArgumentTypeError(
+            f"{what} must be a sympy expression, got {type(value).__name__}"
+        )
+    expr = sp.sympify(value)
+    if not isinstance(expr, sp.Expr) or expr.is_Relational:
+        raise ExpressionError(f"{what} must be a scalar expression, got {expr}")
+    bad = [a for a in _BAD_ATOMS if expr.has(a)]
+    if bad:
+        raise ExpressionError(
+            f"{what} = {expr} contains {bad[0]}; a control law must be real and finite"
+        )
+    return expr
+
+
+def _symbols(values, what: str) -> tuple:
+    if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
+        raise ArgumentTypeError(
+            f"{what} must be a sequence of sympy symbols, got {type(values).__name__}"
+        )
+    for s in values:
+        if not isinstance(s, sp.Symbol):
+            raise ArgumentTypeError(
+                f"{what} must hold sympy symbols, got {type(s).__name__} {s!r}"
+            )
+    return tuple(values)
+
+
+def controller_block(
+    design: ZDDesign,
+    law,
+    *,
+    states: Sequence[sp.Symbol] = (),
+    dynamics: Sequence[sp.Expr] = (),
+    x0: Mapping[str, float] | None = None,
+    state_names: Sequence[str] | None = None,
+    guards: Sequence[Guard] = (),
+    kind: str = "custom",
+    name: str = "controller",
+    settings: Mapping[str, float] | None = None,
+) -> ControllerBlock:
+    """Build a ZD-type controller block from a design and a law.
+
+    The public extension point: ZD, ZGD and GD are built with it, and so is
+    any variant. The block reads the plant states and ``yd[0] .. yd[r]``
+    (the reference symbols ``design.reference_symbols``), outputs ``u =
+    law`` and integrates its own ``states`` with ``dynamics``.
+
+    Parameters
+    ----------
+    design : ZDDesign
+        From :func:`~zdcontrol.zd_design` (use ``order=`` for a law with more
+        design parameters than the relative degree).
+    law : sympy.Expr
+        The control ``u`` in ``design.system.states``,
+        ``design.reference_symbols``, the model's parameter symbols, time
+        ``t`` and ``states``.
+    states : sequence of sympy.Symbol, optional
+        The controller's own states (none for a static law).
+    dynamics : sequence of sympy.Expr, optional
+        ``d/dt`` of each state, in the same symbols as ``law``.
+    x0 : mapping of str to float, optional
+        Default initial values by state name (missing states start at 0).
+    state_names : sequence of str, optional
+        Signal names of the states (default: the symbol names).
+    guards : sequence of Guard, optional
+        Divisors to watch during a simulation (see
+        :class:`~zdcontrol.blocks.Guard`), in the same symbols.
+    kind : str, default "custom"
+        A short name of the law, kept in the record.
+    name : str, default "controller"
+        Block name.
+    settings : mapping of str to float, optional
+        The law's own numbers (gains, tolerances), kept in the record.
+
+    Returns
+    -------
+    ControllerBlock
+        Its ``design`` is a :class:`ControllerDesign`.
+
+    Raises
+    ------
+    ArgumentTypeError
+        For arguments of the wrong type (a law given as a string, a state
+        that is not a symbol, ...).
+    ExpressionError
+        If an expression is complex, infinite or not a scalar.
+    ModelError
+        For symbols the block cannot read, state names that clash with the
+        block's inputs, or a count mismatch of states and dynamics.
+
+    Examples
+    --------
+    An integral-enhanced ZD law, from public names only: with ``xi = int e``
+    and the ZD polynomial of order ``r + 1`` on ``xi``, ``a u + J + c_{r+1}
+    xi = 0``, so ``u = -(J + c_{r+1} xi) / a``:
+
+    >>> import numpy as np, sympy as sp, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> design = zd.zd_design(plant, 10, order=5)  # r + 1 = 5 lambdas
+    >>> xi = sp.Symbol("xi", real=True)
+    >>> law = -(design.J + design.integral_terms([xi])) / design.decoupling
+    >>> izd = zd.controller_block(design, law, states=[xi],
+    ...                           dynamics=[design.error], kind="izd", name="izd")
+    >>> izd.state_labels, izd.x0, izd.design.kind
+    (['xi'], {'xi': 0.0}, 'izd')
+
+    Under a constant input disturbance of 0.5 V the error still vanishes:
+
+    >>> loop = zd.closed_loop(plant, izd, zd.reference("sin(t)", 4),
+    ...                       disturbance=True)
+    >>> resp = zd.simulate(loop, np.linspace(0, 6, 61), inputs={"d": 0.5})
+    >>> bool(abs(resp.outputs[2, -1]) < 1e-6)
+    True
+    """
+    if not isinstance(design, ZDDesign):
+        raise ArgumentTypeError(
+            f"design must be a ZDDesign from zd_design(), got {type(design).__name__}"
+        )
+    for label, value in (("kind", kind), ("name", name)):
+        if not isinstance(value, str) or not value:
+            raise ArgumentTypeError(
+                f"{label} must be a non-empty string, got {value!r}"
+            )
+    base = design.zd if isinstance(design, ControllerDesign) else design
+    system = base.system
+    own = _symbols(states, "states")
+    dyn = tuple(
+        _expression(e, f"dynamics[{i}]")
+        for i, e in enumerate(_sequence(dynamics, "dynamics"))
+    )
+    if len(dyn) != len(own):
+        raise ModelError(
+            f"got {len(own)} state(s) and {len(dyn)} dynamics expression(s); give "
+            "one d/dt expression per state"
+        )
+    if len(set(own)) != len(own):
+        raise ModelError(f"the states {list(own)} are not distinct")
+    names = tuple(str(s) for s in own) if state_names is None else tuple(state_names)
+    if len(names) != len(own) or not all(isinstance(n, str) for n in names):
+        raise ArgumentTypeError(
+            f"state_names must be {len(own)} string(s), got {state_names!r}"
+        )
+    readable = {*system.states, *base.reference_symbols, *system.params, TIME}
+    clash = sorted({str(s) for s in own} & {str(s) for s in readable})
+    if clash:
+        raise ModelError(
+            f"controller state(s) {clash} clash with the plant's states, its "
+            "parameters or the reference symbols; rename them"
+        )
+    expr = _expression(law, "law")
+    if not isinstance(guards, Sequence) or not all(
+        isinstance(g, Guard) for g in guards
+    ):
+        raise ArgumentTypeError("guards must be a sequence of Guard objects")
+    allowed = readable | set(own)
+    checked = [("law", expr), *(("dynamics", e) for e in dyn)]
+    checked += [("a guard", sp.sympify(g.expr)) for g in guards]
+    checked += [("a guard", sp.sympify(g.numerator)) for g in guards]
+    for what, e in checked:
+        stray = sorted(map(str, e.free_symbols - allowed))
+        if stray:
+            raise ModelError(
+                f"{what} uses {stray}, which the block cannot read: use the "
+                f"plant states {system.state_names}, the reference symbols "
+                f"{list(base.reference_symbols)}, the model's parameters or the "
+                "block's own states"
+            )
+    start = check_mapping(x0, "x0", allowed=names)
+    record = ControllerDesign(
+        **{f.name: getattr(base, f.name) for f in fields(ZDDesign)},
+        kind=kind,
+        law=expr,
+        states=own,
+        dynamics=dyn,
+        state_names=names,
+        x0=tuple(check_real(start.get(n, 0.0), f"x0[{n!r}]") for n in names),
+        guards=tuple(guards),
+        settings={
+            k: check_real(v, f"settings[{k!r}]", allow_inf=True)
+            for k, v in check_mapping(settings, "settings").items()
+        },
+    )
+    return ControllerBlock(record, name)
+
+
+def _sequence(values, what: str) -> tuple:
+    if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
+        raise ArgumentTypeError(
+            f"{what} must be a sequence of sympy expressions, got "
+            f"{type(values).__name__}"
+        )
+    return tuple(values)
+
+
+def _check_name(name) -> str:
+    if not isinstance(name, str) or not name:
+        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
+    return name
 
 
 def zd_controller(
@@ -287,13 +441,17 @@ def zd_controller(
     -------
     ControllerBlock
         Inputs: the plant's state names, then ``yd[0] .. yd[r]``; output
-        ``u``; no states. Attributes ``law`` (symbolic), ``design``
-        (:class:`ZDDesign`) and ``kind`` (``"zd"``).
+        ``u``; no states. ``design`` is its :class:`ControllerDesign`
+        (``kind = "zd"``, ``settings = {"tol": ..., "umax": ...}``).
 
     Raises
     ------
+    ArgumentTypeError
+        For lambdas, tol or umax of the wrong type (``"55"``, ``True``).
     DesignError
         On a wrong number of lambdas, a lambda <= 0, or a multi-input model.
+    ArgumentError
+        For a NaN, infinite or non-positive ``tol`` or ``umax``.
     RelativeDegreeError
         If the output has no relative degree.
 
@@ -309,13 +467,12 @@ def zd_controller(
     >>> ctrl.input_labels[-1], ctrl.output_labels
     ('yd[4]', ['u'])
     """
+    name = _check_name(name)
+    tol = check_real(tol, "tol", low=0, low_open=True)
+    umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
     design = zd_design(system, lambdas)
-    if not (math.isfinite(tol) and tol > 0):
-        raise DesignError(f"tol must be finite and > 0, got {tol}")
-    if not umax > 0:
-        raise DesignError(f"umax must be > 0, got {umax}")
-    rd = system.relative_degree()
     if design.case == 2:
+        rd = system.relative_degree()
         warnings.warn(
             f"the ZD law for {system.name} divides by L_G L_f^{design.degree - 1} h "
             f"= {design.decoupling}, which vanishes on {rd.dbz_set} (the DBZ "
@@ -324,11 +481,17 @@ def zd_controller(
             DBZWarning,
             stacklevel=2,
         )
-    law = -design.J / design.decoupling
     guard = Guard(
         design.decoupling, tol, f"L_G L_f^{design.degree - 1} h", design.J, umax
     )
-    return _block(design, name, law, guards=[guard], kind="zd")
+    return controller_block(
+        design,
+        -design.J / design.decoupling,
+        guards=[guard],
+        kind="zd",
+        name=name,
+        settings={"tol": tol, "umax": umax},
+    )
 
 
 def zgd_controller(
@@ -363,12 +526,18 @@ def zgd_controller(
     Returns
     -------
     ControllerBlock
-        Inputs as :func:`zd_controller`; state ``u``; output ``u``.
+        Inputs as :func:`zd_controller`; state ``u``; output ``u``;
+        ``design.dynamics[0]`` is ``du/dt``, ``design.settings`` is
+        ``{"eta": eta}``.
 
     Raises
     ------
+    ArgumentTypeError
+        For lambdas, eta or u0 of the wrong type.
     DesignError
-        On invalid lambdas or eta <= 0.
+        On invalid lambdas or eta not finite and > 0.
+    ArgumentError
+        For a NaN or infinite ``u0``.
 
     Examples
     --------
@@ -425,27 +594,50 @@ def gd_controller(
 
     Raises
     ------
+    ArgumentTypeError
+        For lambdas, eta or u0 of the wrong type.
     DesignError
-        On invalid lambdas or eta <= 0.
+        On invalid lambdas or eta not finite and > 0.
 
     Examples
     --------
     >>> from zdcontrol.plants import flexible_joint
     >>> ctrl = gd_controller(flexible_joint(), 10, eta=1e-5)
-    >>> ctrl.kind
+    >>> ctrl.design.kind
     'gd'
     """
     return _gradient_controller(system, lambdas, eta, u0, name, "gd")
 
 
+def _check_eta(eta) -> float:
+    try:
+        return check_real(eta, "eta", low=0, low_open=True)
+    except ArgumentError as exc:
+        raise DesignError(
+            f"eta must be finite and > 0 (it is the gradient-dynamics gain), got "
+            f"{eta!r}"
+        ) from exc
+
+
 def _gradient_controller(system, lambdas, eta, u0, name, kind) -> ControllerBlock:
     """``du/dt = -eta a (a u + J)``; for GD, J without the path's derivatives."""
+    name = _check_name(name)
     eta = _check_eta(eta)
+    u0 = check_real(u0, "u0")
     design = zd_design(system, lambdas)
     J = design.J
     if kind == "gd":
         J = J.subs({s: 0 for s in design.reference_symbols[1:]})
     u = sp.Symbol("u_" + name, real=True)
     a = design.decoupling
-    law = -eta * a * (a * u + J)
-    return _block(design, name, law, state=u, kind=kind, u0=u0)
+    return controller_block(
+        design,
+        u,
+        states=[u],
+        dynamics=[-eta * a * (a * u + J)],
+        state_names=["u"],
+        x0={"u": u0},
+        kind=kind,
+        name=name,
+        settings={"eta": eta},
+    )
