@@ -11,6 +11,7 @@ import math
 import control as ct
 import numpy as np
 import pytest
+import sympy as sp
 
 import zdcontrol as zd
 from zdcontrol.exceptions import DesignError
@@ -118,19 +119,21 @@ def test_non_equilibrium_is_refused(plant):
 def test_lqr_linear_closed_loop_is_stable(plant, lqr):
     lin = linearize(plant)
     A, B, C = lin.A, lin.B[:, :1], lin.C[:1]
-    K = lqr.K
+    K = lqr.design.K
     # augmented loop with dz/dt = C x, u = -Kx x - Ki z (hand-assembled)
     Acl = np.block([[A - B @ K[:, :4], -B @ K[:, 4:]], [C, np.zeros((1, 1))]])
     poles = np.linalg.eigvals(Acl)
     assert np.all(poles.real < 0)
-    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(lqr.poles))
-    assert lqr.Q.shape == (5, 5) and lqr.R.shape == (1, 1)
+    np.testing.assert_allclose(
+        np.sort_complex(poles), np.sort_complex(lqr.design.poles)
+    )
+    assert lqr.design.Q.shape == (5, 5) and lqr.design.R.shape == (1, 1)
 
 
 def test_lqr_block_signals(lqr):
     assert lqr.input_labels == ["x1", "x2", "x3", "x4"] + [f"yd[{k}]" for k in range(5)]
     assert lqr.output_labels == ["u"]
-    assert lqr.nstates == 1 and lqr.feedforward == "flat"
+    assert lqr.nstates == 1 and lqr.design.feedforward == "flat"
 
 
 def test_pid_frequency_response_given_gains(plant):
@@ -146,9 +149,11 @@ def test_pid_tuning_meets_margins(plant, pid):
     G = linearize(plant)["y", "u"]
     gm, pm, _, wcp = ct.margin(-pid * G)  # -pid is C(s)
     assert pm == pytest.approx(60.0, abs=0.5)
-    assert wcp == pytest.approx(pid.crossover, rel=1e-3)
-    assert gm >= 1.95
-    assert pid.ki / pid.kp == pytest.approx(1 / (4 * pid.kd / pid.kp), rel=1e-9)
+    d = pid.design
+    assert wcp == pytest.approx(d.crossover, rel=1e-3)
+    assert wcp == pytest.approx(d.gain_crossover, rel=1e-9)
+    assert gm >= 2.0 and d.gain_margin == pytest.approx(gm, rel=1e-9)
+    assert d.ki / d.kp == pytest.approx(1 / (4 * d.kd / d.kp), rel=1e-9)
 
 
 def test_pid_linear_closed_loop_is_stable(plant, pid):
@@ -158,7 +163,7 @@ def test_pid_linear_closed_loop_is_stable(plant, pid):
     poles = ct.poles(loop)
     assert np.all(poles.real < 0)
     np.testing.assert_allclose(
-        np.sort_complex(poles), np.sort_complex(pid.poles), rtol=1e-6
+        np.sort_complex(poles), np.sort_complex(pid.design.poles), rtol=1e-6
     )
 
 
@@ -197,3 +202,26 @@ def test_lqr_integral_action_removes_model_error(plant, lqr):
     resp = zd.simulate(loop, np.linspace(0, 8, 401), backend=BACKEND)
     e = resp.outputs[list(resp.output_labels).index("e")]
     assert abs(e[-1]) < 1e-5
+
+
+def test_pid_margins_and_poles_on_a_textbook_loop():
+    """G = 1/(s + 1)^2 with C = 1/s: L = 1/(s (s + 1)^2).
+
+    By hand: the phase is -180 deg at w = 1, |L(j)| = 1/2, so GM = 2; |L| = 1
+    at w (1 + w^2) = 1, w = 0.6823278, PM = 90 - 2 atan(w) = 21.3864 deg; the
+    closed loop is s^3 + 2 s^2 + s + 1 = 0 (plus the idle filter pole).
+    """
+    x1, x2 = sp.symbols("x1 x2")
+    plant = zd.AffineSystem([x1, x2], [x2, -x1 - 2 * x2], [[0], [1]], x1)
+    pid = pid_controller(plant, kp=0.0, ki=1.0, kd=0.0, tf=0.01)
+    d = pid.design
+    w = 0.6823278038280193  # real root of w^3 + w - 1
+    assert d.gain_margin == pytest.approx(2.0, rel=1e-9)
+    assert d.phase_crossover == pytest.approx(1.0, rel=1e-9)
+    assert d.gain_crossover == pytest.approx(w, rel=1e-9)
+    assert d.phase_margin == pytest.approx(90 - 2 * math.degrees(math.atan(w)))
+    cubic = np.roots([1, 2, 1, 1])
+    poles = d.poles[np.abs(d.poles + 100) > 1e-6]  # drop the filter pole -1/tf
+    np.testing.assert_allclose(
+        np.sort_complex(poles), np.sort_complex(cubic), rtol=1e-8
+    )

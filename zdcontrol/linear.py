@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Literal
 
 import control as ct
 import numpy as np
@@ -27,10 +29,13 @@ from scipy.optimize import brentq
 
 from .affine import AffineSystem, require_siso
 from .blocks import SymbolicIOSystem
-from .exceptions import DesignError
-from .reference import reference_signal_names
+from .exceptions import ArgumentTypeError, DesignError
+from .reference import reference_signal_names, reference_symbols
+from .validation import check_choice, check_real, check_real_array
 
 __all__ = [
+    "LQRDesign",
+    "PIDDesign",
     "flat_reference_map",
     "linearize",
     "lqr_tracker",
@@ -41,16 +46,28 @@ __all__ = [
 
 def _point(system: AffineSystem, xeq, ueq) -> tuple[np.ndarray, np.ndarray]:
     n = system.nstates
-    x = np.zeros(n) if xeq is None else np.asarray(xeq, dtype=float).reshape(-1)
-    u = np.zeros(1) if ueq is None else np.asarray(ueq, dtype=float).reshape(-1)
+    x = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").reshape(-1)
+    u = np.zeros(1) if ueq is None else check_real_array(ueq, "ueq").reshape(-1)
     if x.size != n or u.size != 1:
         raise DesignError(
             f"the operating point needs {n} state values and 1 input value, got "
             f"{x.size} and {u.size}"
         )
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
-        raise DesignError("the operating point must be finite")
     return x, u
+
+
+def _check_bool(value, name: str) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise ArgumentTypeError(
+            f"{name} must be True or False, got {type(value).__name__} {value!r}"
+        )
+    return bool(value)
+
+
+def _check_name(name) -> str:
+    if not isinstance(name, str) or not name:
+        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
+    return name
 
 
 def operating_point(
@@ -98,10 +115,11 @@ def operating_point(
     True
     """
     system = require_siso(system, "a linear design")
+    y = check_real(y, "y")
     block = system.to_iosys(params=params)
-    guess, uguess = _point(system, x0, u0)
+    guess, uguess = _point(system, x0, check_real(u0, "u0"))
     y0 = np.zeros(block.noutputs)
-    y0[0] = float(y)
+    y0[0] = y
     result = ct.find_operating_point(
         block, guess, uguess, y0=y0, iy=[0], return_result=True
     )
@@ -274,6 +292,109 @@ def _default_q(lin: ct.StateSpace, integral_action: bool) -> np.ndarray:
     return Q
 
 
+@dataclass(frozen=True, eq=False)
+class LQRDesign:
+    """The design record of an LQR tracker (its ``design`` attribute).
+
+    Built by :func:`lqr_tracker`. Each parameter is kept as the attribute of
+    the same name.
+
+    Parameters
+    ----------
+    K : numpy.ndarray
+        The gain, shape ``(1, n)`` or ``(1, n + 1)`` with the integral gain
+        last.
+    Q, R : numpy.ndarray
+        The weights used.
+    poles : numpy.ndarray
+        Closed-loop eigenvalues of the linear design.
+    integral_action : bool
+        Whether the integral of the output error is a state of the
+        controller.
+    feedforward : {"flat", "static", "none"}
+        The reference map used (``"auto"`` resolved).
+    reference_map : numpy.ndarray
+        ``F`` with ``[dx_ref; du_ref] = F [dyd, yd', ..]`` (see
+        :func:`flat_reference_map`).
+    linearization : control.StateSpace
+        The linear model the design is made on.
+    xeq, ueq : numpy.ndarray
+        The operating point.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> d = lqr_tracker(flexible_joint()).design
+    >>> d.K.shape, d.feedforward, d.integral_action, bool(max(d.poles.real) < 0)
+    ((1, 5), 'flat', True, True)
+    """
+
+    K: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    poles: np.ndarray
+    integral_action: bool
+    feedforward: str
+    reference_map: np.ndarray
+    linearization: ct.StateSpace
+    xeq: np.ndarray
+    ueq: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class PIDDesign:
+    """The design record of a PID controller (its ``design`` attribute).
+
+    Built by :func:`pid_controller`. Each parameter is kept as the attribute
+    of the same name. The margins are those of the linear loop ``L = C G``
+    from :func:`control.stability_margins`.
+
+    Parameters
+    ----------
+    kp, ki, kd, tf : float
+        Gains and derivative filter time constant.
+    crossover : float or None
+        The gain crossover frequency the tuning aimed at (None for given
+        gains).
+    gain_margin : float
+        The smallest gain margin over all phase crossovers (absolute).
+    phase_margin : float
+        Phase margin, degrees.
+    stability_margin : float
+        Smallest distance of the Nyquist curve to -1.
+    phase_crossover, gain_crossover : float
+        Frequencies of ``gain_margin`` and ``phase_margin`` (rad/s).
+    poles : numpy.ndarray
+        Poles of the linear closed loop (``control.feedback(G, C)``).
+    linearization : control.StateSpace
+        The linear model the design is made on.
+    xeq, ueq : numpy.ndarray
+        The operating point.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import flexible_joint
+    >>> d = pid_controller(flexible_joint()).design
+    >>> bool(d.gain_margin >= 2.0 and abs(d.phase_margin - 60) < 0.5)
+    True
+    """
+
+    kp: float
+    ki: float
+    kd: float
+    tf: float
+    crossover: float | None
+    gain_margin: float
+    phase_margin: float
+    stability_margin: float
+    phase_crossover: float
+    gain_crossover: float
+    poles: np.ndarray
+    linearization: ct.StateSpace
+    xeq: np.ndarray
+    ueq: np.ndarray
+
+
 def lqr_tracker(
     system: AffineSystem,
     Q=None,
@@ -281,7 +402,7 @@ def lqr_tracker(
     integral_action: bool = True,
     xeq=None,
     ueq=None,
-    feedforward: str = "auto",
+    feedforward: Literal["auto", "flat", "static", "none"] = "auto",
     params: Mapping[str, float] | None = None,
     name: str = "lqr",
 ) -> ct.InterconnectedSystem:
@@ -334,10 +455,8 @@ def lqr_tracker(
     control.InterconnectedSystem
         Inputs: the plant's state names, then ``yd[0] .. yd[k]`` (``k = n``
         for ``"flat"``, else 0); output ``u``; one state (the integrator)
-        with integral action. Attributes: ``K`` (the gain, integral gain
-        last), ``Q``, ``R``, ``poles`` (closed-loop eigenvalues of the
-        linear design), ``linearization``, ``xeq``, ``ueq``, ``feedforward``
-        and ``kind = "lqr"``.
+        with integral action. ``design`` is its :class:`LQRDesign` (gain,
+        weights, closed-loop poles, reference map, linearization).
 
     Raises
     ------
@@ -352,10 +471,15 @@ def lqr_tracker(
     >>> ctrl = lqr_tracker(flexible_joint())
     >>> ctrl.input_labels[:4], ctrl.input_labels[-1], ctrl.output_labels
     (['x1', 'x2', 'x3', 'x4'], 'yd[4]', ['u'])
-    >>> bool(max(ctrl.poles.real) < 0)
+    >>> bool(max(ctrl.design.poles.real) < 0)
     True
     """
     system = require_siso(system, "a linear design")
+    integral_action = _check_bool(integral_action, "integral_action")
+    feedforward = check_choice(
+        feedforward, "feedforward", ["auto", "flat", "static", "none"]
+    )
+    name = _check_name(name)
     x, u = _point(system, xeq, ueq)
     residual = np.array(
         system.numeric(system.f + system.G * u[0], params).subs(
@@ -370,11 +494,6 @@ def lqr_tracker(
         )
     lin = linearize(system, x, u, params)
     _check_output(system, x, u, params, lin)
-    if feedforward not in ("auto", "flat", "static", "none"):
-        raise DesignError(
-            f"feedforward must be 'auto', 'flat', 'static' or 'none', got "
-            f"{feedforward!r}"
-        )
     if feedforward == "auto":
         feedforward = "flat" if _relative_degree(lin) == system.nstates else "static"
     n = system.nstates
@@ -385,10 +504,20 @@ def lqr_tracker(
     C = np.asarray(lin.C, dtype=float)[:1]
     Cint = C if integral_action else None
     nq = n + 1 if integral_action else n
-    Q = _default_q(lin, integral_action) if Q is None else np.atleast_2d(Q)
-    R = np.eye(1) if R is None else np.atleast_2d(np.asarray(R, dtype=float))
+    Q = (
+        _default_q(lin, integral_action)
+        if Q is None
+        else np.atleast_2d(check_real_array(Q, "Q"))
+    )
+    R = np.eye(1) if R is None else np.atleast_2d(check_real_array(R, "R"))
     if Q.shape != (nq, nq):
-        raise DesignError(f"Q must be {nq} x {nq}, got shape {Q.shape}")
+        raise DesignError(
+            f"Q must be {nq} x {nq} ({n} states"
+            + (" + the integral state" if integral_action else "")
+            + f"), got shape {Q.shape}"
+        )
+    if not (np.allclose(Q, Q.T) and np.min(np.linalg.eigvalsh(Q)) >= -1e-12):
+        raise DesignError("Q must be symmetric positive semidefinite")
     if R.shape != (1, 1) or not R[0, 0] > 0:
         raise DesignError(f"R must be a positive scalar (1 x 1), got {R.tolist()}")
     try:
@@ -421,7 +550,7 @@ def lqr_tracker(
     shift = np.zeros(order + 1)
     shift[0] = yeq
 
-    yd_syms = sp.symbols(f"yd0:{order + 1}", real=True)
+    yd_syms = reference_symbols(order)
     refs = sp.Matrix(offset) + sp.Matrix(F) * (sp.Matrix(yd_syms) - sp.Matrix(shift))
     ff = SymbolicIOSystem(
         states=[],
@@ -438,9 +567,18 @@ def lqr_tracker(
         outputs=["u"],
         name=name,
     )
-    ctrl.K, ctrl.Q, ctrl.R, ctrl.poles = np.asarray(K), Q, R, np.asarray(poles)
-    ctrl.linearization, ctrl.xeq, ctrl.ueq = lin, x, u
-    ctrl.feedforward, ctrl.kind = feedforward, "lqr"
+    ctrl.design = LQRDesign(
+        K=np.asarray(K),
+        Q=Q,
+        R=R,
+        poles=np.asarray(poles),
+        integral_action=integral_action,
+        feedforward=feedforward,
+        reference_map=F,
+        linearization=lin,
+        xeq=x,
+        ueq=u,
+    )
     return ctrl
 
 
@@ -450,10 +588,7 @@ def _pid_bracket(w, td, ratio: float, N: float):
 
 
 def _frequency_response(lin: ct.StateSpace, ws: np.ndarray) -> np.ndarray:
-    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, 0]
-    C, D = np.asarray(lin.C, dtype=float)[0], float(np.asarray(lin.D)[0, 0])
-    eye = np.eye(A.shape[0])
-    return np.array([C @ np.linalg.solve(1j * w * eye - A, B) + D for w in ws])
+    return np.asarray(lin[0, 0](1j * ws), dtype=complex).reshape(-1)
 
 
 def _pid_at(wc: float, Gjw: complex, phase: float, pm, ratio, N):
@@ -475,33 +610,34 @@ def _pid_at(wc: float, Gjw: complex, phase: float, pm, ratio, N):
     return kp, kp / (ratio * td), kp * td, td / N
 
 
-def _closed_loop_matrix(lin: ct.StateSpace, kp, ki, kd, tf) -> np.ndarray:
-    """State matrix of the linear loop with ``u = -PID(y)``, ``yd = 0``.
+def _pid_law(kp: float, ki: float, kd: float, tf: float) -> ct.TransferFunction:
+    """``C(s) = kp + ki/s + kd s/(tf s + 1)``."""
+    s = ct.tf("s")
+    return kp + ki / s + kd * s / (tf * s + 1)
 
-    The PID's states are the integral of ``e`` and the derivative filter
-    ``xf' = (e - xf)/tf``, whose output is ``kp e + ki xi + kd (e - xf)/tf``.
+
+def _linear_loop(lin: ct.StateSpace, gains) -> tuple[np.ndarray, tuple]:
+    """Poles of ``feedback(G, C)`` and the margins of ``L = C G`` (python-control).
+
+    ``u = -C(s) e`` with ``e = y - yd`` is negative feedback of ``C`` around
+    ``G = y/u``. The gain margin is the smallest over all phase crossovers.
     """
-    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)[:, :1]
-    C = np.asarray(lin.C, dtype=float)[:1]
-    n = A.shape[0]
-    M = np.zeros((n + 2, n + 2))
-    M[:n, :n] = A - (kp + kd / tf) * B @ C
-    M[:n, n] = -ki * B[:, 0]
-    M[:n, n + 1] = kd / tf * B[:, 0]
-    M[n, :n] = C[0]
-    M[n + 1, :n] = C[0] / tf
-    M[n + 1, n + 1] = -1.0 / tf
-    return M
-
-
-def _gain_margin(ws, L) -> float:
-    """Smallest ``1/|L|`` where the unwrapped loop phase crosses -180 deg (mod 360)."""
-    phase = np.unwrap(np.angle(L))
-    k = np.floor((phase + np.pi) / (2 * np.pi))
-    cross = np.flatnonzero(np.diff(k) != 0)
-    if cross.size == 0:
-        return math.inf
-    return float(np.min(1.0 / np.abs(L[cross])))
+    G = ct.ss(lin[0, 0])
+    C = ct.ss(_pid_law(*gains))
+    poles = np.asarray(ct.feedback(G, C).poles())
+    gm, pm, sm, wpc, wgc, _ = ct.stability_margins(C * G, returnall=True)
+    gm, wpc = np.asarray(gm, dtype=float), np.asarray(wpc, dtype=float)
+    pm, wgc = np.asarray(pm, dtype=float), np.asarray(wgc, dtype=float)
+    i = int(np.argmin(gm)) if gm.size else None
+    j = int(np.argmin(np.abs(pm))) if pm.size else None
+    margins = (
+        math.inf if i is None else float(gm[i]),
+        math.inf if j is None else float(pm[j]),
+        float(np.min(sm)) if np.size(sm) else math.inf,
+        math.nan if i is None else float(wpc[i]),
+        math.nan if j is None else float(wgc[j]),
+    )
+    return poles, margins
 
 
 def _auto_crossover(lin, pm, gain_margin, ratio, N):
@@ -510,22 +646,17 @@ def _auto_crossover(lin, pm, gain_margin, ratio, N):
     phase = np.unwrap(np.angle(Gjw))
     beyond = np.flatnonzero(phase < -math.pi + pm)
     top = min(beyond[0] + 150, ws.size - 1) if beyond.size else ws.size - 1
-    best = None
-    for i in range(max(top - 600, 0), top + 1, 3):
+    for i in reversed(range(max(top - 600, 0), top + 1, 3)):
         design = _pid_at(ws[i], Gjw[i], phase[i], pm, ratio, N)
         if design is None:
             continue
-        kp, ki, kd, tf = design
-        L = Gjw * (kp + ki / (1j * ws) + kd * 1j * ws / (tf * 1j * ws + 1))
-        stable = np.all(np.linalg.eigvals(_closed_loop_matrix(lin, *design)).real < 0)
-        if stable and _gain_margin(ws, L) >= gain_margin:
-            best = (float(ws[i]), design)
-    if best is None:
-        raise DesignError(
-            f"no crossover frequency gives a {math.degrees(pm):.0f} deg phase margin "
-            f"with a gain margin >= {gain_margin}; give the gains or a crossover"
-        )
-    return best
+        poles, margins = _linear_loop(lin, design)
+        if np.all(poles.real < 0) and margins[0] >= gain_margin:
+            return float(ws[i]), design
+    raise DesignError(
+        f"no crossover frequency gives a {math.degrees(pm):.0f} deg phase margin "
+        f"with a gain margin >= {gain_margin}; give the gains or a crossover"
+    )
 
 
 def pid_controller(
@@ -591,17 +722,20 @@ def pid_controller(
     Returns
     -------
     control.StateSpace
-        Input ``e``, output ``u``, two states. Attributes ``kp, ki, kd, tf``,
-        ``crossover`` (None for given gains), ``margins``
-        (``(gm, pm_deg, wcg, wcp)`` of :func:`control.margin` on the linear
-        loop), ``poles`` (closed-loop poles of the linear loop),
-        ``linearization`` and ``kind = "pid"``.
+        Input ``e``, output ``u``, two states. ``design`` is its
+        :class:`PIDDesign` (gains, margins and poles of the linear loop from
+        python-control).
 
     Raises
     ------
+    ArgumentTypeError
+        For arguments of the wrong type (a gain given as a string, ...).
+    ArgumentError
+        For NaN/inf or out-of-range numbers (a negative gain, a phase margin
+        outside (0, 90) deg, a gain margin < 1).
     DesignError
-        If the output gradient vanishes at the operating point, the gains are
-        negative or not finite, no crossover meets the targets, or the given
+        If the output gradient vanishes at the operating point, only some
+        gains are given, no crossover meets the targets, or the given
         crossover cannot reach the phase margin.
 
     Examples
@@ -610,55 +744,70 @@ def pid_controller(
     >>> pid = pid_controller(flexible_joint())
     >>> pid.input_labels, pid.output_labels
     (['e'], ['u'])
-    >>> bool(pid.margins[0] >= 2.0 and abs(pid.margins[1] - 60) < 0.5)
+    >>> bool(pid.design.gain_margin >= 2.0)
     True
+    >>> round(pid.design.phase_margin)
+    60
     """
     system = require_siso(system, "a linear design")
+    name = _check_name(name)
+    ratio = check_real(ti_td_ratio, "ti_td_ratio", low=0, low_open=True)
+    N = check_real(N, "N", low=0, low_open=True)
+    gain_margin = check_real(gain_margin, "gain_margin", low=1)
+    if tf is not None:
+        tf = check_real(tf, "tf", low=0, low_open=True)
     x, u = _point(system, xeq, ueq)
-    lin = linearize(system, x, u, params)
-    _check_output(system, x, u, params, lin)
-    given = (kp, ki, kd)
+    given = [
+        None if v is None else check_real(v, k, low=0)
+        for k, v in (("kp", kp), ("ki", ki), ("kd", kd))
+    ]
     wc = None
     if all(v is not None for v in given):
-        kp, ki, kd = (float(v) for v in given)
+        kp, ki, kd = given
         if tf is None:
             tf = kd / (kp * N) if kp > 0 and kd > 0 else 1e-3
     elif any(v is not None for v in given):
         raise DesignError("give all of kp, ki, kd, or none of them (to tune)")
     else:
-        if not 0 < phase_margin < 90:
-            raise DesignError(
-                f"phase_margin must be in (0, 90) deg, got {phase_margin}"
-            )
-        pm = math.radians(phase_margin)
+        pm_deg = check_real(
+            phase_margin, "phase_margin", low=0, high=90, low_open=True, high_open=True
+        )
+        pm = math.radians(pm_deg)
+    lin = linearize(system, x, u, params)
+    _check_output(system, x, u, params, lin)
+    if kp is None:
         if crossover is not None:
-            wc = float(crossover)
-            design = None
-            if math.isfinite(wc) and wc > 0:
-                ws = np.logspace(math.log10(wc) - 5, math.log10(wc), 500)
-                Gjw = _frequency_response(lin, ws)
-                phase = float(np.unwrap(np.angle(Gjw))[-1])
-                design = _pid_at(wc, Gjw[-1], phase, pm, ti_td_ratio, N)
+            wc = check_real(crossover, "crossover", low=0, low_open=True)
+            ws = np.logspace(math.log10(wc) - 5, math.log10(wc), 500)
+            Gjw = _frequency_response(lin, ws)
+            phase = float(np.unwrap(np.angle(Gjw))[-1])
+            design = _pid_at(wc, Gjw[-1], phase, pm, ratio, N)
             if design is None:
                 raise DesignError(
-                    f"a PID cannot give a {phase_margin} deg phase margin at "
-                    f"{crossover} rad/s on this plant (the phase it must add is "
+                    f"a PID cannot give a {pm_deg} deg phase margin at "
+                    f"{wc} rad/s on this plant (the phase it must add is "
                     "outside its range); choose another crossover"
                 )
         else:
-            wc, design = _auto_crossover(lin, pm, gain_margin, ti_td_ratio, N)
+            wc, design = _auto_crossover(lin, pm, gain_margin, ratio, N)
         kp, ki, kd, tf_tuned = design
         tf = tf_tuned if tf is None else tf
-    for label, v in (("kp", kp), ("ki", ki), ("kd", kd)):
-        if not (math.isfinite(v) and v >= 0):
-            raise DesignError(f"{label} must be finite and >= 0, got {v}")
-    if not (math.isfinite(tf) and tf > 0):
-        raise DesignError(f"tf must be finite and > 0, got {tf}")
-    s = ct.tf("s")
-    law = kp + ki / s + kd * s / (tf * s + 1)
-    pid = ct.ss(-law, inputs=["e"], outputs=["u"], name=name)
-    pid.kp, pid.ki, pid.kd, pid.tf, pid.crossover = kp, ki, kd, tf, wc
-    pid.margins = tuple(float(v) for v in ct.margin(ct.ss(law) * lin[0, 0]))
-    pid.poles = np.linalg.eigvals(_closed_loop_matrix(lin, kp, ki, kd, tf))
-    pid.linearization, pid.kind = lin, "pid"
+    pid = ct.ss(-_pid_law(kp, ki, kd, tf), inputs=["e"], outputs=["u"], name=name)
+    poles, (gm, pm_out, sm, wpc, wgc) = _linear_loop(lin, (kp, ki, kd, tf))
+    pid.design = PIDDesign(
+        kp=kp,
+        ki=ki,
+        kd=kd,
+        tf=tf,
+        crossover=wc,
+        gain_margin=gm,
+        phase_margin=pm_out,
+        stability_margin=sm,
+        phase_crossover=wpc,
+        gain_crossover=wgc,
+        poles=poles,
+        linearization=lin,
+        xeq=x,
+        ueq=u,
+    )
     return pid
