@@ -1,31 +1,231 @@
-"""The standard tracking loop, built with :func:`control.interconnect`."""
+"""The standard tracking loop, built with :func:`control.interconnect`.
+
+Sign convention: the loop's tracking error is the paper's ``e = y - yd``
+(output ``e``, and the signal a controller input named ``e`` receives by
+default). python-control's examples write linear controllers for ``e = r -
+y``; pass ``error_sign=-1`` to :func:`closed_loop` for those (see there).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Literal
 
 import control as ct
+import numpy as np
 
 from .affine import AffineSystem
-from .exceptions import ModelError
+from .blocks import SymbolicIOSystem
+from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    DesignError,
+    ModelError,
+    ZDControlError,
+)
+from .validation import check_choice, override_values
 
-__all__ = ["closed_loop"]
+__all__ = ["closed_loop", "plant_block"]
+
+#: Loop outputs besides the plant states; a plant state may not be named so.
+LOOP_SIGNALS = ("y", "yd", "e", "u")
 
 
-def _plant_block(plant, params):
-    if isinstance(plant, AffineSystem):
-        return plant.to_iosys(params=params)
-    if params:
-        raise ModelError(
-            "params overrides need an AffineSystem plant; for a ready block pass "
-            "params to simulate() instead"
+def plant_block(
+    system: AffineSystem,
+    *,
+    outputs: Literal["output", "states"] = "output",
+    params: Mapping[str, float] | None = None,
+    name: str | None = None,
+) -> SymbolicIOSystem:
+    """The plant as a python-control block, with a choice of outputs.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model.
+    outputs : {"output", "states"}, default "output"
+        ``"output"``: the output ``y`` (its name) then the states, as
+        :meth:`AffineSystem.to_iosys`; ``"states"``: exactly the states, in
+        order, as :func:`control.create_statefbk_iosystem` expects of a
+        plant.
+    params : mapping of str to float, optional
+        Parameter overrides, by name.
+    name : str, optional
+        Block name (default: the system name).
+
+    Returns
+    -------
+    SymbolicIOSystem
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``system`` is not an :class:`AffineSystem` or an argument has the
+        wrong type.
+    ArgumentError
+        For an unknown ``outputs`` option or parameter name, or a NaN value.
+
+    Examples
+    --------
+    A state feedback from python-control's own factory:
+
+    >>> import control as ct, numpy as np, zdcontrol as zd
+    >>> plant = plant_block(zd.plants.flexible_joint(), outputs="states")
+    >>> plant.output_labels
+    ['x1', 'x2', 'x3', 'x4']
+    >>> ctrl, loop = ct.create_statefbk_iosystem(plant, np.ones((1, 4)))
+    >>> loop.nstates
+    4
+    """
+    if not isinstance(system, AffineSystem):
+        raise ArgumentTypeError(
+            f"system must be an AffineSystem, got {type(system).__name__}"
         )
+    check_choice(outputs, "outputs", ["output", "states"])
+    if name is not None and not isinstance(name, str):
+        raise ArgumentTypeError(f"name must be a string, got {name!r}")
+    if params is not None:
+        override_values(
+            system.param_values, params, f"the parameters of plant {system.name}"
+        )
+    block = system.to_iosys(params=params, name=name)
+    if outputs == "output":
+        return block
+    states = SymbolicIOSystem(
+        states=block.sym_states,
+        inputs=block.sym_inputs,
+        dynamics=block.sym_dynamics,
+        outputs=block.sym_states,
+        params=block.sym_params,
+        state_names=block.state_labels,
+        input_names=block.input_labels,
+        output_names=block.state_labels,
+        name=block.name,
+    )
+    # python-control's own mark of "the output is the state", which
+    # create_statefbk_iosystem checks; the symbolic outputs say the same.
+    states.outfcn = None
+    return states
+
+
+def _plant(plant, params) -> ct.InputOutputSystem:
+    if isinstance(plant, AffineSystem):
+        return plant_block(plant, params=params)
     if not isinstance(plant, ct.InputOutputSystem):
-        raise ModelError(
+        raise ArgumentTypeError(
             f"plant must be an AffineSystem or a python-control system, got "
             f"{type(plant).__name__}"
         )
+    if params:
+        raise ArgumentError(
+            "params overrides need an AffineSystem plant; for a ready block pass "
+            "params to simulate() instead"
+        )
     return plant
+
+
+def _check_names(pblock, controller, reference, actuator) -> None:
+    if pblock.ninputs != 1:
+        raise ModelError(
+            f"plant {pblock.name} has {pblock.ninputs} inputs; closed_loop drives "
+            "a single-input plant"
+        )
+    yname = pblock.output_labels[0]
+    clash = sorted({*pblock.state_labels} & {*LOOP_SIGNALS, yname})
+    if clash:
+        raise ModelError(
+            f"plant state(s) {clash} of {pblock.name} clash with the loop signals "
+            f"{[*LOOP_SIGNALS]} and the output {yname!r}: rename the state(s) "
+            "in the model (the loop reports y, yd, e, u and every state by name)"
+        )
+    if len(set(pblock.output_labels)) != pblock.noutputs:
+        raise ModelError(
+            f"plant {pblock.name} has repeated output names {pblock.output_labels}"
+        )
+    names = [pblock.name, controller.name, reference.name]
+    if actuator is not None:
+        names.append(actuator.name)
+    if len(set(names)) != len(names):
+        raise ModelError(f"block names must be distinct, got {names}")
+    if "yd[0]" not in reference.output_labels:
+        raise ModelError(f"reference {reference.name} has no output yd[0]")
+    if "u" not in controller.output_labels:
+        raise ModelError(f"controller {controller.name} has no output u")
+
+
+def _wire(pblock, controller, reference, actuator, disturbance, noise, sign, name):
+    P, C, R = pblock.name, controller.name, reference.name
+    yname = pblock.output_labels[0]
+    plant_outputs = set(pblock.output_labels)
+    ref_outputs = set(reference.output_labels)
+    y, yd0 = f"{P}.{yname}", f"{R}.yd[0]"
+    connections, measured = [], []
+    for sig in controller.input_labels:
+        if sig in plant_outputs:
+            connections.append([f"{C}.{sig}", f"{P}.{sig}"])
+            measured.append(sig)
+        elif sig == "y":
+            connections.append([f"{C}.y", y])
+            measured.append("y")
+        elif sig in ref_outputs:
+            connections.append([f"{C}.{sig}", f"{R}.{sig}"])
+        elif sig == "e":
+            terms = [y, f"-{yd0}"] if sign > 0 else [f"-{y}", yd0]
+            connections.append([f"{C}.e", *terms])
+            measured.append("e")
+        else:
+            raise ModelError(
+                f"controller input {sig!r} matches no plant output "
+                f"{sorted(plant_outputs)}, no reference output "
+                f"{sorted(ref_outputs)}, and is not 'e'"
+            )
+    plant_in = f"{P}.{pblock.input_labels[0]}"
+    if actuator is not None:
+        A = actuator.name
+        connections += [
+            [f"{A}.{actuator.input_labels[0]}", f"{C}.u"],
+            [plant_in, f"{A}.{actuator.output_labels[0]}"],
+        ]
+        drive = f"{A}.{actuator.input_labels[0]}"
+    else:
+        connections.append([plant_in, f"{C}.u"])
+        drive = plant_in
+    inplist, inputs = [], []
+    if disturbance:
+        inplist.append([drive])
+        inputs.append("d")
+    if noise:
+        for i, sig in enumerate(measured):
+            inplist.append([f"{C}.{sig}"])
+            inputs.append(f"n[{i}]")
+    states = [s for s in pblock.output_labels[1:] if s in pblock.state_labels]
+    outlist = [y, yd0, [y, f"-{yd0}"], f"{C}.u", *(f"{P}.{s}" for s in states)]
+    syslist = [pblock, reference, controller]
+    if actuator is not None:
+        syslist.append(actuator)
+    return ct.interconnect(
+        syslist,
+        connections=connections,
+        inplist=inplist,
+        outlist=outlist,
+        inputs=inputs or None,
+        outputs=[*LOOP_SIGNALS, *states],
+        name=name or f"{C}-loop",
+        check_unused=False,
+    )
+
+
+def _unstable(loop) -> bool | None:
+    """Whether the loop's Jacobian at the zero state has an unstable pole."""
+    try:
+        lin = ct.linearize(loop, np.zeros(loop.nstates), np.zeros(loop.ninputs))
+        poles = np.linalg.eigvals(np.asarray(lin.A, dtype=float))
+    except (ZDControlError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    if not np.all(np.isfinite(poles)):
+        return None
+    return bool(np.max(poles.real, initial=-np.inf) > 1e-9)
 
 
 def closed_loop(
@@ -37,19 +237,22 @@ def closed_loop(
     noise: bool = False,
     actuator: ct.InputOutputSystem | None = None,
     params: Mapping[str, float] | None = None,
+    *,
+    error_sign: Literal[1, -1] | None = None,
 ) -> ct.InterconnectedSystem:
     """Build the standard tracking loop reference -> controller -> plant.
 
     Every controller input is wired by name: a plant output (``y`` or a
     state such as ``x1``), a reference output (``yd[k]``), or ``e``, the
-    tracking error ``y - yd[0]``. This covers the ZD/ZGD/GD controllers (which
-    read the states and ``yd[0..r]``) and linear controllers acting on ``e``.
+    tracking error. This covers the ZD/ZGD/GD controllers (which read the
+    states and ``yd[0..r]``) and linear controllers acting on ``e``.
 
     Parameters
     ----------
     plant : AffineSystem or control.InputOutputSystem
-        The plant; a block must have input ``u`` and outputs ``y`` and the
-        states the controller reads.
+        The plant; a block must have one input (any name) and its output
+        first, then the states the controller reads. No plant state may be
+        named ``y``, ``yd``, ``e``, ``u`` or like the output.
     controller : control.InputOutputSystem
         A block with output ``u``.
     reference : control.InputOutputSystem
@@ -69,6 +272,15 @@ def closed_loop(
         Plant parameter overrides (for an :class:`AffineSystem` plant); the
         controller keeps the values of the model it was designed on, so this
         is how a model-mismatch study is set up.
+    error_sign : {1, -1}, optional
+        What a controller input ``e`` receives: ``1`` the paper's ``e = y -
+        yd[0]``, ``-1`` python-control's ``e = r - y = yd[0] - y`` (for a
+        linear controller written the python-control way, e.g.
+        ``ct.tf(...)`` of a PID with positive gains). Default ``None``:
+        ``1``, and for a linear (LTI) controller reading ``e`` a check: if
+        the loop linearized at the zero state is unstable while the other
+        sign makes it stable, a :class:`~zdcontrol.DesignError` asks for the
+        sign. The loop output ``e`` is always ``y - yd``.
 
     Returns
     -------
@@ -79,9 +291,16 @@ def closed_loop(
 
     Raises
     ------
+    ArgumentTypeError
+        For arguments of the wrong type.
+    ArgumentError
+        For unknown or NaN ``params``, or ``params`` with a block plant.
     ModelError
-        If a controller input cannot be matched to a signal, or block names
-        clash.
+        If a controller input cannot be matched to a signal, block names
+        clash, or a plant state is named like a loop signal.
+    DesignError
+        If a linear controller stabilizes the loop only with the other
+        ``error_sign`` (see there).
 
     Examples
     --------
@@ -92,74 +311,56 @@ def closed_loop(
     >>> loop = zd.closed_loop(plant, ctrl, ref)
     >>> loop.output_labels[:4]
     ['y', 'yd', 'e', 'u']
+
+    A PID written for python-control's ``e = r - y`` needs ``error_sign=-1``:
+
+    >>> import control as ct
+    >>> s = ct.tf("s")
+    >>> pid = ct.ss(5 + 20 / s, inputs="e", outputs="u", name="pid")
+    >>> try:
+    ...     zd.closed_loop(plant, pid, zd.reference("sin(t)", 0))
+    ... except zd.DesignError as err:
+    ...     print(str(err).split(";")[0])
+    controller pid stabilizes the linearized loop only with error_sign=-1
+    >>> loop = zd.closed_loop(plant, pid, zd.reference("sin(t)", 0), error_sign=-1)
     """
-    pblock = _plant_block(plant, params)
-    names = [pblock.name, controller.name, reference.name]
-    if actuator is not None:
-        names.append(actuator.name)
-    if len(set(names)) != len(names):
-        raise ModelError(f"block names must be distinct, got {names}")
-    P, C, R = names[:3]
-    yname = pblock.output_labels[0]
-    plant_outputs = set(pblock.output_labels)
-    ref_outputs = set(reference.output_labels)
-    if "yd[0]" not in ref_outputs:
-        raise ModelError(f"reference {R} has no output yd[0]")
-    if "u" not in controller.output_labels:
-        raise ModelError(f"controller {C} has no output u")
-
-    connections, measured = [], []
-    for sig in controller.input_labels:
-        if sig in plant_outputs:
-            connections.append([f"{C}.{sig}", f"{P}.{sig}"])
-            measured.append(sig)
-        elif sig in ref_outputs:
-            connections.append([f"{C}.{sig}", f"{R}.{sig}"])
-        elif sig == "e":
-            connections.append([f"{C}.e", f"{P}.{yname}", f"-{R}.yd[0]"])
-            measured.append("e")
-        else:
-            raise ModelError(
-                f"controller input {sig!r} matches no plant output "
-                f"{sorted(plant_outputs)}, no reference output "
-                f"{sorted(ref_outputs)}, and is not 'e'"
+    for label, value in (("controller", controller), ("reference", reference)):
+        if not isinstance(value, ct.InputOutputSystem):
+            raise ArgumentTypeError(
+                f"{label} must be a python-control system, got {type(value).__name__}"
             )
-    plant_in = f"{P}.u"
-    if actuator is not None:
-        A = actuator.name
-        connections += [
-            [f"{A}.{actuator.input_labels[0]}", f"{C}.u"],
-            [plant_in, f"{A}.{actuator.output_labels[0]}"],
-        ]
-        drive = f"{A}.{actuator.input_labels[0]}"
-    else:
-        connections.append([plant_in, f"{C}.u"])
-        drive = plant_in
-
-    inplist, inputs = [], []
-    if disturbance:
-        inplist.append([drive])
-        inputs.append("d")
-    if noise:
-        for i, sig in enumerate(measured):
-            inplist.append([f"{C}.{sig}"])
-            inputs.append(f"n[{i}]")
-
-    states = [s for s in pblock.output_labels[1:] if s in pblock.state_labels]
-    outlist = [f"{P}.{yname}", f"{R}.yd[0]", [f"{P}.{yname}", f"-{R}.yd[0]"], f"{C}.u"]
-    outlist += [f"{P}.{s}" for s in states]
-    outputs = ["y", "yd", "e", "u", *states]
-    syslist = [pblock, reference, controller]
-    if actuator is not None:
-        syslist.append(actuator)
-    loop = ct.interconnect(
-        syslist,
-        connections=connections,
-        inplist=inplist,
-        outlist=outlist,
-        inputs=inputs or None,
-        outputs=outputs,
-        name=name or f"{C}-loop",
-        check_unused=False,
-    )
+    if actuator is not None and (
+        not isinstance(actuator, ct.InputOutputSystem)
+        or actuator.ninputs != 1
+        or actuator.noutputs != 1
+    ):
+        raise ArgumentTypeError(
+            "actuator must be a single-input single-output python-control system"
+        )
+    for label, value in (("disturbance", disturbance), ("noise", noise)):
+        if not isinstance(value, bool | np.bool_):
+            raise ArgumentTypeError(
+                f"{label} must be True or False, got {type(value).__name__} {value!r}"
+            )
+    if name is not None and not isinstance(name, str):
+        raise ArgumentTypeError(f"name must be a string, got {name!r}")
+    if error_sign is not None and (
+        isinstance(error_sign, bool) or error_sign not in (1, -1)
+    ):
+        raise ArgumentError(
+            f"error_sign must be 1 (e = y - yd) or -1 (e = yd - y), got {error_sign!r}"
+        )
+    pblock = _plant(plant, params)
+    _check_names(pblock, controller, reference, actuator)
+    args = (pblock, controller, reference, actuator, disturbance, noise)
+    loop = _wire(*args, error_sign or 1, name)
+    linear = isinstance(controller, ct.LTI) and "e" in controller.input_labels
+    if error_sign is None and linear and _unstable(loop):
+        if _unstable(_wire(*args, -1, name)) is False:
+            raise DesignError(
+                f"controller {controller.name} stabilizes the linearized loop only "
+                "with error_sign=-1; it reads e as python-control's r - y, while "
+                "closed_loop feeds it e = y - yd by default. Pass error_sign=-1 "
+                "(or error_sign=1 to keep this sign anyway)"
+            )
     return loop
