@@ -7,6 +7,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.integrate import trapezoid
 
+from .exceptions import ArgumentError, ArgumentTypeError
+from .validation import check_real, check_real_array
+
 __all__ = ["TrackingMetrics", "convergence_time", "tracking_metrics"]
 
 
@@ -73,11 +76,19 @@ class TrackingMetrics:
         return asdict(self)
 
 
-def _signal(response, name: str) -> np.ndarray:
+def _signal(response, name, what: str = "signal") -> np.ndarray:
+    if not isinstance(name, str):
+        raise ArgumentTypeError(
+            f"{what} must be an output name (a string), got {type(name).__name__}"
+        )
     labels = list(response.output_labels)
     if name not in labels:
-        raise ValueError(f"response has no output {name!r}; outputs are {labels}")
-    return np.asarray(response.outputs)[labels.index(name)]
+        raise ArgumentError(
+            f"response has no output {name!r}; outputs are {labels} (pass "
+            f"{what}= with the name of the signal)"
+        )
+    outputs = np.asarray(response.outputs)
+    return outputs.reshape(len(labels), -1)[labels.index(name)]
 
 
 def convergence_time(time, error, tol: float) -> float:
@@ -99,18 +110,26 @@ def convergence_time(time, error, tol: float) -> float:
 
     Raises
     ------
-    ValueError
-        If ``tol`` is not > 0.
+    ArgumentTypeError
+        If an argument is not numeric.
+    ArgumentError
+        If ``tol`` is not finite and > 0, the arrays are empty, of different
+        lengths or not finite.
 
     Examples
     --------
     >>> convergence_time([0, 1, 2, 3], [1.0, 0.5, 0.01, 0.001], 0.1)
     2.0
     """
-    if not tol > 0:
-        raise ValueError(f"tol must be > 0, got {tol}")
-    time = np.asarray(time, dtype=float)
-    above = np.flatnonzero(np.abs(np.asarray(error, dtype=float)) > tol)
+    tol = check_real(tol, "tol", low=0, low_open=True)
+    time = check_real_array(time, "time", ndim=1)
+    error = check_real_array(error, "error", ndim=1)
+    if time.size == 0 or time.size != error.size:
+        raise ArgumentError(
+            f"time and error must be non-empty and of the same length, got "
+            f"{time.size} and {error.size} samples"
+        )
+    above = np.flatnonzero(np.abs(error) > tol)
     if above.size == 0:
         return float(time[0])
     if above[-1] == time.size - 1:
@@ -150,9 +169,12 @@ def tracking_metrics(
 
     Raises
     ------
-    ValueError
+    ArgumentTypeError
+        If ``response`` is not a time response or an argument has the wrong
+        type.
+    ArgumentError
         If the signals are missing, ``t_transient`` lies beyond the last
-        sample, or the samples are not finite.
+        sample, ``tol`` is not finite and > 0, or the samples are not finite.
 
     Examples
     --------
@@ -163,15 +185,30 @@ def tracking_metrics(
     >>> round(tracking_metrics(resp).iae, 4)
     1.0
     """
-    t = np.asarray(response.time, dtype=float)
-    e = _signal(response, error)
-    u = _signal(response, control)
-    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(u))):
-        raise ValueError("the response contains non-finite samples")
+    if not all(hasattr(response, a) for a in ("time", "outputs", "output_labels")):
+        raise ArgumentTypeError(
+            f"response must be a control.TimeResponseData (from simulate), got "
+            f"{type(response).__name__}"
+        )
+    t_transient = check_real(t_transient, "t_transient")
+    tol = check_real(tol, "tol", low=0, low_open=True)
+    if t_final is not None:
+        t_final = check_real(t_final, "t_final")
+    t = np.asarray(response.time, dtype=float).reshape(-1)
+    e = _signal(response, error, "error")
+    u = _signal(response, control, "control")
+    bad = ~(np.isfinite(e) & np.isfinite(u))
+    if np.any(bad):
+        raise ArgumentError(
+            f"the response has non-finite {error!r} or {control!r} samples from "
+            f"t = {t[np.argmax(bad)]:.6g}; compute the metrics of the finite part "
+            "(a run that diverged should be reported as such)"
+        )
     window = t >= t_transient
     if not window.any():
-        raise ValueError(
-            f"t_transient = {t_transient} is after the last sample t = {t[-1]}"
+        raise ArgumentError(
+            f"t_transient = {t_transient} is after the last sample t = {t[-1]}; "
+            "choose a start of the steady-state window inside the run"
         )
     tw, ew = t[window], e[window]
     if tw.size > 1:
