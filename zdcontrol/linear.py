@@ -30,6 +30,7 @@ from scipy.optimize import brentq
 from .affine import AffineSystem, require_siso
 from .blocks import SymbolicIOSystem
 from .exceptions import ArgumentTypeError, DesignError
+from .loop import plant_block
 from .reference import reference_signal_names, reference_symbols
 from .validation import check_choice, check_real, check_real_array
 
@@ -116,7 +117,7 @@ def operating_point(
     """
     system = require_siso(system, "a linear design")
     y = check_real(y, "y")
-    block = system.to_iosys(params=params)
+    block = plant_block(system, params=params)
     guess, uguess = _point(system, x0, check_real(u0, "u0"))
     y0 = np.zeros(block.noutputs)
     y0[0] = y
@@ -168,7 +169,7 @@ def linearize(
     """
     system = require_siso(system, "a linear design")
     x, u = _point(system, xeq, ueq)
-    block = system.to_iosys(params=params)
+    block = plant_block(system, params=params)
     return ct.linearize(block, x, u, copy_names=True, name=f"{system.name}_lin")
 
 

@@ -23,6 +23,7 @@ from .exceptions import (
     ModelError,
     ZDControlError,
 )
+from .reference import signal_index
 from .validation import check_choice, override_values
 
 __all__ = ["closed_loop", "plant_block"]
@@ -152,6 +153,18 @@ def _check_names(pblock, controller, reference, actuator) -> None:
         raise ModelError(f"reference {reference.name} has no output yd[0]")
     if "u" not in controller.output_labels:
         raise ModelError(f"controller {controller.name} has no output u")
+    need = _orders(controller.input_labels)
+    have = _orders(reference.output_labels)
+    if need and max(need) > max(have):
+        raise ModelError(
+            f"controller {controller.name} reads yd[{max(need)}] but reference "
+            f"{reference.name} stops at yd[{max(have)}]: build the reference with "
+            f"order {max(need)} (zd.reference(path, {max(need)}))"
+        )
+
+
+def _orders(labels) -> list[int]:
+    return [k for k in map(signal_index, labels) if k is not None]
 
 
 def _wire(pblock, controller, reference, actuator, disturbance, noise, sign, name):
