@@ -197,7 +197,7 @@ def _relative_degree(lin) -> int | None:
     A, B = np.asarray(lin.A), np.asarray(lin.B)[:, :1]
     C = np.asarray(lin.C)[:1]
     scale = np.linalg.norm(C) * np.linalg.norm(B)
-    normA = max(np.linalg.norm(A), 1.0)
+    normA = max(float(np.linalg.norm(A)), 1.0)
     row = C
     for k in range(A.shape[0]):
         if abs((row @ B).item()) > 1e-9 * scale * normA**k:
@@ -477,9 +477,7 @@ def lqr_tracker(
     """
     system = require_siso(system, "a linear design")
     integral_action = _check_bool(integral_action, "integral_action")
-    feedforward = check_choice(
-        feedforward, "feedforward", ["auto", "flat", "static", "none"]
-    )
+    mode = check_choice(feedforward, "feedforward", ["auto", "flat", "static", "none"])
     name = _check_name(name)
     x, u = _point(system, xeq, ueq)
     residual = np.array(
@@ -495,8 +493,8 @@ def lqr_tracker(
         )
     lin = linearize(system, x, u, params)
     _check_output(system, x, u, params, lin)
-    if feedforward == "auto":
-        feedforward = "flat" if _relative_degree(lin) == system.nstates else "static"
+    if mode == "auto":
+        mode = "flat" if _relative_degree(lin) == system.nstates else "static"
     n = system.nstates
     names = system.state_names
     model = ct.ss(
@@ -537,9 +535,9 @@ def lqr_tracker(
         states=["z"] if integral_action else None,
         name=f"{name}_fb",
     )
-    if feedforward == "flat":
+    if mode == "flat":
         F = flat_reference_map(lin)
-    elif feedforward == "static":
+    elif mode == "static":
         F = _static_reference_map(lin)
     else:
         F = np.zeros((n + 1, 1))
@@ -574,7 +572,7 @@ def lqr_tracker(
         R=R,
         poles=np.asarray(poles),
         integral_action=integral_action,
-        feedforward=feedforward,
+        feedforward=mode,
         reference_map=F,
         linearization=lin,
         xeq=x,
@@ -755,28 +753,28 @@ def pid_controller(
     ratio = check_real(ti_td_ratio, "ti_td_ratio", low=0, low_open=True)
     N = check_real(N, "N", low=0, low_open=True)
     gain_margin = check_real(gain_margin, "gain_margin", low=1)
-    if tf is not None:
-        tf = check_real(tf, "tf", low=0, low_open=True)
+    tf_given = None if tf is None else check_real(tf, "tf", low=0, low_open=True)
     x, u = _point(system, xeq, ueq)
     given = [
         None if v is None else check_real(v, k, low=0)
         for k, v in (("kp", kp), ("ki", ki), ("kd", kd))
     ]
     wc = None
-    if all(v is not None for v in given):
-        kp, ki, kd = given
-        if tf is None:
-            tf = kd / (kp * N) if kp > 0 and kd > 0 else 1e-3
-    elif any(v is not None for v in given):
+    fixed = [v for v in given if v is not None]
+    if 0 < len(fixed) < 3:
         raise DesignError("give all of kp, ki, kd, or none of them (to tune)")
-    else:
+    if not fixed:
         pm_deg = check_real(
             phase_margin, "phase_margin", low=0, high=90, low_open=True, high_open=True
         )
         pm = math.radians(pm_deg)
     lin = linearize(system, x, u, params)
     _check_output(system, x, u, params, lin)
-    if kp is None:
+    if fixed:
+        p_, i_, d_ = fixed
+        default_tf = d_ / (p_ * N) if p_ > 0 and d_ > 0 else 1e-3
+        gains = (p_, i_, d_, default_tf if tf_given is None else tf_given)
+    else:
         if crossover is not None:
             wc = check_real(crossover, "crossover", low=0, low_open=True)
             ws = np.logspace(math.log10(wc) - 5, math.log10(wc), 500)
@@ -791,15 +789,15 @@ def pid_controller(
                 )
         else:
             wc, design = _auto_crossover(lin, pm, gain_margin, ratio, N)
-        kp, ki, kd, tf_tuned = design
-        tf = tf_tuned if tf is None else tf
-    pid = ct.ss(-_pid_law(kp, ki, kd, tf), inputs=["e"], outputs=["u"], name=name)
-    poles, (gm, pm_out, sm, wpc, wgc) = _linear_loop(lin, (kp, ki, kd, tf))
+        p_, i_, d_, tf_tuned = design
+        gains = (p_, i_, d_, tf_tuned if tf_given is None else tf_given)
+    pid = ct.ss(-_pid_law(*gains), inputs=["e"], outputs=["u"], name=name)
+    poles, (gm, pm_out, sm, wpc, wgc) = _linear_loop(lin, gains)
     pid.design = PIDDesign(
-        kp=kp,
-        ki=ki,
-        kd=kd,
-        tf=tf,
+        kp=gains[0],
+        ki=gains[1],
+        kd=gains[2],
+        tf=gains[3],
         crossover=wc,
         gain_margin=gm,
         phase_margin=pm_out,
