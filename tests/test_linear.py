@@ -7,6 +7,7 @@ test.
 """
 
 import math
+import pickle
 
 import control as ct
 import numpy as np
@@ -225,3 +226,22 @@ def test_pid_margins_and_poles_on_a_textbook_loop():
     np.testing.assert_allclose(
         np.sort_complex(poles), np.sort_complex(cubic), rtol=1e-8
     )
+
+
+@pytest.mark.parametrize("which", ["lqr", "pid"])
+def test_linear_blocks_pickle(plant, lqr, pid, which):
+    ctrl = lqr if which == "lqr" else pid
+    try:
+        data = pickle.dumps(ctrl)
+    except (AttributeError, pickle.PicklingError, TypeError) as exc:
+        pytest.xfail(f"python-control 0.10 StateSpace keeps lambdas: {exc}")
+    copy = pickle.loads(data)
+    np.testing.assert_array_equal(copy.design.poles, ctrl.design.poles)
+    order = 4 if which == "lqr" else 0
+    ref = zd.reference(zd.smooth_step(0.5, 4, rate=2.0).path, order)
+    t = np.linspace(0, 1, 11)
+    runs = [
+        zd.simulate(zd.closed_loop(plant, c, ref), t, backend=BACKEND)
+        for c in (ctrl, copy)
+    ]
+    np.testing.assert_array_equal(runs[0].outputs, runs[1].outputs)
