@@ -28,7 +28,7 @@ def test_create_statefbk_iosystem_on_plant_block(fj_linear):
     K, _, _ = ct.lqr(lin.A, lin.B, np.diag([100.0, 1, 1, 1]), 1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no "cannot verify system output"
-        ctrl, loop = ct.create_statefbk_iosystem(plant, K)
+        _, loop = ct.create_statefbk_iosystem(plant, K)
     x0 = np.array([0.3, 0.0, -0.1, 0.2])
     t = np.linspace(0, 2, 21)
     resp = ct.input_output_response(
