@@ -234,7 +234,7 @@ def test_linear_blocks_pickle(plant, lqr, pid, which):
     try:
         data = pickle.dumps(ctrl)
     except (AttributeError, pickle.PicklingError, TypeError) as exc:
-        pytest.xfail(f"python-control 0.10 StateSpace keeps lambdas: {exc}")
+        pytest.xfail(f"a sub-block does not pickle yet (StateSpace, lambdified): {exc}")
     copy = pickle.loads(data)
     np.testing.assert_array_equal(copy.design.poles, ctrl.design.poles)
     order = 4 if which == "lqr" else 0
