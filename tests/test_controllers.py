@@ -1,4 +1,4 @@
-"""Issue 3: reference generators, ZD/ZGD/GD blocks, closed loops, simulate."""
+"""Reference generators, ZD/ZGD/GD blocks, closed loops and simulate, by hand."""
 
 import math
 import warnings

@@ -1,4 +1,4 @@
-"""Linearization, LQR tracker and PID baselines (issue 5).
+"""Linearization, LQR tracker and PID baselines.
 
 Expected values come from hand derivations on the flexible-joint model
 (eq. 17 with Table 1) or from a second computation (python-control's own

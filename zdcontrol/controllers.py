@@ -19,6 +19,7 @@ A new ZD variant is written the same way (see the example of
 
 from __future__ import annotations
 
+import numbers
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
@@ -205,7 +206,7 @@ def _expression(value, what: str) -> sp.Expr:
             "it from design.system.states, design.reference_symbols and your "
             "own sympy symbols"
         )
-    if isinstance(value, bool) or not isinstance(value, sp.Basic | int | float):
+    if isinstance(value, bool) or not isinstance(value, sp.Basic | numbers.Real):
         raise ArgumentTypeError(
             f"{what} must be a sympy expression, got {type(value).__name__}"
         )
@@ -221,16 +222,13 @@ def _expression(value, what: str) -> sp.Expr:
 
 
 def _symbols(values, what: str) -> tuple:
-    if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
-        raise ArgumentTypeError(
-            f"{what} must be a sequence of sympy symbols, got {type(values).__name__}"
-        )
+    values = _sequence(values, what)
     for s in values:
         if not isinstance(s, sp.Symbol):
             raise ArgumentTypeError(
                 f"{what} must hold sympy symbols, got {type(s).__name__} {s!r}"
             )
-    return tuple(values)
+    return values
 
 
 def controller_block(
@@ -394,7 +392,7 @@ def controller_block(
 def _sequence(values, what: str) -> tuple:
     if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
         raise ArgumentTypeError(
-            f"{what} must be a sequence of sympy expressions, got "
+            f"{what} must be a sequence (list or tuple) of sympy objects, got "
             f"{type(values).__name__}"
         )
     return tuple(values)
