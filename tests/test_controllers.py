@@ -341,7 +341,7 @@ def test_loop_wiring_errors(fj_linear, ref4):
     ctrl = zd.zd_controller(fj_linear, 10)
     with pytest.raises(ModelError, match="distinct"):
         zd.closed_loop(fj_linear, ctrl, zd.reference(REF1, 4, name="zd"))
-    with pytest.raises(ModelError, match="matches no plant output"):
+    with pytest.raises(ModelError, match=r"reads yd\[4\] but reference ref stops"):
         zd.closed_loop(fj_linear, ctrl, zd.reference(REF1, 2))
 
 

@@ -40,13 +40,15 @@ from .exceptions import (
 )
 from .lie import RelativeDegree, lie_derivative, zd_coefficients
 from .linear import (
+    LQRDesign,
+    PIDDesign,
     flat_reference_map,
     linearize,
     lqr_tracker,
     operating_point,
     pid_controller,
 )
-from .loop import closed_loop
+from .loop import closed_loop, plant_block
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
@@ -76,7 +78,9 @@ __all__ = [
     "DivergenceError",
     "ExpressionError",
     "FallbackWarning",
+    "LQRDesign",
     "ModelError",
+    "PIDDesign",
     "ReferenceSignalError",
     "RelativeDegree",
     "RelativeDegreeError",
@@ -104,6 +108,7 @@ __all__ = [
     "operating_point",
     "overlay_plot",
     "pid_controller",
+    "plant_block",
     "plants",
     "reference",
     "saturation",
