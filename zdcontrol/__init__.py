@@ -15,7 +15,9 @@ from .blocks import SymbolicIOSystem
 from .compiled import CompiledLoop, FallbackWarning, compile_loop
 from .controllers import (
     ControllerBlock,
+    ControllerDesign,
     ZDDesign,
+    controller_block,
     gd_controller,
     zd_controller,
     zd_design,
@@ -38,13 +40,15 @@ from .exceptions import (
 )
 from .lie import RelativeDegree, lie_derivative, zd_coefficients
 from .linear import (
+    LQRDesign,
+    PIDDesign,
     flat_reference_map,
     linearize,
     lqr_tracker,
     operating_point,
     pid_controller,
 )
-from .loop import closed_loop
+from .loop import closed_loop, plant_block
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
@@ -68,12 +72,15 @@ __all__ = [
     "CacheWarning",
     "CompiledLoop",
     "ControllerBlock",
+    "ControllerDesign",
     "DBZWarning",
     "DesignError",
     "DivergenceError",
     "ExpressionError",
     "FallbackWarning",
+    "LQRDesign",
     "ModelError",
+    "PIDDesign",
     "ReferenceSignalError",
     "RelativeDegree",
     "RelativeDegreeError",
@@ -88,6 +95,7 @@ __all__ = [
     "closed_loop",
     "compare",
     "compile_loop",
+    "controller_block",
     "convergence_time",
     "default_controllers",
     "default_scenarios",
@@ -100,6 +108,7 @@ __all__ = [
     "operating_point",
     "overlay_plot",
     "pid_controller",
+    "plant_block",
     "plants",
     "reference",
     "saturation",
