@@ -6,6 +6,10 @@ y = h(x)``; its Lie derivatives give the relative degree and the ZD/ZGD/GD
 laws; :func:`zd_controller`, :func:`zgd_controller`, :func:`gd_controller`
 and :func:`reference` build python-control blocks; :func:`closed_loop` wires
 them with :func:`control.interconnect`; :func:`simulate` runs the loop.
+
+The namespace holds the toolbox only. The paper's application (Figures 3-8,
+the flexible-joint comparison study and the ``zdcontrol`` command line) is the
+subpackage :mod:`zdcontrol.paper`, built on top of it.
 """
 
 from . import plants
@@ -52,9 +56,8 @@ from .simulate import initial_state, simulate
 from .study import (
     Scenario,
     compare,
-    default_controllers,
-    default_scenarios,
     overlay_plot,
+    run_loop,
     saturation,
     step_table,
 )
@@ -89,8 +92,6 @@ __all__ = [
     "compare",
     "compile_loop",
     "convergence_time",
-    "default_controllers",
-    "default_scenarios",
     "flat_reference_map",
     "gd_controller",
     "initial_state",
@@ -102,6 +103,7 @@ __all__ = [
     "pid_controller",
     "plants",
     "reference",
+    "run_loop",
     "saturation",
     "simulate",
     "simulate_many",

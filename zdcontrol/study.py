@@ -1,32 +1,32 @@
 """Comparative tracking studies: controllers x scenarios -> table and plots.
 
-:func:`compare` runs every controller on every :class:`Scenario` against the
-nonlinear plant (one :func:`~zdcontrol.closed_loop` and one
-:func:`~zdcontrol.simulate` per pair), computes
-:func:`~zdcontrol.tracking_metrics` and returns a pandas DataFrame with one
-row per (controller, scenario). A run that hits a singularity or whose
-integration fails stays in the table with its ``status`` and the time it
-reached; its metrics are NaN (there is no complete response to measure). A
-finished run always has finite metrics (``settling_time`` may be ``inf``
-when the error never settles to the tolerance).
+:func:`compare` runs every controller on every :class:`Scenario` against a
+nonlinear plant (one :func:`~zdcontrol.closed_loop` and one :func:`run_loop`
+per pair), computes :func:`~zdcontrol.tracking_metrics` and returns a pandas
+DataFrame with one row per (controller, scenario). Every run ends with a
+:class:`~zdcontrol.RunOutcome`: ``"ok"``, ``"diverged"`` (a state, output or
+``u`` left the divergence bound), ``"singular"`` or ``"solver failure"``; a
+run that did not end ``"ok"`` stays in the table with its ``status`` and the
+time it stopped, and its metrics are NaN (there is no complete response to
+measure). An ``"ok"`` run always has finite metrics (``settling_time`` may be
+``inf`` when the error never settles to the tolerance).
 
 :func:`step_table` gives the ``control.step_info`` figures of the responses
-to a smooth step, :func:`overlay_plot` one figure per scenario, and
-``zdcontrol compare --out DIR`` writes all of it.
-
-The study's choices live here, in :func:`default_controllers` and
-:func:`default_scenarios`.
+to a smooth step, :func:`overlay_plot` one figure per scenario and
+:func:`markdown_table` a table as Markdown. The study is generic: the
+controllers, scenarios and plant are arguments. The flexible-joint study of
+``zdcontrol compare`` is an application of it, in :mod:`zdcontrol.paper`.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import control as ct
 import numpy as np
@@ -34,33 +34,35 @@ import sympy as sp
 
 from .affine import AffineSystem
 from .blocks import SymbolicIOSystem
-from .controllers import gd_controller, zd_controller, zgd_controller
 from .exceptions import (
+    DivergenceError,
     ModelError,
     ReferenceSignalError,
     SimulationError,
     SingularityError,
 )
-from .linear import lqr_tracker, pid_controller
 from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
-from .plants import flexible_joint
-from .reference import reference, smooth_step
-from .simulate import BACKENDS, simulate
+from .outcome import RunOutcome
+from .reference import reference, signal_index, smooth_step
+from .simulate import simulate
 
 __all__ = [
-    "ETA",
-    "LAMBDA",
+    "DIVERGENCE_BOUND",
     "METRICS",
     "Scenario",
-    "add_arguments",
     "compare",
-    "default_controllers",
-    "default_scenarios",
+    "markdown_table",
     "overlay_plot",
+    "run_loop",
     "saturation",
     "step_table",
 ]
+
+#: Default divergence bound of :func:`run_loop` and :func:`compare`: a run
+#: whose states, outputs or input exceed it in magnitude is stopped as
+#: ``"diverged"``.
+DIVERGENCE_BOUND = 1e3
 
 #: The metric columns of :func:`compare`, in order.
 METRICS = (
@@ -252,135 +254,9 @@ def saturation(limit: float, name: str = "sat") -> SymbolicIOSystem:
     )
 
 
-#: ZD design parameter of the default study (every ``lambda_i``).
-LAMBDA = 10.0
-#: ZGD/GD gain of the default study.
-ETA = 1e-5
-
-
-def default_controllers(
-    plant: AffineSystem | None = None, lam: float = LAMBDA, eta: float = ETA
-) -> dict[str, ct.InputOutputSystem]:
-    """The five controllers of the default study, designed on ``plant``.
-
-    ZD, ZGD and GD with all ``lambda_i = lam`` (for the flexible joint's
-    ``y1`` the ZD error poles are then at ``-lam``), ZGD/GD with gain
-    ``eta`` (``eta a^2`` is the rate at which ``u`` follows the ZD law; with
-    ``a = 26833`` and ``eta = 1e-5`` that is about 7200/s), and the PID and
-    LQR baselines with their documented defaults (:func:`pid_controller`,
-    :func:`lqr_tracker`) on the linearization at the origin.
-
-    Parameters
-    ----------
-    plant : AffineSystem, optional
-        Design model (default: the flexible joint with ``y1 = x1 + x3``).
-    lam : float, default 10.0
-        ZD design parameter.
-    eta : float, default 1e-5
-        ZGD/GD gain.
-
-    Returns
-    -------
-    dict of str to control.InputOutputSystem
-        Keys ``ZD, ZGD, GD, PID, LQR``.
-
-    Examples
-    --------
-    >>> controllers = default_controllers()
-    >>> list(controllers)
-    ['ZD', 'ZGD', 'GD', 'PID', 'LQR']
-    >>> [c.output_labels for c in controllers.values()]
-    [['u'], ['u'], ['u'], ['u'], ['u']]
-    >>> controllers["PID"].input_labels, controllers["ZGD"].x0
-    (['e'], {'u': 0.0})
-    """
-    plant = flexible_joint() if plant is None else plant
-    return {
-        "ZD": zd_controller(plant, lam),
-        "ZGD": zgd_controller(plant, lam, eta=eta),
-        "GD": gd_controller(plant, lam, eta=eta),
-        "PID": pid_controller(plant),
-        "LQR": lqr_tracker(plant),
-    }
-
-
-def default_scenarios(quick: bool = False) -> list[Scenario]:
-    """The scenarios of the default study of the flexible joint (``y1``).
-
-    ``path1`` and ``path2`` are the paper's two linear-output paths; ``step``
-    a smooth step of 0.5 rad (prefilter pole at 4 rad/s, 10-90 % rise of about
-    1.3 s); ``mismatch`` is ``path1`` on a plant with
-    ``J_l`` 20 % larger and ``K_s`` 20 % smaller than the design model;
-    ``noise`` adds white noise of standard deviation 1e-3 (rad, rad/s) to the
-    measurements; ``disturbance`` a 0.5 V step at the plant input from mid
-    horizon; ``saturation`` limits the input to 1.5 V (the gravity load alone
-    needs up to about 1.15 V at ``y = pi/2``).
-
-    Parameters
-    ----------
-    quick : bool, default False
-        Horizons of 6 s instead of 20 s (for smoke runs and tests).
-
-    Returns
-    -------
-    list of Scenario
-
-    Examples
-    --------
-    >>> [sc.name for sc in default_scenarios()]
-    ['path1', 'path2', 'step', 'mismatch', 'noise', 'disturbance', 'saturation']
-    >>> {sc.t_final for sc in default_scenarios(quick=True)}
-    {6.0}
-    """
-    T = 6.0 if quick else 20.0
-    p1 = "pi*sin(t)/4 + pi/4"
-    mismatch = {"J_l": 0.0059 * 1.2, "K_s": 1.61 * 0.8}
-    return [
-        Scenario("path1", p1, T, description="paper path y1d = pi sin(t)/4 + pi/4"),
-        Scenario(
-            "path2",
-            "sin(t)*exp(-t/20)",
-            T,
-            description="paper path y1d = sin(t) exp(-t/20)",
-        ),
-        Scenario(
-            "step",
-            step=0.5,
-            step_rate=4.0,
-            t_final=T,
-            description="smooth step of 0.5 rad, prefilter (4/(s+4))^5",
-        ),
-        Scenario(
-            "mismatch",
-            p1,
-            T,
-            plant_params=mismatch,
-            description="path1, plant J_l +20 %, K_s -20 %",
-        ),
-        Scenario(
-            "noise", p1, T, noise_std=1e-3, description="path1, measurement noise 1e-3"
-        ),
-        Scenario(
-            "disturbance",
-            p1,
-            T,
-            disturbance=0.5,
-            disturbance_time=T / 2,
-            description="path1, 0.5 V input step at mid horizon",
-        ),
-        Scenario(
-            "saturation", p1, T, saturation=1.5, description="path1, |u| <= 1.5 V"
-        ),
-    ]
-
-
 def _reference_order(controller) -> int:
-    orders = [
-        int(lab[3:-1])
-        for lab in controller.input_labels
-        if lab.startswith("yd[") and lab.endswith("]")
-    ]
-    return max(orders, default=0)
+    orders = [signal_index(lab) for lab in controller.input_labels]
+    return max((k for k in orders if k is not None), default=0)
 
 
 def _inputs(loop, scenario: Scenario, timepts: np.ndarray) -> dict:
@@ -397,11 +273,192 @@ def _inputs(loop, scenario: Scenario, timepts: np.ndarray) -> dict:
     return inputs
 
 
-def _default_backend() -> str:
-    return "auto" if "auto" in BACKENDS else "control"
+def _first_exceedance(resp, bound: float) -> int | None:
+    """Index of the first sample where a state or an output leaves ``bound``."""
+    rows = [np.atleast_2d(np.asarray(resp.outputs))]
+    if resp.states is not None and np.size(resp.states):
+        rows.append(np.atleast_2d(np.asarray(resp.states)))
+    values = np.vstack(rows)
+    with np.errstate(invalid="ignore"):
+        big = ~(np.abs(values) <= bound)
+    if not big.any():
+        return None
+    return int(np.argmax(big.any(axis=0)))
 
 
-def _run(plant, controller, scenario, samples_per_second, backend, sim_kw):
+def _slice_inputs(inputs, sel: slice):
+    if not isinstance(inputs, Mapping):
+        return inputs
+    return {
+        k: v[..., sel] if isinstance(v, np.ndarray) and v.ndim >= 1 else v
+        for k, v in inputs.items()
+    }
+
+
+def _response(loop, pieces) -> ct.TimeResponseData:
+    """One response from the ``(time, outputs, states)`` pieces of a run."""
+    n_out, n_st = len(loop.output_labels), len(loop.state_labels)
+    if pieces:
+        t = np.concatenate([p[0] for p in pieces])
+        y = np.concatenate([p[1] for p in pieces], axis=1)
+        x = np.concatenate([p[2] for p in pieces], axis=1)
+    else:
+        t, y, x = np.zeros(0), np.zeros((n_out, 0)), np.zeros((n_st, 0))
+    return ct.TimeResponseData(
+        t,
+        y,
+        x,
+        output_labels=list(loop.output_labels),
+        state_labels=list(loop.state_labels),
+        issiso=False,
+    )
+
+
+def run_loop(
+    loop: ct.InputOutputSystem,
+    timepts,
+    inputs=0,
+    X0=None,
+    *,
+    divergence_bound: float = DIVERGENCE_BOUND,
+    segment: float | None = None,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    method: str = "LSODA",
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+) -> ct.TimeResponseData:
+    """Simulate a loop and record how the run ended, instead of raising.
+
+    The one place where the study and the paper reproduction call
+    :func:`~zdcontrol.simulate`. The run stops when a state or an output
+    (``u`` included) of the loop exceeds ``divergence_bound`` in magnitude
+    (status ``"diverged"``, the response ends at the first such sample), at a
+    :class:`~zdcontrol.SingularityError` (``"singular"``) or at another
+    :class:`~zdcontrol.SimulationError` (``"solver failure"``); then the
+    response holds the trajectory up to shortly before the failure.
+
+    Until :func:`~zdcontrol.simulate` stops a run itself, the bound is checked
+    on the output samples after each piece of ``segment`` seconds (after the
+    whole run when ``segment`` is None), each piece starting from the state
+    where the previous one ended. With ``simulate(..., divergence_bound=B,
+    on_failure="return")`` this function reduces to that one call.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The closed loop (e.g. from :func:`~zdcontrol.closed_loop`).
+    timepts : array_like
+        Increasing sample times.
+    inputs : float, array_like or dict, default 0
+        Loop inputs, as for :func:`~zdcontrol.simulate` (arrays over
+        ``timepts``).
+    X0 : dict, array_like or None, optional
+        Initial state (see :func:`~zdcontrol.initial_state`).
+    divergence_bound : float, default 1e3
+        The bound on every state and output.
+    segment : float, optional
+        Length (s) of the pieces after which the bound is checked; None: one
+        piece.
+    backend : {"auto", "compiled", "control"}, default "auto"
+        Simulation backend.
+    method : str, default "LSODA"
+        Integration method.
+    rtol, atol : float, default 1e-8, 1e-10
+        Solver tolerances.
+
+    Returns
+    -------
+    control.TimeResponseData
+        The response up to where the run stopped (outputs and states; no
+        samples when it failed at once), with the attribute ``outcome``, a
+        :class:`~zdcontrol.RunOutcome`.
+
+    Raises
+    ------
+    ArgumentError, ModelError
+        For bad arguments (they are not run outcomes).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> resp = run_loop(loop, np.linspace(0, 1, 101), backend="control")
+    >>> resp.outcome
+    RunOutcome(status='ok', t_stop=1.0, message='', error=None)
+    >>> unstable = zd.closed_loop(plant, zd.pid_controller(plant, kp=300, ki=0, kd=0),
+    ...                           zd.reference("sin(t)", 0))
+    >>> resp = run_loop(unstable, np.linspace(0, 2, 201), backend="control")
+    >>> resp.outcome.status, bool(resp.time[-1] < 2.0)
+    ('diverged', True)
+    """
+    timepts = np.asarray(timepts, dtype=float)
+    options = {"backend": backend, "method": method, "rtol": rtol, "atol": atol}
+    piece = float(timepts[-1] - timepts[0]) if segment is None else segment
+    x0, i0, pieces = X0, 0, []
+    outcome = None
+    while i0 < timepts.size - 1:
+        i1 = int(np.searchsorted(timepts, timepts[i0] + piece - 1e-9))
+        i1 = min(max(i1, i0 + 1), timepts.size - 1)
+        seg = timepts[i0 : i1 + 1]
+        seg_inputs = _slice_inputs(inputs, slice(i0, i1 + 1))
+        try:
+            resp = simulate(loop, seg, X0=x0, inputs=seg_inputs, **options)
+        except SimulationError as exc:
+            t_fail = float(seg[0] if exc.t is None else exc.t)
+            if isinstance(exc, DivergenceError):
+                status = "diverged"
+            else:
+                status = "solver failure"
+            outcome = RunOutcome(status, t_fail, str(exc), exc)
+        except SingularityError as exc:
+            t_fail = float(seg[0] if exc.t is None else exc.t)
+            outcome = RunOutcome("singular", t_fail, str(exc), exc)
+        if outcome is not None:
+            before = seg[seg < seg[0] + 0.999 * (t_fail - seg[0])]
+            if before.size >= 2:
+                sel = slice(i0, i0 + before.size)
+                try:
+                    resp = simulate(
+                        loop,
+                        before,
+                        X0=x0,
+                        inputs=_slice_inputs(inputs, sel),
+                        **options,
+                    )
+                except (SingularityError, SimulationError):
+                    pass
+                else:
+                    pieces.append((before, resp.outputs, resp.states))
+            break
+        outs, states = np.asarray(resp.outputs), np.asarray(resp.states)
+        stop = _first_exceedance(resp, divergence_bound)
+        if stop is not None:
+            pieces.append((seg[: stop + 1], outs[:, : stop + 1], states[:, : stop + 1]))
+            t_stop = float(seg[stop])
+            outcome = RunOutcome(
+                "diverged",
+                t_stop,
+                f"a state or output exceeded {divergence_bound:g} in magnitude at "
+                f"t = {t_stop:.3f} s",
+            )
+            break
+        last = i1 == timepts.size - 1
+        if last and not pieces:
+            resp.outcome = RunOutcome("ok", float(timepts[-1]))
+            return resp
+        pieces.append(
+            (seg, outs, states) if last else (seg[:-1], outs[:, :-1], states[:, :-1])
+        )
+        x0 = states[:, -1]
+        i0 = i1
+    result = _response(loop, pieces)
+    result.outcome = outcome or RunOutcome("ok", float(timepts[-1]))
+    return result
+
+
+def _run(plant, controller, scenario, samples_per_second, bound, options):
     ref = scenario.reference(_reference_order(controller))
     actuator = saturation(scenario.saturation) if scenario.saturation else None
     loop = closed_loop(
@@ -415,73 +472,76 @@ def _run(plant, controller, scenario, samples_per_second, backend, sim_kw):
     )
     n = max(round(scenario.t_final * samples_per_second), 2) + 1
     timepts = np.linspace(0.0, scenario.t_final, n)
-    return simulate(
+    return run_loop(
         loop,
         timepts,
         inputs=_inputs(loop, scenario, timepts),
-        backend=backend,
-        **sim_kw,
+        divergence_bound=bound,
+        **options,
     )
 
 
 def compare(
-    controllers: Mapping[str, ct.InputOutputSystem] | None = None,
-    scenarios: Sequence[Scenario] | None = None,
-    plant: AffineSystem | None = None,
+    controllers: Mapping[str, ct.InputOutputSystem],
+    scenarios: Sequence[Scenario],
+    plant: AffineSystem,
     *,
     samples_per_second: float = 100.0,
     tol: float = 1e-3,
-    divergence: float = 100.0,
-    backend: str | None = None,
+    divergence_bound: float = DIVERGENCE_BOUND,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    method: str = "LSODA",
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
     plot_dir: str | Path | None = None,
     responses: dict | None = None,
     progress: bool = False,
-    **sim_kw,
 ):
     """Run every controller on every scenario and tabulate the metrics.
 
     Parameters
     ----------
-    controllers : mapping of str to control.InputOutputSystem, optional
+    controllers : mapping of str to control.InputOutputSystem
         Display name to controller block (output ``u``; inputs wired by
-        :func:`~zdcontrol.closed_loop`). Default: :func:`default_controllers`.
-    scenarios : sequence of Scenario, optional
-        Default: :func:`default_scenarios`.
-    plant : AffineSystem, optional
-        The nonlinear plant (default: the flexible joint, ``y1``).
+        :func:`~zdcontrol.closed_loop`).
+    scenarios : sequence of Scenario
+        The test conditions.
+    plant : AffineSystem
+        The nonlinear plant.
     samples_per_second : float, default 100.0
         Output sampling rate (the solver's steps are adaptive).
     tol : float, default 1e-3
         Threshold of the settling time.
-    divergence : float, default 100.0
-        A finished run with ``max |e| > divergence`` is marked
-        ``"diverged"`` (its metrics are kept).
-    backend : str, optional
-        Simulation backend (default ``"auto"`` when available, else
-        ``"control"``).
+    divergence_bound : float, default 1e3
+        A run whose states, outputs or input exceed this magnitude is stopped
+        as ``"diverged"`` (see :func:`run_loop`).
+    backend : {"auto", "compiled", "control"}, default "auto"
+        Simulation backend.
+    method : str, default "LSODA"
+        Integration method.
+    rtol, atol : float, default 1e-8, 1e-10
+        Solver tolerances.
     plot_dir : str or Path, optional
         When given, write one overlay PNG per scenario there
         (:func:`overlay_plot`).
     responses : dict, optional
         When given, filled with the responses keyed by ``(controller,
-        scenario)`` (failed runs are absent), for further plots or
+        scenario)`` of the runs that ended ``"ok"`` or ``"diverged"`` (the
+        latter up to where they stopped), for further plots or
         :func:`step_table`.
     progress : bool, default False
         Print one line per run (``[k/N] scenario / controller: status``) to
         standard error.
-    **sim_kw
-        More keywords for :func:`~zdcontrol.simulate` (``method``, ``rtol``,
-        ``atol``...).
 
     Returns
     -------
     pandas.DataFrame
         One row per (controller, scenario), in input order, with columns
         ``controller, scenario, status, t_end``, the :data:`METRICS` and
-        ``wall_time`` (seconds). ``status`` is ``"ok"``, ``"diverged"``,
-        ``"singular"`` (a :class:`~zdcontrol.SingularityError`) or
-        ``"failed"`` (a :class:`~zdcontrol.SimulationError`); ``t_end`` is
-        the last time reached.
+        ``wall_time`` (seconds). ``status`` is the run's
+        :class:`~zdcontrol.RunOutcome` status (``"ok"``, ``"diverged"``,
+        ``"singular"`` or ``"solver failure"``) and ``t_end`` the time it
+        stopped; the metrics of a run that did not end ``"ok"`` are NaN.
 
     Raises
     ------
@@ -501,46 +561,38 @@ def compare(
     (['controller', 'scenario', 'status', 't_end'], ['ok'])
     """
     pd = _pandas()
-    plant = flexible_joint() if plant is None else plant
-    controllers = default_controllers(plant) if controllers is None else controllers
-    scenarios = default_scenarios() if scenarios is None else list(scenarios)
-    backend = _default_backend() if backend is None else backend
+    scenarios = list(scenarios)
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
+    options = {"backend": backend, "method": method, "rtol": rtol, "atol": atol}
     rows, store = [], {}
     total = len(scenarios) * len(controllers)
     for scenario in scenarios:
         for cname, controller in controllers.items():
+            start = time.perf_counter()
+            resp = _run(
+                plant,
+                controller,
+                scenario,
+                samples_per_second,
+                divergence_bound,
+                options,
+            )
+            outcome = resp.outcome
             row = {
                 "controller": cname,
                 "scenario": scenario.name,
-                "status": "ok",
-                "t_end": scenario.t_final,
+                "status": outcome.status,
+                "t_end": outcome.t_stop,
             }
             row.update(dict.fromkeys(METRICS, math.nan))
-            start = time.perf_counter()
-            try:
-                resp = _run(
-                    plant,
-                    controller,
-                    scenario,
-                    samples_per_second,
-                    backend,
-                    sim_kw,
-                )
-            except SingularityError as exc:
-                row.update(status="singular", t_end=exc.t)
-            except SimulationError as exc:
-                row.update(status="failed", t_end=math.nan if exc.t is None else exc.t)
-            else:
+            if outcome.ok:
                 metrics = tracking_metrics(
                     resp, scenario.transient, tol, t_final=scenario.t_final
                 )
                 row.update({k: getattr(metrics, k) for k in METRICS})
-                row["t_end"] = float(resp.time[-1])
-                if np.max(np.abs(_signal(resp, "e"))) > divergence:
-                    row["status"] = "diverged"
+            if outcome.status in ("ok", "diverged") and resp.time.size:
                 store[cname, scenario.name] = resp
             row["wall_time"] = time.perf_counter() - start
             rows.append(row)
@@ -745,7 +797,29 @@ def _step_info(y, t, final_value, settling_threshold, rise_limits) -> dict:
     }
 
 
-def _markdown(table, digits: int = 4) -> str:
+def markdown_table(table, digits: int = 4) -> str:
+    """A table as Markdown, floats with ``digits`` significant digits.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The table (e.g. from :func:`compare` or :func:`step_table`).
+    digits : int, default 4
+        Significant digits of the floats; NaN is written ``nan``.
+
+    Returns
+    -------
+    str
+        A header row, a separator row and one row per record.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> print(markdown_table(pd.DataFrame({"name": ["a"], "x": [1 / 3]}), 2))
+    | name | x |
+    |---|---|
+    | a | 0.33 |
+    """
     cols = list(table.columns)
 
     def fmt(v):
@@ -757,118 +831,3 @@ def _markdown(table, digits: int = 4) -> str:
     for rec in table.itertuples(index=False):
         lines.append("| " + " | ".join(fmt(v) for v in rec) + " |")
     return "\n".join(lines)
-
-
-def _design_notes(controllers) -> list[str]:
-    notes = []
-    for cname, ctrl in controllers.items():
-        kind = getattr(ctrl, "kind", None)
-        if kind == "pid":
-            gm, pm, _, wc = ctrl.margins
-            notes.append(
-                f"- {cname}: kp = {ctrl.kp:.4g}, ki = {ctrl.ki:.4g}, kd = "
-                f"{ctrl.kd:.4g}, tf = {ctrl.tf:.3g} s; crossover {wc:.3g} rad/s, "
-                f"phase margin {pm:.3g} deg, gain margin {gm:.3g}"
-            )
-        elif kind == "lqr":
-            gains = ", ".join(f"{k:.4g}" for k in np.ravel(ctrl.K))
-            slowest = float(np.max(ctrl.poles.real))
-            notes.append(
-                f"- {cname}: K = [{gains}] (integral gain last), feed-forward "
-                f"{ctrl.feedforward}, slowest closed-loop pole real part "
-                f"{slowest:.3g}"
-            )
-    return notes
-
-
-def _run_cli(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    scenarios = default_scenarios(quick=args.quick)
-    rate = 50.0 if args.quick else 100.0
-    responses: dict = {}
-    controllers = default_controllers()
-    table = compare(
-        controllers,
-        scenarios,
-        samples_per_second=rate,
-        backend=args.backend,
-        plot_dir=out,
-        responses=responses,
-        progress=True,
-    )
-    table.to_csv(out / "comparison.csv", index=False)
-    step = next(s for s in scenarios if s.name == "step")
-    steps = step_table(
-        {c: r for (c, s), r in responses.items() if s == "step"}, step.step
-    )
-    steps.to_csv(out / "step_info.csv", index=False)
-    lines = [
-        "# Comparative tracking study",
-        "",
-        "Plant: flexible-joint manipulator (Table 1), output y1 = x1 + x3. "
-        f"Controllers: ZD/ZGD/GD (lambda = {LAMBDA:g}, eta = {ETA:g}), PID and "
-        "LQR designed on the linearization at the origin. The plant starts at "
-        "rest in x = 0. Metrics over the whole run (iae, ise, itae, energy_u, "
-        "peak_u) and after t_final/2 (max_error, rms_residual); settling_time "
-        "to |e| <= 1e-3; u is the controller's command (before the saturation "
-        f"block). Backend: {args.backend}.",
-        "",
-        "## Linear designs",
-        "",
-        *_design_notes(controllers),
-        "",
-        "## Scenarios",
-        "",
-        *[f"- `{s.name}` ({s.t_final:g} s): {s.description}" for s in scenarios],
-        "",
-        "## Metrics",
-        "",
-        _markdown(table.drop(columns=["wall_time"])),
-        "",
-        f"## Step response ({step.step:g} rad smooth step)",
-        "",
-        _markdown(steps),
-        "",
-    ]
-    (out / "comparison.md").write_text("\n".join(lines))
-    print(_markdown(table))
-    print()
-    print(_markdown(steps))
-    print(f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv and PNGs")
-    return 0
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Set up the ``zdcontrol compare`` sub-command.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The sub-command's parser.
-
-    Returns
-    -------
-    None
-        The arguments and the ``run`` default are added to ``parser``.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> parser = argparse.ArgumentParser(prog="zdcontrol compare")
-    >>> add_arguments(parser)
-    >>> args = parser.parse_args(["--out", "results", "--quick"])
-    >>> args.out, args.quick, args.backend in BACKENDS, callable(args.run)
-    ('results', True, True, True)
-    """
-    parser.add_argument("--out", required=True, help="output directory")
-    parser.add_argument(
-        "--quick", action="store_true", help="6 s horizons, 50 samples/s"
-    )
-    parser.add_argument(
-        "--backend",
-        default=_default_backend(),
-        choices=BACKENDS,
-        help="simulation backend (default: %(default)s)",
-    )
-    parser.set_defaults(run=_run_cli)

@@ -1,7 +1,8 @@
-"""Paper-style figures of the reproduction (matplotlib, Agg backend).
+"""Paper-style figures of the reproduction, on :class:`matplotlib.figure.Figure`.
 
-Each ``figure*`` function takes the data that :mod:`zdcontrol.reproduce`
-collected for one figure and returns a :class:`matplotlib.figure.Figure` with
+Each ``figure*`` function takes the runs and numbers that
+:func:`~zdcontrol.paper.reproduce` collected for one figure and returns a
+:class:`matplotlib.figure.Figure` (no pyplot state, no backend chosen) with
 sub-panels labelled (a), (b), ... as in the paper: actual (red, solid) versus
 desired (blue, dashed) output, control input, tracking error and log10 of the
 residual. Infeasible intervals of a path are shaded grey.
@@ -12,11 +13,10 @@ from __future__ import annotations
 import os
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+
+from .analysis import path_function
 
 __all__ = [
     "FIGURE_MAKERS",
@@ -58,7 +58,7 @@ def _shade(ax, feasibility, label=True):
 
 
 def _stop_marker(ax, run):
-    if run.status != "completed":
+    if not run.outcome.ok:
         ax.axvline(
             run.t_stop,
             color="k",
@@ -74,7 +74,7 @@ def figure_linear(data: dict) -> Figure:
     Parameters
     ----------
     data : dict
-        ``zd``, ``gd`` (:class:`~zdcontrol.reproduce.Run`) and ``scenario``.
+        ``zd``, ``gd`` (:class:`~zdcontrol.paper.Run`) and ``scenario``.
 
     Returns
     -------
@@ -85,7 +85,7 @@ def figure_linear(data: dict) -> Figure:
     With one-second runs (the reproduction uses the whole horizon):
 
     >>> from zdcontrol.paper import SCENARIOS
-    >>> from zdcontrol.reproduce import run_controller
+    >>> from zdcontrol.paper import run_controller
     >>> sc = SCENARIOS["figure3"]
     >>> zd_run, gd_run = (run_controller(sc, s, horizon=1.0) for s in sc.controllers)
     >>> fig = figure_linear({"zd": zd_run, "gd": gd_run, "scenario": sc})
@@ -93,10 +93,10 @@ def figure_linear(data: dict) -> Figure:
     ['(a)', '(b)', '(c)', '(d)', '(e)', '(f)']
     >>> fig.axes[0].get_title(loc="left")
     '(a) ZD: actual y1 and desired path'
-    >>> plt.close(fig)
     """
     zd, gd, sc = data["zd"], data["gd"], data["scenario"]
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), layout="constrained")
+    fig = Figure(figsize=(14, 7.5), layout="constrained")
+    axes = fig.subplots(2, 3)
     a, b, c, d, e, f = axes.ravel()
     for ax, run, name in ((a, zd, "ZD"), (e, gd, "GD")):
         ax.plot(run.time, run.signals["y"], label=f"y1 = x1 + x3 ({name})", **_ACTUAL)
@@ -146,7 +146,7 @@ def figure_convergence(data: dict) -> Figure:
     One short run per lambda and made-up convergence times:
 
     >>> from zdcontrol.paper import SCENARIOS
-    >>> from zdcontrol.reproduce import run_controller
+    >>> from zdcontrol.paper import run_controller
     >>> sc = SCENARIOS["figure4"]
     >>> runs = {s.lambdas: [run_controller(sc, s, horizon=1.0)]
     ...         for s in sc.controllers}
@@ -158,12 +158,12 @@ def figure_convergence(data: dict) -> Figure:
     ['(a)', '(b)', '(c)', '(d)']
     >>> [t.get_text() for t in fig.axes[3].get_xticklabels()]
     ['lambda = 5', 'lambda = 10']
-    >>> plt.close(fig)
     """
     sc, runs, per = data["scenario"], data["runs"], data["per_lambda"]
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8), layout="constrained")
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    axes = fig.subplots(2, 2)
     (a, b), (c, d) = axes
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     for ax, (lam, lam_runs), letter in zip((a, b), runs.items(), "ab", strict=True):
         for k, run in enumerate(lam_runs):
             ax.plot(
@@ -240,7 +240,7 @@ def figure_zd_failure(data: dict) -> Figure:
     --------
     >>> import warnings
     >>> from zdcontrol.paper import SCENARIOS, infeasible_intervals
-    >>> from zdcontrol.reproduce import run_controller
+    >>> from zdcontrol.paper import run_controller
     >>> sc = SCENARIOS["figure6"]
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore")
@@ -253,15 +253,13 @@ def figure_zd_failure(data: dict) -> Figure:
     ...                          "feasibility": feasibility})
     >>> [ax.get_title(loc="left")[:3] for ax in fig.axes]
     ['(a)', '(b)', '(c)']
-    >>> plt.close(fig)
     """
     run, sc, feas = data["zd"], data["scenario"], data["feasibility"]
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
+    fig = Figure(figsize=(15, 4.5), layout="constrained")
+    axes = fig.subplots(1, 3)
     a, b, c = axes
     t_end = min(sc.horizon, max(run.t_stop * 2.5, 8.0))
     tt = np.linspace(0, t_end, 1001)
-    from .paper import path_function
-
     yd = path_function(sc.path)[0](tt)
     _shade(
         a,
@@ -310,7 +308,7 @@ def figure_zgd(data: dict) -> Figure:
     Examples
     --------
     >>> from zdcontrol.paper import SCENARIOS, feasible_variant, infeasible_intervals
-    >>> from zdcontrol.reproduce import run_controller
+    >>> from zdcontrol.paper import run_controller
     >>> sc = SCENARIOS["figure7"]
     >>> variant = feasible_variant(sc)
     >>> intervals = infeasible_intervals(sc.path, sc.horizon)
@@ -327,15 +325,13 @@ def figure_zgd(data: dict) -> Figure:
     ['(a)', '(b)', '(c)', '(d)', '(e)', '(f)']
     >>> fig.get_suptitle().split(" (")[-1]
     'lambda = 5, eta = 10)'
-    >>> plt.close(fig)
     """
     run, sc, feas = data["zgd"], data["scenario"], data["feasibility"]
     vrun, vsc, th = data["variant"], data["variant_scenario"], data["theorem3"]
-    from .paper import path_function
-
     tt = np.linspace(0, sc.horizon, 2001)
     yd = path_function(sc.path)[0](tt)
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8), layout="constrained")
+    fig = Figure(figsize=(15, 8), layout="constrained")
+    axes = fig.subplots(2, 3)
     a, b, c, d, e, f = axes.ravel()
     for ax in (a, c, d):
         _shade(ax, feas, label=ax is a)
@@ -403,7 +399,7 @@ FIGURE_MAKERS = {
 
 
 def save(fig: Figure, path: str | os.PathLike, dpi: int = 110) -> None:
-    """Write a figure to a PNG file and close it.
+    """Write a figure to a PNG file.
 
     Parameters
     ----------
@@ -417,18 +413,16 @@ def save(fig: Figure, path: str | os.PathLike, dpi: int = 110) -> None:
     Returns
     -------
     None
-        The file is written and ``fig`` closed.
+        The file is written.
 
     Examples
     --------
     >>> import os, tempfile
-    >>> fig, ax = plt.subplots(figsize=(2, 2))
+    >>> fig = Figure(figsize=(2, 2))
+    >>> ax = fig.subplots()
     >>> with tempfile.TemporaryDirectory() as out:
     ...     save(fig, os.path.join(out, "plot.png"), dpi=50)
     ...     os.listdir(out)
     ['plot.png']
-    >>> plt.fignum_exists(fig.number)
-    False
     """
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)

@@ -1,46 +1,35 @@
 """The paper's Figures 3-8 as scenarios, with every choice in one place.
 
-Each :class:`Scenario` holds what one figure needs: the plant and its output,
+Each :class:`FigureScenario` holds what one figure needs: the plant and its output,
 the controller(s), the desired path, the lambdas, eta, the initial state, the
-horizon and the solver settings, and, in :attr:`Scenario.reasons`, why each
+horizon and the solver settings, and, in :attr:`FigureScenario.reasons`, why each
 value was chosen where the paper is silent (it gives lambda only for
 Figure 4, and no eta, initial state or horizon at all). :data:`SCENARIOS`
-maps ``"figure3"`` .. ``"figure8"`` to them; :mod:`zdcontrol.reproduce` runs
-them.
-
-The module also holds two analysis helpers the reproduction needs:
-:func:`output_lower_bound` (``y2 = x1^2 + x3^2`` cannot go below 0) and
-:func:`infeasible_intervals` (where a desired path goes below it).
+maps ``"figure3"`` .. ``"figure8"`` to them; :mod:`zdcontrol.paper.runner`
+runs them.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import sympy as sp
-from scipy.optimize import brentq
 
-from .affine import AffineSystem
-from .blocks import TIME
-from .controllers import ControllerBlock, gd_controller, zd_controller, zgd_controller
-from .exceptions import DesignError, ReferenceSignalError
-from .loop import closed_loop
-from .plants import flexible_joint
-from .reference import reference
+from ..affine import AffineSystem
+from ..controllers import ControllerBlock, gd_controller, zd_controller, zgd_controller
+from ..exceptions import DesignError
+from ..loop import closed_loop
+from ..plants import flexible_joint
+from ..reference import reference
 
 __all__ = [
     "PATHS",
     "SCENARIOS",
     "ControllerSpec",
-    "Scenario",
+    "FigureScenario",
     "SolverSettings",
     "feasible_variant",
-    "infeasible_intervals",
-    "output_lower_bound",
-    "path_function",
 ]
 
 #: The paper's desired paths (Section 5), as sympy-parsable strings in ``t``.
@@ -154,7 +143,7 @@ class ControllerSpec:
 
 
 @dataclass(frozen=True)
-class Scenario:
+class FigureScenario:
     """Everything one of the paper's figures needs.
 
     Each parameter is kept as the attribute of the same name; :data:`SCENARIOS`
@@ -297,7 +286,7 @@ class Scenario:
         n = round(horizon / self.solver.dt)
         return np.linspace(0.0, horizon, n + 1)
 
-    def quick(self) -> Scenario:
+    def quick(self) -> FigureScenario:
         """The reduced version used by ``zdcontrol reproduce --quick``.
 
         Shorter horizons (still past :attr:`t_transient`), coarser samples,
@@ -305,7 +294,7 @@ class Scenario:
 
         Returns
         -------
-        Scenario
+        FigureScenario
         """
         horizon = min(self.horizon, QUICK_HORIZON.get(self.key, self.horizon))
         reasons = dict(self.reasons)
@@ -318,137 +307,6 @@ class Scenario:
             n_initial=min(self.n_initial, 8),
             eta_sweep=(),
         )
-
-
-def output_lower_bound(system: AffineSystem) -> float | None:
-    """A lower bound of the output ``h(x)`` over the whole state space.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The model.
-
-    Returns
-    -------
-    float or None
-        0.0 when sympy proves ``h >= 0`` (with Table 1 values), else None
-        (no bound known, every real path is reachable as far as the sign is
-        concerned).
-
-    Examples
-    --------
-    >>> from zdcontrol.plants import flexible_joint
-    >>> output_lower_bound(flexible_joint(output="nonlinear"))
-    0.0
-    >>> output_lower_bound(flexible_joint()) is None
-    True
-    """
-    h = system.numeric(system.h)
-    return 0.0 if h.is_nonnegative else None
-
-
-def path_function(path):
-    """A desired path as a numpy function of ``t`` and its sympy expression.
-
-    Parameters
-    ----------
-    path : str or sympy.Expr
-        The path in ``t``.
-
-    Returns
-    -------
-    function, sympy.Expr
-
-    Raises
-    ------
-    ReferenceSignalError
-        If the path depends on anything but ``t``.
-
-    Examples
-    --------
-    >>> fun, expr = path_function("sin(t)")
-    >>> float(fun(0.0))
-    0.0
-    """
-    expr = sp.sympify(path, locals={"t": TIME}) if isinstance(path, str) else path
-    expr = sp.sympify(expr)
-    expr = expr.xreplace({s: TIME for s in expr.free_symbols if s.name == "t"})
-    if expr.free_symbols - {TIME}:
-        raise ReferenceSignalError(f"the path {expr} depends on more than t")
-    return sp.lambdify(TIME, expr, modules="numpy"), expr
-
-
-def infeasible_intervals(
-    path, horizon: float, level: float = 0.0, samples: int = 4001
-) -> list[tuple[float, float]]:
-    """The sub-intervals of ``[0, horizon]`` where a path is below ``level``.
-
-    Sign changes of ``path - level`` are bracketed on a uniform grid of
-    ``samples`` points and each crossing is refined with Brent's method to
-    machine precision; a touching zero without a sign change bounds no
-    interval. An interval cut by the ends of the horizon starts or ends there.
-
-    Parameters
-    ----------
-    path : str or sympy.Expr
-        The desired path in ``t``.
-    horizon : float
-        Final time, > 0.
-    level : float, default 0.0
-        The lower bound of the output (see :func:`output_lower_bound`).
-    samples : int, default 4001
-        Grid size of the bracketing; it must resolve the shortest interval.
-
-    Returns
-    -------
-    list of (float, float)
-        Open intervals ``(start, end)`` in increasing order.
-
-    Raises
-    ------
-    ValueError
-        If ``horizon`` is not finite and > 0.
-    ReferenceSignalError
-        If the path is not a finite function of ``t`` on the grid.
-
-    Examples
-    --------
-    >>> [(round(a, 6), round(b, 6)) for a, b in infeasible_intervals("sin(t)", 10.0)]
-    [(3.141593, 6.283185), (9.424778, 10.0)]
-    """
-    if not (math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"horizon must be finite and > 0, got {horizon}")
-    fun, _ = path_function(path)
-
-    def g(t):
-        return float(fun(t)) - level
-
-    grid = np.linspace(0.0, horizon, samples)
-    with np.errstate(all="ignore"):
-        values = np.array([g(t) for t in grid])
-    if not np.all(np.isfinite(values)):
-        raise ReferenceSignalError(f"the path {path} is not finite on [0, {horizon}]")
-    sign = np.sign(values)
-    # Zeros on grid points take the sign of the next non-zero sample.
-    for i in range(sign.size - 2, -1, -1):
-        if sign[i] == 0:
-            sign[i] = sign[i + 1]
-    crossings = []
-    for i in np.flatnonzero(sign[:-1] != sign[1:]):
-        a, b = grid[i], grid[i + 1]
-        root = a if values[i] == 0 else brentq(g, a, b, xtol=1e-14, rtol=1e-15)
-        crossings.append((float(root), int(sign[i + 1])))
-    intervals, start = [], 0.0 if sign[0] < 0 else None
-    for root, new_sign in crossings:
-        if new_sign < 0:
-            start = root
-        elif start is not None:
-            intervals.append((start, root))
-            start = None
-    if start is not None:
-        intervals.append((start, float(horizon)))
-    # A zero at the very end of the horizon bounds no interval of positive length.
-    return [(a, b) for a, b in intervals if b - a > 1e-9 * horizon]
 
 
 def _variant(path_name: str) -> str:
@@ -515,8 +373,8 @@ _ZGD_REASONS = {
 }
 
 
-def _linear(key, title, path_name, claim) -> Scenario:
-    return Scenario(
+def _linear(key, title, path_name, claim) -> FigureScenario:
+    return FigureScenario(
         key=key,
         title=title,
         output="linear",
@@ -528,11 +386,11 @@ def _linear(key, title, path_name, claim) -> Scenario:
     )
 
 
-def _nonlinear(key, title, path_name, controllers, claim, **kw) -> Scenario:
+def _nonlinear(key, title, path_name, controllers, claim, **kw) -> FigureScenario:
     reasons = dict(_NONLINEAR_REASONS)
     if any(c.kind == "zgd" for c in controllers):
         reasons |= _ZGD_REASONS
-    return Scenario(
+    return FigureScenario(
         key=key,
         title=title,
         output="nonlinear",
@@ -551,7 +409,7 @@ def _nonlinear(key, title, path_name, controllers, claim, **kw) -> Scenario:
 _ZGD = ControllerSpec("zgd", 5.0, 10.0)
 
 #: The paper's Figures 3-8.
-SCENARIOS: dict[str, Scenario] = {
+SCENARIOS: dict[str, FigureScenario] = {
     "figure3": _linear(
         "figure3",
         "ZD and GD, linear output y1 = x1 + x3, path y1d,s1",
@@ -621,17 +479,17 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def feasible_variant(scenario: Scenario) -> Scenario:
+def feasible_variant(scenario: FigureScenario) -> FigureScenario:
     """The feasible variant of a y2 scenario (not in the paper).
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : FigureScenario
         ``SCENARIOS["figure7"]`` or ``SCENARIOS["figure8"]``.
 
     Returns
     -------
-    Scenario
+    FigureScenario
         The same controller, initial state and horizon on the path
         ``VARIANT_OFFSET + VARIANT_SCALE * y2d``.
 

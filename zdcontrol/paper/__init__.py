@@ -1,0 +1,72 @@
+"""The paper's application of the toolbox: Figures 3-8 and the comparison study.
+
+An application built on :mod:`zdcontrol`, kept apart from it (the toolbox
+never imports this package), as python-control keeps ``flatsys`` and
+``optimal``:
+
+- :mod:`.scenarios`: the paper's Figures 3-8 as :class:`FigureScenario`
+  objects (:data:`SCENARIOS`), every choice the paper leaves open with its
+  reason;
+- :mod:`.runner`: :func:`run_controller`, one controller on one scenario,
+  ending in a :class:`~zdcontrol.RunOutcome` (:class:`Run`);
+- :mod:`.analysis`: numbers and verdict codes of each figure
+  (:class:`FigureAnalysis`), the feasibility of a path
+  (:func:`infeasible_intervals`), Theorems 2 and 3;
+- :mod:`.report`: the wording (``why``, summaries, ``report.md``,
+  ``comparison.md``);
+- :mod:`.figures`: the paper-style figures;
+- :mod:`.reproduce`: :func:`reproduce`, behind ``zdcontrol reproduce``;
+- :mod:`.comparison`: the flexible-joint comparison study
+  (:func:`default_controllers`, :func:`default_scenarios`,
+  :func:`run_comparison`), behind ``zdcontrol compare``;
+- :mod:`.cli`: the ``zdcontrol`` command line.
+"""
+
+from .analysis import (
+    FigureAnalysis,
+    feasibility,
+    infeasible_intervals,
+    output_lower_bound,
+    path_function,
+)
+from .comparison import (
+    ETA,
+    LAMBDA,
+    default_controllers,
+    default_scenarios,
+    run_comparison,
+)
+from .reproduce import FIGURES, parse_figures, reproduce
+from .runner import Run, run_controller
+from .scenarios import (
+    PATHS,
+    SCENARIOS,
+    ControllerSpec,
+    FigureScenario,
+    SolverSettings,
+    feasible_variant,
+)
+
+__all__ = [
+    "ETA",
+    "FIGURES",
+    "LAMBDA",
+    "PATHS",
+    "SCENARIOS",
+    "ControllerSpec",
+    "FigureAnalysis",
+    "FigureScenario",
+    "Run",
+    "SolverSettings",
+    "default_controllers",
+    "default_scenarios",
+    "feasibility",
+    "feasible_variant",
+    "infeasible_intervals",
+    "output_lower_bound",
+    "parse_figures",
+    "path_function",
+    "reproduce",
+    "run_comparison",
+    "run_controller",
+]

@@ -1,0 +1,235 @@
+"""The ``zdcontrol`` command line: ``reproduce`` and ``compare``.
+
+Both sub-commands check their arguments and their output directory before
+simulating anything, print errors as one line (``zdcontrol <command>: error:
+<problem>; <fix>``) without a traceback, and share the exit status of
+:data:`EXIT_CODES`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from ..exceptions import ArgumentError, ZDControlError
+from ..simulate import BACKENDS
+from .comparison import run_comparison
+from .output import prepare_out
+from .reproduce import parse_figures, reproduce
+
+__all__ = ["EXIT_CODES", "EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
+
+#: Success: the results were written (runs that diverge or fail are results).
+EXIT_OK = 0
+#: A failure while running or writing the results.
+EXIT_FAILURE = 1
+#: A usage error or a bad argument, found before anything ran.
+EXIT_USAGE = 2
+#: Interrupted with Ctrl-C.
+EXIT_INTERRUPTED = 130
+
+#: The exit statuses, as printed by ``--help``.
+EXIT_CODES = f"""exit status (the same for every sub-command):
+  {EXIT_OK}    success: the results were written (runs that diverge or fail
+       are results, reported in them)
+  {EXIT_FAILURE}    failure while running or writing the results
+  {EXIT_USAGE}    usage error or bad argument, found before anything ran
+       (unknown option or figure, --out not a writable directory)
+  {EXIT_INTERRUPTED}  interrupted (Ctrl-C)"""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit with status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(
+            EXIT_USAGE,
+            f"{self.prog}: error: {message}; see '{self.prog} --help'\n",
+        )
+
+
+def _checked_out(out: str) -> Path:
+    try:
+        return prepare_out(out)
+    except OSError as exc:
+        raise ArgumentError(str(exc)) from exc
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    figures = parse_figures(args.figures)
+    out = _checked_out(args.out)
+    start = time.perf_counter()
+    results = reproduce(out, figures, args.quick, progress=sys.stdout)
+    total = time.perf_counter() - start
+    width = max(len(k) for k in results)
+    print()
+    print(
+        f"zdcontrol reproduce: {len(results)} figure(s) in {total:.1f} s -> {args.out}"
+    )
+    for key, entry in results.items():
+        print(f"  {key:<{width}}  {entry['verdict']:<15} {entry['summary']}")
+    print(f"  details: {out / 'report.md'}, {out / 'results.json'}")
+    return EXIT_OK
+
+
+def _run_compare(args: argparse.Namespace) -> int:
+    from ..study import markdown_table
+
+    out = _checked_out(args.out)
+    table, steps = run_comparison(out, args.quick, args.backend, progress=True)
+    print(markdown_table(table))
+    print()
+    print(markdown_table(steps))
+    print(f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv and PNGs")
+    return EXIT_OK
+
+
+def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
+    """Set up the ``zdcontrol reproduce`` sub-command.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+
+    Returns
+    -------
+    None
+        The arguments and the ``run`` default are added to ``parser``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="zdcontrol reproduce")
+    >>> add_reproduce_arguments(parser)
+    >>> args = parser.parse_args(["--quick", "--figures", "3,4"])
+    >>> args.out, args.figures, args.quick, callable(args.run)
+    ('zdcontrol-results', '3,4', True, True)
+    """
+    parser.add_argument(
+        "--out",
+        default="zdcontrol-results",
+        help="output directory (default: ./zdcontrol-results)",
+    )
+    parser.add_argument(
+        "--figures",
+        default=None,
+        help="comma-separated figures to make, from 3-8 (default: all)",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="shorter horizons and fewer runs (a quick check, as in the tests)",
+    )
+    parser.set_defaults(run=_run_reproduce)
+
+
+def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
+    """Set up the ``zdcontrol compare`` sub-command.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+
+    Returns
+    -------
+    None
+        The arguments and the ``run`` default are added to ``parser``.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> parser = argparse.ArgumentParser(prog="zdcontrol compare")
+    >>> add_compare_arguments(parser)
+    >>> args = parser.parse_args(["--out", "results", "--quick"])
+    >>> args.out, args.quick, args.backend, callable(args.run)
+    ('results', True, 'auto', True)
+    """
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.add_argument(
+        "--quick", action="store_true", help="6 s horizons, 50 samples/s"
+    )
+    parser.add_argument(
+        "--backend",
+        default="auto",
+        choices=BACKENDS,
+        help="simulation backend (default: %(default)s)",
+    )
+    parser.set_defaults(run=_run_compare)
+
+
+def _parser() -> argparse.ArgumentParser:
+    common = {
+        "epilog": EXIT_CODES,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+    parser = _Parser(
+        prog="zdcontrol",
+        description="Zeroing-dynamics tracking control: paper reproduction and "
+        "comparative studies.",
+        **common,
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    add_reproduce_arguments(
+        sub.add_parser(
+            "reproduce",
+            help="reproduce the paper's Figures 3-8",
+            description="Run the paper's Figures 3-8 and write the PNGs, "
+            "results.json and report.md.",
+            **common,
+        )
+    )
+    add_compare_arguments(
+        sub.add_parser(
+            "compare",
+            help="compare ZD/ZGD/GD/PID/LQR over scenarios",
+            description="Run the flexible-joint comparison study and write "
+            "comparison.csv, comparison.md, step_info.csv and one PNG per scenario.",
+            **common,
+        )
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``zdcontrol`` command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status (:data:`EXIT_CODES`): 0 on success, 2 for a usage
+        error or a bad argument (found before anything ran), 1 for a failure
+        while running or writing, 130 when interrupted.
+
+    Examples
+    --------
+    >>> main(["reproduce", "--figures", "9"])
+    2
+    """
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    prefix = f"zdcontrol {args.command}: error:"
+    try:
+        return int(args.run(args))
+    except ArgumentError as exc:
+        print(f"{prefix} {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (ZDControlError, OSError) as exc:
+        print(f"{prefix} {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print(f"zdcontrol {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

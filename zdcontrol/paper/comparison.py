@@ -1,0 +1,220 @@
+"""The flexible-joint comparison study behind ``zdcontrol compare``.
+
+The study's choices (:data:`LAMBDA`, :data:`ETA`, :func:`default_controllers`,
+:func:`default_scenarios`) and :func:`run_comparison`, which runs them with
+the toolbox's :func:`~zdcontrol.compare` and writes the tables, the plots and
+the Markdown report (worded in :mod:`zdcontrol.paper.report`).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Literal
+
+import control as ct
+
+from ..affine import AffineSystem
+from ..controllers import gd_controller, zd_controller, zgd_controller
+from ..linear import lqr_tracker, pid_controller
+from ..plants import flexible_joint
+from ..study import Scenario, compare, step_table
+from .output import prepare_out
+from .report import comparison_report
+
+__all__ = [
+    "ETA",
+    "LAMBDA",
+    "default_controllers",
+    "default_scenarios",
+    "run_comparison",
+]
+
+#: ZD design parameter of the default study (every ``lambda_i``).
+LAMBDA = 10.0
+#: ZGD/GD gain of the default study.
+ETA = 1e-5
+
+
+def default_controllers(
+    plant: AffineSystem | None = None, lam: float = LAMBDA, eta: float = ETA
+) -> dict[str, ct.InputOutputSystem]:
+    """The five controllers of the default study, designed on ``plant``.
+
+    ZD, ZGD and GD with all ``lambda_i = lam`` (for the flexible joint's
+    ``y1`` the ZD error poles are then at ``-lam``), ZGD/GD with gain
+    ``eta`` (``eta a^2`` is the rate at which ``u`` follows the ZD law; with
+    ``a = 26833`` and ``eta = 1e-5`` that is about 7200/s), and the PID and
+    LQR baselines with their documented defaults (:func:`pid_controller`,
+    :func:`lqr_tracker`) on the linearization at the origin.
+
+    Parameters
+    ----------
+    plant : AffineSystem, optional
+        Design model (default: the flexible joint with ``y1 = x1 + x3``).
+    lam : float, default 10.0
+        ZD design parameter.
+    eta : float, default 1e-5
+        ZGD/GD gain.
+
+    Returns
+    -------
+    dict of str to control.InputOutputSystem
+        Keys ``ZD, ZGD, GD, PID, LQR``.
+
+    Examples
+    --------
+    >>> controllers = default_controllers()
+    >>> list(controllers)
+    ['ZD', 'ZGD', 'GD', 'PID', 'LQR']
+    >>> [c.output_labels for c in controllers.values()]
+    [['u'], ['u'], ['u'], ['u'], ['u']]
+    >>> controllers["PID"].input_labels, controllers["ZGD"].x0
+    (['e'], {'u': 0.0})
+    """
+    plant = flexible_joint() if plant is None else plant
+    return {
+        "ZD": zd_controller(plant, lam),
+        "ZGD": zgd_controller(plant, lam, eta=eta),
+        "GD": gd_controller(plant, lam, eta=eta),
+        "PID": pid_controller(plant),
+        "LQR": lqr_tracker(plant),
+    }
+
+
+def default_scenarios(quick: bool = False) -> list[Scenario]:
+    """The scenarios of the default study of the flexible joint (``y1``).
+
+    ``path1`` and ``path2`` are the paper's two linear-output paths; ``step``
+    a smooth step of 0.5 rad (prefilter pole at 4 rad/s, 10-90 % rise of about
+    1.3 s); ``mismatch`` is ``path1`` on a plant with
+    ``J_l`` 20 % larger and ``K_s`` 20 % smaller than the design model;
+    ``noise`` adds white noise of standard deviation 1e-3 (rad, rad/s) to the
+    measurements; ``disturbance`` a 0.5 V step at the plant input from mid
+    horizon; ``saturation`` limits the input to 1.5 V (the gravity load alone
+    needs up to about 1.15 V at ``y = pi/2``).
+
+    Parameters
+    ----------
+    quick : bool, default False
+        Horizons of 6 s instead of 20 s (for smoke runs and tests).
+
+    Returns
+    -------
+    list of Scenario
+
+    Examples
+    --------
+    >>> [sc.name for sc in default_scenarios()]
+    ['path1', 'path2', 'step', 'mismatch', 'noise', 'disturbance', 'saturation']
+    >>> {sc.t_final for sc in default_scenarios(quick=True)}
+    {6.0}
+    """
+    T = 6.0 if quick else 20.0
+    p1 = "pi*sin(t)/4 + pi/4"
+    mismatch = {"J_l": 0.0059 * 1.2, "K_s": 1.61 * 0.8}
+    return [
+        Scenario("path1", p1, T, description="paper path y1d = pi sin(t)/4 + pi/4"),
+        Scenario(
+            "path2",
+            "sin(t)*exp(-t/20)",
+            T,
+            description="paper path y1d = sin(t) exp(-t/20)",
+        ),
+        Scenario(
+            "step",
+            step=0.5,
+            step_rate=4.0,
+            t_final=T,
+            description="smooth step of 0.5 rad, prefilter (4/(s+4))^5",
+        ),
+        Scenario(
+            "mismatch",
+            p1,
+            T,
+            plant_params=mismatch,
+            description="path1, plant J_l +20 %, K_s -20 %",
+        ),
+        Scenario(
+            "noise", p1, T, noise_std=1e-3, description="path1, measurement noise 1e-3"
+        ),
+        Scenario(
+            "disturbance",
+            p1,
+            T,
+            disturbance=0.5,
+            disturbance_time=T / 2,
+            description="path1, 0.5 V input step at mid horizon",
+        ),
+        Scenario(
+            "saturation", p1, T, saturation=1.5, description="path1, |u| <= 1.5 V"
+        ),
+    ]
+
+
+def run_comparison(
+    out: str | os.PathLike,
+    quick: bool = False,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    progress: bool = False,
+):
+    """Run the default study and write its files into ``out``.
+
+    Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table),
+    ``step_info.csv`` (:func:`~zdcontrol.step_table` of the ``step``
+    scenario), ``comparison.md`` and one PNG per scenario. The directory is
+    checked writable before anything is simulated.
+
+    Parameters
+    ----------
+    out : path
+        Output directory (created if needed).
+    quick : bool, default False
+        6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
+    backend : {"auto", "compiled", "control"}, default "auto"
+        Simulation backend.
+    progress : bool, default False
+        Print one line per run to standard error.
+
+    Returns
+    -------
+    table, steps : pandas.DataFrame
+        The metrics table and the step-response table.
+
+    Raises
+    ------
+    OSError
+        If ``out`` cannot be created or written (the message names it).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile() as blocker:
+    ...     run_comparison(blocker.name + "/sub")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    OSError: cannot write the results to '...sub' (...); choose another --out directory
+    """
+    path = prepare_out(out)
+    scenarios = default_scenarios(quick=quick)
+    rate = 50.0 if quick else 100.0
+    responses: dict = {}
+    controllers = default_controllers()
+    table = compare(
+        controllers,
+        scenarios,
+        flexible_joint(),
+        samples_per_second=rate,
+        backend=backend,
+        plot_dir=path,
+        responses=responses,
+        progress=progress,
+    )
+    table.to_csv(path / "comparison.csv", index=False)
+    step = next(s for s in scenarios if s.name == "step")
+    steps = step_table(
+        {c: r for (c, s), r in responses.items() if s == "step"}, step.step
+    )
+    steps.to_csv(path / "step_info.csv", index=False)
+    text = comparison_report(controllers, scenarios, table, steps, backend)
+    (path / "comparison.md").write_text(text)
+    return table, steps
