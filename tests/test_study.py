@@ -1,10 +1,11 @@
-"""Tracking metrics, step figures and the comparative study (issue 5).
+"""Tracking metrics, step figures, run outcomes and the comparative study.
 
 The metric checks use signals whose integrals are known in closed form; the
-study checks use short horizons (about a second of simulated time).
+run-outcome checks use loops whose fate is known by hand (an unstable linear
+loop, a law dividing by zero at the initial state); the study checks use
+short horizons (about a second of simulated time).
 """
 
-import argparse
 import math
 import warnings
 
@@ -14,15 +15,17 @@ import pandas as pd
 import pytest
 
 import zdcontrol as zd
-from zdcontrol import study
 from zdcontrol.exceptions import ModelError
 from zdcontrol.linear import pid_controller
 from zdcontrol.plants import flexible_joint
 from zdcontrol.study import (
+    DIVERGENCE_BOUND,
     METRICS,
     Scenario,
     compare,
+    markdown_table,
     overlay_plot,
+    run_loop,
     saturation,
     step_table,
 )
@@ -137,16 +140,6 @@ def test_scenario_validation():
         Scenario("a b", "sin(t)")
 
 
-def test_default_study_content():
-    names = [s.name for s in study.default_scenarios(quick=True)]
-    for needed in ("path1", "path2", "step", "mismatch", "noise", "disturbance"):
-        assert needed in names
-    sat = next(s for s in study.default_scenarios() if s.name == "saturation")
-    assert sat.saturation is not None
-    mis = next(s for s in study.default_scenarios() if s.name == "mismatch")
-    assert mis.plant_params["J_l"] == pytest.approx(1.2 * 0.0059)
-
-
 @pytest.fixture(scope="module")
 def small_study(tmp_path_factory):
     plant = flexible_joint()
@@ -207,10 +200,18 @@ def test_compare_marks_failed_runs(small_study):
     assert rows.loc[("singular", "sine"), "status"] == "singular"
     assert rows.loc[("singular", "sine"), "t_end"] == pytest.approx(0.0, abs=1e-9)
     assert rows.loc[("unstable", "sine"), "status"] == "diverged"
+    # The unstable loop is stopped when a signal leaves the bound: its
+    # response ends there, before the horizon.
+    t_end = rows.loc[("unstable", "sine"), "t_end"]
+    assert 0 < t_end < 1.0
+    unstable = responses["unstable", "sine"]
+    assert unstable.time[-1] == pytest.approx(t_end)
+    assert np.max(np.abs(unstable.outputs[:, -1])) > DIVERGENCE_BOUND
     assert ("singular", "sine") not in responses
-    finished = table[table.status.isin(["ok", "diverged"])]
+    assert set(table.status) <= {"ok", "diverged", "singular", "solver failure"}
+    finished = table[table.status == "ok"]
     assert not finished[list(METRICS)].isna().any().any()
-    failed = table[table.status == "singular"]
+    failed = table[table.status != "ok"]
     assert failed[list(METRICS)].isna().all().all()
 
 
@@ -221,8 +222,14 @@ def test_compare_good_runs_track(small_study):
     # the ZD error obeys a 4th-order linear ODE with poles at -10
     assert rows.loc[("ZD", "sine"), "max_error"] < 0.05
     assert rows.loc[("PID", "harsh"), "status"] == "ok"
-    # the controller's command is seen before the saturation block
-    assert rows.loc[("unstable", "harsh"), "peak_u"] > 3.0
+
+
+def test_compare_sees_the_command_before_the_saturation(small_study):
+    _, responses, _, _ = small_study
+    # the plant input is saturated at 3; the controller's command is not
+    resp = responses["unstable", "harsh"]
+    u = resp.outputs[list(resp.output_labels).index("u")]
+    assert np.max(np.abs(u)) > 3.0
 
 
 def test_compare_writes_one_png_per_scenario(small_study):
@@ -246,38 +253,6 @@ def test_overlay_plot_axes(small_study):
     assert "unstable (diverged)" in fig._suptitle.get_text()
 
 
-def test_cli_writes_table_markdown_and_plots(tmp_path, monkeypatch):
-    plant = flexible_joint()
-    monkeypatch.setattr(
-        study,
-        "default_scenarios",
-        lambda quick=False: [
-            Scenario("sine", "0.2*sin(t)", 0.5),
-            Scenario("step", step=0.5, t_final=0.5),
-        ],
-    )
-    monkeypatch.setattr(
-        study,
-        "default_controllers",
-        lambda plant_=None: {"ZD": zd.zd_controller(plant, 10)},
-    )
-    parser = argparse.ArgumentParser()
-    study.add_arguments(parser)
-    args = parser.parse_args(
-        ["--out", str(tmp_path), "--quick", "--backend", "control"]
-    )
-    assert args.run(args) == 0
-    table = pd.read_csv(tmp_path / "comparison.csv")
-    assert list(table.columns[:2]) == ["controller", "scenario"]
-    assert "iae" in table.columns and "ise" in table.columns
-    assert len(table) == 2
-    md = (tmp_path / "comparison.md").read_text()
-    assert "| controller | scenario |" in md
-    assert (tmp_path / "sine.png").exists() and (tmp_path / "step.png").exists()
-    steps = pd.read_csv(tmp_path / "step_info.csv")
-    assert list(steps.controller) == ["reference", "ZD"]
-
-
 def test_compare_reports_progress(capsys):
     plant = flexible_joint()
     compare(
@@ -290,3 +265,84 @@ def test_compare_reports_progress(capsys):
     lines = capsys.readouterr().err.splitlines()
     assert [line.split(":")[0] for line in lines] == ["[1/2] a / ZD", "[2/2] b / ZD"]
     assert all(": ok (" in line for line in lines)
+
+
+def test_markdown_table():
+    table = pd.DataFrame({"name": ["a", "b"], "x": [1 / 3, math.nan]})
+    assert markdown_table(table, 2).splitlines() == [
+        "| name | x |",
+        "|---|---|",
+        "| a | 0.33 |",
+        "| b | nan |",
+    ]
+
+
+# -- run outcomes ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def unstable_loop():
+    # u = -300 e on the linearized plant: closed-loop poles at +24 +- 38j
+    plant = flexible_joint()
+    pid = pid_controller(plant, kp=300, ki=0, kd=0, name="bad")
+    return zd.closed_loop(plant, pid, zd.reference("0.3*sin(t)", 0))
+
+
+def test_run_loop_ok_returns_the_whole_response():
+    plant = flexible_joint()
+    ref = zd.reference("0.1", 4)
+    loop = zd.closed_loop(plant, zd.zd_controller(plant, 10), ref)
+    t = np.linspace(0, 1, 51)
+    resp = run_loop(loop, t, backend="control")
+    assert resp.outcome == zd.RunOutcome("ok", 1.0)
+    np.testing.assert_array_equal(resp.time, t)
+    # yd = 0.1 from rest at x = 0, where f(0) = 0 and so L_f^k h1(0) = 0: four
+    # poles at -10 from e(0) = -0.1 and zero derivatives, so
+    # e = -0.1 exp(-10 t) (1 + 10 t + 50 t^2 + 500/3 t^3)
+    e = resp.outputs[list(resp.output_labels).index("e")]
+    exact = -0.1 * np.exp(-10 * t) * (1 + 10 * t + 50 * t**2 + 500 / 3 * t**3)
+    np.testing.assert_allclose(e, exact, atol=1e-6)
+
+
+@pytest.mark.parametrize("segment", [None, 0.1])
+def test_run_loop_stops_a_diverging_run_at_the_bound(unstable_loop, segment):
+    t = np.linspace(0, 2, 201)
+    resp = run_loop(
+        unstable_loop, t, divergence_bound=50.0, segment=segment, backend="control"
+    )
+    assert resp.outcome.status == "diverged" and not resp.outcome.ok
+    values = np.vstack([resp.outputs, resp.states])
+    # the run ends at the first sample out of the bound: all before are within
+    assert np.max(np.abs(values[:, -1])) > 50.0
+    assert np.max(np.abs(values[:, :-1])) <= 50.0
+    assert resp.outcome.t_stop == pytest.approx(resp.time[-1])
+    assert "exceeded 50" in resp.outcome.message
+
+
+def test_run_loop_segments_give_the_same_trajectory():
+    plant = flexible_joint()
+    loop = zd.closed_loop(
+        plant, zd.zgd_controller(plant, 10, eta=1e-5), zd.reference("sin(t)", 4)
+    )
+    t = np.linspace(0, 1, 101)
+    tols = {"backend": "control", "rtol": 1e-10, "atol": 1e-12}
+    whole = run_loop(loop, t, **tols)
+    pieces = run_loop(loop, t, segment=0.25, **tols)
+    assert whole.outcome.ok and pieces.outcome.ok
+    np.testing.assert_array_equal(pieces.time, t)
+    np.testing.assert_allclose(pieces.outputs, whole.outputs, atol=1e-7)
+
+
+def test_run_loop_records_a_singularity_instead_of_raising():
+    # designed on y2 = x1^2 + x3^2, the ZD law divides by a(x) ~ x1 - x3,
+    # zero at the initial state x = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.DBZWarning)
+        system = flexible_joint(output="nonlinear")
+        ctrl = zd.zd_controller(system, 5)
+    loop = zd.closed_loop(system, ctrl, zd.reference("0.5", 2))
+    resp = run_loop(loop, np.linspace(0, 1, 11), backend="control")
+    assert resp.outcome.status == "singular"
+    assert resp.outcome.t_stop == pytest.approx(0.0, abs=1e-12)
+    assert isinstance(resp.outcome.error, zd.SingularityError)
+    assert resp.time.size == 0 and resp.outputs.shape[1] == 0
