@@ -1,19 +1,32 @@
-"""The paper's scenarios (zdcontrol.paper): contents, feasibility analysis."""
+"""The paper's application (zdcontrol.paper): its scenarios, the feasibility of
+the paths, figure numbers against closed forms, the comparison study, the
+command line, and its separation from the toolbox."""
 
+import ast
 import math
+import warnings
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import zdcontrol as zd
+from zdcontrol import Scenario
+from zdcontrol.cli import main
 from zdcontrol.paper import (
     PATHS,
     SCENARIOS,
     ControllerSpec,
+    analysis,
+    comparison,
+    default_scenarios,
     feasible_variant,
     infeasible_intervals,
     output_lower_bound,
+    runner,
 )
+from zdcontrol.paper import cli as paper_cli
 from zdcontrol.plants import flexible_joint
 
 PI = math.pi
@@ -122,3 +135,236 @@ def test_figure3_loop_follows_theorem2_closed_form():
     resp = zd.simulate(sc.loop(sc.controllers[0]), t, rtol=1e-10, atol=1e-12)
     e = resp.outputs[list(resp.output_labels).index("e")]
     np.testing.assert_allclose(e, exact, atol=1e-7)
+
+
+# -- the flexible-joint comparison study ---------------------------------------
+
+
+def test_default_study_content():
+    names = [s.name for s in default_scenarios(quick=True)]
+    for needed in ("path1", "path2", "step", "mismatch", "noise", "disturbance"):
+        assert needed in names
+    sat = next(s for s in default_scenarios() if s.name == "saturation")
+    assert sat.saturation is not None
+    mis = next(s for s in default_scenarios() if s.name == "mismatch")
+    assert mis.plant_params["J_l"] == pytest.approx(1.2 * 0.0059)
+
+
+# -- the toolbox does not depend on its application -----------------------------
+
+
+PACKAGE = Path(zd.__file__).resolve().parent
+ENTRY_POINT = PACKAGE / "cli.py"  # the console script delegates to paper.cli
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text(), str(path))
+    package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + (path.name == "__init__.py")]
+                name = ".".join([*base, node.module] if node.module else base)
+            else:
+                name = node.module
+            yield name
+            yield from (f"{name}.{alias.name}" for alias in node.names)
+
+
+def test_the_core_never_imports_the_paper_package():
+    core = [
+        p
+        for p in PACKAGE.rglob("*.py")
+        if "paper" not in p.relative_to(PACKAGE).parts and p != ENTRY_POINT
+    ]
+    assert PACKAGE / "study.py" in core and PACKAGE / "__init__.py" in core
+    offenders = {
+        str(p.relative_to(PACKAGE)): name
+        for p in core
+        for name in _imports(p)
+        if name == "zdcontrol.paper" or name.startswith("zdcontrol.paper.")
+    }
+    assert offenders == {}
+
+
+def test_the_import_scan_sees_relative_imports(tmp_path):
+    # the scan itself: the entry point's relative import is seen as the paper's
+    assert "zdcontrol.paper.cli" in set(_imports(ENTRY_POINT))
+
+
+def test_the_top_level_namespace_is_the_toolbox():
+    for name in ("default_controllers", "default_scenarios", "LAMBDA", "ETA"):
+        assert name not in zd.__all__ and not hasattr(zd, name)
+    modules = {getattr(getattr(zd, n), "__module__", "") for n in zd.__all__}
+    assert not any(m.startswith("zdcontrol.paper") for m in modules)
+
+
+def test_no_backend_choice_or_pyplot_in_the_package():
+    for path in PACKAGE.rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+                owner = node.func.value
+                assert not (
+                    node.func.attr == "use"
+                    and isinstance(owner, ast.Name)
+                    and owner.id == "matplotlib"
+                ), path
+        assert "matplotlib.pyplot" not in set(_imports(path)), path
+
+
+# -- a figure's numbers, without its text ---------------------------------------
+
+
+def _theorem2_error(t, lam=10.0):
+    # y1d,s1 from rest (see test_figure3_loop_follows_theorem2_closed_form)
+    d = [-PI / 4, -PI / 4, 0.0, PI / 4]
+    p = [
+        d[0],
+        lam * d[0] + d[1],
+        lam**2 * d[0] + 2 * lam * d[1] + d[2],
+        lam**3 * d[0] + 3 * lam**2 * d[1] + 3 * lam * d[2] + d[3],
+    ]
+    return np.exp(-lam * t) * (p[0] + p[1] * t + p[2] * t**2 / 2 + p[3] * t**3 / 6)
+
+
+def test_figure3_numbers_follow_theorem2():
+    sc = SCENARIOS["figure3"].quick()
+    an = analysis.analyse_linear(sc, runner.linear_runs(sc, quick=True))
+    zd_m, gd_m = an.measured["zd"], an.measured["gd"]
+    # settling time: the last time |e| > tol of Theorem 2's exact error, on the
+    # same sample grid (the exact error crosses 1e-3 once, near 1.3 s)
+    t = sc.timepts()
+    exact = _theorem2_error(t)
+    expected = t[np.flatnonzero(np.abs(exact) > sc.tol)[-1] + 1]
+    assert zd_m["convergence_time"] == pytest.approx(expected, abs=sc.solver.dt)
+    # after 5 s the exact error is below 1e-15: the residual is the solver's,
+    # of the order of its tolerances, and shrinks with them
+    assert np.max(np.abs(_theorem2_error(t[t >= 5.0]))) < 1e-15
+    assert 0 < zd_m["max_residual_after_transient"] < 1e-7
+    by_rtol = an.measured["zd_residual_by_rtol"]
+    assert by_rtol["0.001"] > by_rtol["1e-06"] > by_rtol["1e-09"]
+    assert by_rtol["1e-09"] == zd_m["max_residual_after_transient"]
+    assert gd_m["max_residual_after_transient"] > 1e-2
+    assert an.verdict == "better" and an.measured["gd_slower_than_zd"]
+
+
+def test_figure6_numbers_zd_fails_on_the_dbz_set_before_the_path_reaches_0():
+    sc = SCENARIOS["figure6"].quick()
+    spec = sc.controllers[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.DBZWarning)
+        run = runner.run_controller(sc, spec, label="ZD")
+    runs = {"zd": run, "design_warning": None, "others": []}
+    an = analysis.analyse_figure6(sc, runs)
+    m = an.measured
+    assert m["status"] == "singular" and an.verdict == "reproduced"
+    # a(x) = 2 K_m K_g (x1 - x3) / (R_m J_h) (by hand) vanishes on x1 = x3
+    assert m["dbz_set"] == ["Eq(x1, x3)"]
+    assert abs(m["x1_minus_x3_at_stop"]) < 1e-2
+    # sin(0.1 pi t) cos(0.2 pi t) first reaches 0 at t = 2.5 (cos(pi/2) = 0)
+    t_s = m["singularity"]["t"]
+    assert m["first_infeasible_interval"] == pytest.approx([2.5, sc.horizon])
+    assert 0.0 < t_s < 2.5
+    yd = math.sin(0.1 * PI * t_s) * math.cos(0.2 * PI * t_s)
+    assert m["yd_at_stop"] == pytest.approx(yd, rel=1e-12) and yd > 0
+    assert run.time[-1] < t_s
+
+
+def test_figure7_zgd_diverges_inside_the_first_infeasible_interval():
+    sc = SCENARIOS["figure7"].quick()
+    run = runner.run_controller(sc, sc.controllers[0])
+    feas = analysis.feasibility(sc)
+    assert feas["infeasible_intervals"][0] == pytest.approx([2.5, 7.5])
+    assert run.outcome.status == "diverged"
+    assert 2.5 < run.t_stop < 7.5
+    # stopped at the first sample out of the bound
+    last = max(abs(v[-1]) for v in run.signals.values())
+    before = max(np.max(np.abs(v[:-1])) for v in run.signals.values())
+    assert last > sc.divergence_bound >= before
+
+
+# -- the command line ------------------------------------------------------------
+
+
+def _fail_if_called(*args, **kwargs):
+    raise AssertionError("the command ran although its arguments were bad")
+
+
+def test_compare_checks_out_before_running(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(paper_cli, "run_comparison", _fail_if_called)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    status = main(["compare", "--quick", "--out", str(blocker / "sub")])
+    err = capsys.readouterr().err.strip()
+    assert status == 2
+    assert len(err.splitlines()) == 1 and err.startswith("zdcontrol compare: error:")
+    assert "cannot write the results to" in err and "--out" in err
+
+
+@pytest.mark.parametrize("command", ["reproduce", "compare"])
+def test_cli_usage_errors_are_one_line_with_status_2(command, tmp_path, capsys):
+    status = main([command, "--out", str(tmp_path), "--no-such-option"])
+    err = capsys.readouterr().err.strip()
+    assert status == 2
+    assert len(err.splitlines()) == 1
+    assert "unrecognized arguments: --no-such-option" in err
+    assert f"see 'zdcontrol {command} --help'" in err
+
+
+@pytest.mark.parametrize(
+    ("command", "target"), [("reproduce", "reproduce"), ("compare", "run_comparison")]
+)
+def test_cli_failures_while_running_are_one_line_with_status_1(
+    command, target, tmp_path, capsys, monkeypatch
+):
+    def fail(*args, **kwargs):
+        raise zd.SimulationError("the solver stopped at t = 1; lower rtol")
+
+    monkeypatch.setattr(paper_cli, target, fail)
+    status = main([command, "--quick", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert status == 1
+    assert err == f"zdcontrol {command}: error: the solver stopped at t = 1; lower rtol"
+
+
+@pytest.mark.parametrize("command", [[], ["reproduce"], ["compare"]])
+def test_cli_help_documents_the_exit_status(command, capsys):
+    assert main([*command, "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "exit status" in out
+    for code in ("0 ", "1 ", "2 ", "130"):
+        assert f"\n  {code}" in out
+
+
+def test_compare_cli_writes_table_markdown_and_plots(tmp_path, monkeypatch):
+    plant = flexible_joint()
+    monkeypatch.setattr(
+        comparison,
+        "default_scenarios",
+        lambda quick=False: [
+            Scenario("sine", "0.2*sin(t)", 0.5),
+            Scenario("step", step=0.5, t_final=0.5),
+        ],
+    )
+    monkeypatch.setattr(
+        comparison,
+        "default_controllers",
+        lambda plant_=None: {"ZD": zd.zd_controller(plant, 10)},
+    )
+    status = main(
+        ["compare", "--out", str(tmp_path), "--quick", "--backend", "control"]
+    )
+    assert status == 0
+    table = pd.read_csv(tmp_path / "comparison.csv")
+    assert list(table.columns[:2]) == ["controller", "scenario"]
+    assert "iae" in table.columns and "ise" in table.columns
+    assert len(table) == 2 and set(table.status) == {"ok"}
+    md = (tmp_path / "comparison.md").read_text()
+    assert "| controller | scenario |" in md
+    assert (tmp_path / "sine.png").exists() and (tmp_path / "step.png").exists()
+    steps = pd.read_csv(tmp_path / "step_info.csv")
+    assert list(steps.controller) == ["reference", "ZD"]

@@ -1,4 +1,4 @@
-"""``zdcontrol reproduce``: files, schema, the paper's claims, CLI errors."""
+"""``zdcontrol reproduce``: its files, their schema, the paper's claims, CLI errors."""
 
 import json
 import math
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from zdcontrol.cli import main
-from zdcontrol.reproduce import parse_figures
+from zdcontrol.paper import parse_figures
 
 KEYS = [f"figure{n}" for n in range(3, 9)]
 ENTRY_KEYS = {
@@ -136,7 +136,7 @@ def test_parse_figures():
 def test_cli_unknown_figure(tmp_path, capsys):
     status = main(["reproduce", "--figures", "3,9", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
-    assert status != 0
+    assert status == 2
     assert len(err.splitlines()) == 1 and "unknown figure '9'" in err
     assert not (tmp_path / "o").exists()
 
@@ -146,7 +146,7 @@ def test_cli_unwritable_out_dir(tmp_path, capsys):
     blocker.write_text("not a directory")
     status = main(["reproduce", "--figures", "3", "--out", str(blocker / "sub")])
     err = capsys.readouterr().err.strip()
-    assert status != 0
+    assert status == 2
     assert len(err.splitlines()) == 1 and "zdcontrol reproduce: error:" in err
     assert "cannot write the results to" in err and "--out" in err
 
@@ -161,6 +161,6 @@ def test_console_entry_point_unknown_figure(tmp_path):
         text=True,
         timeout=120,
     )
-    assert proc.returncode != 0
+    assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "unknown figure" in proc.stderr

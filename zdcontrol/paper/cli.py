@@ -163,7 +163,7 @@ def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(run=_run_compare)
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parsers() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     common = {
         "epilog": EXIT_CODES,
         "formatter_class": argparse.RawDescriptionHelpFormatter,
@@ -175,25 +175,25 @@ def _parser() -> argparse.ArgumentParser:
         **common,
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    add_reproduce_arguments(
-        sub.add_parser(
+    commands = {
+        "reproduce": sub.add_parser(
             "reproduce",
             help="reproduce the paper's Figures 3-8",
             description="Run the paper's Figures 3-8 and write the PNGs, "
             "results.json and report.md.",
             **common,
-        )
-    )
-    add_compare_arguments(
-        sub.add_parser(
+        ),
+        "compare": sub.add_parser(
             "compare",
             help="compare ZD/ZGD/GD/PID/LQR over scenarios",
             description="Run the flexible-joint comparison study and write "
             "comparison.csv, comparison.md, step_info.csv and one PNG per scenario.",
             **common,
-        )
-    )
-    return parser
+        ),
+    }
+    add_reproduce_arguments(commands["reproduce"])
+    add_compare_arguments(commands["compare"])
+    return parser, commands
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -216,9 +216,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     >>> main(["reproduce", "--figures", "9"])
     2
     """
-    parser = _parser()
+    parser, commands = _parsers()
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            commands[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
     except SystemExit as exc:
         return int(exc.code or 0)
     prefix = f"zdcontrol {args.command}: error:"
