@@ -238,7 +238,7 @@ def run_metrics(run: Run, t_transient: float, tol: float) -> dict:
     >>> t = np.linspace(0, 10, 10001)
     >>> run = Run("exp", t, {"e": np.exp(-t), "u": 0 * t}, RunOutcome("ok", 10.0))
     >>> m = run_metrics(run, 5.0, 1e-3)
-    >>> round(m["max_residual_after_transient"] / np.exp(-5), 6)
+    >>> round(float(m["max_residual_after_transient"] / np.exp(-5)), 6)
     1.0
     >>> round(m["convergence_time"], 2)  # ln(1000)
     6.91
