@@ -43,7 +43,7 @@ from .exceptions import (
 )
 from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
-from .outcome import RunOutcome
+from .outcome import RunOutcome, RunStatus
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
 
@@ -394,7 +394,20 @@ def run_loop(
     ('diverged', True)
     """
     timepts = np.asarray(timepts, dtype=float)
-    options = {"backend": backend, "method": method, "rtol": rtol, "atol": atol}
+
+    def piece_of(i0: int, times: np.ndarray, x0) -> ct.TimeResponseData:
+        sel = slice(i0, i0 + times.size)
+        return simulate(
+            loop,
+            times,
+            X0=x0,
+            inputs=_slice_inputs(inputs, sel),
+            backend=backend,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+        )
+
     piece = float(timepts[-1] - timepts[0]) if segment is None else segment
     x0, i0, pieces = X0, 0, []
     outcome = None
@@ -402,15 +415,13 @@ def run_loop(
         i1 = int(np.searchsorted(timepts, timepts[i0] + piece - 1e-9))
         i1 = min(max(i1, i0 + 1), timepts.size - 1)
         seg = timepts[i0 : i1 + 1]
-        seg_inputs = _slice_inputs(inputs, slice(i0, i1 + 1))
         try:
-            resp = simulate(loop, seg, X0=x0, inputs=seg_inputs, **options)
+            resp = piece_of(i0, seg, x0)
         except SimulationError as exc:
             t_fail = float(seg[0] if exc.t is None else exc.t)
-            if isinstance(exc, DivergenceError):
-                status = "diverged"
-            else:
-                status = "solver failure"
+            status: RunStatus = (
+                "diverged" if isinstance(exc, DivergenceError) else "solver failure"
+            )
             outcome = RunOutcome(status, t_fail, str(exc), exc)
         except SingularityError as exc:
             t_fail = float(seg[0] if exc.t is None else exc.t)
@@ -418,15 +429,8 @@ def run_loop(
         if outcome is not None:
             before = seg[seg < seg[0] + 0.999 * (t_fail - seg[0])]
             if before.size >= 2:
-                sel = slice(i0, i0 + before.size)
                 try:
-                    resp = simulate(
-                        loop,
-                        before,
-                        X0=x0,
-                        inputs=_slice_inputs(inputs, sel),
-                        **options,
-                    )
+                    resp = piece_of(i0, before, x0)
                 except (SingularityError, SimulationError):
                     pass
                 else:
@@ -458,7 +462,7 @@ def run_loop(
     return result
 
 
-def _run(plant, controller, scenario, samples_per_second, bound, options):
+def _run(plant, controller, scenario, samples_per_second, bound, backend, solver):
     ref = scenario.reference(_reference_order(controller))
     actuator = saturation(scenario.saturation) if scenario.saturation else None
     loop = closed_loop(
@@ -477,7 +481,10 @@ def _run(plant, controller, scenario, samples_per_second, bound, options):
         timepts,
         inputs=_inputs(loop, scenario, timepts),
         divergence_bound=bound,
-        **options,
+        backend=backend,
+        method=solver[0],
+        rtol=solver[1],
+        atol=solver[2],
     )
 
 
@@ -565,7 +572,6 @@ def compare(
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
-    options = {"backend": backend, "method": method, "rtol": rtol, "atol": atol}
     rows, store = [], {}
     total = len(scenarios) * len(controllers)
     for scenario in scenarios:
@@ -577,7 +583,8 @@ def compare(
                 scenario,
                 samples_per_second,
                 divergence_bound,
-                options,
+                backend,
+                (method, rtol, atol),
             )
             outcome = resp.outcome
             row = {

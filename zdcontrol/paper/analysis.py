@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 
 from ..affine import AffineSystem
 from ..blocks import TIME
-from ..exceptions import ReferenceSignalError
+from ..exceptions import DesignError, ReferenceSignalError
 from ..metrics import convergence_time, tracking_metrics
 from .runner import Run
 from .scenarios import ControllerSpec, FigureScenario
@@ -196,7 +196,8 @@ def infeasible_intervals(
         if sign[i] == 0:
             sign[i] = sign[i + 1]
     crossings = []
-    for i in np.flatnonzero(sign[:-1] != sign[1:]):
+    for j in np.flatnonzero(sign[:-1] != sign[1:]):
+        i = int(j)
         a, b = grid[i], grid[i + 1]
         root = a if values[i] == 0 else brentq(g, a, b, xtol=1e-14, rtol=1e-15)
         crossings.append((float(root), int(sign[i + 1])))
@@ -413,13 +414,13 @@ def analyse_figure4(scenario: FigureScenario, runs: dict) -> FigureAnalysis:
         )
     )
     ok = per_lambda[hi]["median"] < per_lambda[lo]["median"]
-    measured = {
+    numbers = {
         "n_initial": len(x0s),
         "initial_states": x0s,
         "per_lambda": per_lambda,
         "faster_runs": int(faster),
     }
-    return FigureAnalysis(measured, "reproduced" if ok else "not reproduced")
+    return FigureAnalysis(numbers, "reproduced" if ok else "not reproduced")
 
 
 # -- Figures 6-8: the nonlinear output ---------------------------------------
@@ -595,13 +596,16 @@ def theorem3(run: Run, scenario: FigureScenario, spec: ControllerSpec) -> dict:
     gamma = float(np.max(np.abs(udot)))
     lam = ctrl.design.lambdas
     params = system.param_values
-    bound = gamma * beta / (spec.eta * abs(k) * alpha * lam[0] * lam[1])
+    if spec.eta is None:
+        raise DesignError("Theorem 3 needs the ZGD gain eta; give spec.eta")
+    eta = float(spec.eta)
+    bound = gamma * beta / (eta * abs(k) * alpha * lam[0] * lam[1])
     printed_form = (
         params["R_m"]
         * params["J_h"]
         * gamma
         * beta
-        / (2 * spec.eta * params["K_m"] * params["K_g"] * alpha * lam[0] * lam[1])
+        / (2 * eta * params["K_m"] * params["K_g"] * alpha * lam[0] * lam[1])
     )
     measured = float(np.max(np.abs(run.signals["e"][sel])))
     return {

@@ -163,8 +163,8 @@ def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(run=_run_compare)
 
 
-def _parsers() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
-    common = {
+def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
+    common: dict = {
         "epilog": EXIT_CODES,
         "formatter_class": argparse.RawDescriptionHelpFormatter,
     }

@@ -212,7 +212,7 @@ def run_comparison(
     table.to_csv(path / "comparison.csv", index=False)
     step = next(s for s in scenarios if s.name == "step")
     steps = step_table(
-        {c: r for (c, s), r in responses.items() if s == "step"}, step.step
+        {c: r for (c, s), r in responses.items() if s == "step"}, float(step.step or 0)
     )
     steps.to_csv(path / "step_info.csv", index=False)
     text = comparison_report(controllers, scenarios, table, steps, backend)

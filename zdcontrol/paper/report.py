@@ -192,9 +192,10 @@ def why_figure6(scenario: FigureScenario, analysis: FigureAnalysis) -> str:
 def why_zgd(scenario: FigureScenario, analysis: FigureAnalysis) -> str:
     """The ``why`` of Figures 7 and 8."""
     spec = scenario.controllers[0]
-    feas = analysis.feasibility
+    feas = analysis.feasibility or {}
+    variant = analysis.variant or {}
     numbers, sweep = analysis.measured["zgd"], analysis.measured["eta_sweep"]
-    theorem = analysis.variant["measured"]["theorem3"]
+    theorem = variant["measured"]["theorem3"]
     res = numbers["max_residual_feasible_after_transient"]
     ivs = ", ".join(f"({a:.4g}, {b:.4g})" for a, b in feas["infeasible_intervals"])
     survivors = [k for k, v in sweep.items() if v["status"] == "ok"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -25,7 +26,7 @@ from .scenarios import ControllerSpec, FigureScenario, feasible_variant
 __all__ = ["BACKEND", "FIGURE_RUNS", "Run", "initial_states", "run_controller"]
 
 #: The simulation backend of the reproduction.
-BACKEND = "auto"
+BACKEND: Final = "auto"
 
 
 @dataclass
@@ -308,7 +309,7 @@ def zgd_runs(scenario: FigureScenario, quick: bool) -> dict:
     """Figures 7 and 8: ZGD, from rest, with BDF, over the eta sweep, variant."""
     spec = scenario.controllers[0]
     run = run_controller(scenario, spec, label=f"ZGD, eta = {spec.eta:g}")
-    runs = {
+    runs: dict = {
         "zgd": run,
         "rest": run_controller(scenario, spec, X0={}, horizon=2.0),
     }
