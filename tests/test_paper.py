@@ -368,3 +368,12 @@ def test_compare_cli_writes_table_markdown_and_plots(tmp_path, monkeypatch):
     assert (tmp_path / "sine.png").exists() and (tmp_path / "step.png").exists()
     steps = pd.read_csv(tmp_path / "step_info.csv")
     assert list(steps.controller) == ["reference", "ZD"]
+
+
+def test_cli_interrupt_is_one_line_with_status_130(tmp_path, capsys, monkeypatch):
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(paper_cli, "reproduce", interrupt)
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 130
+    assert capsys.readouterr().err.strip() == "zdcontrol reproduce: interrupted"
