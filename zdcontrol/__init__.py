@@ -6,6 +6,10 @@ y = h(x)``; its Lie derivatives give the relative degree and the ZD/ZGD/GD
 laws; :func:`zd_controller`, :func:`zgd_controller`, :func:`gd_controller`
 and :func:`reference` build python-control blocks; :func:`closed_loop` wires
 them with :func:`control.interconnect`; :func:`simulate` runs the loop.
+
+The namespace holds the toolbox only. The paper's application (Figures 3-8,
+the flexible-joint comparison study and the ``zdcontrol`` command line) is the
+subpackage :mod:`zdcontrol.paper`, built on top of it.
 """
 
 from . import plants
@@ -56,9 +60,8 @@ from .simulate import initial_state, simulate
 from .study import (
     Scenario,
     compare,
-    default_controllers,
-    default_scenarios,
     overlay_plot,
+    run_loop,
     saturation,
     step_table,
 )
@@ -97,8 +100,6 @@ __all__ = [
     "compile_loop",
     "controller_block",
     "convergence_time",
-    "default_controllers",
-    "default_scenarios",
     "flat_reference_map",
     "gd_controller",
     "initial_state",
@@ -111,6 +112,7 @@ __all__ = [
     "plant_block",
     "plants",
     "reference",
+    "run_loop",
     "saturation",
     "simulate",
     "simulate_many",
