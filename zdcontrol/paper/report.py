@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..linear import LQRDesign, PIDDesign
 from ..study import markdown_table
 from .analysis import FigureAnalysis
 from .scenarios import FigureScenario
@@ -436,20 +437,20 @@ def design_notes(controllers) -> list[str]:
     """
     notes = []
     for cname, ctrl in controllers.items():
-        kind = getattr(ctrl, "kind", None)
-        if kind == "pid":
-            gm, pm, _, wc = ctrl.margins
+        design = getattr(ctrl, "design", None)
+        if isinstance(design, PIDDesign):
             notes.append(
-                f"- {cname}: kp = {ctrl.kp:.4g}, ki = {ctrl.ki:.4g}, kd = "
-                f"{ctrl.kd:.4g}, tf = {ctrl.tf:.3g} s; crossover {wc:.3g} rad/s, "
-                f"phase margin {pm:.3g} deg, gain margin {gm:.3g}"
+                f"- {cname}: kp = {design.kp:.4g}, ki = {design.ki:.4g}, kd = "
+                f"{design.kd:.4g}, tf = {design.tf:.3g} s; crossover "
+                f"{design.gain_crossover:.3g} rad/s, phase margin "
+                f"{design.phase_margin:.3g} deg, gain margin {design.gain_margin:.3g}"
             )
-        elif kind == "lqr":
-            gains = ", ".join(f"{k:.4g}" for k in np.ravel(ctrl.K))
-            slowest = float(np.max(ctrl.poles.real))
+        elif isinstance(design, LQRDesign):
+            gains = ", ".join(f"{k:.4g}" for k in np.ravel(design.K))
+            slowest = float(np.max(design.poles.real))
             notes.append(
                 f"- {cname}: K = [{gains}] (integral gain last), feed-forward "
-                f"{ctrl.feedforward}, slowest closed-loop pole real part "
+                f"{design.feedforward}, slowest closed-loop pole real part "
                 f"{slowest:.3g}"
             )
     return notes

@@ -99,7 +99,7 @@ class ControllerSpec:
     >>> from zdcontrol.plants import flexible_joint
     >>> spec = ControllerSpec("zgd", 5.0, eta=10.0)
     >>> block = spec.build(flexible_joint(output="nonlinear"))
-    >>> block.kind, block.name, block.x0, block.input_labels[-3:]
+    >>> block.design.kind, block.name, block.x0, block.input_labels[-3:]
     ('zgd', 'zgd', {'u': 0.0}, ['yd[0]', 'yd[1]', 'yd[2]'])
     >>> ControllerSpec("gd").build(flexible_joint())
     Traceback (most recent call last):
