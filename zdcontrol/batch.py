@@ -1,53 +1,82 @@
 """Many simulations of one loop: :func:`simulate_many`.
 
-The loop is compiled once (:func:`~zdcontrol.compiled.compile_loop`); the
-runs, one per initial state and/or parameter set, are split into chunks that
-any :class:`concurrent.futures.Executor` executes (a process pool, or a
-``dask.distributed`` client's ``get_executor()``). Workers receive the
-picklable :class:`~zdcontrol.compiled.CompiledLoop` (its generated source, not
-the python-control objects) and load numba's on-disk cache; results come back
-in the order of the inputs and equal those of serial runs.
+The runs (one per initial state and/or parameter set) are planned once
+(every argument checked before anything runs), split into chunks, and the
+chunks executed serially or by any :class:`concurrent.futures.Executor` (a
+process pool, or a ``dask.distributed`` client's ``get_executor()``). On a
+compiled backend the loop is compiled once (:func:`~zdcontrol.compile_loop`)
+and the workers receive the picklable :class:`~zdcontrol.compiled.CompiledLoop`
+(its generated source); on ``backend="control"`` they receive the loop
+itself (blocks pickle). Results come back in the order of the runs, each
+with its :class:`~zdcontrol.RunOutcome`; a failed run is never lost.
 """
 
 from __future__ import annotations
 
 import sys
 import time
-import warnings
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from typing import Literal
 
 import control as ct
 import numpy as np
 
-from .compiled import FallbackWarning, _compiled
-from .exceptions import SimulationError, SingularityError
-from .simulate import _inputs, _timepts, initial_state, simulate
+from .compiled import compiled_for
+from .exceptions import ArgumentError, ArgumentTypeError
+from .simulate import (
+    BACKENDS,
+    Backend,
+    check_on_failure,
+    check_params,
+    finish,
+    initial_state,
+    input_array,
+    run_control,
+    warn_fallback,
+)
+from .solver import SolverOptions, check_timepts, solver_options
+from .validation import check_choice, check_int
 
 __all__ = ["simulate_many"]
 
 
-def _as_list(value, name: str) -> list | None:
-    if value is None or isinstance(value, Mapping):
+def _runs(value, name: str) -> list | None:
+    """One entry per run, or None when ``value`` is shared by all runs."""
+    if value is None:
         return None
     if isinstance(value, np.ndarray) and value.ndim == 2:
         return list(value)
-    if isinstance(value, Sequence) and not isinstance(value, str):
-        return list(value)
-    raise ValueError(f"{name} must be a sequence (one entry per run), got {value!r}")
+    if isinstance(value, Sequence) and not isinstance(value, str | bytes):
+        runs = list(value)
+        if not runs:
+            raise ArgumentError(
+                f"{name} is empty; give one entry per run (or None for the default)"
+            )
+        return runs
+    raise ArgumentTypeError(
+        f"{name} must be a list with one entry per run (a dict or a vector "
+        f"each), got {type(value).__name__}"
+    )
 
 
-def _run_chunk(compiled, timepts, U, tasks, method, rtol, atol, kwargs):
-    """Worker: integrate each ``(index, x0, p)``; errors come back as values."""
+def _chunk_runs(compiled, T, U, tasks, options: SolverOptions):
+    """Worker: each ``(index, x0, p)`` -> ``(index, X, Y, outcome, seconds)``."""
     out = []
     for index, x0, p in tasks:
         start = time.perf_counter()
-        try:
-            X, Y = compiled.integrate(timepts, x0, p, U, method, rtol, atol, **kwargs)
-        except (SingularityError, SimulationError) as exc:
-            out.append((index, None, None, exc, 0.0))
-            continue
-        out.append((index, X, Y, None, time.perf_counter() - start))
+        X, Y, outcome = compiled.run(T, x0, p, U, options)
+        out.append((index, X, Y, outcome, time.perf_counter() - start))
+    return out
+
+
+def _chunk_control(loop, T, U, tasks, options: SolverOptions):
+    """Worker for ``backend="control"``: responses instead of arrays."""
+    out = []
+    for index, x0, params in tasks:
+        start = time.perf_counter()
+        resp, outcome = run_control(loop, T, x0, U, params, options)
+        out.append((index, resp, None, outcome, time.perf_counter() - start))
     return out
 
 
@@ -81,11 +110,11 @@ class _Progress:
 
 
 def _combine(responses: list) -> ct.TimeResponseData:
-    failed = [i for i, r in enumerate(responses) if isinstance(r, Exception)]
+    failed = [i for i, r in enumerate(responses) if not r.outcome.ok]
     if failed:
-        raise ValueError(
+        raise ArgumentError(
             f"cannot combine the runs: runs {failed} failed (use combine=False "
-            "with errors='return' to inspect them)"
+            "with on_failure='return' to inspect them)"
         )
     first = responses[0]
     return ct.TimeResponseData(
@@ -104,22 +133,61 @@ def _combine(responses: list) -> ct.TimeResponseData:
     )
 
 
+def _executor(executor):
+    """The checked executor: None, an Executor, or a number of workers."""
+    if executor is None or isinstance(executor, Executor):
+        return executor
+    if hasattr(executor, "submit") and hasattr(executor, "map"):
+        return executor  # e.g. a dask Client
+    if isinstance(executor, bool) or not isinstance(executor, int | np.integer):
+        raise ArgumentTypeError(
+            "executor must be None (serial), a number of worker processes or a "
+            f"concurrent.futures.Executor, got {type(executor).__name__} "
+            f"{executor!r}"
+        )
+    return check_int(executor, "executor", low=1)
+
+
+def _execute(pool, work, payload, chunks, T, U, options, bar) -> list:
+    results: list = []
+    if pool is None:
+        for chunk in chunks:
+            done = work(payload, T, U, chunk, options)
+            results += done
+            bar.update(len(done))
+        return results
+    futures = [pool.submit(work, payload, T, U, chunk, options) for chunk in chunks]
+    try:
+        for future in as_completed(futures):
+            done = future.result()
+            results += done
+            bar.update(len(done))
+    except BaseException:
+        for future in futures:
+            future.cancel()
+        raise
+    return results
+
+
 def simulate_many(
     loop: ct.InputOutputSystem,
     timepts,
-    X0s=None,
+    initial_states=None,
     params=None,
-    executor: Executor | int | None = None,
-    progress: bool = True,
+    *,
     inputs=0,
+    X0s=None,
+    executor: Executor | int | None = None,
+    chunksize: int | None = None,
+    backend: Backend = "auto",
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
+    solver_kwargs: Mapping[str, float] | None = None,
+    divergence_bound: float | None = None,
+    on_failure: Literal["raise", "return"] = "raise",
     combine: bool = False,
-    errors: str = "raise",
-    chunksize: int | None = None,
-    jit: bool | None = None,
-    **kwargs,
+    progress: bool = True,
 ) -> list | ct.TimeResponseData:
     """Simulate one loop from many initial states and/or parameter sets.
 
@@ -128,63 +196,62 @@ def simulate_many(
     loop : control.InputOutputSystem
         The loop (see :func:`~zdcontrol.simulate`).
     timepts : array_like
-        Increasing sample times, shared by all runs.
-    X0s : sequence, optional
-        One initial state per run (each a dict or a vector, as ``X0`` of
-        :func:`~zdcontrol.simulate`); None: the default state for every run.
+        Strictly increasing sample times, shared by all runs.
+    initial_states : sequence, optional
+        One initial state per run (each a dict or a vector, as
+        ``initial_state`` of :func:`~zdcontrol.simulate`); None: the default
+        state for every run.
     params : mapping or sequence of mappings, optional
-        One parameter set for all runs, or one per run. When both ``X0s``
-        and ``params`` are sequences they must have the same length (run
-        ``i`` uses ``X0s[i]`` and ``params[i]``).
-    executor : concurrent.futures.Executor or int, optional
-        Where to run: None runs serially in this process; an int ``n``
-        creates (and shuts down) a :class:`~concurrent.futures.ProcessPoolExecutor`
-        with ``n`` workers; any Executor is used as it is.
-    progress : bool, default True
-        Show a progress bar (tqdm when installed, else a counter on stderr).
+        One parameter set for all runs, or one per run. When both
+        ``initial_states`` and ``params`` are sequences they must have the
+        same length (run ``i`` uses ``initial_states[i]`` and ``params[i]``).
     inputs : float, array_like or dict, default 0
         Loop inputs, shared by all runs (as :func:`~zdcontrol.simulate`).
-    method : str, default "LSODA"
-        Solver method.
-    rtol, atol : float
-        Solver tolerances.
+    X0s : sequence, optional
+        Alias of ``initial_states`` (give one of them).
+    executor : concurrent.futures.Executor or int, optional
+        Where to run: None runs serially in this process; an int ``n >= 1``
+        creates (and shuts down) a
+        :class:`~concurrent.futures.ProcessPoolExecutor` with ``n`` workers;
+        any Executor is used as it is. Ctrl-C cancels the pending chunks.
+    chunksize : int, optional
+        Runs per task sent to the executor (``>= 1``; default ``nruns // 50``,
+        at least 1, i.e. about 50 tasks).
+    backend : {"auto", "python", "numba", "control", "compiled"}, default "auto"
+        As :func:`~zdcontrol.simulate`; ``"auto"`` counts this call's runs.
+    method, rtol, atol, solver_kwargs, divergence_bound
+        As :func:`~zdcontrol.simulate`.
+    on_failure : {"raise", "return"}, default "raise"
+        On a failed run, raise the error of the first failed run (in run
+        order), or keep going and return every run, failed ones truncated
+        with their ``outcome``.
     combine : bool, default False
         Return one multi-trace :class:`control.TimeResponseData` (outputs of
         shape ``(noutputs, nruns, ntimes)``) instead of a list.
-    errors : {"raise", "return"}, default "raise"
-        On a failed run, raise its :class:`~zdcontrol.SingularityError` /
-        :class:`~zdcontrol.SimulationError` (the first one, in run order),
-        or put the exception in the list in place of the response.
-    chunksize : int, optional
-        Runs per task sent to the executor (default: ``nruns // 50``, at
-        least 1, i.e. about 50 tasks).
-    jit : bool, optional
-        Use numba (default: when installed).
-    **kwargs
-        More solver keywords (as :func:`~zdcontrol.simulate`).
+    progress : bool, default True
+        Show a progress bar (tqdm when installed, else a counter on stderr).
 
     Returns
     -------
     list of control.TimeResponseData, or control.TimeResponseData
-        In the order of the runs; each response has ``backend``,
-        ``compile_time`` (the loop's compilation cost, on the first response
-        only, else 0.0) and ``integration_time`` attributes.
+        In the order of the runs; each response has ``outcome`` and ``info``
+        (as :func:`~zdcontrol.simulate`; ``info.compile_time`` is the
+        loop's compilation cost on the first response, else 0.0).
 
     Raises
     ------
-    ValueError
-        On inconsistent run lists, an unknown ``errors`` value, or
-        ``combine=True`` with failed runs (``errors="return"``).
-    ModelError
-        For bad initial states, inputs or parameter names.
-    SingularityError, SimulationError
-        With ``errors="raise"``, from the first failed run.
+    ArgumentError, ArgumentTypeError
+        For bad arguments: inconsistent or empty run lists, a dict where a
+        list of runs is expected, bad states, inputs, parameter names,
+        ``chunksize`` or ``executor``; ``combine=True`` with failed runs.
+    SingularityError, DivergenceError, SimulationError
+        With ``on_failure="raise"``, from the first failed run.
 
     Warns
     -----
     FallbackWarning
-        When the loop cannot be compiled: the runs then go serially through
-        the python-control backend.
+        When the loop cannot be compiled: the runs then go through the
+        python-control backend.
 
     Examples
     --------
@@ -193,97 +260,77 @@ def simulate_many(
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
     ...                       zd.reference("sin(t)", 4))
     >>> runs = zd.simulate_many(loop, np.linspace(0, 1, 11),
-    ...                         X0s=[{"x1": 0.1}, {"x1": -0.1}],
-    ...                         progress=False, jit=False)
-    >>> [float(r.states[0, 0]) for r in runs]
-    [0.1, -0.1]
+    ...                         [{"x1": 0.1}, {"x1": -0.1}],
+    ...                         progress=False, backend="python")
+    >>> [float(r.states[0, 0]) for r in runs], runs[0].outcome.status
+    ([0.1, -0.1], 'ok')
     """
-    if errors not in ("raise", "return"):
-        raise ValueError(f"errors must be 'raise' or 'return', got {errors!r}")
-    x_list, p_list = _as_list(X0s, "X0s"), _as_list(params, "params")
+    if X0s is not None and initial_states is not None:
+        raise ArgumentError(
+            "give the initial states once: initial_states or its alias X0s, not both"
+        )
+    starts = initial_states if X0s is None else X0s
+    backend = check_choice(backend, "backend", BACKENDS)
+    on_failure = check_on_failure(on_failure)
+    options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
+    if isinstance(starts, Mapping):
+        raise ArgumentTypeError(
+            "initial_states must be a list with one initial state per run, got a "
+            "dict; for one run use simulate(), or wrap it: [dict]"
+        )
+    x_list = _runs(starts, "initial_states")
+    p_list = None if isinstance(params, Mapping) else _runs(params, "params")
     if x_list is not None and p_list is not None and len(x_list) != len(p_list):
-        raise ValueError(f"X0s has {len(x_list)} entries but params has {len(p_list)}")
+        raise ArgumentError(
+            f"initial_states has {len(x_list)} entries but params has {len(p_list)}; "
+            "give one of each per run"
+        )
     nruns = len(x_list if x_list is not None else p_list or [None])
     x_list = x_list if x_list is not None else [None] * nruns
     p_list = p_list if p_list is not None else [params] * nruns
-    T = _timepts(timepts)
+    if chunksize is not None:
+        chunksize = check_int(chunksize, "chunksize", low=1)
+    T = check_timepts(timepts)
     x0s = [initial_state(loop, x0) for x0 in x_list]
-    U = _inputs(loop, T, inputs)
+    U = input_array(loop, T, inputs)
+    p_checked = [check_params(loop, p) for p in p_list]
+    executor = _executor(executor)
 
-    compiled, reason, spent = _compiled(loop, jit)
-    if compiled is None:
-        warnings.warn(
-            f"simulate_many: cannot compile {loop.name} ({reason}); running the "
-            "runs serially with python-control",
-            FallbackWarning,
-            stacklevel=2,
-        )
-        options = (method, rtol, atol, kwargs)
-        return _serial_control(
-            loop, T, x0s, p_list, U, options, combine, errors, progress
-        )
-
-    Uarr = compiled.input_array(T, U)
-    pvecs = [compiled.param_vector(p) for p in p_list]
-    tasks = [(i, x0s[i], pvecs[i]) for i in range(nruns)]
+    compiled, reason, spent = None, None, 0.0
+    if backend != "control":
+        compiled, reason, spent = compiled_for(loop, backend, runs=nruns)
+        if compiled is None:
+            warn_fallback(loop, backend, reason, stacklevel=2)
+    if compiled is not None:
+        work, payload = _chunk_runs, compiled
+        tasks = [(i, x0s[i], compiled.param_vector(p_checked[i])) for i in range(nruns)]
+    else:
+        work, payload = _chunk_control, loop
+        tasks = [(i, x0s[i], p_checked[i]) for i in range(nruns)]
     size = chunksize or max(1, nruns // 50)
     chunks = [tasks[i : i + size] for i in range(0, nruns, size)]
-    options = (method, rtol, atol, kwargs)
-    results: list = [None] * nruns
-    bar = _Progress(nruns, progress)
     own = isinstance(executor, int)
     pool = ProcessPoolExecutor(executor) if own else executor
+    bar = _Progress(nruns, progress)
     try:
-        if pool is None:
-            for chunk in chunks:
-                _store(results, _run_chunk(compiled, T, Uarr, chunk, *options), bar)
-        else:
-            futures = [
-                pool.submit(_run_chunk, compiled, T, Uarr, chunk, *options)
-                for chunk in chunks
-            ]
-            for future in as_completed(futures):
-                _store(results, future.result(), bar)
+        results = _execute(pool, work, payload, chunks, T, U, options, bar)
     finally:
         bar.close()
         if own:
-            pool.shutdown()
+            pool.shutdown(wait=False, cancel_futures=True)
 
-    responses: list = []
-    for index, X, Y, error, elapsed in results:
-        if error is None:
-            responses.append(compiled.response(T, X, Y, Uarr, p_list[index], elapsed))
-        elif errors == "raise":
-            raise error
+    responses: list = [None] * nruns
+    name = compiled.backend if compiled is not None else "control"
+    for index, X, Y, outcome, elapsed in sorted(results, key=lambda r: r[0]):
+        cost = spent if index == 0 else 0.0
+        if compiled is not None:
+            n = X.shape[1]
+            resp = compiled.response(T[:n], X, Y, U[:, :n], p_checked[index])
         else:
-            responses.append(error)
-    first = next((r for r in responses if isinstance(r, ct.TimeResponseData)), None)
-    if first is not None:
-        first.compile_time = spent
-    return _combine(responses) if combine else responses
-
-
-def _store(results, chunk, bar):
-    for item in chunk:
-        results[item[0]] = item
-    bar.update(len(chunk))
-
-
-def _serial_control(loop, T, x0s, p_list, U, options, combine, errors, progress):
-    responses: list = []
-    method, rtol, atol, kwargs = options
-    bar = _Progress(len(x0s), progress)
-    try:
-        for x0, p in zip(x0s, p_list, strict=True):
-            try:
-                responses.append(
-                    simulate(loop, T, x0, U, method, rtol, atol, "control", p, **kwargs)
-                )
-            except (SingularityError, SimulationError) as exc:
-                if errors == "raise":
-                    raise
-                responses.append(exc)
-            bar.update(1)
-    finally:
-        bar.close()
+            resp = X
+        responses[index] = finish(resp, outcome, name, cost, elapsed, "return")
+    if on_failure == "raise":
+        failed = next((r for r in responses if not r.outcome.ok), None)
+        if failed is not None:
+            raise failed.outcome.error
     return _combine(responses) if combine else responses

@@ -1,23 +1,11 @@
-"""The compiled simulation backend: one fused, compiled right-hand side per loop.
+"""The compiled simulation backends: one fused, compiled right-hand side per loop.
 
-:func:`compile_loop` walks a closed loop (a :class:`control.InterconnectedSystem`
-or a single block) and composes its blocks symbolically along the
-interconnection maps:
-
-- a :class:`~zdcontrol.SymbolicIOSystem` contributes its sympy expressions;
-- a linear :class:`control.StateSpace` block (summing junctions, PID and LQR
-  controllers, converted transfer functions) contributes ``A x + B u`` and
-  ``C x + D u``;
-- a nested interconnection is fused recursively.
-
-Static signals are resolved in signal-flow order (an algebraic loop is a
-:class:`~zdcontrol.ModelError`), which gives one right-hand side ``dx/dt =
-F(t, x, p, d)`` and one output map in the loop's states ``x``, the plant
-parameters ``p`` (still overridable by name at simulation time) and the
-loop's external inputs ``d``. The analytic Jacobian ``dF/dx`` comes from
-sympy. All of it goes through common-subexpression elimination into Python
-source that numba compiles (``cache=True``, so later processes load it from
-disk) or, without numba, runs as plain scalar Python.
+:func:`compile_loop` fuses a loop's blocks into one right-hand side, its
+analytic Jacobian and one output map (:mod:`zdcontrol.fusion`), prints them
+as Python source with common subexpressions eliminated
+(:mod:`zdcontrol.codegen`) and loads that source (:mod:`zdcontrol.loader`):
+compiled by numba (backend ``"numba"``) or run as plain Python (backend
+``"python"``).
 
 Integration uses SciPy: ``method="LSODA"`` runs ODEPACK's LSODA through
 :func:`scipy.integrate.odeint` with the output times ``timepts`` (the same
@@ -27,51 +15,70 @@ and, for the implicit ones, the analytic Jacobian.
 
 A block the backend cannot fuse (an opaque :func:`control.nlsys` with Python
 update/output functions, a discrete-time block) makes
-:func:`~zdcontrol.simulate` fall back to python-control with a
+:func:`~zdcontrol.simulate` fall back to python-control with one
 :class:`FallbackWarning` that names the block.
 
-Compiled loops are cached in memory per loop object (and per ``jit``), and
-numba keeps its machine code on disk (in ``$ZDCONTROL_CACHE_DIR``, default
-``~/.cache/zdcontrol``), so a new process compiles a known loop in a fraction
-of a second. Compilation is reported apart from integration: a response of
-the compiled backend has ``compile_time`` (seconds of compilation spent by
-that call; 0.0 when the loop came from the cache) and ``integration_time``;
-a :class:`CompiledLoop` has ``fuse_time`` (sympy) and ``build_time`` (numba).
+Compiled loops are cached in memory per loop object and keyed by the loop's
+content (:func:`zdcontrol.fusion.fingerprint`): a loop whose parameters,
+matrices, expressions or blocks change after its first simulation is
+compiled again. numba keeps its machine code in a verified per-user disk
+cache (:mod:`zdcontrol.loader`), so a new process compiles a known loop in a
+fraction of a second.
 
 Guards (:class:`~zdcontrol.blocks.Guard`) are checked at every evaluation of
 the right-hand side, before anything divides by them, and at the sample
-times; a failing guard raises :class:`~zdcontrol.SingularityError` with the
-time and the plant state, as the python-control backend does. A non-finite
-derivative or a solver failure raises :class:`~zdcontrol.SimulationError`
-with the time reached.
+times; a failing guard is a :class:`~zdcontrol.SingularityError` with the
+time and the plant state, as on the python-control backend. A state or
+output beyond ``divergence_bound`` is a :class:`~zdcontrol.DivergenceError`
+(its time located by a solver event, as on the python-control backend); a
+non-finite derivative or a solver failure is a
+:class:`~zdcontrol.SimulationError`, all with the true time and state.
 """
 
 from __future__ import annotations
 
-import hashlib
 import importlib.util
 import math
-import os
-import sys
-import tempfile
 import time
 import warnings
 import weakref
 from collections.abc import Mapping
-from dataclasses import dataclass
+from typing import Literal
 
 import control as ct
 import numpy as np
-import sympy as sp
 from scipy.integrate import odeint, solve_ivp
-from sympy.printing.pycode import PythonCodePrinter
 
-from .blocks import TIME, SymbolicIOSystem, singularity_error
-from .exceptions import ModelError, SimulationError
+from .blocks import singularity_error
+from .codegen import STATUS_FIELDS, generate
+from .exceptions import (
+    ArgumentError,
+    DivergenceError,
+    ModelError,
+    SimulationError,
+)
+from .fusion import Symbols, Unfusable, fingerprint, form_of
+from .loader import load, numba_cached
+from .outcome import RunOutcome
+from .solver import SolverOptions, check_timepts, solver_options
+from .validation import check_real_array, override_values
 
-__all__ = ["CompiledLoop", "FallbackWarning", "compile_loop", "numba_available"]
+__all__ = [
+    "AUTO_NUMBA_RUNS",
+    "CompiledLoop",
+    "FallbackWarning",
+    "compile_loop",
+    "numba_available",
+]
 
-#: Keywords of ``solve_ivp`` that have an ``odeint`` equivalent for LSODA.
+CompiledBackend = Literal["auto", "python", "numba", "compiled"]
+
+#: With ``backend="auto"``, the number of runs of one loop (this call's and
+#: the earlier ones in this process) from which numba pays for its
+#: compilation.
+AUTO_NUMBA_RUNS = 10
+
+#: Keywords of ``solve_ivp`` and their ``odeint`` equivalent for LSODA.
 _ODEINT_KEYWORDS = {"max_step": "hmax", "min_step": "hmin", "first_step": "h0"}
 #: Methods that use the analytic Jacobian.
 _JACOBIAN_METHODS = ("Radau", "BDF", "LSODA")
@@ -96,21 +103,13 @@ class FallbackWarning(UserWarning):
     ...     resp = zd.simulate(loop, np.linspace(0, 0.5, 11))
     >>> [w.category.__name__ for w in caught]
     ['FallbackWarning']
-    >>> resp.outputs.shape
-    (8, 11)
+    >>> resp.outputs.shape, resp.info.backend
+    ((8, 11), 'control')
     """
 
 
-class _Unfusable(ModelError):
-    """A block the compiled backend cannot fuse, and why (a ModelError)."""
-
-    def __init__(self, block: str, reason: str):
-        super().__init__(f"block {block!r} {reason}")
-        self.block = block
-
-
 def numba_available() -> bool:
-    """Whether numba can be imported (the compiled backend then uses it).
+    """Whether numba can be imported (the ``"numba"`` backend needs it).
 
     Returns
     -------
@@ -125,398 +124,51 @@ def numba_available() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
-# -- symbolic fusion ---------------------------------------------------------
-
-
-@dataclass
-class _GuardSpec:
-    block: str
-    description: str
-    tol: float
-    max_ratio: float
-    expr: sp.Expr
-    numerator: sp.Expr
-    seen: tuple
-
-
-@dataclass
-class _Form:
-    """A system as expressions in fresh symbols: states, inputs, params, t."""
-
-    states: list
-    inputs: list
-    dynamics: list
-    outputs: list
-    guards: list
-
-
-class _Symbols:
-    """Fresh symbols for one fusion, and the registry of named parameters."""
-
-    def __init__(self):
-        self.count = 0
-        self.params: dict[str, sp.Symbol] = {}
-        self.defaults: dict[str, float] = {}
-
-    def new(self, kind: str, n: int) -> list:
-        out = [sp.Symbol(f"_{kind}{self.count + i}", real=True) for i in range(n)]
-        self.count += n
-        return out
-
-    def param(self, name: str, default: float) -> sp.Symbol:
-        if name not in self.params:
-            self.params[name] = sp.Symbol(f"_p{len(self.params)}", real=True)
-            self.defaults[name] = float(default)
-        return self.params[name]
-
-
-def _number(value: float) -> sp.Expr:
-    value = float(value)
-    return sp.Integer(int(value)) if value.is_integer() else sp.Float(value)
-
-
-def _linear(row, symbols) -> sp.Expr:
-    return sp.Add(*[_number(c) * s for c, s in zip(row, symbols, strict=True) if c])
-
-
-def _form(sys_: ct.InputOutputSystem, syms: _Symbols) -> _Form:
-    if isinstance(sys_, ct.StateSpace):
-        return _state_space_form(sys_, syms)
-    if isinstance(sys_, SymbolicIOSystem):
-        return _symbolic_form(sys_, syms)
-    if isinstance(sys_, ct.InterconnectedSystem):
-        return _fuse(sys_, syms)
-    raise _Unfusable(
-        sys_.name,
-        f"is an opaque {type(sys_).__name__} (its update/output functions are "
-        "Python code with no symbolic form)",
-    )
-
-
-def _state_space_form(sys_: ct.StateSpace, syms: _Symbols) -> _Form:
-    if sys_.isdtime(strict=True):
-        raise _Unfusable(sys_.name, "is a discrete-time system")
-    A, B, C, D = (
-        np.atleast_2d(np.asarray(M, dtype=float))
-        for M in (sys_.A, sys_.B, sys_.C, sys_.D)
-    )
-    if not all(np.all(np.isfinite(M)) for M in (A, B, C, D)):
-        raise ModelError(f"{sys_.name}: non-finite entries in its state-space matrices")
-    xs, us = syms.new("x", sys_.nstates), syms.new("u", sys_.ninputs)
-    dyn = [_linear(A[i], xs) + _linear(B[i], us) for i in range(sys_.nstates)]
-    out = [_linear(C[i], xs) + _linear(D[i], us) for i in range(sys_.noutputs)]
-    return _Form(xs, us, dyn, out, [])
-
-
-def _symbolic_form(sys_: SymbolicIOSystem, syms: _Symbols) -> _Form:
-    xs = syms.new("x", len(sys_.sym_states))
-    us = syms.new("u", len(sys_.sym_inputs))
-    mapping = dict(zip(sys_.sym_states, xs, strict=True))
-    mapping.update(zip(sys_.sym_inputs, us, strict=True))
-    for psym, default in sys_.sym_params.items():
-        mapping[psym] = syms.param(str(psym), sys_.params.get(str(psym), default))
-    exprs = [*sys_.sym_dynamics, *sys_.sym_outputs]
-    for g in sys_.guards:
-        exprs += [g.expr, sp.sympify(g.numerator)]
-    stray = {s for e in exprs for s in e.free_symbols} - set(mapping) - {TIME}
-    if stray:
-        names = sorted(map(str, stray))
-        raise _Unfusable(sys_.name, f"has undeclared free symbols {names}")
-    dyn = [e.xreplace(mapping) for e in sys_.sym_dynamics]
-    out = [e.xreplace(mapping) for e in sys_.sym_outputs]
-    seen = tuple(us[sys_.guard_slice])
-    guards = [
-        _GuardSpec(
-            sys_.name,
-            g.description,
-            float(g.tol),
-            float(g.max_ratio),
-            sp.sympify(g.expr).xreplace(mapping),
-            sp.sympify(g.numerator).xreplace(mapping),
-            seen,
-        )
-        for g in sys_.guards
-    ]
-    return _Form(xs, us, dyn, out, guards)
-
-
-def _fuse(loop: ct.InterconnectedSystem, syms: _Symbols) -> _Form:
-    forms = [_form(s, syms) for s in loop.syslist]
-    ext = syms.new("e", loop.ninputs)
-    in_syms = [s for f in forms for s in f.inputs]
-    out_exprs = [e for f in forms for e in f.outputs]
-    in_index = {s: j for j, s in enumerate(in_syms)}
-    in_names = [f"{s.name}.{lab}" for s in loop.syslist for lab in s.input_labels]
-    out_names = [f"{s.name}.{lab}" for s in loop.syslist for lab in s.output_labels]
-    cmap, imap = np.asarray(loop.connect_map), np.asarray(loop.input_map)
-    u_done: dict[int, sp.Expr] = {}
-    y_done: dict[int, sp.Expr] = {}
-    stack: list[str] = []
-
-    def u_expr(j: int) -> sp.Expr:
-        if j not in u_done:
-            if in_names[j] in stack:
-                cycle = [*stack[stack.index(in_names[j]) :], in_names[j]]
-                raise ModelError(
-                    f"algebraic loop in {loop.name}: " + " -> ".join(cycle)
-                )
-            stack.append(in_names[j])
-            terms = [_number(c) * y_expr(k) for k, c in enumerate(cmap[j]) if c]
-            terms += [_number(c) * ext[m] for m, c in enumerate(imap[j]) if c]
-            stack.pop()
-            u_done[j] = sp.Add(*terms)
-        return u_done[j]
-
-    def y_expr(k: int) -> sp.Expr:
-        if k not in y_done:
-            stack.append(out_names[k])
-            y_done[k] = substitute(out_exprs[k])
-            stack.pop()
-        return y_done[k]
-
-    def substitute(expr: sp.Expr) -> sp.Expr:
-        needed = [s for s in expr.free_symbols if s in in_index]
-        return expr.xreplace({s: u_expr(in_index[s]) for s in needed})
-
-    dynamics = [substitute(e) for f in forms for e in f.dynamics]
-    omap = np.asarray(loop.output_map)
-    nout = len(out_exprs)
-    outputs = []
-    for row in omap:
-        terms = [_number(c) * y_expr(k) for k, c in enumerate(row[:nout]) if c]
-        terms += [_number(c) * u_expr(j) for j, c in enumerate(row[nout:]) if c]
-        outputs.append(sp.Add(*terms))
-    guards = [
-        _GuardSpec(
-            g.block,
-            g.description,
-            g.tol,
-            g.max_ratio,
-            substitute(g.expr),
-            substitute(g.numerator),
-            tuple(substitute(s) for s in g.seen),
-        )
-        for f in forms
-        for g in f.guards
-    ]
-    states = [s for f in forms for s in f.states]
-    return _Form(states, ext, dynamics, outputs, guards)
-
-
-# -- code generation ---------------------------------------------------------
-
-
-class _Printer(PythonCodePrinter):
-    """Python printer with round-trip float literals (17 digits)."""
-
-    def _print_Float(self, expr):
-        return repr(float(expr))
-
-
-_HEADER = '''"""Generated by zdcontrol.compiled for loop {name!r}; do not edit."""
-
-import math
-
-import numpy as np
-
-
-def _interp(t, T, row):
-    n = T.shape[0]
-    i = np.searchsorted(T, t)
-    if i < 1:
-        i = 1
-    if i > n - 1:
-        i = n - 1
-    w = (t - T[i - 1]) / (T[i] - T[i - 1])
-    return row[i - 1] * (1.0 - w) + row[i] * w
-'''
-
-
-def _codegen(name: str, form: _Form, param_syms: list) -> str:
-    printer = _Printer({"fully_qualified_modules": True, "strict": True})
-    n = len(form.states)
-
-    def unpack(x_item, exprs, indent="    "):
-        used = (
-            set().union(*(sp.sympify(e).free_symbols for e in exprs))
-            if exprs
-            else set()
-        )
-        lines = [
-            f"{indent}{s} = {x_item(i)}" for i, s in enumerate(form.states) if s in used
-        ]
-        lines += [
-            f"{indent}{s} = p[{i}]" for i, s in enumerate(param_syms) if s in used
-        ]
-        lines += [
-            f"{indent}{s} = _interp(t, T, U[{m}])"
-            for m, s in enumerate(form.inputs)
-            if s in used
-        ]
-        return lines
-
-    def body(exprs, indent="    ", first=0):
-        # With ``first`` > 0, the common subexpressions the first ``first``
-        # expressions need come before the others (``lines[:split]``), so the
-        # guards can be checked before anything divides by their divisor.
-        repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
-        need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
-        for s, e in reversed(repl):
-            if s in need:
-                need |= e.free_symbols
-        early = [(s, e) for s, e in repl if s in need]
-        late = [(s, e) for s, e in repl if s not in need]
-        lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in early + late]
-        return lines, [printer.doprint(e) for e in red], len(early)
-
-    guard_exprs = [e for g in form.guards for e in (g.expr, g.numerator)]
-    src = [_HEADER.format(name=name)]
-
-    # right-hand side with the guards
-    exprs = [*guard_exprs, *form.dynamics]
-    lines, red, split = body(exprs, first=len(guard_exprs))
-    src += ["", "def rhs(t, x, p, T, U, st):", "    st[1] = t"]
-    src += unpack(lambda i: f"x[{i}]", exprs) + lines[:split]
-    for gi, g in enumerate(form.guards):
-        ratio = "math.inf" if math.isinf(g.max_ratio) else repr(g.max_ratio)
-        src += [
-            f"    _gv = {red[2 * gi]}",
-            f"    _gn = {red[2 * gi + 1]}",
-            f"    if not (abs(_gv) >= {g.tol!r} and abs(_gn) <= {ratio} * abs(_gv)):",
-            f"        st[0] = {gi + 1}",
-            "        st[2] = _gv",
-            "        st[3:] = x",
-            "        raise ValueError('zdcontrol: guard')",
-        ]
-    src += lines[split:]
-    src.append(f"    out = np.empty({n})")
-    src += [f"    out[{i}] = {e}" for i, e in enumerate(red[len(guard_exprs) :])]
-    src += [
-        f"    for i in range({n}):",
-        "        if not math.isfinite(out[i]):",
-        "            st[0] = -1",
-        "            raise ValueError('zdcontrol: non-finite')",
-        "    return out",
-    ]
-
-    # Jacobian
-    jac = [sp.diff(f, x) for f in form.dynamics for x in form.states]
-    lines, red, _ = body(jac)
-    src += ["", "", "def jac(t, x, p, T, U, st):"]
-    src += unpack(lambda i: f"x[{i}]", jac) + lines
-    src.append(f"    out = np.empty(({n}, {n}))")
-    src += [f"    out[{k // n}, {k % n}] = {e}" for k, e in enumerate(red)]
-    src.append("    return out")
-
-    # outputs and guard values at the sample times
-    exprs = [*form.outputs, *guard_exprs]
-    lines, red, _ = body(exprs, "        ")
-    src += [
-        "",
-        "",
-        "def outputs(ts, X, p, T, U, Y, G):",
-        "    for k in range(ts.shape[0]):",
-    ]
-    src.append("        t = ts[k]")
-    src += unpack(lambda i: f"X[{i}, k]", exprs, "        ") + lines
-    no = len(form.outputs)
-    src += [f"        Y[{i}, k] = {e}" for i, e in enumerate(red[:no])]
-    src += [f"        G[{i}, k] = {e}" for i, e in enumerate(red[no:])]
-    src.append("    return 0")
-
-    # what each guard's block saw as the plant state (for error messages)
-    seen = [e for g in form.guards for e in g.seen]
-    lines, red, _ = body(seen)
-    src += ["", "", "def seen(t, x, p, T, U):"]
-    src += unpack(lambda i: f"x[{i}]", seen) + lines
-    src.append(f"    return [{', '.join(red)}]")
-    return "\n".join(src) + "\n"
-
-
-# -- loading (numba or plain Python) ------------------------------------------
-
-_LOADED: dict[tuple, dict] = {}
-
-
-def _cache_dir() -> str | None:
-    root = os.environ.get("ZDCONTROL_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"),
-        "zdcontrol",
-    )
-    for path in (root, os.path.join(tempfile.gettempdir(), "zdcontrol-cache")):
-        try:
-            os.makedirs(path, exist_ok=True)
-        except OSError:
-            continue
-        if os.access(path, os.W_OK):
-            return path
-    return None
-
-
-def _load(source: str, jit: bool) -> dict:
-    """Import the generated source (from a file, so numba can cache it)."""
-    digest = hashlib.sha256(source.encode()).hexdigest()[:20]
-    key = (digest, jit)
-    if key in _LOADED:
-        return _LOADED[key]
-    modname = f"_zdcontrol_loop_{digest}"
-    directory = _cache_dir() if jit else None
-    if directory is not None:
-        path = os.path.join(directory, modname + ".py")
-        if not os.path.exists(path):
-            tmp = f"{path}.{os.getpid()}.tmp"
-            with open(tmp, "w", encoding="utf-8") as fh:
-                fh.write(source)
-            os.replace(tmp, path)
-        spec = importlib.util.spec_from_file_location(modname, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[modname] = module
-        spec.loader.exec_module(module)
-        namespace = vars(module)
-    else:
-        namespace = {"__name__": modname}
-        exec(compile(source, f"<zdcontrol loop {digest}>", "exec"), namespace)
-    funcs = {k: namespace[k] for k in ("rhs", "jac", "outputs", "seen")}
-    if jit:
-        import numba
-
-        opts = {"cache": directory is not None, "error_model": "numpy"}
-        namespace["_interp"] = numba.njit(**opts)(namespace["_interp"])
-        for k in ("rhs", "jac", "outputs"):
-            funcs[k] = numba.njit(**opts)(funcs[k])
-            namespace[k] = funcs[k]
-    _LOADED[key] = funcs
-    return funcs
-
-
-# -- the compiled loop --------------------------------------------------------
-
-
-def _raised_inside(exc: Exception, st: np.ndarray) -> bool:
-    """Whether an exception comes from evaluating the generated functions."""
-    if st[0] != 0 or isinstance(exc, ArithmeticError):
+def _jit_for(backend: str) -> bool:
+    """Whether a compiled backend name means numba (after checking it)."""
+    if backend == "python":
+        return False
+    if backend == "numba":
+        if not numba_available():
+            raise ArgumentError(
+                "backend='numba' needs numba, which is not installed: install it "
+                "(pip install numba) or use backend='python'"
+            )
         return True
-    return "math domain error" in str(exc)
+    if backend in ("auto", "compiled"):
+        return numba_available()
+    raise ArgumentError(
+        f"unknown compiled backend {backend!r}; choose one of "
+        "['auto', 'python', 'numba', 'compiled']"
+    )
+
+
+class _Failure(Exception):
+    """Internal: the generated code stopped the solver (see ``st``)."""
 
 
 class CompiledLoop:
     """A loop fused into one compiled right-hand side, Jacobian and output map.
 
     Build it with :func:`compile_loop` (or let :func:`~zdcontrol.simulate` do
-    it), which caches it per loop. It is picklable (it carries its generated
-    source, not the loop), so it can be sent to worker processes.
+    it), which caches it per loop and content. It is picklable (it carries
+    its generated source, not the loop), so it can be sent to worker
+    processes.
 
     Parameters
     ----------
     loop : control.InputOutputSystem
         The loop (see :func:`compile_loop`).
-    jit : bool, optional
-        Use numba (default: when it is installed).
+    backend : {"auto", "python", "numba", "compiled"}, default "auto"
+        ``"numba"``: numba-compiled functions; ``"python"``: plain generated
+        Python; ``"auto"`` and ``"compiled"``: numba when it is installed.
 
     Raises
     ------
     ModelError
         If a block cannot be fused or the loop has an algebraic loop.
+    ArgumentError
+        For an unknown backend, or ``"numba"`` without numba.
 
     Attributes
     ----------
@@ -528,8 +180,8 @@ class CompiledLoop:
         The parameters that stay overridable (by name, through ``params``).
     param_defaults : dict
         Their default values.
-    jit : bool
-        Whether the functions are numba-compiled.
+    backend : {"python", "numba"}
+        How the functions are compiled.
     fuse_time : float
         Seconds spent in sympy: composing the blocks, deriving the Jacobian,
         eliminating common subexpressions and printing the source.
@@ -545,7 +197,7 @@ class CompiledLoop:
     >>> plant = zd.plants.flexible_joint()
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
     ...                       zd.reference("sin(t)", 4))
-    >>> compiled = CompiledLoop(loop, jit=False)
+    >>> compiled = CompiledLoop(loop, backend="python")
     >>> compiled.nstates, compiled.output_labels
     (4, ['y', 'yd', 'e', 'u', 'x1', 'x2', 'x3', 'x4'])
     >>> compiled.param_defaults["K_s"]
@@ -558,13 +210,15 @@ class CompiledLoop:
     True
     """
 
-    def __init__(self, loop: ct.InputOutputSystem, jit: bool | None = None):
+    def __init__(self, loop: ct.InputOutputSystem, backend: CompiledBackend = "auto"):
+        jit = _jit_for(backend)
         start = time.perf_counter()
-        syms = _Symbols()
-        form = _form(loop, syms)
+        syms = Symbols()
+        form = form_of(loop, syms)
+        loop_params = getattr(loop, "params", None) or {}
         for name in syms.defaults:
-            if name in getattr(loop, "params", {}):
-                syms.defaults[name] = float(loop.params[name])
+            if name in loop_params:
+                syms.defaults[name] = float(loop_params[name])
         self.name = loop.name
         self.state_labels = list(loop.state_labels)
         self.input_labels = list(loop.input_labels)
@@ -577,16 +231,17 @@ class CompiledLoop:
             for g in form.guards
         ]
         try:
-            self.source = _codegen(loop.name, form, list(syms.params.values()))
+            self.source = generate(form, list(syms.params.values()))
         except NotImplementedError as exc:
-            raise _Unfusable(
+            raise Unfusable(
                 loop.name, f"has an expression with no code printer: {exc}"
             ) from exc
         self.fuse_time = time.perf_counter() - start
-        self.jit = numba_available() if jit is None else bool(jit)
+        self.backend = "numba" if jit else "python"
         start = time.perf_counter()
-        self._fn = _load(self.source, self.jit)
-        self._warm_up()
+        self._fn = load(self.source, jit)
+        if jit:
+            self._warm_up()
         self.build_time = time.perf_counter() - start
 
     @property
@@ -610,27 +265,36 @@ class CompiledLoop:
 
     def _functions(self) -> dict:
         if self._fn is None:
-            self._fn = _load(self.source, self.jit)
+            self._fn = load(self.source, self.backend == "numba")
         return self._fn
 
     def _warm_up(self):
         # Compile every jitted function now, with the argument types the
         # integrators use, so that compilation is not billed to integration.
+        # The values do not matter: whatever the functions compute (or raise)
+        # at this point is discarded.
         n, m = self.nstates, len(self.input_labels)
         x, p = np.zeros(n), np.array(list(self.param_defaults.values()), dtype=float)
-        T, U, st = np.array([0.0, 1.0]), np.zeros((m, 2)), np.zeros(3 + n)
+        T, U = np.array([0.0, 1.0]), np.zeros((m, 2))
+        st = self._status(math.inf)
         fn = self._functions()
-        Y, G = (
-            np.zeros((len(self.output_labels), 2)),
-            np.zeros((2 * len(self._guards), 2)),
-        )
+        Y = np.zeros((len(self.output_labels), 2))
+        G = np.zeros((2 * len(self._guards), 2))
         with np.errstate(all="ignore"):
             for key in ("rhs", "jac"):
                 try:
                     fn[key](0.0, x, p, T, U, st)
                 except (ValueError, ArithmeticError):
                     pass
-            fn["outputs"](T, np.zeros((n, 2)), p, T, U, Y, G)
+            try:
+                fn["outputs"](T, np.zeros((n, 2)), p, T, U, Y, G)
+            except (ValueError, ArithmeticError):
+                pass
+
+    def _status(self, bound: float) -> np.ndarray:
+        st = np.zeros(STATUS_FIELDS + self.nstates)
+        st[3] = bound
+        return st
 
     def param_vector(self, params: Mapping[str, float] | None = None) -> np.ndarray:
         """The parameter vector for given overrides (by name).
@@ -646,22 +310,16 @@ class CompiledLoop:
 
         Raises
         ------
-        ModelError
-            For a name that is not a parameter of the loop, or a non-finite
+        ArgumentError
+            For a name that is not a parameter of the loop, or a NaN/inf
             value.
+        ArgumentTypeError
+            For a value that is not a real number, or ``params`` not a dict.
         """
-        values = dict(self.param_defaults)
-        for key, value in (params or {}).items():
-            if key not in values:
-                raise ModelError(
-                    f"unknown parameter {key!r} for {self.name}; its parameters "
-                    f"are {self.param_names}"
-                )
-            values[key] = float(value)
-        p = np.array(list(values.values()), dtype=float)
-        if not np.all(np.isfinite(p)):
-            raise ModelError(f"non-finite parameter values {values}")
-        return p
+        values = override_values(
+            self.param_defaults, params, f"the parameters of {self.name}"
+        )
+        return np.array(list(values.values()), dtype=float)
 
     def input_array(self, timepts: np.ndarray, inputs) -> np.ndarray:
         """Loop inputs as a ``(ninputs, len(timepts))`` array.
@@ -681,11 +339,13 @@ class CompiledLoop:
 
         Raises
         ------
-        ModelError
-            For a shape that does not fit.
+        ArgumentError
+            For a shape that does not fit, or a NaN/inf entry.
+        ArgumentTypeError
+            For values that are not real numbers.
         """
         m, N = len(self.input_labels), len(timepts)
-        U = np.asarray(inputs, dtype=float)
+        U = check_real_array(inputs, "inputs")
         if m == 0:
             return np.zeros((0, N))
         if U.ndim == 0:
@@ -695,13 +355,35 @@ class CompiledLoop:
         elif U.ndim == 1 and U.size == m:
             U = np.repeat(U.reshape(m, 1), N, axis=1)
         if U.shape != (m, N):
-            raise ModelError(
+            raise ArgumentError(
                 f"inputs of shape {np.shape(inputs)} do not fit {m} input(s) "
-                f"{self.input_labels} over {N} times"
+                f"{self.input_labels} over {N} times; pass a constant, one value "
+                f"per input or an array of shape ({m}, {N})"
             )
-        if not np.all(np.isfinite(U)):
-            raise ModelError("the loop inputs contain non-finite values")
         return np.ascontiguousarray(U)
+
+    def _checked(self, timepts, x0, p, U):
+        T = check_timepts(timepts)
+        x0 = check_real_array(x0, "initial state", ndim=1)
+        if x0.size != self.nstates:
+            raise ArgumentError(
+                f"the initial state has {x0.size} entries but {self.name} has "
+                f"{self.nstates} states {self.state_labels}"
+            )
+        p = check_real_array(p, "parameter vector", ndim=1)
+        if p.size != len(self.param_names):
+            raise ArgumentError(
+                f"the parameter vector has {p.size} entries but {self.name} has "
+                f"{len(self.param_names)} parameters {self.param_names}; build it "
+                "with param_vector()"
+            )
+        U = check_real_array(U, "inputs", ndim=2)
+        if U.shape != (len(self.input_labels), T.size):
+            raise ArgumentError(
+                f"inputs of shape {U.shape} do not fit {len(self.input_labels)} "
+                f"input(s) over {T.size} times; build them with input_array()"
+            )
+        return T, np.ascontiguousarray(x0), np.ascontiguousarray(p), U
 
     def integrate(
         self,
@@ -712,7 +394,9 @@ class CompiledLoop:
         method: str = "LSODA",
         rtol: float = 1e-8,
         atol: float = 1e-10,
-        **kwargs,
+        *,
+        solver_kwargs: Mapping[str, float] | None = None,
+        divergence_bound: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Integrate and sample states and outputs at ``timepts``.
 
@@ -723,17 +407,19 @@ class CompiledLoop:
         x0 : array_like
             Initial state.
         p : numpy.ndarray
-            Parameter vector (:meth:`param_vector`).
+            Parameter vector (:meth:`param_vector`); its length is checked.
         U : numpy.ndarray
             Inputs (:meth:`input_array`).
         method : str, default "LSODA"
-            "LSODA" (ODEPACK through :func:`scipy.integrate.odeint`) or any
+            "LSODA" (ODEPACK through :func:`scipy.integrate.odeint`) or another
             :func:`scipy.integrate.solve_ivp` method.
         rtol, atol : float
             Solver tolerances.
-        **kwargs
-            More :func:`scipy.integrate.solve_ivp` keywords (``max_step``,
-            ``min_step`` and ``first_step`` also work with LSODA).
+        solver_kwargs : dict, optional
+            ``max_step``, ``min_step``, ``first_step``.
+        divergence_bound : float, optional
+            Stop with a :class:`~zdcontrol.DivergenceError` when a state or
+            output exceeds it in magnitude.
 
         Returns
         -------
@@ -744,14 +430,60 @@ class CompiledLoop:
         ------
         SingularityError
             When a controller guard trips (its divisor gets too small).
+        DivergenceError
+            When a state or output leaves the divergence bound.
         SimulationError
             When the solver fails or a value is not finite.
+        ArgumentError, ArgumentTypeError
+            For bad arguments (lengths, NaN, unknown options).
         """
+        options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
+        X, Y, outcome = self.run(timepts, x0, p, U, options)
+        if outcome.error is not None:
+            raise outcome.error
+        return X, Y
+
+    def run(
+        self, timepts, x0, p: np.ndarray, U: np.ndarray, options: SolverOptions
+    ) -> tuple[np.ndarray, np.ndarray, RunOutcome]:
+        """Integrate and report how the run ended, without raising for it.
+
+        Parameters
+        ----------
+        timepts, x0, p, U
+            As :meth:`integrate`.
+        options : zdcontrol.solver.SolverOptions
+            Method, tolerances, solver options and divergence bound.
+
+        Returns
+        -------
+        X, Y : numpy.ndarray
+            States and outputs at the samples reached (all of ``timepts``
+            for an ``"ok"`` run, else those before the failure, at least the
+            first).
+        outcome : RunOutcome
+            ``"ok"``, or the failure with its time and error.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For bad arguments only.
+        """
+        T, x0, p, U = self._checked(timepts, x0, p, U)
         fn = self._functions()
-        T = np.ascontiguousarray(timepts, dtype=float)
-        x0 = np.ascontiguousarray(x0, dtype=float)
-        p = np.ascontiguousarray(p, dtype=float)
-        st = np.zeros(3 + self.nstates)
+        try:
+            X, Y = self._samples(fn, T, x0, p, U, options)
+        except _Failure as failure:
+            error, where = failure.args
+            if isinstance(error, DivergenceError) and where == "rhs":
+                error = self._locate_divergence(fn, T, x0, p, U, options, error)
+            X, Y, error = self._before(fn, T, x0, p, U, options, error)
+            return X, Y, RunOutcome.from_error(error)
+        return X, Y, RunOutcome("ok", float(T[-1]))
+
+    def _samples(self, fn, T, x0, p, U, options):
+        """States and outputs at ``T``; raises _Failure(error)."""
+        st = self._status(options.divergence_bound)
         args = (p, T, U, st)
         # Without numba the generated code computes with numpy scalars: an
         # overflow or a division by zero gives inf/nan, which the guards and
@@ -759,18 +491,21 @@ class CompiledLoop:
         with np.errstate(all="ignore"):
             if self.nstates == 0:
                 X = np.zeros((0, T.size))
-            elif method == "LSODA" and set(kwargs) <= set(_ODEINT_KEYWORDS):
-                X = self._odeint(fn, T, x0, args, rtol, atol, kwargs)
+            elif options.method == "LSODA":
+                X = self._odeint(fn, T, x0, args, options)
             else:
-                X = self._solve_ivp(fn, T, x0, args, method, rtol, atol, kwargs)
+                X = self._solve_ivp(fn, T, x0, args, options)
             Y = np.zeros((len(self.output_labels), T.size))
             G = np.zeros((2 * len(self._guards), T.size))
             fn["outputs"](T, X, p, T, U, Y, G)
-        self._check_samples(fn, T, X, Y, G, args)
+        self._check_samples(fn, T, X, Y, G, args, options.divergence_bound)
         return X, Y
 
-    def _odeint(self, fn, T, x0, args, rtol, atol, kwargs):
-        extra = {_ODEINT_KEYWORDS[k]: v for k, v in kwargs.items() if v is not None}
+    def _odeint(self, fn, T, x0, args, options):
+        extra = {_ODEINT_KEYWORDS[k]: v for k, v in options.solver_kwargs.items()}
+        if math.isinf(extra.get("hmax", 0.0)):
+            extra.pop("hmax")
+        st = args[-1]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
@@ -781,70 +516,84 @@ class CompiledLoop:
                     args=args,
                     Dfun=fn["jac"],
                     tfirst=True,
-                    rtol=rtol,
-                    atol=atol,
+                    rtol=options.rtol,
+                    atol=options.atol,
                     full_output=True,
                     mxstep=100_000,
                     tcrit=T[-1:],
                     **extra,
                 )
             except (ValueError, ArithmeticError) as exc:
-                if not _raised_inside(exc, args[-1]):
+                if not _raised_inside(exc, st):
                     raise
-                raise self._failure(fn, args, exc) from None
+                raise _Failure(self._failure(fn, args, exc), "rhs") from None
         if info["message"] != "Integration successful.":
-            tcur = np.asarray(info["tcur"])
-            reached = T[0] if not np.any(tcur) else float(np.max(tcur))
-            last = float(T[T <= reached][-1]) if np.any(T <= reached) else float(T[0])
-            raise SimulationError(
-                f"LSODA failed: {info['message']} (simulating {self.name}; last "
-                f"sample reached t = {last:.6g} of {T[-1]:.6g})",
-                t=last,
+            raise _Failure(
+                self._solver_failure(f"LSODA: {info['message']}", T, st), "solver"
             )
         return np.ascontiguousarray(X.T)
 
-    def _solve_ivp(self, fn, T, x0, args, method, rtol, atol, kwargs):
+    def _solve_ivp(self, fn, T, x0, args, options):
         rhs, jacf = fn["rhs"], fn["jac"]
-        options = dict(kwargs)
-        if method in _JACOBIAN_METHODS:
-            options.setdefault("jac", lambda t, x: jacf(t, x, *args))
+        extra = dict(options.solver_kwargs)
+        if options.method != "LSODA":
+            extra.pop("min_step", None)
+        if options.method in _JACOBIAN_METHODS:
+            extra["jac"] = lambda t, x: jacf(t, x, *args)
         try:
             sol = solve_ivp(
                 lambda t, x: rhs(t, x, *args),
                 (T[0], T[-1]),
                 x0,
-                method=method,
+                method=options.method,
                 t_eval=T,
-                rtol=rtol,
-                atol=atol,
-                **options,
+                rtol=options.rtol,
+                atol=options.atol,
+                **extra,
             )
         except (ValueError, ArithmeticError) as exc:
             if not _raised_inside(exc, args[-1]):
                 raise
-            raise self._failure(fn, args, exc) from None
+            raise _Failure(self._failure(fn, args, exc), "rhs") from None
         if not sol.success:
-            last = float(sol.t[-1]) if sol.t.size else float(T[0])
-            raise SimulationError(
-                f"solve_ivp failed: {sol.message} (simulating {self.name}; last "
-                f"sample reached t = {last:.6g} of {T[-1]:.6g})",
-                t=last,
-            )
+            raise _Failure(self._solver_failure(sol.message, T, args[-1]), "solver")
         return np.ascontiguousarray(sol.y)
+
+    def _solver_failure(self, message, T, st) -> SimulationError:
+        t, x = float(st[1]), st[STATUS_FIELDS:].copy()
+        return SimulationError(
+            f"{message} (simulating {self.name}; the solver stopped at t = {t:.6g} "
+            f"of {T[-1]:.6g} with x = {format_state(x)}). The loop may be stiff (try "
+            "method='LSODA' or 'Radau', or looser rtol/atol) or leave its valid "
+            "region (check the gains and the initial state).",
+            t=t,
+            x=x,
+        )
 
     def _failure(self, fn, args, exc) -> Exception:
         """The library error for an exception raised inside the right-hand side."""
         st = args[-1]
         code, t = int(st[0]), float(st[1])
+        x = st[STATUS_FIELDS:].copy()
         if code > 0:
-            return self._singularity(fn, code - 1, t, st[3:].copy(), args, (st[2],))
+            return self._singularity(fn, code - 1, t, x, args, st[2])
+        if code == -2:
+            k = int(np.argmax(np.abs(x)))
+            return self._divergence(self.state_labels[k], float(x[k]), t, x, st[3])
         what = "state derivative" if code == -1 else f"value ({exc})"
-        where = f" (x = {np.array2string(st[3:], precision=6)})" if code else ""
         return SimulationError(
-            f"{self.name}: non-finite {what} at t = {t:.6g}{where}", t=t
+            f"{self.name}: non-finite {what} at t = {t:.6g} "
+            f"(x = {format_state(x)}); the loop left the region where its model "
+            "is defined or blew up: check the initial state, the gains and the "
+            "reference",
+            t=t,
+            x=x,
         )
 
-    def _singularity(self, fn, gi, t, x, args, values):
+    def _divergence(self, label, value, t, x, bound) -> DivergenceError:
+        return divergence_error(self.name, label, value, t, x, bound)
+
+    def _singularity(self, fn, gi, t, x, args, value):
         p, T, U, _ = args
         block, description, tol, max_ratio, nseen = self._guards[gi]
         start = sum(g[4] for g in self._guards[:gi])
@@ -852,36 +601,142 @@ class CompiledLoop:
             seen = fn["seen"](t, x, p, T, U)[start : start + nseen]
         seen = np.asarray(seen, dtype=float)
         return singularity_error(
-            block, description, tol, max_ratio, t, seen, float(values[0])
+            block, description, tol, max_ratio, t, seen, float(value)
         )
 
-    def _check_samples(self, fn, T, X, Y, G, args):
+    def _check_samples(self, fn, T, X, Y, G, args, bound):
         for gi, (_, _, tol, max_ratio, _) in enumerate(self._guards):
             v, n = G[2 * gi], G[2 * gi + 1]
             bad = ~((np.abs(v) >= tol) & (np.abs(n) <= max_ratio * np.abs(v)))
             if np.any(bad):
                 k = int(np.argmax(bad))
-                raise self._singularity(
-                    fn, gi, float(T[k]), X[:, k], args, values=(float(v[k]),)
-                )
+                error = self._singularity(fn, gi, float(T[k]), X[:, k], args, v[k])
+                raise _Failure(error, "samples")
         finite = np.all(np.isfinite(Y), axis=0) & np.all(np.isfinite(X), axis=0)
         if not np.all(finite):
             k = int(np.argmax(~finite))
-            raise SimulationError(
-                f"{self.name}: non-finite state or output at t = {T[k]:.6g}",
-                t=float(T[k]),
+            raise _Failure(
+                SimulationError(
+                    f"{self.name}: non-finite state or output at t = {T[k]:.6g} "
+                    f"(x = {format_state(X[:, k])}); check the model's domain "
+                    "(sqrt, log, division) along the run",
+                    t=float(T[k]),
+                    x=X[:, k],
+                ),
+                "samples",
             )
+        if math.isfinite(bound):
+            error = self._bound_at_samples(T, X, Y, bound)
+            if error is not None:
+                raise _Failure(error, "samples")
+
+    def _bound_at_samples(self, T, X, Y, bound):
+        """A DivergenceError at the first sample beyond the bound, or None."""
+        values = np.vstack([np.abs(X), np.abs(Y)])
+        over = np.any(values > bound, axis=0)
+        if not np.any(over):
+            return None
+        k = int(np.argmax(over))
+        i = int(np.argmax(values[:, k]))
+        label = [*self.state_labels, *self.output_labels][i]
+        return self._divergence(label, values[i, k], float(T[k]), X[:, k], bound)
+
+    def _locate_divergence(self, fn, T, x0, p, U, options, error):
+        """The divergence's time located by a terminal solver event.
+
+        The same event on the states as on the python-control backend; a
+        different outcome of that run (no divergence after all, a
+        singularity first) is the run's outcome.
+        """
+        bound = options.divergence_bound
+        st = self._status(math.inf)
+        crossed: dict = {}
+
+        def event(t, x):
+            values = np.abs(x)
+            gap = bound - float(np.max(values))
+            if gap <= 0 and t <= crossed.get("t", math.inf):
+                k = int(np.argmax(values))
+                crossed.update(
+                    t=t, x=np.array(x), label=self.state_labels[k], value=values[k]
+                )
+            return gap
+
+        event.terminal = True
+        extra = dict(options.solver_kwargs)
+        if options.method != "LSODA":
+            extra.pop("min_step", None)
+        if options.method in _JACOBIAN_METHODS:
+            extra["jac"] = lambda t, x: fn["jac"](t, x, p, T, U, st)
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(
+                    lambda t, x: fn["rhs"](t, x, p, T, U, st),
+                    (T[0], T[-1]),
+                    x0,
+                    method=options.method,
+                    t_eval=T,
+                    rtol=options.rtol,
+                    atol=options.atol,
+                    events=event,
+                    **extra,
+                )
+        except (ValueError, ArithmeticError) as exc:
+            if not _raised_inside(exc, st):
+                raise
+            return self._failure(fn, (p, T, U, st), exc)
+        if crossed:
+            return self._divergence(
+                crossed["label"], crossed["value"], crossed["t"], crossed["x"], bound
+            )
+        if not sol.success:
+            return self._solver_failure(sol.message, T, st)
+        return error
+
+    def _before(self, fn, T, x0, p, U, options, error):
+        """The samples before a failure, and the earliest failure found.
+
+        Samples strictly before the failure time are integrated again (a
+        failure found on the way, e.g. an output beyond the divergence bound
+        at an earlier sample, replaces ``error``); at least the first sample
+        is kept.
+        """
+        for _ in range(3):
+            t_stop = T[0] if error.t is None else error.t
+            keep = T[T < t_stop]
+            if keep.size < 2:
+                break
+            try:
+                X, Y = self._samples(fn, keep, x0, p, U[:, : keep.size], options)
+            except _Failure as again:
+                if again.args[0].t is None or again.args[0].t >= t_stop:
+                    break
+                error = again.args[0]
+                continue
+            return X, Y, error
+        X = x0.reshape(-1, 1).copy()
+        Y = np.zeros((len(self.output_labels), 1))
+        G = np.zeros((2 * len(self._guards), 1))
+        with np.errstate(all="ignore"):
+            try:
+                fn["outputs"](T[:1], X, p, T, U, Y, G)
+            except (ValueError, ArithmeticError):
+                Y[:] = np.nan
+        return X, Y, error
 
     def simulate(
         self,
         timepts,
-        x0,
+        initial_state,
         inputs=0,
+        params: Mapping[str, float] | None = None,
+        *,
         method: str = "LSODA",
         rtol: float = 1e-8,
         atol: float = 1e-10,
-        params: Mapping[str, float] | None = None,
-        **kwargs,
+        solver_kwargs: Mapping[str, float] | None = None,
+        divergence_bound: float | None = None,
+        on_failure: Literal["raise", "return"] = "raise",
     ) -> ct.TimeResponseData:
         """Simulate and return python-control's time response.
 
@@ -889,36 +744,41 @@ class CompiledLoop:
         ----------
         timepts : array_like
             Increasing sample times.
-        x0 : array_like
+        initial_state : array_like
             Initial state vector.
         inputs : float or array_like, default 0
             See :meth:`input_array`.
-        method, rtol, atol, **kwargs
-            As :meth:`integrate`.
         params : mapping, optional
             Parameter overrides by name.
+        method, rtol, atol, solver_kwargs, divergence_bound, on_failure
+            As :func:`~zdcontrol.simulate`.
 
         Returns
         -------
         control.TimeResponseData
-            The labels of the loop; extra attributes ``backend``
-            (``"compiled"``), ``compile_time`` (0.0 here: see
-            :func:`~zdcontrol.simulate`) and ``integration_time`` (seconds).
+            With ``outcome`` and ``info`` (see :func:`~zdcontrol.simulate`).
 
         Raises
         ------
-        SingularityError, SimulationError, ModelError
-            As :meth:`integrate`, :meth:`param_vector`, :meth:`input_array`.
+        SingularityError, DivergenceError, SimulationError
+            With ``on_failure="raise"``, as :meth:`integrate`.
+        ArgumentError, ArgumentTypeError
+            For bad arguments.
         """
-        T = np.asarray(timepts, dtype=float)
+        from .simulate import check_on_failure, finish
+
+        on_failure = check_on_failure(on_failure)
+        options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
+        T = check_timepts(timepts)
         U = self.input_array(T, inputs)
         p = self.param_vector(params)
         start = time.perf_counter()
-        X, Y = self.integrate(T, x0, p, U, method, rtol, atol, **kwargs)
+        X, Y, outcome = self.run(T, initial_state, p, U, options)
         elapsed = time.perf_counter() - start
-        return self.response(T, X, Y, U, params, elapsed)
+        resp = self.response(T[: X.shape[1]], X, Y, U[:, : X.shape[1]], params)
+        return finish(resp, outcome, self.backend, 0.0, elapsed, on_failure)
 
-    def response(self, T, X, Y, U, params=None, integration_time=0.0):
+    def response(self, T, X, Y, U, params=None) -> ct.TimeResponseData:
         """Wrap sampled arrays in a :class:`control.TimeResponseData`.
 
         Parameters
@@ -927,15 +787,14 @@ class CompiledLoop:
             Times, states, outputs and inputs.
         params : mapping, optional
             The parameter overrides used (stored on the response).
-        integration_time : float, default 0.0
-            Stored as ``integration_time``.
 
         Returns
         -------
         control.TimeResponseData
+            Without ``outcome``/``info`` (see :func:`zdcontrol.simulate.finish`).
         """
         # a static loop has no state trajectory, as in python-control
-        resp = ct.TimeResponseData(
+        return ct.TimeResponseData(
             T,
             Y,
             X if self.nstates else None,
@@ -953,40 +812,158 @@ class CompiledLoop:
             success=True,
             message=None,
         )
-        resp.backend = "compiled"
-        resp.compile_time = 0.0
-        resp.integration_time = float(integration_time)
-        return resp
 
 
-# -- the per-loop cache --------------------------------------------------------
+def format_state(x) -> str:
+    """A state vector for an error message (6 digits; "unknown" for None).
+
+    Parameters
+    ----------
+    x : array_like or None
+        The state.
+
+    Returns
+    -------
+    str
+    """
+    if x is None:
+        return "unknown"
+    return np.array2string(np.asarray(x, dtype=float), precision=6)
+
+
+def divergence_error(name, label, value, t, x, bound) -> DivergenceError:
+    """The error of a run whose signal ``label`` left the divergence bound.
+
+    Parameters
+    ----------
+    name : str
+        The loop's name.
+    label : str
+        The state or output.
+    value : float
+        Its value.
+    t : float
+        The time.
+    x : array_like
+        The loop state then.
+    bound : float
+        The divergence bound.
+
+    Returns
+    -------
+    DivergenceError
+    """
+    return DivergenceError(
+        f"{name}: |{label}| = {abs(value):.4g} exceeded the divergence bound "
+        f"{bound:g} at t = {t:.6g} (x = {format_state(x)}); the loop diverges: "
+        "check the gains and the initial state, or raise divergence_bound",
+        t=t,
+        x=x,
+    )
+
+
+def _raised_inside(exc: Exception, st: np.ndarray) -> bool:
+    """Whether an exception comes from evaluating the generated functions."""
+    if st[0] != 0 or isinstance(exc, ArithmeticError):
+        return True
+    return "math domain error" in str(exc)
+
+
+# -- the per-loop cache, keyed by content ----------------------------------------
+
+
+class _Entry:
+    """What is cached for one loop object: for its current content only."""
+
+    __slots__ = ("builds", "key", "reason", "runs")
+
+    def __init__(self, key):
+        self.key = key
+        self.builds: dict[bool, CompiledLoop] = {}
+        self.reason: str | None = None
+        self.runs = 0
+
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _compiled(loop: ct.InputOutputSystem, jit: bool | None = None):
-    """The cached compiled loop, or the reason it cannot be fused.
+def _entry(loop) -> _Entry:
+    key = fingerprint(loop)
+    entry = _CACHE.get(loop)
+    if entry is None or entry.key != key:
+        entry = _Entry(key)
+        _CACHE[loop] = entry
+    return entry
 
-    Returns ``(compiled, reason, spent)``: exactly one of the first two is
-    None; ``spent`` is the compilation time spent by this call.
+
+def compiled_for(
+    loop: ct.InputOutputSystem, backend: str, runs: int = 1
+) -> tuple[CompiledLoop | None, str | None, float]:
+    """The cached compiled loop for a backend, or why it cannot be fused.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    backend : {"auto", "python", "numba", "compiled"}
+        The requested backend; ``"auto"`` applies the rule of
+        :func:`~zdcontrol.simulate`.
+    runs : int, default 1
+        How many runs the caller is about to make (for ``"auto"``).
+
+    Returns
+    -------
+    compiled, reason, spent
+        Exactly one of ``compiled`` and ``reason`` is None; ``spent`` is the
+        compilation time spent by this call.
     """
-    jit = numba_available() if jit is None else bool(jit)
-    entry = _CACHE.setdefault(loop, {})
-    if jit in entry:
-        cached = entry[jit]
-        return (None, cached, 0.0) if isinstance(cached, str) else (cached, None, 0.0)
+    entry = _entry(loop)
+    entry.runs += runs
+    if entry.reason is not None:
+        return None, entry.reason, 0.0
+    if backend == "auto":
+        jit = numba_available() and (
+            True in entry.builds
+            or entry.runs >= AUTO_NUMBA_RUNS
+            or (False in entry.builds and numba_cached(entry.builds[False].source))
+        )
+    else:
+        jit = _jit_for(backend)
+    if jit in entry.builds:
+        return entry.builds[jit], None, 0.0
     start = time.perf_counter()
     try:
-        result = CompiledLoop(loop, jit=jit)
-    except _Unfusable as exc:
-        entry[jit] = str(exc)
-        return None, str(exc), time.perf_counter() - start
-    entry[jit] = result
+        if not jit and True in entry.builds:
+            result = _rebuild(entry.builds[True], jit)
+        elif jit and False in entry.builds:
+            result = _rebuild(entry.builds[False], jit)
+        else:
+            result = CompiledLoop(loop, backend="numba" if jit else "python")
+    except Unfusable as exc:
+        entry.reason = str(exc)
+        return None, entry.reason, time.perf_counter() - start
+    entry.builds[jit] = result
     return result, None, time.perf_counter() - start
 
 
-def compile_loop(loop: ct.InputOutputSystem, jit: bool | None = None) -> CompiledLoop:
-    """Fuse and compile a loop (cached per loop object).
+def _rebuild(other: CompiledLoop, jit: bool) -> CompiledLoop:
+    """The same fused loop for the other backend (no second sympy pass)."""
+    clone = object.__new__(CompiledLoop)
+    clone.__setstate__(other.__getstate__())
+    clone.backend = "numba" if jit else "python"
+    start = time.perf_counter()
+    clone._fn = load(clone.source, jit)
+    if jit:
+        clone._warm_up()
+    clone.build_time = time.perf_counter() - start
+    clone.fuse_time = 0.0
+    return clone
+
+
+def compile_loop(
+    loop: ct.InputOutputSystem, backend: CompiledBackend = "auto"
+) -> CompiledLoop:
+    """Fuse and compile a loop (cached per loop object and content).
 
     Parameters
     ----------
@@ -994,20 +971,23 @@ def compile_loop(loop: ct.InputOutputSystem, jit: bool | None = None) -> Compile
         A :func:`~zdcontrol.closed_loop` result, a hand-wired
         :func:`control.interconnect` of zdcontrol and linear python-control
         blocks, or a single such block.
-    jit : bool, optional
-        Use numba (default: when it is installed). ``False`` generates plain
-        Python code (with common subexpressions) instead.
+    backend : {"auto", "python", "numba", "compiled"}, default "auto"
+        ``"numba"`` compiles with numba, ``"python"`` generates plain Python
+        code; ``"auto"`` and ``"compiled"``: numba when it is installed.
 
     Returns
     -------
     CompiledLoop
-        The same object for the same loop (and ``jit``) on later calls.
+        The same object for the same loop, content and backend on later
+        calls; a new one once the loop has changed.
 
     Raises
     ------
     ModelError
         If a block cannot be fused (the message names it and says why) or
         the loop has an algebraic loop.
+    ArgumentError
+        For an unknown backend, or ``"numba"`` without numba.
 
     Examples
     --------
@@ -1015,58 +995,19 @@ def compile_loop(loop: ct.InputOutputSystem, jit: bool | None = None) -> Compile
     >>> plant = zd.plants.flexible_joint()
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
     ...                       zd.reference("sin(t)", 4))
-    >>> compiled = compile_loop(loop, jit=False)
-    >>> compiled.state_labels
-    ['plant_x1', 'plant_x2', 'plant_x3', 'plant_x4']
-    >>> compile_loop(loop, jit=False) is compiled
+    >>> compiled = compile_loop(loop, backend="python")
+    >>> compiled.state_labels, compiled.backend
+    (['plant_x1', 'plant_x2', 'plant_x3', 'plant_x4'], 'python')
+    >>> compile_loop(loop, backend="python") is compiled
     True
     """
-    compiled, reason, _ = _compiled(loop, jit)
+    if backend not in ("auto", "python", "numba", "compiled"):
+        _jit_for(backend if isinstance(backend, str) else repr(backend))
+    compiled, reason, _ = compiled_for(
+        loop, "compiled" if backend == "auto" else backend, runs=0
+    )
     if compiled is None:
-        raise ModelError(f"cannot compile {loop.name}: {reason}")
-    return compiled
-
-
-def simulate_compiled(
-    loop, timepts, x0, U, method, rtol, atol, params, kwargs, backend
-) -> ct.TimeResponseData | None:
-    """Run :func:`~zdcontrol.simulate`'s compiled path (None: fall back).
-
-    Parameters
-    ----------
-    loop : control.InputOutputSystem
-        The loop.
-    timepts : numpy.ndarray
-        Sample times.
-    x0 : numpy.ndarray
-        Initial state vector.
-    U : float or array_like
-        Loop inputs.
-    method : str
-        Solver method.
-    rtol, atol : float
-        Solver tolerances.
-    params : mapping or None
-        Parameter overrides.
-    kwargs : dict
-        More solver keywords.
-    backend : str
-        The requested backend (for the warning text).
-
-    Returns
-    -------
-    control.TimeResponseData or None
-        None when the loop cannot be fused (after a :class:`FallbackWarning`).
-    """
-    compiled, reason, spent = _compiled(loop, None if backend == "compiled" else False)
-    if compiled is None:
-        warnings.warn(
-            f"backend={backend!r}: cannot compile {loop.name} ({reason}); "
-            "simulating it with python-control instead",
-            FallbackWarning,
-            stacklevel=3,
+        raise ModelError(
+            f"cannot compile {loop.name}: {reason}; simulate it with backend='control'"
         )
-        return None
-    resp = compiled.simulate(timepts, x0, U, method, rtol, atol, params, **kwargs)
-    resp.compile_time = spent
-    return resp
+    return compiled

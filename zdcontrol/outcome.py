@@ -52,6 +52,39 @@ class RunOutcome:
         if self.status not in STATUSES:
             raise ValueError(f"unknown status {self.status!r}; one of {STATUSES}")
 
+    @classmethod
+    def from_error(cls, error: Exception) -> RunOutcome:
+        """The outcome of a run stopped by a zdcontrol error.
+
+        Parameters
+        ----------
+        error : Exception
+            A :class:`~zdcontrol.SingularityError` ("singular"), a
+            :class:`~zdcontrol.DivergenceError` ("diverged") or another
+            :class:`~zdcontrol.SimulationError` ("solver failure"); its ``t``
+            is the stop time (NaN when unknown).
+
+        Returns
+        -------
+        RunOutcome
+
+        Examples
+        --------
+        >>> from zdcontrol.exceptions import DivergenceError
+        >>> RunOutcome.from_error(DivergenceError("|x1| > 1e3", t=2.5)).status
+        'diverged'
+        """
+        from .exceptions import DivergenceError, SingularityError
+
+        if isinstance(error, SingularityError):
+            status = "singular"
+        elif isinstance(error, DivergenceError):
+            status = "diverged"
+        else:
+            status = "solver failure"
+        t = getattr(error, "t", None)
+        return cls(status, float("nan") if t is None else float(t), str(error), error)
+
     @property
     def ok(self) -> bool:
         """Whether the run reached its last sample (``status == "ok"``)."""

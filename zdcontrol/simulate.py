@@ -1,18 +1,137 @@
-"""One entry point to simulate a loop: :func:`simulate`."""
+"""One entry point to simulate a loop: :func:`simulate`.
+
+Every response carries how the run ended and how it was computed in two
+attributes documented here, whatever the backend:
+
+- ``resp.outcome``: a :class:`~zdcontrol.RunOutcome` (``status`` "ok",
+  "diverged", "singular" or "solver failure", ``t_stop``, ``message``,
+  ``error``);
+- ``resp.info``: a :class:`RunInfo` (``backend`` that ran, ``compile_time``,
+  ``integration_time``).
+"""
 
 from __future__ import annotations
 
+import math
 import time
+import warnings
 from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Literal
 
 import control as ct
 import numpy as np
 
-from .exceptions import ModelError, SimulationError
+from .compiled import (
+    FallbackWarning,
+    compiled_for,
+    divergence_error,
+    format_state,
+)
+from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    ModelError,
+    SimulationError,
+    SingularityError,
+)
+from .outcome import RunOutcome
+from .solver import SolverOptions, check_timepts, solver_options
+from .validation import check_choice, check_real, check_real_array
 
-__all__ = ["initial_state", "simulate"]
+__all__ = ["BACKENDS", "Backend", "RunInfo", "initial_state", "simulate"]
 
-BACKENDS = ("auto", "compiled", "control")
+Backend = Literal["auto", "python", "numba", "control", "compiled"]
+#: The backends of :func:`simulate` and :func:`~zdcontrol.simulate_many`.
+BACKENDS: tuple[str, ...] = ("auto", "python", "numba", "control", "compiled")
+OnFailure = Literal["raise", "return"]
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """How a response was computed (``resp.info``).
+
+    Parameters
+    ----------
+    backend : {"python", "numba", "control"}
+        The backend that ran (after ``"auto"`` chose, or a fallback).
+    compile_time : float
+        Seconds of compilation spent by this call (0.0 when the compiled loop
+        came from the cache, and for ``"control"``).
+    integration_time : float
+        Seconds spent integrating.
+
+    Examples
+    --------
+    >>> RunInfo("python", 0.0, 0.02).backend
+    'python'
+    """
+
+    backend: str
+    compile_time: float
+    integration_time: float
+
+
+def check_on_failure(on_failure) -> str:
+    """Check ``on_failure`` ("raise" or "return").
+
+    Parameters
+    ----------
+    on_failure : object
+        The argument as given.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ArgumentError, ArgumentTypeError
+        For another value.
+    """
+    return check_choice(on_failure, "on_failure", ("raise", "return"))
+
+
+def finish(
+    resp: ct.TimeResponseData,
+    outcome: RunOutcome,
+    backend: str,
+    compile_time: float,
+    integration_time: float,
+    on_failure: str,
+) -> ct.TimeResponseData:
+    """Attach ``outcome`` and ``info`` to a response; raise a failure if asked.
+
+    Parameters
+    ----------
+    resp : control.TimeResponseData
+        The response (the samples reached).
+    outcome : RunOutcome
+        How the run ended.
+    backend : str
+        The backend that ran.
+    compile_time, integration_time : float
+        Seconds.
+    on_failure : {"raise", "return"}
+        Raise ``outcome.error`` for a failed run, or return the response.
+
+    Returns
+    -------
+    control.TimeResponseData
+        ``resp``, with ``success``/``message`` set from the outcome.
+
+    Raises
+    ------
+    SingularityError, DivergenceError, SimulationError
+        With ``on_failure="raise"``, the failure of the run.
+    """
+    resp.outcome = outcome
+    resp.info = RunInfo(backend, float(compile_time), float(integration_time))
+    resp.success = outcome.ok
+    resp.message = None if outcome.ok else outcome.message
+    if not outcome.ok and on_failure == "raise":
+        raise outcome.error
+    return resp
 
 
 def _subsystems(loop):
@@ -30,8 +149,8 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
         ``None``: every block's default (``x0`` attribute when it has one,
         else 0). A dict maps state names to values: full loop names
         (``plant_x1``) or, when unambiguous, the block's own names (``x1``,
-        ``u``); missing states take their default. Anything else is passed
-        through as python-control's ``X0``.
+        ``u``); missing states take their default. Else a vector with one
+        real number per state.
 
     Returns
     -------
@@ -39,8 +158,11 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
 
     Raises
     ------
-    ModelError
-        For a state name that is unknown or ambiguous.
+    ArgumentError
+        For a state name that is unknown or ambiguous, a vector of the wrong
+        length, or a NaN/inf value.
+    ArgumentTypeError
+        For values that are not real numbers.
 
     Examples
     --------
@@ -59,13 +181,14 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
     >>> initial_state(loop, {"x9": 1.0})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    zdcontrol.exceptions.ModelError: unknown state 'x9' in X0; ...
+    zdcontrol.exceptions.ArgumentError: unknown state 'x9' in the initial state; ...
     """
     labels = list(loop.state_labels)
     defaults = np.zeros(len(labels))
     short: dict[str, list[int]] = {}
     delim = ct.config.defaults.get("iosys.state_name_delim", "_")
     offset = 0
+    sub = loop
     for sub in _subsystems(loop):
         sub_defaults = getattr(sub, "x0", {}) or {}
         for j, lab in enumerate(sub.state_labels):
@@ -80,68 +203,199 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
     if X0 is None:
         return defaults
     if not isinstance(X0, Mapping):
-        x = np.asarray(X0, dtype=float).reshape(-1)
+        if isinstance(X0, str | bytes):
+            raise ArgumentTypeError(
+                f"the initial state must be a dict of state names or a vector of "
+                f"{len(labels)} numbers, got a string {X0!r}"
+            )
+        x = check_real_array(X0, "the initial state").reshape(-1)
         if x.size != len(labels):
-            raise ModelError(
-                f"X0 has {x.size} entries but the loop has {len(labels)} states "
-                f"{labels}"
+            raise ArgumentError(
+                f"the initial state has {x.size} entries but the loop has "
+                f"{len(labels)} states {labels}; pass one value per state or a dict"
             )
         return x
     x = defaults.copy()
     for key, value in X0.items():
+        if not isinstance(key, str):
+            raise ArgumentTypeError(
+                f"state names in the initial state must be strings, got {key!r}"
+            )
+        number = check_real(value, f"the initial state of {key!r}")
         if key in labels:
-            x[labels.index(key)] = value
+            x[labels.index(key)] = number
         elif key in short and len(short[key]) == 1:
-            x[short[key][0]] = value
+            x[short[key][0]] = number
         elif key in short:
             options = [labels[i] for i in short[key]]
-            raise ModelError(f"state name {key!r} is ambiguous: use one of {options}")
+            raise ArgumentError(
+                f"state name {key!r} is ambiguous: use one of {options}"
+            )
         else:
-            raise ModelError(
-                f"unknown state {key!r} in X0; the loop's states are {labels}"
-                f" (with delimiter {delim!r})"
+            raise ArgumentError(
+                f"unknown state {key!r} in the initial state; the loop's states "
+                f"are {labels} (with delimiter {delim!r})"
             )
     return x
 
 
-def _timepts(timepts) -> np.ndarray:
-    """Sample times as a float array, checked to be 1-D and increasing."""
-    T = np.asarray(timepts, dtype=float)
-    if T.ndim != 1 or T.size < 2 or np.any(np.diff(T) <= 0):
-        raise ValueError("timepts must be a 1-D increasing array of >= 2 times")
-    return T
+def input_array(loop: ct.InputOutputSystem, timepts: np.ndarray, inputs) -> np.ndarray:
+    """A loop's inputs as a checked ``(ninputs, len(timepts))`` array.
 
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    timepts : numpy.ndarray
+        Checked sample times.
+    inputs : float, array_like or dict
+        A constant, one constant per input, an array ``(ninputs, N)`` (1-D
+        over ``timepts`` for one input), or a dict of input name to a
+        constant, an array over ``timepts`` or a callable of ``timepts``.
 
-def _inputs(loop, timepts, inputs):
-    n, T = loop.ninputs, len(timepts)
-    if n == 0:
-        return 0
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ArgumentError
+        For an unknown input name, a shape that does not fit, or a NaN/inf
+        value (a NaN input is reported as such).
+    ArgumentTypeError
+        For values that are not real numbers.
+    """
+    m, N = loop.ninputs, len(timepts)
+    labels = list(loop.input_labels)
     if isinstance(inputs, Mapping):
-        U = np.zeros((n, T))
+        U = np.zeros((m, N))
         for key, value in inputs.items():
-            if key not in loop.input_labels:
-                raise ModelError(
-                    f"unknown input {key!r}; the loop's inputs are {loop.input_labels}"
+            if key not in labels:
+                raise ArgumentError(
+                    f"unknown input {key!r}; the loop's inputs are {labels}"
                 )
             row = value(timepts) if callable(value) else value
-            U[loop.input_labels.index(key)] = np.broadcast_to(row, (T,))
+            row = check_real_array(row, f"inputs[{key!r}]")
+            try:
+                U[labels.index(key)] = np.broadcast_to(row, (N,))
+            except ValueError:
+                raise ArgumentError(
+                    f"inputs[{key!r}] has shape {row.shape}; give a constant or "
+                    f"{N} values (one per time)"
+                ) from None
         return U
-    return inputs
+    if callable(inputs) or isinstance(inputs, str | bytes) or inputs is None:
+        raise ArgumentTypeError(
+            "inputs must be a number, an array or a dict of input name to values "
+            f"(callables go in the dict), got {type(inputs).__name__}"
+        )
+    U = check_real_array(inputs, "inputs")
+    if m == 0:
+        if (U.ndim == 0 and U == 0) or U.size == 0:
+            return np.zeros((0, N))
+        raise ArgumentError(
+            f"inputs given but {loop.name} has no inputs; leave inputs=0"
+        )
+    if U.ndim == 0:
+        return np.full((m, N), float(U))
+    if U.ndim == 1 and m == 1 and U.size == N:
+        return U.reshape(1, N)
+    if U.ndim == 1 and U.size == m:
+        return np.repeat(U.reshape(m, 1), N, axis=1)
+    if U.shape != (m, N):
+        raise ArgumentError(
+            f"inputs of shape {U.shape} do not fit {m} input(s) {labels} over {N} "
+            f"times; pass a constant, one value per input or an array of shape "
+            f"({m}, {N})"
+        )
+    return U
+
+
+def param_names(loop: ct.InputOutputSystem) -> list[str]:
+    """Every parameter name a loop's blocks know (for checking ``params``).
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+
+    Returns
+    -------
+    list of str
+        Sorted names (the loop's own ``params`` and its blocks', recursively).
+    """
+    names = set(getattr(loop, "params", None) or {})
+    for sub in getattr(loop, "syslist", []):
+        names |= set(param_names(sub))
+    return sorted(names)
+
+
+def check_params(loop: ct.InputOutputSystem, params) -> dict:
+    """Check ``params``: a dict of known parameter names to finite reals.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    params : mapping or None
+        Overrides by name.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ArgumentError, ArgumentTypeError
+        For an unknown name, a value that is not a finite real number, or
+        ``params`` not a dict.
+    """
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise ArgumentTypeError(
+            f"params must be a dict (name -> value), got {type(params).__name__}"
+        )
+    known = param_names(loop)
+    checked = {}
+    for key, value in params.items():
+        if key not in known:
+            raise ArgumentError(
+                f"unknown parameter {key!r} for {loop.name}; its parameters are {known}"
+            )
+        checked[key] = check_real(value, f"params[{key!r}]")
+    return checked
+
+
+def _x0(initial_state_, X0):
+    if X0 is not None and initial_state_ is not None:
+        raise ArgumentError(
+            "give the initial state once: initial_state or its alias X0, not both"
+        )
+    return X0 if initial_state_ is None else initial_state_
 
 
 def simulate(
     loop: ct.InputOutputSystem,
     timepts,
-    X0=None,
     inputs=0,
+    initial_state=None,
+    params: Mapping[str, float] | None = None,
+    *,
+    X0=None,
+    backend: Backend = "auto",
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
-    backend: str = "auto",
-    params: Mapping[str, float] | None = None,
-    **kwargs,
+    solver_kwargs: Mapping[str, float] | None = None,
+    divergence_bound: float | None = None,
+    on_failure: OnFailure = "raise",
 ) -> ct.TimeResponseData:
     """Simulate a loop and return python-control's time response.
+
+    The argument order is that of :func:`control.input_output_response`
+    (``timepts``, ``inputs``, ``initial_state``, ``params``), and ``X0`` is
+    accepted as an alias of ``initial_state``.
 
     Parameters
     ----------
@@ -149,62 +403,80 @@ def simulate(
         Typically the result of :func:`~zdcontrol.closed_loop`, or any
         interconnection of zdcontrol and python-control blocks.
     timepts : array_like
-        Increasing times; the response is sampled there (the solver's own
-        steps are adaptive).
-    X0 : dict, array_like or None, optional
-        Initial state; see :func:`initial_state`.
+        Strictly increasing finite times; the response is sampled there (the
+        solver's own steps are adaptive).
     inputs : float, array_like or dict, default 0
-        Loop inputs (``d``, ``n[i]``...): anything python-control accepts, or a
-        dict of input name to a constant, an array over ``timepts`` or a
-        callable of ``timepts``.
-    method : str, default "LSODA"
-        :func:`scipy.integrate.solve_ivp` method ("LSODA", "RK45", "Radau",
-        "BDF", ...). Use "Radau" or "BDF" for stiff loops (ZGD, large eta)
-        with the python-control backend. The compiled backends give the
+        Loop inputs (``d``, ``n[i]``...): a constant, one constant per
+        input, an ``(ninputs, len(timepts))`` array, or a dict of input name
+        to a constant, an array over ``timepts`` or a callable of
+        ``timepts``. Linear interpolation between samples.
+    initial_state : dict, array_like or None, optional
+        Initial state; see :func:`initial_state`.
+    params : mapping, optional
+        Parameter values by name (plant parameters...); unknown names are
+        refused on every backend.
+    X0 : dict, array_like or None, optional
+        Alias of ``initial_state`` (give one of them).
+    backend : {"auto", "python", "numba", "control", "compiled"}, default "auto"
+        ``"control"``: :func:`control.input_output_response` on the
+        interconnected blocks. ``"python"``: the loop fused into one
+        generated Python right-hand side with its analytic Jacobian
+        (:mod:`zdcontrol.compiled`; no compilation latency). ``"numba"``: the
+        same code compiled by numba (about 7 times faster per run; the
+        first compilation of a loop takes a second or two, later processes
+        load it from the disk cache). ``"compiled"``: ``"numba"`` when numba
+        is installed, else ``"python"``. ``"auto"``: ``"numba"`` when numba
+        is installed and either its machine code for this loop is already
+        compiled (this process or the disk cache) or this loop has been run
+        :data:`~zdcontrol.compiled.AUTO_NUMBA_RUNS` times in this process;
+        otherwise ``"python"`` (both give the same numbers). The compiled
+        backends fall back to ``"control"``, with one
+        :class:`~zdcontrol.compiled.FallbackWarning` naming the block, for a
+        loop holding a block they cannot fuse.
+    method : {"LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF"}, default "LSODA"
+        Integration method. Use "Radau" or "BDF" for stiff loops (ZGD, large
+        eta) with the python-control backend. The compiled backends give the
         implicit methods the analytic Jacobian and run "LSODA" in ODEPACK
         (:func:`scipy.integrate.odeint`), which switches to BDF with that
         Jacobian on stiff stretches: for a stiff ZGD loop it is much faster
-        than "Radau"/"BDF", whose steps go through SciPy's Python loop
-        (``benchmarks/README.md``).
+        than "Radau"/"BDF" (``benchmarks/README.md``).
     rtol, atol : float
-        Solver tolerances.
-    backend : {"auto", "compiled", "control"}, default "auto"
-        ``"control"`` uses :func:`control.input_output_response`.
-        ``"compiled"`` fuses the loop into one compiled right-hand side with
-        its analytic Jacobian (see :mod:`zdcontrol.compiled`; with
-        ``method="LSODA"`` it integrates with :func:`scipy.integrate.odeint`)
-        and falls back to python-control, with a
-        :class:`~zdcontrol.compiled.FallbackWarning` naming the block, for a
-        loop holding a block it cannot fuse. ``"compiled"`` uses numba when
-        it is installed (the first compilation of a loop then takes a second
-        or two, later processes load it from numba's disk cache); ``"auto"``
-        is the same compiled backend with plain generated Python code (no
-        JIT latency, the better choice for one-off runs; use ``"compiled"``
-        or :func:`~zdcontrol.simulate_many` for many runs of one loop).
-    params : mapping, optional
-        Parameter values passed to the blocks (plant parameters by name).
-    **kwargs
-        More keywords for :func:`scipy.integrate.solve_ivp` (``max_step``...).
+        Solver tolerances (finite, > 0).
+    solver_kwargs : dict, optional
+        Step-size options: ``max_step`` (may be inf), ``min_step``,
+        ``first_step`` (positive).
+    divergence_bound : float, optional
+        Stop the run as diverged (:class:`~zdcontrol.DivergenceError`) when
+        a state exceeds it in magnitude (located by a solver event) or an
+        output does at a sample time.
+    on_failure : {"raise", "return"}, default "raise"
+        On a failed run, raise its error, or return the response truncated
+        to the samples before the failure, with ``resp.outcome`` saying what
+        happened.
 
     Returns
     -------
     control.TimeResponseData
-        With the loop's signal labels, and the attributes ``backend`` (the
-        backend that ran: ``"compiled"`` or ``"control"``), ``compile_time``
-        (seconds of compilation spent by this call: 0.0 when the compiled
-        loop came from the cache or for python-control) and
-        ``integration_time`` (seconds).
+        With the loop's signal labels, and ``resp.outcome`` (a
+        :class:`~zdcontrol.RunOutcome`: ``status``, ``t_stop``, ``message``,
+        ``error``) and ``resp.info`` (a :class:`RunInfo`: ``backend``,
+        ``compile_time``, ``integration_time``).
 
     Raises
     ------
     SingularityError
         If a controller reaches a point where its law divides by zero; the
         exception carries ``t`` and ``x``.
+    DivergenceError
+        If a state or output exceeds ``divergence_bound``.
     SimulationError
-        If the solver fails; the exception carries the last time reached.
+        If the solver fails or a value becomes non-finite; with the time and
+        state where it happened.
+    ArgumentError, ArgumentTypeError
+        For bad arguments (names, shapes, NaN/inf/complex values, unknown
+        options); a misspelled keyword is Python's ``TypeError``.
     ModelError
-        For unknown state or input names, or (compiled backend) unknown
-        parameter names or an algebraic loop.
+        For an algebraic loop.
 
     Examples
     --------
@@ -213,59 +485,260 @@ def simulate(
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
     ...                       zd.reference("pi*sin(t)/4 + pi/4", 4))
     >>> resp = zd.simulate(loop, np.linspace(0, 5, 501))
-    >>> bool(abs(resp.outputs[2, -1]) < 1e-6)
+    >>> bool(abs(resp.outputs[2, -1]) < 1e-6), resp.outcome.status
+    (True, 'ok')
+    >>> resp.info.backend in ("python", "numba")
     True
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {BACKENDS}")
-    timepts = _timepts(timepts)
-    x0 = initial_state(loop, X0)
-    U = _inputs(loop, timepts, inputs)
-    if backend in ("auto", "compiled"):
-        from .compiled import simulate_compiled
-
-        resp = simulate_compiled(
-            loop, timepts, x0, U, method, rtol, atol, params, kwargs, backend
-        )
-        if resp is not None:
-            return resp
+    backend = check_choice(backend, "backend", BACKENDS)
+    on_failure = check_on_failure(on_failure)
+    options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
+    T = check_timepts(timepts)
+    x0 = _initial(loop, _x0(initial_state, X0))
+    U = input_array(loop, T, inputs)
+    params = check_params(loop, params)
+    if backend != "control":
+        compiled, reason, spent = compiled_for(loop, backend)
+        if compiled is not None:
+            p = compiled.param_vector(params)
+            start = time.perf_counter()
+            X, Y, outcome = compiled.run(T, x0, p, U, options)
+            elapsed = time.perf_counter() - start
+            n = X.shape[1]
+            resp = compiled.response(T[:n], X, Y, U[:, :n], params)
+            return finish(resp, outcome, compiled.backend, spent, elapsed, on_failure)
+        warn_fallback(loop, backend, reason, stacklevel=3)
     start = time.perf_counter()
+    resp, outcome = run_control(loop, T, x0, U, params, options)
+    elapsed = time.perf_counter() - start
+    return finish(resp, outcome, "control", 0.0, elapsed, on_failure)
+
+
+def _initial(loop, X0) -> np.ndarray:
+    return initial_state(loop, X0)
+
+
+def warn_fallback(loop, backend: str, reason: str | None, stacklevel: int = 2):
+    """The one warning for a loop the compiled backends cannot fuse.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    backend : str
+        The backend asked for.
+    reason : str
+        Why it cannot be fused (names the block).
+    stacklevel : int, default 2
+        As :func:`warnings.warn`.
+    """
+    warnings.warn(
+        f"backend={backend!r}: cannot compile {loop.name} ({reason}); simulating "
+        "it with python-control (backend='control') instead",
+        FallbackWarning,
+        stacklevel=stacklevel + 1,
+    )
+
+
+# -- the python-control backend --------------------------------------------------
+
+
+class _Tracker:
+    """Solver events: the last accepted (t, x), and the divergence crossing."""
+
+    def __init__(self, bound: float):
+        self.bound = bound
+        self.t: float | None = None
+        self.x: np.ndarray | None = None
+        self.crossed: tuple | None = None
+
+    def events(self) -> list:
+        def last(t, x):
+            self.t, self.x = float(t), np.array(x)
+            return 1.0
+
+        def diverged(t, x):
+            values = np.abs(x)
+            gap = self.bound - float(np.max(values))
+            if gap <= 0 and (self.crossed is None or t <= self.crossed[0]):
+                self.crossed = (float(t), np.array(x), int(np.argmax(values)))
+            return gap
+
+        diverged.terminal = True
+        return [last, diverged] if math.isfinite(self.bound) and self.bound else [last]
+
+
+def _control_once(loop, T, x0, U, params, options: SolverOptions):
+    """One python-control run: (response or None, error or None)."""
     guarded = [s for s in _subsystems(loop) if hasattr(s, "singularity")]
     for block in guarded:
         block.singularity = None
+    tracker = _Tracker(options.divergence_bound if loop.nstates else math.inf)
+    kwargs = {"rtol": options.rtol, "atol": options.atol, **options.solver_kwargs}
+    if options.method != "LSODA":
+        kwargs.pop("min_step", None)
+    if loop.nstates:
+        kwargs["events"] = tracker.events()
     try:
-        resp = ct.input_output_response(
-            loop,
-            timepts,
-            U,
-            x0,
-            params=dict(params or {}),
-            t_eval=timepts,
-            solve_ivp_method=method,
-            solve_ivp_kwargs={"rtol": rtol, "atol": atol, **kwargs},
-            ignore_errors=True,
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            resp = ct.input_output_response(
+                loop,
+                T,
+                U if loop.ninputs else 0,
+                x0,
+                params=dict(params),
+                t_eval=T,
+                solve_ivp_method=options.method,
+                solve_ivp_kwargs=kwargs,
+                ignore_errors=True,
+            )
+    except SingularityError as exc:
+        return None, exc
+    except SimulationError as exc:
+        pending = _pending(guarded)
+        if pending is not None:
+            return None, pending
+        x = exc.x if exc.x is not None else tracker.x
+        return None, type(exc)(
+            f"{exc} (x = {format_state(x)}); the loop left the region where its model "
+            "is defined or blew up: check the initial state, the gains and the "
+            "reference",
+            t=exc.t,
+            x=x,
         )
-    except (SimulationError, RuntimeError) as exc:
-        _raise_singularity(guarded, exc)
-        raise
-    _raise_singularity(guarded, None)
+    pending = _pending(guarded)
+    if pending is not None:
+        return None, pending
+    if tracker.crossed is not None:
+        t, x, k = tracker.crossed
+        return resp, divergence_error(
+            loop.name, loop.state_labels[k], x[k], t, x, tracker.bound
+        )
     if not resp.success:
-        reached = float(resp.time[-1]) if len(resp.time) else float(timepts[0])
-        error = SimulationError(
-            f"{resp.message} (simulating {loop.name}; last sample reached "
-            f"t = {reached:.6g} of {timepts[-1]:.6g})",
-            t=reached,
+        t = T[0] if tracker.t is None else tracker.t
+        x = x0 if tracker.x is None else tracker.x
+        return resp, SimulationError(
+            f"{resp.message} (simulating {loop.name}; the solver stopped at t = "
+            f"{t:.6g} of {T[-1]:.6g} with x = {format_state(x)}). The loop may be "
+            "stiff (try method='LSODA' or 'Radau', or looser rtol/atol) or leave its "
+            "valid region (check the gains and the initial state).",
+            t=t,
+            x=x,
         )
-        _raise_singularity(guarded, error)
-        raise error
-    resp.backend = "control"
-    resp.compile_time = 0.0
-    resp.integration_time = time.perf_counter() - start
-    return resp
+    return resp, _after(loop, resp, options.divergence_bound)
 
 
-def _raise_singularity(blocks, cause):
+def _after(loop, resp, bound):
+    """A non-finite sample or an output beyond the bound, as an error or None."""
+    X = np.asarray(resp.states).reshape(loop.nstates, -1)
+    Y = np.asarray(resp.outputs).reshape(loop.noutputs, -1)
+    values = np.vstack([np.abs(X), np.abs(Y)])
+    bad = ~np.all(np.isfinite(values), axis=0)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        return SimulationError(
+            f"{loop.name}: non-finite state or output at t = {resp.time[k]:.6g} "
+            f"(x = {format_state(X[:, k])}); check the model's domain (sqrt, log, "
+            "division) along the run",
+            t=float(resp.time[k]),
+            x=X[:, k],
+        )
+    if math.isfinite(bound):
+        over = np.any(values > bound, axis=0)
+        if np.any(over):
+            k = int(np.argmax(over))
+            i = int(np.argmax(values[:, k]))
+            label = [*loop.state_labels, *loop.output_labels][i]
+            return divergence_error(
+                loop.name, label, values[i, k], float(resp.time[k]), X[:, k], bound
+            )
+    return None
+
+
+def _pending(blocks):
+    found = None
     for block in blocks:
         pending, block.singularity = block.singularity, None
-        if pending is not None:
-            raise pending from cause
+        if pending is not None and found is None:
+            found = pending
+    return found
+
+
+def _truncated(loop, resp, T, x0, U, params, options, error):
+    """The samples strictly before a failure (at least the first one)."""
+    t_stop = T[0] if error.t is None else error.t
+    if resp is not None and resp.time.size and resp.time[-1] < t_stop:
+        return resp, error
+    for _ in range(3):
+        kept = T[T < t_stop]
+        if kept.size < 2:
+            break
+        again, failure = _control_once(
+            loop, kept, x0, U[:, : kept.size], params, options
+        )
+        if failure is None:
+            return again, error
+        if failure.t is None or failure.t >= t_stop:
+            break
+        error, t_stop = failure, failure.t
+    return _first_sample(loop, T, x0, U, params), error
+
+
+def _first_sample(loop, T, x0, U, params):
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        try:
+            y = np.asarray(
+                loop.output(T[0], x0, U[:, 0] if loop.ninputs else [], params=params),
+                dtype=float,
+            )
+        except (ArithmeticError, ValueError, SimulationError, SingularityError):
+            y = np.full(loop.noutputs, np.nan)
+    for block in _subsystems(loop):
+        if hasattr(block, "singularity"):
+            block.singularity = None
+    return ct.TimeResponseData(
+        T[:1],
+        y.reshape(-1, 1),
+        x0.reshape(-1, 1) if loop.nstates else None,
+        U[:, :1],
+        params=dict(params),
+        issiso=loop.issiso(),
+        output_labels=loop.output_labels,
+        input_labels=loop.input_labels,
+        state_labels=loop.state_labels or None,
+        sysname=loop.name,
+        transpose=False,
+        return_x=False,
+        squeeze=None,
+    )
+
+
+def run_control(
+    loop, T: np.ndarray, x0: np.ndarray, U: np.ndarray, params: dict, options
+) -> tuple[ct.TimeResponseData, RunOutcome]:
+    """Run the python-control backend on checked arguments.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    T, x0, U : numpy.ndarray
+        Checked times, initial state and inputs (:func:`input_array`).
+    params : dict
+        Checked parameter overrides.
+    options : zdcontrol.solver.SolverOptions
+        Checked solver options.
+
+    Returns
+    -------
+    response, outcome
+        The response (truncated to the samples before a failure) and how the
+        run ended; failures are not raised.
+    """
+    resp, error = _control_once(loop, T, x0, U, params, options)
+    if error is None:
+        return resp, RunOutcome("ok", float(T[-1]))
+    resp, error = _truncated(loop, resp, T, x0, U, params, options, error)
+    return resp, RunOutcome.from_error(error)
