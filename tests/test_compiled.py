@@ -25,9 +25,10 @@ RTOL, ATOL = 1e-5, 1e-6
 
 def both(loop, T, **kw):
     ref = zd.simulate(loop, T, backend="control", **kw)
-    new = zd.simulate(loop, T, backend="auto", **kw)
-    assert new.backend == "compiled"
-    assert ref.backend == "control"
+    new = zd.simulate(loop, T, backend="python", **kw)
+    assert new.info.backend == "python"
+    assert ref.info.backend == "control"
+    assert new.outcome.status == ref.outcome.status == "ok"
     assert new.output_labels == ref.output_labels
     assert new.state_labels == ref.state_labels
     assert new.input_labels == ref.input_labels
@@ -47,7 +48,7 @@ def fig3(fj_linear):
 
 
 def test_backends_tuple():
-    assert {"auto", "compiled", "control"} <= set(BACKENDS)
+    assert set(BACKENDS) == {"auto", "python", "numba", "control", "compiled"}
 
 
 def test_figure3_matches_control_and_closed_form(fig3):
@@ -72,8 +73,9 @@ def test_figure3_numba_matches_control(fig3):
     pytest.importorskip("numba")
     T = np.linspace(0, 2, 201)
     ref = zd.simulate(fig3, T, backend="control", rtol=1e-9, atol=1e-11)
-    new = zd.simulate(fig3, T, backend="compiled", rtol=1e-9, atol=1e-11)
-    assert zc.compile_loop(fig3).jit
+    new = zd.simulate(fig3, T, backend="numba", rtol=1e-9, atol=1e-11)
+    assert new.info.backend == "numba"
+    assert zc.compile_loop(fig3, backend="numba").backend == "numba"
     np.testing.assert_allclose(new.outputs, ref.outputs, rtol=1e-6, atol=1e-7)
 
 
@@ -110,7 +112,7 @@ def test_disturbance_input(fj_linear):
 def test_plant_parameters_override_by_name(fig3):
     T = np.linspace(0, 1, 101)
     both(fig3, T, params={"K_s": 1.8, "m": 0.5})
-    with pytest.raises(zd.ModelError, match="K_x"):
+    with pytest.raises(zd.ArgumentError, match="K_x"):
         zd.simulate(fig3, T, params={"K_x": 1.0})
 
 
@@ -219,7 +221,7 @@ def test_opaque_block_falls_back_with_a_warning(fj_linear):
     T = np.linspace(0, 1, 51)
     with pytest.warns(zd.FallbackWarning, match="'sat'"):
         resp = zd.simulate(loop, T)
-    assert resp.backend == "control"
+    assert resp.info.backend == "control"
     plain = zd.simulate(zd.closed_loop(fj_linear, ctrl, ref), T)
     np.testing.assert_allclose(resp.outputs, plain.outputs, rtol=RTOL, atol=ATOL)
     with pytest.raises(zd.ModelError, match="sat"):
@@ -252,15 +254,15 @@ def test_algebraic_loop_is_a_model_error():
         zd.compile_loop(loop)
 
 
-@pytest.mark.parametrize("jit", [False, True])
-def test_singularity_at_start(fj_nonlinear, jit):
-    if jit:
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_singularity_at_start(fj_nonlinear, backend):
+    if backend == "numba":
         pytest.importorskip("numba")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", zd.DBZWarning)
         ctrl = zd.zd_controller(fj_nonlinear, [5, 5])
     loop = zd.closed_loop(fj_nonlinear, ctrl, zd.reference("0.3 + 0.1*sin(t)", 2))
-    compiled = zd.compile_loop(loop, jit=jit)
+    compiled = zd.compile_loop(loop, backend=backend)
     x0 = zd.initial_state(loop, {"x1": 0.3, "x3": 0.3})
     with pytest.raises(zd.SingularityError) as info:
         compiled.simulate(np.linspace(0, 1, 11), x0)
@@ -279,7 +281,7 @@ def test_singularity_during_run_matches_control(fj_nonlinear):
     loop = zd.closed_loop(fj_nonlinear, ctrl, zd.reference("0.02 + 0.3*exp(-t)", 2))
     T = np.linspace(0, 3, 31)
     errors = []
-    for backend in ("control", "auto"):
+    for backend in ("control", "python"):
         with pytest.raises(zd.SingularityError) as info:
             zd.simulate(loop, T, X0={"x1": 0.5, "x3": 0.1}, backend=backend)
         errors.append(info.value)
@@ -309,11 +311,11 @@ def test_finite_time_blow_up_is_a_simulation_error(method):
 
 
 def test_jacobian_matches_finite_differences(fig3, rng):
-    compiled = zd.compile_loop(fig3, jit=False)
+    compiled = zd.compile_loop(fig3, backend="python")
     fn = compiled._functions()
     p = compiled.param_vector()
     T, U = np.array([0.0, 1.0]), np.zeros((0, 2))
-    st = np.zeros(3 + compiled.nstates)
+    st = compiled._status(np.inf)
     x = rng.uniform(-0.5, 0.5, compiled.nstates)
     J = fn["jac"](0.7, x, p, T, U, st)
     h = 1e-6
@@ -327,7 +329,9 @@ def test_jacobian_matches_finite_differences(fig3, rng):
 def test_without_numba_uses_python_code(fig3, monkeypatch):
     monkeypatch.setattr(zc, "numba_available", lambda: False)
     compiled = zc.CompiledLoop(fig3)
-    assert not compiled.jit
+    assert compiled.backend == "python"
+    with pytest.raises(zd.ArgumentError, match="needs numba"):
+        zc.CompiledLoop(fig3, backend="numba")
     T = np.linspace(0, 1, 11)
     resp = compiled.simulate(T, np.zeros(4))
     np.testing.assert_allclose(
@@ -338,12 +342,12 @@ def test_without_numba_uses_python_code(fig3, monkeypatch):
 def test_cache_pickle_and_timings(fig3):
     T = np.linspace(0, 1, 11)
     zc._CACHE.pop(fig3, None)
-    first = zd.simulate(fig3, T)
-    second = zd.simulate(fig3, T)
-    assert first.compile_time > 0 and second.compile_time == 0.0
-    assert second.integration_time > 0
-    compiled = zd.compile_loop(fig3, jit=False)
-    assert compiled is zd.compile_loop(fig3, jit=False)
+    first = zd.simulate(fig3, T, backend="python")
+    second = zd.simulate(fig3, T, backend="python")
+    assert first.info.compile_time > 0 and second.info.compile_time == 0.0
+    assert second.info.integration_time > 0
+    compiled = zd.compile_loop(fig3, backend="python")
+    assert compiled is zd.compile_loop(fig3, backend="python")
     assert compiled.compile_time == compiled.fuse_time + compiled.build_time
     clone = pickle.loads(pickle.dumps(compiled))
     np.testing.assert_array_equal(
@@ -354,5 +358,5 @@ def test_cache_pickle_and_timings(fig3):
 def test_bad_inputs_shape(fj_linear):
     ctrl = zd.zd_controller(fj_linear, 10)
     loop = zd.closed_loop(fj_linear, ctrl, zd.reference("sin(t)", 4), disturbance=True)
-    with pytest.raises(zd.ModelError, match="do not fit"):
+    with pytest.raises(zd.ArgumentError, match="do not fit"):
         zd.simulate(loop, np.linspace(0, 1, 11), inputs=np.zeros((2, 3)))

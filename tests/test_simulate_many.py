@@ -28,10 +28,16 @@ T = np.linspace(0, 1, 51)
 
 
 def test_three_processes_equal_serial_runs(loop, starts):
-    serial = [zd.simulate(loop, T, X0=x0, backend="auto") for x0 in starts]
+    serial = [zd.simulate(loop, T, X0=x0, backend="python") for x0 in starts]
     with ProcessPoolExecutor(3) as pool:
         runs = zd.simulate_many(
-            loop, T, X0s=starts, executor=pool, progress=False, jit=False, chunksize=1
+            loop,
+            T,
+            starts,
+            executor=pool,
+            progress=False,
+            backend="python",
+            chunksize=1,
         )
     assert len(runs) == len(starts)
     for run, ref in zip(runs, serial, strict=True):
@@ -42,8 +48,11 @@ def test_three_processes_equal_serial_runs(loop, starts):
 
 def test_int_executor_and_numba(loop, starts):
     pytest.importorskip("numba")
-    serial = zd.simulate_many(loop, T, X0s=starts[:3], progress=False)
-    pooled = zd.simulate_many(loop, T, X0s=starts[:3], executor=2, progress=False)
+    serial = zd.simulate_many(loop, T, X0s=starts[:3], progress=False, backend="numba")
+    pooled = zd.simulate_many(
+        loop, T, X0s=starts[:3], executor=2, progress=False, backend="numba"
+    )
+    assert {r.info.backend for r in serial + pooled} == {"numba"}
     for a, b in zip(serial, pooled, strict=True):
         np.testing.assert_array_equal(a.outputs, b.outputs)
     control = zd.simulate(loop, T, X0=starts[0], backend="control")
@@ -53,13 +62,13 @@ def test_int_executor_and_numba(loop, starts):
 def test_parameter_sets_and_combined_response(loop):
     params = [{"K_s": 1.4}, {"K_s": 1.61}, {"K_s": 1.8}]
     combined = zd.simulate_many(
-        loop, T, params=params, combine=True, progress=False, jit=False
+        loop, T, params=params, combine=True, progress=False, backend="python"
     )
     assert isinstance(combined, ct.TimeResponseData)
     assert combined.ntraces == 3
     assert combined.outputs.shape == (8, 3, T.size)
     for i, p in enumerate(params):
-        one = zd.simulate(loop, T, params=p, backend="auto")
+        one = zd.simulate(loop, T, params=p, backend="python")
         np.testing.assert_array_equal(combined.outputs[:, i, :], one.outputs)
     # the ZD law cancels the plant exactly only for the nominal K_s, so the
     # model-mismatch runs must differ from it
@@ -73,25 +82,32 @@ def test_errors_returned_in_place(fj_nonlinear):
     loop = zd.closed_loop(fj_nonlinear, ctrl, zd.reference("0.3 + 0.1*sin(t)", 2))
     starts = [{"x1": 0.5}, {"x1": 0.3, "x3": 0.3}]
     runs = zd.simulate_many(
-        loop, T, X0s=starts, errors="return", progress=False, jit=False
+        loop, T, X0s=starts, on_failure="return", progress=False, backend="python"
     )
-    assert isinstance(runs[0], ct.TimeResponseData)
-    assert isinstance(runs[1], zd.SingularityError)
-    assert runs[1].t == 0.0
-    np.testing.assert_array_equal(runs[1].x, [0.3, 0, 0.3, 0])
+    assert runs[0].outcome.status == "ok"
+    assert runs[0].time.size == T.size
+    assert runs[1].outcome.status == "singular"
+    assert runs[1].outcome.t_stop == 0.0
+    error = runs[1].outcome.error
+    assert isinstance(error, zd.SingularityError) and error.t == 0.0
+    np.testing.assert_array_equal(error.x, [0.3, 0, 0.3, 0])
+    # truncated to the samples reached: only the first one here
+    assert runs[1].time.size == 1
     with pytest.raises(zd.SingularityError):
-        zd.simulate_many(loop, T, X0s=starts, progress=False, jit=False)
+        zd.simulate_many(loop, T, X0s=starts, progress=False, backend="python")
 
 
 def test_progress_counter_without_tqdm(loop, starts, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "tqdm", None)
     monkeypatch.setitem(sys.modules, "tqdm.auto", None)
-    zd.simulate_many(loop, T, X0s=starts[:3], progress=True, jit=False)
+    zd.simulate_many(loop, T, X0s=starts[:3], progress=True, backend="python")
     assert "3/3 runs" in capsys.readouterr().err
 
 
 def test_bad_arguments(loop, starts):
-    with pytest.raises(ValueError, match="params has 1"):
+    with pytest.raises(zd.ArgumentError, match="params has 1"):
         zd.simulate_many(loop, T, X0s=starts[:2], params=[{}], progress=False)
-    with pytest.raises(ValueError, match="errors"):
-        zd.simulate_many(loop, T, errors="ignore", progress=False)
+    with pytest.raises(zd.ArgumentError, match="on_failure"):
+        zd.simulate_many(loop, T, on_failure="ignore", progress=False)
+    with pytest.raises(TypeError, match="jit"):
+        zd.simulate_many(loop, T, jit=False, progress=False)
