@@ -129,6 +129,7 @@ def _combine(responses: list) -> ct.TimeResponseData:
         title=first.title,
         sysname=first.sysname,
         multi_trace=True,
+        plot_inputs=first.plot_inputs,
         trace_labels=[f"run {i}" for i in range(len(responses))],
     )
 

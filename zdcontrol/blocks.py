@@ -4,10 +4,17 @@
 and output functions are lambdified (with common-subexpression elimination)
 from sympy expressions that the block keeps, so that a backend can later fuse
 a whole interconnection into one function.
+
+Blocks pickle (the lambdified functions are rebuilt from the expressions),
+and so do :class:`control.InterconnectedSystem` loops built from them: this
+module registers a pickle reducer for that class, whose update and output
+functions are closures that python-control does not pickle. The
+python-control backend then works in process pools.
 """
 
 from __future__ import annotations
 
+import copyreg
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -92,6 +99,10 @@ def singularity_error(
     )
 
 
+#: The attributes holding lambdified functions (not pickled, rebuilt).
+_LAMBDIFIED = ("_out_fun", "_upd_fun", "_guard_fun")
+
+
 def _lambdify(args, exprs):
     return sp.lambdify(args, list(exprs), modules="numpy", cse=True)
 
@@ -144,6 +155,11 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         If the number of dynamics expressions differs from the number of
         states, or a block with states has guards.
 
+    Notes
+    -----
+    Blocks pickle (for process pools): the sympy expressions are pickled and
+    the lambdified functions rebuilt from them on unpickling.
+
     Examples
     --------
     A first-order lag ``dx/dt = -a x + u`` whose pole ``a`` stays a
@@ -193,9 +209,23 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         if self.guards and self.sym_states:
             raise ValueError("guards are supported on static blocks only")
 
-        psyms = list(self.sym_params)
-        self._pnames = [str(p) for p in psyms]
+        self._pnames = [str(p) for p in self.sym_params]
         self._pdefaults = [float(v) for v in self.sym_params.values()]
+        self._build_functions()
+        nstates = len(self.sym_states)
+        super().__init__(
+            self._update if nstates else self._no_update,
+            self._output,
+            params=dict(zip(self._pnames, self._pdefaults, strict=True)),
+            states=list(state_names or [str(s) for s in self.sym_states]) or 0,
+            inputs=list(input_names or [str(s) for s in self.sym_inputs]) or 0,
+            outputs=list(output_names or [f"y[{i}]" for i in range(len(outputs))]),
+            name=name,
+        )
+
+    def _build_functions(self):
+        # Lambdified from the kept expressions; rebuilt after unpickling.
+        psyms = list(self.sym_params)
         args = [TIME, list(self.sym_states), list(self.sym_inputs), psyms]
         self._out_fun = _lambdify(args, self.sym_outputs)
         self._upd_fun = _lambdify(args, self.sym_dynamics) if self.sym_states else None
@@ -204,16 +234,18 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
             if self.guards
             else None
         )
-        nstates = len(self.sym_states)
-        super().__init__(
-            self._update if nstates else None,
-            self._output,
-            params=dict(zip(self._pnames, self._pdefaults, strict=True)),
-            states=list(state_names or [str(s) for s in self.sym_states]) or None,
-            inputs=list(input_names or [str(s) for s in self.sym_inputs]) or 0,
-            outputs=list(output_names or [f"y[{i}]" for i in range(len(outputs))]),
-            name=name,
-        )
+
+    def __getstate__(self):
+        # The lambdified functions do not pickle; the expressions they come
+        # from do, and rebuild them (blocks can go to worker processes).
+        state = dict(self.__dict__)
+        for key in _LAMBDIFIED:
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._build_functions()
 
     def _pvec(self, params):
         if not params:
@@ -242,6 +274,10 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
                 f"{self.name}: non-finite {what} at t = {t:.6g}: {arr}", t=float(t)
             )
         return arr
+
+    def _no_update(self, t, x, u, params):
+        # a method rather than python-control's default lambda: it pickles
+        return np.zeros(0)
 
     def _update(self, t, x, u, params):
         return self._finite(
@@ -300,3 +336,34 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
             for name, e in zip(self.output_labels, self.sym_outputs, strict=True)
         ]
         return r"$\begin{aligned}" + r"\\ ".join(rows) + r"\end{aligned}$"
+
+
+def _interconnected_state(sys_: ct.InterconnectedSystem) -> dict:
+    state = dict(sys_.__dict__)
+    state.pop("updfcn", None)
+    state.pop("outfcn", None)
+    return state
+
+
+def _rebuild_interconnected(cls, state: dict) -> ct.InterconnectedSystem:
+    """Unpickle an interconnection: its state, and fresh update/output closures."""
+    sys_ = cls.__new__(cls)
+    sys_.__dict__.update(state)
+
+    def updfcn(t, x, u, params):
+        sys_._update_params(params)
+        return sys_._rhs(t, x, u)
+
+    def outfcn(t, x, u, params):
+        sys_._update_params(params)
+        return sys_._out(t, x, u)
+
+    sys_.updfcn, sys_.outfcn = updfcn, outfcn
+    return sys_
+
+
+def _reduce_interconnected(sys_: ct.InterconnectedSystem):
+    return (_rebuild_interconnected, (type(sys_), _interconnected_state(sys_)))
+
+
+copyreg.pickle(ct.InterconnectedSystem, _reduce_interconnected)

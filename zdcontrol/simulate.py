@@ -125,6 +125,8 @@ def finish(
     SingularityError, DivergenceError, SimulationError
         With ``on_failure="raise"``, the failure of the run.
     """
+    if not resp.ninputs:
+        resp.plot_inputs = False  # so that resp.plot() works without inputs
     resp.outcome = outcome
     resp.info = RunInfo(backend, float(compile_time), float(integration_time))
     resp.success = outcome.ok
