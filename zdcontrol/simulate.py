@@ -614,6 +614,9 @@ def _control_once(loop, T, x0, U, params, options: SolverOptions):
         return None, pending
     if tracker.crossed is not None:
         t, x, k = tracker.crossed
+        earlier = _after(loop, resp, options.divergence_bound)
+        if earlier is not None and earlier.t < t:
+            return resp, earlier
         return resp, divergence_error(
             loop.name, loop.state_labels[k], x[k], t, x, tracker.bound
         )
