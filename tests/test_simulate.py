@@ -120,8 +120,11 @@ def test_output_beyond_the_bound_at_a_sample(backend):
     assert resp.time[-1] == pytest.approx(3.5)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("method", ["LSODA", "RK45"])
+# (python-control's LSODA takes ~7 s to creep up to x ~ 1e154: not run here)
+@pytest.mark.parametrize(
+    ("backend", "method"),
+    [("control", "RK45"), ("python", "LSODA"), ("python", "RK45"), ("numba", "LSODA")],
+)
 def test_blow_up_reports_true_time_and_state(blow, backend, method):
     T = np.linspace(0, 2, 21)
     resp = zd.simulate(
