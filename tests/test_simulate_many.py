@@ -111,3 +111,52 @@ def test_bad_arguments(loop, starts):
         zd.simulate_many(loop, T, on_failure="ignore", progress=False)
     with pytest.raises(TypeError, match="jit"):
         zd.simulate_many(loop, T, jit=False, progress=False)
+
+
+def test_ctrl_c_with_a_process_pool_stops_quickly(loop):
+    # SIGINT from a timer thread while 2 workers run 400 chunks of ~30 ms:
+    # the call must end with KeyboardInterrupt well before the runs would.
+    import os
+    import signal
+    import threading
+    import time
+
+    long_T = np.linspace(0, 20, 201)
+    fired = {}
+
+    def interrupt():
+        fired["t"] = time.perf_counter()
+        os.kill(os.getpid(), signal.SIGINT)
+
+    zd.simulate(loop, long_T, backend="python")  # compile before timing
+    timer = threading.Timer(1.0, interrupt)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            zd.simulate_many(
+                loop,
+                long_T,
+                [{"x1": 0.01 * i} for i in range(400)],
+                executor=2,
+                chunksize=1,
+                backend="python",
+                progress=False,
+            )
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - fired["t"] < 2.0
+
+
+def test_edge_arguments(loop):
+    with pytest.raises(zd.ArgumentError, match="initial_states is empty"):
+        zd.simulate_many(loop, T, [], progress=False)
+    with pytest.raises(zd.ArgumentError, match="chunksize must be >= 1"):
+        zd.simulate_many(loop, T, chunksize=0, progress=False)
+    with pytest.raises(zd.ArgumentTypeError, match="chunksize must be an integer"):
+        zd.simulate_many(loop, T, chunksize=2.5, progress=False)
+    with pytest.raises(zd.ArgumentTypeError, match="executor must be"):
+        zd.simulate_many(loop, T, executor="2", progress=False)
+    with pytest.raises(zd.ArgumentTypeError, match="got a dict"):
+        zd.simulate_many(loop, T, {"x1": 0.1}, progress=False)
+    with pytest.raises(zd.ArgumentError, match="not both"):
+        zd.simulate_many(loop, T, [None], X0s=[None], progress=False)
