@@ -33,16 +33,18 @@ def main():
 
     # the plain-Python tier first, so that it pays the (cold) sympy work
     start = time.perf_counter()
-    auto_first = zd.simulate(loop, T, backend="auto", **kw)
+    auto_first = zd.simulate(loop, T, backend="python", **kw)
     auto_call = time.perf_counter() - start
     start = time.perf_counter()
-    first = zd.simulate(loop, T, backend="compiled", **kw)
+    first = zd.simulate(loop, T, backend="numba", **kw)
     first_call = time.perf_counter() - start
-    compiled = zd.compile_loop(loop)
+    compiled = zd.compile_loop(loop, backend="numba")
     comp, c_best, c_med = best_of(
-        lambda: zd.simulate(loop, T, backend="compiled", **kw), 30
+        lambda: zd.simulate(loop, T, backend="numba", **kw), 30
     )
-    auto, a_best, a_med = best_of(lambda: zd.simulate(loop, T, backend="auto", **kw), 5)
+    auto, a_best, a_med = best_of(
+        lambda: zd.simulate(loop, T, backend="python", **kw), 5
+    )
     ctrl, k_best, k_med = best_of(
         lambda: zd.simulate(loop, T, backend="control", **kw), 3
     )
@@ -57,24 +59,24 @@ def main():
     print(f"Figure 3 loop, 20 s, {T.size} samples, LSODA rtol={RTOL:g} atol={ATOL:g}")
     print(f"numba cache: {'cold (empty)' if cold else 'as found on disk'}")
     print(
-        f"compiled backend, first call: {first_call:.3f} s "
+        f"numba backend, first call: {first_call:.3f} s "
         f"(fuse {compiled.fuse_time:.3f} s + build/JIT {compiled.build_time:.3f} s, "
-        f"reported compile_time {first.compile_time:.3f} s, "
-        f"integration {first.integration_time * 1e3:.2f} ms)"
+        f"reported compile_time {first.info.compile_time:.3f} s, "
+        f"integration {first.info.integration_time * 1e3:.2f} ms)"
     )
-    auto_loop = zd.compile_loop(loop, jit=False)
+    auto_loop = zd.compile_loop(loop, backend="python")
     print(
-        f"auto backend, first call: {auto_call:.3f} s (fuse {auto_loop.fuse_time:.3f}"
+        f"python backend, first call: {auto_call:.3f} s (fuse {auto_loop.fuse_time:.3f}"
         f" s + build {auto_loop.build_time:.3f} s, reported compile_time "
-        f"{auto_first.compile_time:.3f} s)"
+        f"{auto_first.info.compile_time:.3f} s)"
     )
     print(row("control backend (ct.input_output_response)", k_best, k_med))
-    print(row("auto backend (generated Python + odeint)", a_best, a_med))
-    print(row("compiled backend (numba + odeint, cached)", c_best, c_med))
+    print(row("python backend (generated Python + odeint)", a_best, a_med))
+    print(row("numba backend (numba + odeint, cached)", c_best, c_med))
     print(row("hand-written fused numba RHS + odeint", h_best, h_med))
-    print(f"speed-up control / compiled:      {k_best / c_best:8.1f} x")
-    print(f"speed-up control / auto:          {k_best / a_best:8.1f} x")
-    print(f"compiled / hand-written:          {c_best / h_best:8.2f} x")
+    print(f"speed-up control / numba:         {k_best / c_best:8.1f} x")
+    print(f"speed-up control / python:        {k_best / a_best:8.1f} x")
+    print(f"numba / hand-written:             {c_best / h_best:8.2f} x")
     for label, a, b in (
         ("x_compiled - x_hand", comp.states, hand),
         ("x_compiled - x_control", comp.states, ctrl.states),

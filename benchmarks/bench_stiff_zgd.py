@@ -35,18 +35,19 @@ def main():
     kw = {"X0": x0, "rtol": RTOL, "atol": ATOL}
 
     start = time.perf_counter()
-    first = zd.simulate(loop, T, backend="compiled", method="Radau", **kw)
+    first = zd.simulate(loop, T, backend="numba", method="Radau", **kw)
     first_call = time.perf_counter() - start
     print(f"ZGD loop, eta={ETA:g}, 20 s, {T.size} samples, rtol={RTOL:g} atol={ATOL:g}")
     print(f"numba cache: {'cold (empty)' if cold else 'as found on disk'}")
     print(
         f"compiled backend, first call: {first_call:.3f} s (compile_time "
-        f"{first.compile_time:.3f} s, integration {first.integration_time:.3f} s)"
+        f"{first.info.compile_time:.3f} s, integration "
+        f"{first.info.integration_time:.3f} s)"
     )
     results = {}
     for method in ("Radau", "BDF", "LSODA"):
         resp, best, med = best_of(
-            lambda m=method: zd.simulate(loop, T, backend="compiled", method=m, **kw),
+            lambda m=method: zd.simulate(loop, T, backend="numba", method=m, **kw),
             5,
         )
         results[method] = resp
@@ -54,9 +55,7 @@ def main():
     loose = {"X0": x0, "rtol": 1e-6, "atol": 1e-9}
     for method in ("Radau", "BDF"):
         resp, best, med = best_of(
-            lambda m=method: zd.simulate(
-                loop, T, backend="compiled", method=m, **loose
-            ),
+            lambda m=method: zd.simulate(loop, T, backend="numba", method=m, **loose),
             3,
         )
         diff = np.max(np.abs(resp.states[:4] - results["LSODA"].states[:4]))
@@ -91,7 +90,7 @@ def main():
         print(row(f"control backend, {method}", best, best))
         print(
             f"   speed-up vs compiled {method}: "
-            f"{best / results[method].integration_time:.0f} x; "
+            f"{best / results[method].info.integration_time:.0f} x; "
             f"max |x_control - x_compiled| (plant states): {diff:.2e}"
         )
 

@@ -38,15 +38,17 @@ def main():
     X0s = rng.uniform(-1, 1, (args.runs, 4))
 
     start = time.perf_counter()
-    compiled = zd.compile_loop(loop)
+    compiled = zd.compile_loop(loop, backend="numba")
     compile_s = time.perf_counter() - start
 
     start = time.perf_counter()
-    serial = zd.simulate_many(loop, T, X0s=X0s, progress=False)
+    serial = zd.simulate_many(loop, T, X0s=X0s, progress=False, backend="numba")
     serial_s = time.perf_counter() - start
 
     start = time.perf_counter()
-    pooled = zd.simulate_many(loop, T, X0s=X0s, executor=args.workers, progress=False)
+    pooled = zd.simulate_many(
+        loop, T, X0s=X0s, executor=args.workers, progress=False, backend="numba"
+    )
     pooled_s = time.perf_counter() - start
     same = all(
         np.array_equal(a.states, b.states) for a, b in zip(serial, pooled, strict=True)
@@ -64,7 +66,7 @@ def main():
 
     print(f"Figure 4 sweep: {args.runs} initial states, 10 s, {T.size} samples")
     print(f"numba cache: {'cold (empty)' if cold else 'as found on disk'}")
-    print(f"compile_loop: {compile_s:.3f} s (jit={compiled.jit})")
+    print(f"compile_loop: {compile_s:.3f} s (backend={compiled.backend})")
     print(
         f"simulate_many serial:           {serial_s:7.2f} s  "
         f"{args.runs / serial_s:8.1f} sims/s"
