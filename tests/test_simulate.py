@@ -207,9 +207,12 @@ def test_plot_without_inputs(fig3, backend):
     plt.close("all")
 
 
-def test_auto_chooses_python_then_numba(fig3):
+def test_auto_chooses_python_then_numba(fig3, tmp_path, monkeypatch):
     pytest.importorskip("numba")
     from zdcontrol import compiled as zc
+
+    # an empty disk cache: numba's code for this loop is not known yet
+    monkeypatch.setenv("ZDCONTROL_CACHE_DIR", str(tmp_path))
 
     loop = zd.closed_loop(
         zd.plants.flexible_joint(),

@@ -65,7 +65,7 @@ def _chunk_runs(compiled, T, U, tasks, options: SolverOptions):
     out = []
     for index, x0, p in tasks:
         start = time.perf_counter()
-        X, Y, outcome = compiled.run(T, x0, p, U, options)
+        X, Y, outcome = compiled.run(T, x0, p, U, options, check=False)
         out.append((index, X, Y, outcome, time.perf_counter() - start))
     return out
 
@@ -304,7 +304,10 @@ def simulate_many(
             warn_fallback(loop, backend, reason, stacklevel=2)
     if compiled is not None:
         work, payload = _chunk_runs, compiled
-        tasks = [(i, x0s[i], compiled.param_vector(p_checked[i])) for i in range(nruns)]
+        tasks = [
+            (i, x0s[i], compiled.param_vector(compiled.known_params(p)))
+            for i, p in enumerate(p_checked)
+        ]
     else:
         work, payload = _chunk_control, loop
         tasks = [(i, x0s[i], p_checked[i]) for i in range(nruns)]

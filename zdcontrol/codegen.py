@@ -120,11 +120,12 @@ def generate(form: Form, param_syms: list) -> str:
     lines, red, split = body(exprs, first=len(guard_exprs))
     src += ["", "def rhs(t, x, p, T, U, st):", "    st[1] = t"]
     src += [
-        f"    for i in range({n}):",
-        "        st[4 + i] = x[i]",
-        "        if abs(x[i]) > st[3]:",
-        "            st[0] = -2",
-        "            raise ValueError('zdcontrol: bound')",
+        "    st[4:] = x",
+        "    if st[3] < math.inf:",
+        f"        for i in range({n}):",
+        "            if abs(x[i]) > st[3]:",
+        "                st[0] = -2",
+        "                raise ValueError('zdcontrol: bound')",
     ]
     src += unpack(lambda i: f"x[{i}]", exprs) + lines[:split]
     for gi, g in enumerate(form.guards):

@@ -362,6 +362,24 @@ class CompiledLoop:
             )
         return np.ascontiguousarray(U)
 
+    def known_params(self, params: Mapping[str, float] | None) -> dict:
+        """The overrides of ``params`` that name parameters of this loop.
+
+        Names the loop knows but no fused expression uses (a loop-level
+        parameter no block reads) change nothing, on every backend.
+
+        Parameters
+        ----------
+        params : mapping or None
+            Overrides checked against the loop (see
+            :func:`zdcontrol.simulate.check_params`).
+
+        Returns
+        -------
+        dict
+        """
+        return {k: v for k, v in (params or {}).items() if k in self.param_defaults}
+
     def _checked(self, timepts, x0, p, U):
         T = check_timepts(timepts)
         x0 = check_real_array(x0, "initial state", ndim=1)
@@ -444,7 +462,14 @@ class CompiledLoop:
         return X, Y
 
     def run(
-        self, timepts, x0, p: np.ndarray, U: np.ndarray, options: SolverOptions
+        self,
+        timepts,
+        x0,
+        p: np.ndarray,
+        U: np.ndarray,
+        options: SolverOptions,
+        *,
+        check: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, RunOutcome]:
         """Integrate and report how the run ended, without raising for it.
 
@@ -454,6 +479,10 @@ class CompiledLoop:
             As :meth:`integrate`.
         options : zdcontrol.solver.SolverOptions
             Method, tolerances, solver options and divergence bound.
+        check : bool, default True
+            Check the arrays; ``False`` only for arrays checked already (as
+            :func:`~zdcontrol.simulate` and :func:`~zdcontrol.simulate_many`
+            do: float arrays of the right lengths).
 
         Returns
         -------
@@ -469,7 +498,10 @@ class CompiledLoop:
         ArgumentError, ArgumentTypeError
             For bad arguments only.
         """
-        T, x0, p, U = self._checked(timepts, x0, p, U)
+        if check:
+            T, x0, p, U = self._checked(timepts, x0, p, U)
+        else:
+            T = timepts
         fn = self._functions()
         try:
             X, Y = self._samples(fn, T, x0, p, U, options)
@@ -942,6 +974,9 @@ def compiled_for(
     except Unfusable as exc:
         entry.reason = str(exc)
         return None, entry.reason, time.perf_counter() - start
+    if backend == "auto" and not jit and numba_available():
+        if numba_cached(result.source):  # known to numba's disk cache: cheap
+            jit, result = True, _rebuild(result, True)
     entry.builds[jit] = result
     return result, None, time.perf_counter() - start
 

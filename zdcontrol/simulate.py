@@ -502,9 +502,9 @@ def simulate(
     if backend != "control":
         compiled, reason, spent = compiled_for(loop, backend)
         if compiled is not None:
-            p = compiled.param_vector(params)
+            p = compiled.param_vector(compiled.known_params(params))
             start = time.perf_counter()
-            X, Y, outcome = compiled.run(T, x0, p, U, options)
+            X, Y, outcome = compiled.run(T, x0, p, U, options, check=False)
             elapsed = time.perf_counter() - start
             n = X.shape[1]
             resp = compiled.response(T[:n], X, Y, U[:, :n], params)
