@@ -207,23 +207,20 @@ def test_plot_without_inputs(fig3, backend):
     plt.close("all")
 
 
-def test_auto_chooses_python_then_numba(fig3, tmp_path, monkeypatch):
+def test_auto_chooses_python_then_numba(tmp_path, monkeypatch):
     pytest.importorskip("numba")
     from zdcontrol import compiled as zc
 
     # an empty disk cache: numba's code for this loop is not known yet
     monkeypatch.setenv("ZDCONTROL_CACHE_DIR", str(tmp_path))
-
-    loop = zd.closed_loop(
-        zd.plants.flexible_joint(),
-        zd.zd_controller(zd.plants.flexible_joint(), 7),
-        zd.reference("0.1*sin(t)", 4),
-    )
-    T = np.linspace(0, 0.2, 5)
-    chosen = [zd.simulate(loop, T).info.backend for _ in range(zc.AUTO_NUMBA_RUNS)]
-    assert chosen[0] == "python"
-    assert chosen[-1] == "numba"
-    assert zd.simulate(loop, T).info.backend == "numba"
+    loop = scalar_loop("-3*x", "auto-choice")
+    T = np.linspace(0, 1, 11)
+    runs = [zd.simulate(loop, T, X0=[1.0]) for _ in range(zc.AUTO_NUMBA_RUNS)]
+    assert runs[0].info.backend == "python"
+    assert runs[-1].info.backend == "numba"
+    assert zd.simulate(loop, T, X0=[1.0]).info.backend == "numba"
+    for resp in runs:  # the same numbers either way: x = exp(-3 t)
+        np.testing.assert_allclose(resp.states.reshape(-1), np.exp(-3 * T), rtol=1e-6)
 
 
 def test_compiled_alias(fig3):
