@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from typing import Literal
+from typing import Any, Literal
 
 import control as ct
 import numpy as np
@@ -271,7 +271,7 @@ def simulate_many(
             "give the initial states once: initial_states or its alias X0s, not both"
         )
     starts = initial_states if X0s is None else X0s
-    backend = check_choice(backend, "backend", BACKENDS)
+    chosen = check_choice(backend, "backend", BACKENDS)
     on_failure = check_on_failure(on_failure)
     options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
     if isinstance(starts, Mapping):
@@ -298,10 +298,13 @@ def simulate_many(
     executor = _executor(executor)
 
     compiled, reason, spent = None, None, 0.0
-    if backend != "control":
-        compiled, reason, spent = compiled_for(loop, backend, runs=nruns)
+    if chosen != "control":
+        compiled, reason, spent = compiled_for(loop, chosen, runs=nruns)
         if compiled is None:
-            warn_fallback(loop, backend, reason, stacklevel=2)
+            warn_fallback(loop, chosen, reason, stacklevel=2)
+    work: Callable
+    payload: object
+    tasks: list[tuple]
     if compiled is not None:
         work, payload = _chunk_runs, compiled
         tasks = [
@@ -314,7 +317,7 @@ def simulate_many(
     size = chunksize or max(1, nruns // 50)
     chunks = [tasks[i : i + size] for i in range(0, nruns, size)]
     own = isinstance(executor, int)
-    pool = ProcessPoolExecutor(executor) if own else executor
+    pool: Any = ProcessPoolExecutor(executor) if isinstance(executor, int) else executor
     bar = _Progress(nruns, progress)
     try:
         results = _execute(pool, work, payload, chunks, T, U, options, bar)

@@ -799,7 +799,7 @@ class CompiledLoop:
         """
         from .simulate import check_on_failure, finish
 
-        on_failure = check_on_failure(on_failure)
+        checked = check_on_failure(on_failure)
         options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
         T = check_timepts(timepts)
         U = self.input_array(T, inputs)
@@ -808,7 +808,7 @@ class CompiledLoop:
         X, Y, outcome = self.run(T, initial_state, p, U, options)
         elapsed = time.perf_counter() - start
         resp = self.response(T[: X.shape[1]], X, Y, U[:, : X.shape[1]], params)
-        return finish(resp, outcome, self.backend, 0.0, elapsed, on_failure)
+        return finish(resp, outcome, self.backend, 0.0, elapsed, checked)
 
     def response(self, T, X, Y, U, params=None) -> ct.TimeResponseData:
         """Wrap sampled arrays in a :class:`control.TimeResponseData`.

@@ -32,7 +32,7 @@ import warnings
 
 from .exceptions import CacheWarning
 
-__all__ = ["FUNCTIONS", "cache_dir", "load"]
+__all__ = ["FUNCTIONS", "cache_dir", "load", "numba_cached"]
 
 #: The functions a generated module defines.
 FUNCTIONS = ("rhs", "jac", "outputs", "seen")
@@ -178,10 +178,10 @@ def load(source: str, jit: bool) -> dict:
     if jit:
         import numba
 
-        opts = {"cache": path is not None, "error_model": "numpy"}
-        namespace["_interp"] = numba.njit(**opts)(namespace["_interp"])
+        jit_ = numba.njit(cache=path is not None, error_model="numpy")
+        namespace["_interp"] = jit_(namespace["_interp"])
         for k in _JITTED:
-            funcs[k] = numba.njit(**opts)(funcs[k])
+            funcs[k] = jit_(funcs[k])
             namespace[k] = funcs[k]
     _LOADED[key] = funcs
     return funcs

@@ -72,7 +72,7 @@ class RunInfo:
     integration_time: float
 
 
-def check_on_failure(on_failure) -> str:
+def check_on_failure(on_failure) -> OnFailure:
     """Check ``on_failure`` ("raise" or "return").
 
     Parameters
@@ -89,7 +89,8 @@ def check_on_failure(on_failure) -> str:
     ArgumentError, ArgumentTypeError
         For another value.
     """
-    return check_choice(on_failure, "on_failure", ("raise", "return"))
+    checked = check_choice(on_failure, "on_failure", ("raise", "return"))
+    return "raise" if checked == "raise" else "return"
 
 
 def finish(
@@ -131,7 +132,7 @@ def finish(
     resp.info = RunInfo(backend, float(compile_time), float(integration_time))
     resp.success = outcome.ok
     resp.message = None if outcome.ok else outcome.message
-    if not outcome.ok and on_failure == "raise":
+    if not outcome.ok and on_failure == "raise" and outcome.error is not None:
         raise outcome.error
     return resp
 
@@ -492,15 +493,15 @@ def simulate(
     >>> resp.info.backend in ("python", "numba")
     True
     """
-    backend = check_choice(backend, "backend", BACKENDS)
+    chosen = check_choice(backend, "backend", BACKENDS)
     on_failure = check_on_failure(on_failure)
     options = solver_options(method, rtol, atol, solver_kwargs, divergence_bound)
     T = check_timepts(timepts)
     x0 = _initial(loop, _x0(initial_state, X0))
     U = input_array(loop, T, inputs)
     params = check_params(loop, params)
-    if backend != "control":
-        compiled, reason, spent = compiled_for(loop, backend)
+    if chosen != "control":
+        compiled, reason, spent = compiled_for(loop, chosen)
         if compiled is not None:
             p = compiled.param_vector(compiled.known_params(params))
             start = time.perf_counter()
@@ -509,7 +510,7 @@ def simulate(
             n = X.shape[1]
             resp = compiled.response(T[:n], X, Y, U[:, :n], params)
             return finish(resp, outcome, compiled.backend, spent, elapsed, on_failure)
-        warn_fallback(loop, backend, reason, stacklevel=3)
+        warn_fallback(loop, chosen, reason, stacklevel=3)
     start = time.perf_counter()
     resp, outcome = run_control(loop, T, x0, U, params, options)
     elapsed = time.perf_counter() - start
@@ -566,7 +567,7 @@ class _Tracker:
                 self.crossed = (float(t), np.array(x), int(np.argmax(values)))
             return gap
 
-        diverged.terminal = True
+        diverged.terminal = True  # type: ignore[attr-defined]
         return [last, diverged] if math.isfinite(self.bound) and self.bound else [last]
 
 
