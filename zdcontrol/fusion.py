@@ -57,6 +57,8 @@ class Unfusable(ModelError):
 
 @dataclass
 class GuardSpec:
+    """A block's guard in the fused symbols (what it divides by, and where)."""
+
     block: str
     description: str
     tol: float
@@ -107,6 +109,27 @@ def _linear(row, symbols) -> sp.Expr:
 
 
 def form_of(sys_: ct.InputOutputSystem, syms: Symbols) -> Form:
+    """A system (a block or an interconnection) as expressions in fresh symbols.
+
+    Parameters
+    ----------
+    sys_ : control.InputOutputSystem
+        A :class:`~zdcontrol.SymbolicIOSystem`, a continuous-time
+        :class:`control.StateSpace`, or an interconnection of those.
+    syms : Symbols
+        The fresh symbols of this fusion (and its parameter registry).
+
+    Returns
+    -------
+    Form
+
+    Raises
+    ------
+    Unfusable
+        For an opaque or discrete-time block, or undeclared free symbols.
+    ModelError
+        For an algebraic loop or non-finite matrices.
+    """
     if isinstance(sys_, ct.StateSpace):
         return _state_space_form(sys_, syms)
     if isinstance(sys_, SymbolicIOSystem):
