@@ -62,7 +62,9 @@ def _warn_once(message: str) -> None:
 def _unsafe(path: str) -> str | None:
     """Why a cache directory must not be used, or None when it is safe."""
     info = os.lstat(path)
-    if stat.S_ISLNK(info.st_mode) or not stat.S_ISDIR(info.st_mode):
+    if stat.S_ISLNK(info.st_mode):
+        return "is a symbolic link (it could point anywhere)"
+    if not stat.S_ISDIR(info.st_mode):
         return "is not a directory"
     if hasattr(os, "getuid") and info.st_uid != os.getuid():
         return f"is owned by another user (uid {info.st_uid})"
