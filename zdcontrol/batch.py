@@ -35,7 +35,7 @@ from .simulate import (
     run_control,
     warn_fallback,
 )
-from .solver import SolverOptions, check_timepts, solver_options
+from .solver import Method, SolverOptions, check_timepts, solver_options
 from .validation import check_choice, check_int
 
 __all__ = ["simulate_many"]
@@ -181,7 +181,7 @@ def simulate_many(
     executor: Executor | int | None = None,
     chunksize: int | None = None,
     backend: Backend = "auto",
-    method: str = "LSODA",
+    method: Method = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
     solver_kwargs: Mapping[str, float] | None = None,

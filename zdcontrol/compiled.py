@@ -60,7 +60,7 @@ from .exceptions import (
 from .fusion import Symbols, Unfusable, fingerprint, form_of
 from .loader import load, numba_cached
 from .outcome import RunOutcome
-from .solver import SolverOptions, check_timepts, solver_options
+from .solver import Method, SolverOptions, check_timepts, solver_options
 from .validation import check_real_array, override_values
 
 __all__ = [
@@ -409,7 +409,7 @@ class CompiledLoop:
         x0,
         p: np.ndarray,
         U: np.ndarray,
-        method: str = "LSODA",
+        method: Method = "LSODA",
         rtol: float = 1e-8,
         atol: float = 1e-10,
         *,
@@ -763,7 +763,7 @@ class CompiledLoop:
         inputs=0,
         params: Mapping[str, float] | None = None,
         *,
-        method: str = "LSODA",
+        method: Method = "LSODA",
         rtol: float = 1e-8,
         atol: float = 1e-10,
         solver_kwargs: Mapping[str, float] | None = None,

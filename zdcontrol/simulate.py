@@ -36,7 +36,7 @@ from .exceptions import (
     SingularityError,
 )
 from .outcome import RunOutcome
-from .solver import SolverOptions, check_timepts, solver_options
+from .solver import Method, SolverOptions, check_timepts, solver_options
 from .validation import check_choice, check_real, check_real_array
 
 __all__ = ["BACKENDS", "Backend", "RunInfo", "initial_state", "simulate"]
@@ -387,7 +387,7 @@ def simulate(
     *,
     X0=None,
     backend: Backend = "auto",
-    method: str = "LSODA",
+    method: Method = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
     solver_kwargs: Mapping[str, float] | None = None,
