@@ -122,19 +122,18 @@ def test_controller_blocks_pickle_and_simulate_alike(fj_linear):
         np.testing.assert_array_equal(runs[0].outputs, runs[1].outputs)
 
 
-def test_guards_on_a_block_with_states(double_integrator):
+@pytest.mark.parametrize("backend", ["control", "auto"])
+def test_guards_on_a_block_with_states(double_integrator, backend):
     """A ZD-type law with a state may watch its divisor too."""
     design = zd.zd_design(double_integrator, [1, 2, 3], order=3)
     xi = sp.Symbol("xi", real=True)
     a = design.decoupling * (X1 - 2)  # vanishes at x1 = 2
     law = -(design.J + design.integral_terms([xi])) / a
     guard = zd.blocks.Guard(a, 1e-6, "a(x)")
-    try:
-        ctrl = zd.controller_block(
-            design, law, states=[xi], dynamics=[design.error], guards=[guard]
-        )
-    except ValueError as exc:
-        pytest.xfail(f"SymbolicIOSystem refuses guards on blocks with states: {exc}")
+    ctrl = zd.controller_block(
+        design, law, states=[xi], dynamics=[design.error], guards=[guard]
+    )
     loop = zd.closed_loop(double_integrator, ctrl, zd.reference(sp.Integer(0), 2))
-    with pytest.raises(zd.SingularityError):
-        zd.simulate(loop, np.linspace(0, 1, 11), X0={"x1": 2.0}, backend="control")
+    with pytest.raises(zd.SingularityError) as info:
+        zd.simulate(loop, np.linspace(0, 1, 11), X0={"x1": 2.0}, backend=backend)
+    assert info.value.t == 0.0 and info.value.x[0] == 2.0

@@ -231,11 +231,7 @@ def test_pid_margins_and_poles_on_a_textbook_loop():
 @pytest.mark.parametrize("which", ["lqr", "pid"])
 def test_linear_blocks_pickle(plant, lqr, pid, which):
     ctrl = lqr if which == "lqr" else pid
-    try:
-        data = pickle.dumps(ctrl)
-    except (AttributeError, pickle.PicklingError, TypeError) as exc:
-        pytest.xfail(f"a sub-block does not pickle yet (StateSpace, lambdified): {exc}")
-    copy = pickle.loads(data)
+    copy = pickle.loads(pickle.dumps(ctrl))
     np.testing.assert_array_equal(copy.design.poles, ctrl.design.poles)
     order = 4 if which == "lqr" else 0
     ref = zd.reference(zd.smooth_step(0.5, 4, rate=2.0).path, order)

@@ -281,10 +281,12 @@ def test_figure7_zgd_diverges_inside_the_first_infeasible_interval():
     assert feas["infeasible_intervals"][0] == pytest.approx([2.5, 7.5])
     assert run.outcome.status == "diverged"
     assert 2.5 < run.t_stop < 7.5
-    # stopped at the first sample out of the bound
-    last = max(abs(v[-1]) for v in run.signals.values())
-    before = max(np.max(np.abs(v[:-1])) for v in run.signals.values())
-    assert last > sc.divergence_bound >= before
+    # stopped when a signal left the bound: the samples kept are all within it
+    # and end less than a sample step before the stop
+    kept = max(np.max(np.abs(v)) for v in run.signals.values())
+    assert kept <= sc.divergence_bound
+    step = sc.timepts()[1] - sc.timepts()[0]
+    assert run.time[-1] <= run.t_stop < run.time[-1] + step + 1e-12
 
 
 # -- the command line ------------------------------------------------------------

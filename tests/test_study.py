@@ -201,12 +201,12 @@ def test_compare_marks_failed_runs(small_study):
     assert rows.loc[("singular", "sine"), "t_end"] == pytest.approx(0.0, abs=1e-9)
     assert rows.loc[("unstable", "sine"), "status"] == "diverged"
     # The unstable loop is stopped when a signal leaves the bound: its
-    # response ends there, before the horizon.
+    # response holds the samples before that time, all within the bound.
     t_end = rows.loc[("unstable", "sine"), "t_end"]
     assert 0 < t_end < 1.0
     unstable = responses["unstable", "sine"]
-    assert unstable.time[-1] == pytest.approx(t_end)
-    assert np.max(np.abs(unstable.outputs[:, -1])) > DIVERGENCE_BOUND
+    assert unstable.time[-1] <= t_end < unstable.time[-1] + 0.05
+    assert np.max(np.abs(unstable.outputs)) <= DIVERGENCE_BOUND
     assert ("singular", "sine") not in responses
     assert set(table.status) <= {"ok", "diverged", "singular", "solver failure"}
     finished = table[table.status == "ok"]
@@ -304,33 +304,16 @@ def test_run_loop_ok_returns_the_whole_response():
     np.testing.assert_allclose(e, exact, atol=1e-6)
 
 
-@pytest.mark.parametrize("segment", [None, 0.1])
-def test_run_loop_stops_a_diverging_run_at_the_bound(unstable_loop, segment):
+def test_run_loop_stops_a_diverging_run_at_the_bound(unstable_loop):
     t = np.linspace(0, 2, 201)
-    resp = run_loop(
-        unstable_loop, t, divergence_bound=50.0, segment=segment, backend="control"
-    )
+    resp = run_loop(unstable_loop, t, divergence_bound=50.0, backend="control")
     assert resp.outcome.status == "diverged" and not resp.outcome.ok
+    assert isinstance(resp.outcome.error, zd.DivergenceError)
+    # the samples kept are the ones before the stop, all within the bound
     values = np.vstack([resp.outputs, resp.states])
-    # the run ends at the first sample out of the bound: all before are within
-    assert np.max(np.abs(values[:, -1])) > 50.0
-    assert np.max(np.abs(values[:, :-1])) <= 50.0
-    assert resp.outcome.t_stop == pytest.approx(resp.time[-1])
-    assert "exceeded 50" in resp.outcome.message
-
-
-def test_run_loop_segments_give_the_same_trajectory():
-    plant = flexible_joint()
-    loop = zd.closed_loop(
-        plant, zd.zgd_controller(plant, 10, eta=1e-5), zd.reference("sin(t)", 4)
-    )
-    t = np.linspace(0, 1, 101)
-    tols = {"backend": "control", "rtol": 1e-10, "atol": 1e-12}
-    whole = run_loop(loop, t, **tols)
-    pieces = run_loop(loop, t, segment=0.25, **tols)
-    assert whole.outcome.ok and pieces.outcome.ok
-    np.testing.assert_array_equal(pieces.time, t)
-    np.testing.assert_allclose(pieces.outputs, whole.outputs, atol=1e-7)
+    assert np.max(np.abs(values)) <= 50.0
+    assert resp.time[-1] <= resp.outcome.t_stop < 2.0
+    assert resp.outcome.t_stop - resp.time[-1] <= t[1] - t[0] + 1e-12
 
 
 def test_run_loop_records_a_singularity_instead_of_raising():
@@ -345,4 +328,4 @@ def test_run_loop_records_a_singularity_instead_of_raising():
     assert resp.outcome.status == "singular"
     assert resp.outcome.t_stop == pytest.approx(0.0, abs=1e-12)
     assert isinstance(resp.outcome.error, zd.SingularityError)
-    assert resp.time.size == 0 and resp.outputs.shape[1] == 0
+    assert resp.time.size <= 1

@@ -22,7 +22,7 @@ import control as ct
 import numpy as np
 import sympy as sp
 
-from .exceptions import SimulationError, SingularityError
+from .exceptions import ModelError, SimulationError, SingularityError
 
 __all__ = ["TIME", "Guard", "SymbolicIOSystem"]
 
@@ -130,11 +130,11 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
     name : str, optional
         System name.
     guards : sequence of Guard, optional
-        Divisors checked each time the outputs are evaluated (the block must
-        then have no states). A failing guard is recorded in
-        :attr:`singularity` (the outputs are then zero) and raised as
-        :class:`SingularityError` at the block's next evaluation at another
-        time, or by :func:`~zdcontrol.simulate` at the end of a run.
+        Divisors checked each time the outputs are evaluated. A failing
+        guard is recorded in :attr:`singularity` (the outputs are then zero)
+        and raised as :class:`SingularityError` at the block's next
+        evaluation at another time, or by :func:`~zdcontrol.simulate` at the
+        end of a run.
     guard_state_slice : slice, optional
         Which inputs to report as the plant state ``x`` in a
         :class:`SingularityError` (default: all inputs); kept as
@@ -151,9 +151,9 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
 
     Raises
     ------
-    ValueError
+    ModelError
         If the number of dynamics expressions differs from the number of
-        states, or a block with states has guards.
+        states.
 
     Notes
     -----
@@ -205,9 +205,11 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         self.singularity: SingularityError | None = None
         self.guard_slice = guard_state_slice or slice(None)
         if len(self.sym_dynamics) != len(self.sym_states):
-            raise ValueError("one dynamics expression per state is required")
-        if self.guards and self.sym_states:
-            raise ValueError("guards are supported on static blocks only")
+            raise ModelError(
+                f"block {name!r} has {len(self.sym_states)} states but "
+                f"{len(self.sym_dynamics)} dynamics expressions; give one d/dt "
+                "expression per state"
+            )
 
         self._pnames = [str(p) for p in self.sym_params]
         self._pdefaults = [float(v) for v in self.sym_params.values()]
@@ -367,3 +369,29 @@ def _reduce_interconnected(sys_: ct.InterconnectedSystem):
 
 
 copyreg.pickle(ct.InterconnectedSystem, _reduce_interconnected)
+
+
+def _rebuild_state_space(matrices, dt, names: dict, extra: dict) -> ct.StateSpace:
+    """Unpickle a linear block: python-control builds it again from its data."""
+    sys_ = ct.ss(*matrices, dt, **names)
+    sys_.__dict__.update(extra)
+    return sys_
+
+
+def _reduce_state_space(sys_: ct.StateSpace):
+    # python-control's StateSpace keeps lambdas (its update/output functions),
+    # which do not pickle; its matrices, time base and signal names say it all.
+    names = {
+        "name": sys_.name,
+        "inputs": list(sys_.input_labels),
+        "outputs": list(sys_.output_labels),
+        "states": list(sys_.state_labels),
+    }
+    matrices = (sys_.A, sys_.B, sys_.C, sys_.D)
+    # what was added to the block after construction (a design record)
+    fresh = ct.ss(*matrices, sys_.dt, **names).__dict__
+    extra = {k: v for k, v in sys_.__dict__.items() if k not in fresh}
+    return (_rebuild_state_space, (matrices, sys_.dt, names, extra))
+
+
+copyreg.pickle(ct.StateSpace, _reduce_state_space)

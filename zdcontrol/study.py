@@ -35,15 +35,11 @@ import sympy as sp
 from .affine import AffineSystem
 from .blocks import SymbolicIOSystem
 from .exceptions import (
-    DivergenceError,
     ModelError,
     ReferenceSignalError,
-    SimulationError,
-    SingularityError,
 )
 from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
-from .outcome import RunOutcome, RunStatus
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
 
@@ -273,47 +269,6 @@ def _inputs(loop, scenario: Scenario, timepts: np.ndarray) -> dict:
     return inputs
 
 
-def _first_exceedance(resp, bound: float) -> int | None:
-    """Index of the first sample where a state or an output leaves ``bound``."""
-    rows = [np.atleast_2d(np.asarray(resp.outputs))]
-    if resp.states is not None and np.size(resp.states):
-        rows.append(np.atleast_2d(np.asarray(resp.states)))
-    values = np.vstack(rows)
-    with np.errstate(invalid="ignore"):
-        big = ~(np.abs(values) <= bound)
-    if not big.any():
-        return None
-    return int(np.argmax(big.any(axis=0)))
-
-
-def _slice_inputs(inputs, sel: slice):
-    if not isinstance(inputs, Mapping):
-        return inputs
-    return {
-        k: v[..., sel] if isinstance(v, np.ndarray) and v.ndim >= 1 else v
-        for k, v in inputs.items()
-    }
-
-
-def _response(loop, pieces) -> ct.TimeResponseData:
-    """One response from the ``(time, outputs, states)`` pieces of a run."""
-    n_out, n_st = len(loop.output_labels), len(loop.state_labels)
-    if pieces:
-        t = np.concatenate([p[0] for p in pieces])
-        y = np.concatenate([p[1] for p in pieces], axis=1)
-        x = np.concatenate([p[2] for p in pieces], axis=1)
-    else:
-        t, y, x = np.zeros(0), np.zeros((n_out, 0)), np.zeros((n_st, 0))
-    return ct.TimeResponseData(
-        t,
-        y,
-        x,
-        output_labels=list(loop.output_labels),
-        state_labels=list(loop.state_labels),
-        issiso=False,
-    )
-
-
 def run_loop(
     loop: ct.InputOutputSystem,
     timepts,
@@ -321,8 +276,7 @@ def run_loop(
     X0=None,
     *,
     divergence_bound: float = DIVERGENCE_BOUND,
-    segment: float | None = None,
-    backend: Literal["auto", "compiled", "control"] = "auto",
+    backend: Literal["auto", "python", "numba", "compiled", "control"] = "auto",
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
@@ -330,18 +284,13 @@ def run_loop(
     """Simulate a loop and record how the run ended, instead of raising.
 
     The one place where the study and the paper reproduction call
-    :func:`~zdcontrol.simulate`. The run stops when a state or an output
-    (``u`` included) of the loop exceeds ``divergence_bound`` in magnitude
-    (status ``"diverged"``, the response ends at the first such sample), at a
-    :class:`~zdcontrol.SingularityError` (``"singular"``) or at another
-    :class:`~zdcontrol.SimulationError` (``"solver failure"``); then the
-    response holds the trajectory up to shortly before the failure.
-
-    Until :func:`~zdcontrol.simulate` stops a run itself, the bound is checked
-    on the output samples after each piece of ``segment`` seconds (after the
-    whole run when ``segment`` is None), each piece starting from the state
-    where the previous one ended. With ``simulate(..., divergence_bound=B,
-    on_failure="return")`` this function reduces to that one call.
+    :func:`~zdcontrol.simulate`, as ``simulate(...,
+    divergence_bound=divergence_bound, on_failure="return")``: the run stops
+    when a state or an output (``u`` included) of the loop exceeds
+    ``divergence_bound`` in magnitude (status ``"diverged"``), at a
+    singularity of a control law (``"singular"``) or at a solver failure
+    (``"solver failure"``); the response then holds the samples before the
+    stop.
 
     Parameters
     ----------
@@ -350,16 +299,12 @@ def run_loop(
     timepts : array_like
         Increasing sample times.
     inputs : float, array_like or dict, default 0
-        Loop inputs, as for :func:`~zdcontrol.simulate` (arrays over
-        ``timepts``).
+        Loop inputs, as for :func:`~zdcontrol.simulate`.
     X0 : dict, array_like or None, optional
         Initial state (see :func:`~zdcontrol.initial_state`).
     divergence_bound : float, default 1e3
         The bound on every state and output.
-    segment : float, optional
-        Length (s) of the pieces after which the bound is checked; None: one
-        piece.
-    backend : {"auto", "compiled", "control"}, default "auto"
+    backend : {"auto", "python", "numba", "compiled", "control"}, default "auto"
         Simulation backend.
     method : str, default "LSODA"
         Integration method.
@@ -369,13 +314,12 @@ def run_loop(
     Returns
     -------
     control.TimeResponseData
-        The response up to where the run stopped (outputs and states; no
-        samples when it failed at once), with the attribute ``outcome``, a
+        The response up to where the run stopped, with ``outcome``, a
         :class:`~zdcontrol.RunOutcome`.
 
     Raises
     ------
-    ArgumentError, ModelError
+    ArgumentError, ArgumentTypeError
         For bad arguments (they are not run outcomes).
 
     Examples
@@ -393,73 +337,18 @@ def run_loop(
     >>> resp.outcome.status, bool(resp.time[-1] < 2.0)
     ('diverged', True)
     """
-    timepts = np.asarray(timepts, dtype=float)
-
-    def piece_of(i0: int, times: np.ndarray, x0) -> ct.TimeResponseData:
-        sel = slice(i0, i0 + times.size)
-        return simulate(
-            loop,
-            times,
-            X0=x0,
-            inputs=_slice_inputs(inputs, sel),
-            backend=backend,
-            method=method,
-            rtol=rtol,
-            atol=atol,
-        )
-
-    piece = float(timepts[-1] - timepts[0]) if segment is None else segment
-    x0, i0, pieces = X0, 0, []
-    outcome = None
-    while i0 < timepts.size - 1:
-        i1 = int(np.searchsorted(timepts, timepts[i0] + piece - 1e-9))
-        i1 = min(max(i1, i0 + 1), timepts.size - 1)
-        seg = timepts[i0 : i1 + 1]
-        try:
-            resp = piece_of(i0, seg, x0)
-        except SimulationError as exc:
-            t_fail = float(seg[0] if exc.t is None else exc.t)
-            status: RunStatus = (
-                "diverged" if isinstance(exc, DivergenceError) else "solver failure"
-            )
-            outcome = RunOutcome(status, t_fail, str(exc), exc)
-        except SingularityError as exc:
-            t_fail = float(seg[0] if exc.t is None else exc.t)
-            outcome = RunOutcome("singular", t_fail, str(exc), exc)
-        if outcome is not None:
-            before = seg[seg < seg[0] + 0.999 * (t_fail - seg[0])]
-            if before.size >= 2:
-                try:
-                    resp = piece_of(i0, before, x0)
-                except (SingularityError, SimulationError):
-                    pass
-                else:
-                    pieces.append((before, resp.outputs, resp.states))
-            break
-        outs, states = np.asarray(resp.outputs), np.asarray(resp.states)
-        stop = _first_exceedance(resp, divergence_bound)
-        if stop is not None:
-            pieces.append((seg[: stop + 1], outs[:, : stop + 1], states[:, : stop + 1]))
-            t_stop = float(seg[stop])
-            outcome = RunOutcome(
-                "diverged",
-                t_stop,
-                f"a state or output exceeded {divergence_bound:g} in magnitude at "
-                f"t = {t_stop:.3f} s",
-            )
-            break
-        last = i1 == timepts.size - 1
-        if last and not pieces:
-            resp.outcome = RunOutcome("ok", float(timepts[-1]))
-            return resp
-        pieces.append(
-            (seg, outs, states) if last else (seg[:-1], outs[:, :-1], states[:, :-1])
-        )
-        x0 = states[:, -1]
-        i0 = i1
-    result = _response(loop, pieces)
-    result.outcome = outcome or RunOutcome("ok", float(timepts[-1]))
-    return result
+    return simulate(
+        loop,
+        timepts,
+        inputs=inputs,
+        X0=X0,
+        backend=backend,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        divergence_bound=divergence_bound,
+        on_failure="return",
+    )
 
 
 def _run(plant, controller, scenario, samples_per_second, bound, backend, solver):

@@ -126,7 +126,7 @@ def run_controller(
     """Simulate one controller of a scenario and record how the run ended.
 
     The run goes through :func:`~zdcontrol.study.run_loop` with the
-    scenario's ``divergence_bound`` and ``segment``: it stops as soon as a
+    scenario's ``divergence_bound``: it stops as soon as a
     state or an output (``u`` included) exceeds the bound, and a
     :class:`~zdcontrol.SingularityError` or
     :class:`~zdcontrol.SimulationError` ends it too, recorded rather than
@@ -186,7 +186,6 @@ def run_controller(
         scenario.timepts(horizon),
         X0=scenario.x0 if X0 is None else X0,
         divergence_bound=scenario.divergence_bound,
-        segment=scenario.segment,
         backend=BACKEND,
         method=scenario.solver.method if method is None else method,
         rtol=scenario.solver.rtol if rtol is None else rtol,

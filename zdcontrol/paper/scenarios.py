@@ -191,9 +191,6 @@ class FigureScenario:
     divergence_bound : float
         A run is declared diverged when a state (rad, rad/s) or ``u`` (V)
         exceeds this magnitude.
-    segment : float or None
-        Integrate in pieces of this length (s) and check the bound after each
-        (None: one piece), so that a diverging run stops early.
 
     Examples
     --------
@@ -227,7 +224,6 @@ class FigureScenario:
     lambda_values: tuple = ()
     eta_sweep: tuple = ()
     divergence_bound: float = 1e3
-    segment: float | None = None
 
     def plant(self) -> AffineSystem:
         """The flexible-joint manipulator with this scenario's output.
@@ -401,7 +397,6 @@ def _nonlinear(key, title, path_name, controllers, claim, **kw) -> FigureScenari
         solver=SolverSettings(rtol=1e-8, atol=1e-10),
         claim=claim,
         reasons=reasons,
-        segment=0.25,
         **kw,
     )
 
