@@ -76,6 +76,7 @@ class RunOutcome:
         """
         from .exceptions import DivergenceError, SingularityError
 
+        status: RunStatus
         if isinstance(error, SingularityError):
             status = "singular"
         elif isinstance(error, DivergenceError):

@@ -42,6 +42,7 @@ from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
+from .solver import Method
 
 __all__ = [
     "DIVERGENCE_BOUND",
@@ -277,7 +278,7 @@ def run_loop(
     *,
     divergence_bound: float = DIVERGENCE_BOUND,
     backend: Literal["auto", "python", "numba", "compiled", "control"] = "auto",
-    method: str = "LSODA",
+    method: Method = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
 ) -> ct.TimeResponseData:

@@ -20,6 +20,7 @@ import numpy as np
 from ..exceptions import DBZWarning, SingularityError
 from ..loop import closed_loop
 from ..outcome import RunOutcome
+from ..solver import Method
 from ..study import run_loop
 from .scenarios import ControllerSpec, FigureScenario, feasible_variant
 
@@ -119,7 +120,7 @@ def run_controller(
     label: str | None = None,
     loop=None,
     *,
-    method: str | None = None,
+    method: Method | None = None,
     rtol: float | None = None,
     atol: float | None = None,
 ) -> Run:

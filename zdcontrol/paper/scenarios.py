@@ -22,6 +22,7 @@ from ..exceptions import DesignError
 from ..loop import closed_loop
 from ..plants import flexible_joint
 from ..reference import reference
+from ..solver import Method
 
 __all__ = [
     "PATHS",
@@ -70,7 +71,7 @@ class SolverSettings:
     0.02
     """
 
-    method: str = "LSODA"
+    method: Method = "LSODA"
     rtol: float = 1e-9
     atol: float = 1e-11
     dt: float = 0.01
