@@ -1,4 +1,4 @@
-"""Issue 2: the symbolic core and the flexible-joint plant."""
+"""The symbolic core (AffineSystem, Lie derivatives, ZD coefficients) and the flexible-joint plant."""
 
 import control as ct
 import numpy as np
@@ -101,7 +101,7 @@ def test_flexible_joint_custom_output_and_params(fj_symbols):
     plant = zd.plants.flexible_joint(params={"J_l": 0.007}, output=s["x1"])
     assert plant.param_values["J_l"] == 0.007
     assert plant.relative_degree().degree == 2
-    with pytest.raises(ModelError, match="unknown parameter"):
+    with pytest.raises(zd.ArgumentError, match="unknown name 'Jl'"):
         zd.plants.flexible_joint(params={"Jl": 1.0})
     with pytest.raises(ModelError, match="g must be < 0"):
         zd.plants.flexible_joint(params={"g": 9.81})
@@ -163,7 +163,8 @@ def test_multi_input_lie_g_is_a_row():
     [
         ({"f": ["x2"]}, "f has 1 entries"),
         ({"g": [0, 1, 0]}, "G has 3 rows"),
-        ({"f": ["x2", "-k*x1 - c*x2"]}, "c, which is neither a state nor a parameter"),
+        ({"f": ["x2", "-k*x1 - c*x2"]}, "unknown name 'c'"),
+        ({"f": ["x2", sp.Symbol("c") * sp.Symbol("x1", real=True)]}, "neither a state nor a"),
         ({"params": {"k": None}}, "has no value"),
         ({"params": {"k": "abc"}}, "numeric value"),
         ({"params": {"k": float("inf")}}, "finite"),
@@ -207,7 +208,7 @@ def test_with_params_and_unknown(fj_linear):
     other = fj_linear.with_params(K_s=2.0)
     assert other.param_values["K_s"] == 2.0
     assert fj_linear.param_values["K_s"] == 1.61
-    with pytest.raises(ModelError, match="not a parameter"):
+    with pytest.raises(zd.ArgumentError, match="unknown name 'Q'"):
         fj_linear.with_params(Q=1.0)
 
 

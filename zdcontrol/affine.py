@@ -2,37 +2,88 @@
 
 from __future__ import annotations
 
+import keyword
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from functools import cached_property
 
+import numpy as np
 import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
-from .exceptions import DesignError, ModelError, RelativeDegreeError
-from .lie import RelativeDegree, classify_decoupling, lie_derivative
+from .exceptions import ArgumentError, ArgumentTypeError, DesignError, ModelError
+from .lie import RelativeDegree, find_relative_degree, lie_derivative, tidy
+from .parsing import RESERVED_NAMES, to_expression
+from .validation import check_int, check_real_array, override_values
 
 __all__ = ["AffineSystem", "require_siso"]
 
 
+def _check_name(name: str, what: str) -> str:
+    if not name.isidentifier() or keyword.iskeyword(name):
+        raise ModelError(
+            f"{what} {name!r} is not a valid name: use a Python identifier such as "
+            "'x1' or 'theta' (no brackets, spaces or operators), so that strings "
+            "can use it and python-control does not read it as an indexed signal"
+        )
+    if name in RESERVED_NAMES:
+        raise ModelError(
+            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E, I... are "
+            "functions and constants of the expressions); rename it"
+        )
+    if name.startswith("_"):
+        raise ModelError(
+            f"{what} {name!r} starts with '_', which is reserved for zdcontrol's "
+            "internal symbols; rename it"
+        )
+    return name
+
+
 def _as_symbol(item, what: str) -> sp.Symbol:
     if isinstance(item, sp.Symbol):
+        _check_name(item.name, what)
         return item
-    if isinstance(item, str) and item.isidentifier():
-        return sp.Symbol(item, real=True)
-    raise ModelError(f"{what} must be a sympy Symbol or an identifier, got {item!r}")
-
-
-def _parse(item, namespace: dict, what: str) -> sp.Expr:
     if isinstance(item, str):
-        try:
-            return sp.sympify(item, locals=namespace)
-        except (sp.SympifyError, SyntaxError, TypeError) as exc:
-            raise ModelError(f"cannot parse {what} {item!r}: {exc}") from exc
-    try:
-        return sp.sympify(item)
-    except sp.SympifyError as exc:
-        raise ModelError(f"{what} is not a sympy expression: {item!r}") from exc
+        return sp.Symbol(_check_name(item, what), real=True)
+    raise ArgumentTypeError(
+        f"{what} must be a sympy Symbol or a name (str), got "
+        f"{type(item).__name__} {item!r}"
+    )
+
+
+def _sequence(items, what: str) -> list:
+    if isinstance(items, sp.MatrixBase):
+        return list(items)
+    if isinstance(items, np.ndarray):
+        return list(items.ravel().tolist()) if items.ndim <= 1 else list(items)
+    if isinstance(items, str) or not isinstance(items, Sequence):
+        raise ArgumentTypeError(
+            f"{what} must be a list (or tuple), got {type(items).__name__} "
+            f"{str(items)[:80]!r}"
+        )
+    return list(items)
+
+
+def _param_value(name: str, value) -> float:
+    if value is None:
+        raise ModelError(f"parameter {name!r} has no value; give it a numeric default")
+    if isinstance(value, sp.Basic):
+        if value.is_number and value.is_real:
+            value = float(value)
+        else:
+            raise ModelError(
+                f"parameter {name!r} must have a real numeric value, got {value}"
+            )
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ModelError(
+            f"parameter {name!r} must have a real numeric value, got "
+            f"{type(value).__name__} {value!r}"
+        )
+    number = float(value)
+    if not math.isfinite(number):
+        raise ModelError(f"parameter {name!r} must be finite, got {number}")
+    return number
 
 
 def require_siso(system, purpose: str) -> AffineSystem:
@@ -123,31 +174,36 @@ class AffineSystem:
         inputs: Sequence[str] | None = None,
         output: str = "y",
     ):
-        self.states = tuple(_as_symbol(s, "a state") for s in states)
+        self.states = tuple(_as_symbol(s, "a state") for s in _sequence(states, "states"))
         if not self.states:
             raise ModelError("a system needs at least one state")
-        self.params = self._check_params(params or {})
+        self.params = self._check_params(params)
+        if name is not None and not isinstance(name, str):
+            raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
         self.name = name or "plant"
+        if not isinstance(output, str) or not output:
+            raise ArgumentTypeError(f"output must be a non-empty str, got {output!r}")
         self.output_name = output
-        self._check_names()
         namespace = {str(s): s for s in (*self.states, *self.params)}
         namespace.setdefault("t", TIME)
+        self._check_names()
 
-        f = list(f)
+        f = _sequence(f, "f")
         n = len(self.states)
         if len(f) != n:
             raise ModelError(f"f has {len(f)} entries but there are {n} states")
-        self.f = sp.Matrix([_parse(fi, namespace, f"f[{i}]") for i, fi in enumerate(f)])
+        self.f = sp.Matrix(
+            [to_expression(fi, namespace, f"f[{i}]") for i, fi in enumerate(f)]
+        )
         self.G = self._parse_g(g, namespace, n)
-        self.h = _parse(h, namespace, "the output h")
-        if isinstance(self.h, sp.MatrixBase) or not isinstance(self.h, sp.Expr):
-            raise ModelError("h must be a scalar expression (one output)")
+        self.h = to_expression(h, namespace, "the output h")
         m = self.G.shape[1]
         if inputs is None:
             inputs = ["u"] if m == 1 else [f"u[{j}]" for j in range(m)]
-        self.inputs = tuple(inputs)
+        self.inputs = tuple(_sequence(inputs, "inputs"))
         if len(self.inputs) != m:
             raise ModelError(f"G has {m} column(s) but {len(self.inputs)} input names")
+        self._check_signal_names()
         self._check_symbols()
 
     @classmethod
@@ -169,9 +225,10 @@ class AffineSystem:
             The state variables.
         F : sequence of sympy.Expr or str
             The right-hand side, one entry per state, in the states, the
-            inputs and the parameters.
+            inputs and the parameters. Strings are parsed by
+            :func:`~zdcontrol.parsing.parse_expression`.
         inputs : sequence of sympy.Symbol or str
-            The input variables.
+            The input variables; their names become the input signal names.
         h : sympy.Expr or str
             The output function.
         params : mapping, optional
@@ -191,6 +248,8 @@ class AffineSystem:
         ModelError
             If F is not affine in the inputs; the message names the first
             offending entry and term.
+        ExpressionError
+            For a string outside the whitelist or with unknown names.
 
         Examples
         --------
@@ -198,11 +257,22 @@ class AffineSystem:
         >>> sys.G
         Matrix([[x]])
         """
-        xs = [_as_symbol(s, "a state") for s in states]
-        us = [_as_symbol(u, "an input") for u in inputs]
-        pars = cls._check_params(params or {})
+        xs = [_as_symbol(s, "a state") for s in _sequence(states, "states")]
+        us = [_as_symbol(u, "an input") for u in _sequence(inputs, "inputs")]
+        pars = cls._check_params(params)
+        names = [s.name for s in (*xs, *us, *pars)]
+        dupes = sorted({x for x in names if names.count(x) > 1})
+        if dupes:
+            raise ModelError(
+                f"duplicate name(s) {dupes}: states, inputs and parameters need "
+                "distinct names"
+            )
         namespace = {str(s): s for s in (*xs, *us, *pars)}
-        rhs = [_parse(Fi, namespace, f"F[{i}]") for i, Fi in enumerate(F)]
+        namespace["t"] = TIME
+        rhs = [
+            to_expression(Fi, namespace, f"F[{i}]")
+            for i, Fi in enumerate(_sequence(F, "F"))
+        ]
         f, G = [], []
         for i, Fi in enumerate(rhs):
             row = [sp.diff(Fi, u) for u in us]
@@ -224,25 +294,20 @@ class AffineSystem:
 
     # -- validation -------------------------------------------------------
     @staticmethod
-    def _check_params(params: Mapping) -> dict:
+    def _check_params(params) -> dict:
+        if params is None:
+            return {}
+        if not isinstance(params, Mapping):
+            raise ArgumentTypeError(
+                f"params must be a dict (name -> numeric value), got "
+                f"{type(params).__name__}"
+            )
         out: dict[sp.Symbol, float] = {}
         for key, value in params.items():
             sym = _as_symbol(key, "a parameter name")
             if sym in out or any(s.name == sym.name for s in out):
                 raise ModelError(f"duplicate parameter name {sym.name!r}")
-            if value is None:
-                raise ModelError(
-                    f"parameter {sym.name!r} has no value; give it a numeric default"
-                )
-            try:
-                val = float(value)
-            except (TypeError, ValueError) as exc:
-                raise ModelError(
-                    f"parameter {sym.name!r} must have a numeric value, got {value!r}"
-                ) from exc
-            if not math.isfinite(val):
-                raise ModelError(f"parameter {sym.name!r} must be finite, got {val}")
-            out[sym] = val
+            out[sym] = _param_value(sym.name, value)
         return out
 
     def _check_names(self):
@@ -252,40 +317,86 @@ class AffineSystem:
             raise ModelError(
                 f"duplicate name(s) {dupes}: states and parameters need distinct names"
             )
-        if "t" in names:
-            raise ModelError("'t' is reserved for time; rename that state or parameter")
+
+    def _check_signal_names(self):
+        for name in self.inputs:
+            if not isinstance(name, str) or not name:
+                raise ArgumentTypeError(
+                    f"input names must be non-empty strings, got {name!r}"
+                )
+        if len(set(self.inputs)) != len(self.inputs):
+            raise ModelError(f"duplicate input names {list(self.inputs)}")
+        signals = {name: "an input" for name in self.inputs}
+        signals.setdefault(self.output_name, "the output")
+        if self.output_name in self.inputs:
+            raise ModelError(
+                f"the output name {self.output_name!r} is also an input name; "
+                "pass another output= or inputs="
+            )
+        for state in self.state_names:
+            if state in signals:
+                raise ModelError(
+                    f"the state {state!r} has the name of {signals[state]} signal of "
+                    f"{self.name}; the plant block exposes its states as outputs "
+                    "next to the input and the output, so rename the state (or pass "
+                    "another inputs=/output=)"
+                )
 
     @staticmethod
     def _parse_g(g, namespace, n) -> sp.Matrix:
         if isinstance(g, sp.MatrixBase):
-            G = sp.Matrix(g)
+            rows = g.tolist()
+        elif isinstance(g, np.ndarray):
+            rows = g.tolist()
+        elif isinstance(g, str) or not isinstance(g, Sequence):
+            raise ModelError(
+                f"G must be a list of {n} entries (one input) or an {n} x m matrix "
+                f"(m inputs), got {type(g).__name__} {str(g)[:80]!r}"
+            )
         else:
             rows = list(g)
-            if len(rows) != n:
-                raise ModelError(f"G has {len(rows)} rows but there are {n} states")
-            if all(isinstance(r, list | tuple) for r in rows):
-                widths = {len(r) for r in rows}
-                if len(widths) != 1:
-                    raise ModelError("the rows of G have different lengths")
-                G = sp.Matrix(
-                    [[_parse(c, namespace, "an entry of G") for c in r] for r in rows]
+        if not rows:
+            raise ModelError(f"G is empty; give {n} entries (one per state)")
+        nested = [isinstance(r, list | tuple | np.ndarray) for r in rows]
+        if any(nested) and not all(nested):
+            raise ModelError("G mixes scalars and rows; give a list or a matrix")
+        if not all(nested):
+            rows = [[r] for r in rows]
+        rows = [list(r) for r in rows]
+        if len({len(r) for r in rows}) != 1:
+            raise ModelError("the rows of G have different lengths")
+        if len(rows) != n:
+            if len(rows) == 1 and len(rows[0]) == n:
+                rows = [[c] for c in rows[0]]
+            else:
+                raise ModelError(
+                    f"G has {len(rows)} rows but there are {n} states; expected "
+                    f"shape ({n}, m)"
                 )
-            else:
-                G = sp.Matrix([_parse(c, namespace, "an entry of G") for c in rows])
-        if G.shape[0] != n:
-            if G.shape[1] == n and G.shape[0] == 1:
-                G = G.T
-            else:
-                raise ModelError(f"G has shape {G.shape}; expected ({n}, m)")
-        return G
+        if not rows[0]:
+            raise ModelError("G has no columns; a system needs at least one input")
+        return sp.Matrix(
+            [
+                [to_expression(c, namespace, f"G[{i}, {j}]") for j, c in enumerate(r)]
+                for i, r in enumerate(rows)
+            ]
+        )
 
     def _check_symbols(self):
         allowed = set(self.states) | set(self.params)
         for what, expr in (("f", self.f), ("G", self.G), ("h", self.h)):
             stray = sorted(expr.free_symbols - allowed, key=str)
-            if TIME in stray:
+            if any(s.name == "t" for s in stray):
                 raise ModelError(
                     f"{what} depends on time t; zdcontrol models are time-invariant"
+                )
+            known = {s.name for s in allowed}
+            twins = [s.name for s in stray if s.name in known]
+            if twins:
+                raise ModelError(
+                    f"{what} uses a symbol {twins[0]} whose assumptions differ from "
+                    f"the state or parameter named {twins[0]!r}; use the same Symbol "
+                    "(or write the expression as a string)"
                 )
             if stray:
                 names = ", ".join(map(str, stray))
@@ -315,19 +426,31 @@ class AffineSystem:
         """Parameter defaults keyed by name."""
         return {p.name: v for p, v in self.params.items()}
 
+    def _namespace(self) -> dict[str, sp.Symbol]:
+        names = {s.name: s for s in (*self.states, *self.params)}
+        names["t"] = TIME
+        return names
+
     def with_output(self, h, output: str | None = None) -> AffineSystem:
         """Return the same dynamics with another output ``h``.
 
         Parameters
         ----------
         h : sympy.Expr or str
-            The new output function.
+            The new output function (strings are parsed through the
+            whitelist of :func:`~zdcontrol.parsing.parse_expression`).
         output : str, optional
             The output signal name (default: unchanged).
 
         Returns
         -------
         AffineSystem
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint().with_output("x1").relative_degree().degree
+        2
         """
         return AffineSystem(
             self.states,
@@ -356,19 +479,26 @@ class AffineSystem:
 
         Raises
         ------
-        ModelError
-            If a name is not a parameter of this system.
+        ArgumentError
+            If a name is not a parameter of this system, or a value is NaN or
+            infinite.
+        ArgumentTypeError
+            If ``values`` is not a mapping or a value is not a real number.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint().with_params(K_s=2.0).param_values["K_s"]
+        2.0
         """
-        new = dict(self.params)
-        by_name = {p.name: p for p in self.params}
-        for key, value in {**dict(values or {}), **kwargs}.items():
-            name = key.name if isinstance(key, sp.Symbol) else str(key)
-            if name not in by_name:
-                raise ModelError(
-                    f"{name!r} is not a parameter of {self.name}; "
-                    f"known: {sorted(by_name)}"
+        overrides = values
+        if kwargs:
+            if values is not None and not isinstance(values, Mapping):
+                raise ArgumentTypeError(
+                    f"values must be a dict (name -> value), got {type(values).__name__}"
                 )
-            new[by_name[name]] = value
+            overrides = {**dict(values or {}), **kwargs}
+        new = self._values(overrides)
         return AffineSystem(
             self.states,
             self.f,
@@ -380,28 +510,47 @@ class AffineSystem:
             self.output_name,
         )
 
-    def numeric(self, expr, params: Mapping | None = None) -> sp.Expr:
+    def _values(self, overrides) -> dict[sp.Symbol, float]:
+        values = override_values(
+            self.param_values, overrides, f"the parameters of {self.name}"
+        )
+        return {p: values[p.name] for p in self.params}
+
+    def numeric(self, expr, params: Mapping | None = None):
         """Substitute parameter values into an expression.
 
         Parameters
         ----------
-        expr : sympy.Expr or Matrix
-            An expression of the states and parameters.
+        expr : sympy.Expr, sympy.Matrix or str
+            An expression of the states and parameters (a string is parsed
+            through the whitelist).
         params : mapping, optional
             Overrides of the default values, by name.
 
         Returns
         -------
         sympy.Expr or Matrix
+
+        Raises
+        ------
+        ArgumentError
+            For an unknown parameter name or a NaN/inf value.
+        ExpressionError
+            For an expression zdcontrol cannot use.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> pendulum().numeric("g/l*sin(theta)")
+        9.81*sin(theta)
         """
-        values = dict(self.params)
-        by_name = {p.name: p for p in self.params}
-        for key, value in (params or {}).items():
-            name = key.name if isinstance(key, sp.Symbol) else str(key)
-            if name not in by_name:
-                raise ModelError(f"{name!r} is not a parameter of {self.name}")
-            values[by_name[name]] = float(value)
-        return sp.sympify(expr).xreplace({k: sp.Float(v) for k, v in values.items()})
+        values = {k: sp.Float(v) for k, v in self._values(params).items()}
+        if isinstance(expr, sp.MatrixBase):
+            matrix = expr.applyfunc(
+                lambda e: to_expression(e, self._namespace(), "an entry of expr")
+            )
+            return matrix.xreplace(values)
+        return to_expression(expr, self._namespace(), "expr").xreplace(values)
 
     # -- Lie derivatives ----------------------------------------------------
     @cached_property
@@ -419,16 +568,35 @@ class AffineSystem:
         Returns
         -------
         sympy.Expr
+
+        Raises
+        ------
+        ArgumentTypeError, ArgumentError
+            If ``k`` is not an integer ``>= 0``.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> pendulum().lie_f(1)
+        omega
         """
-        if k < 0:
-            raise ValueError(f"the order must be >= 0, got {k}")
+        k = check_int(k, "k", low=0)
         cache = self._lie_cache
         while len(cache) <= k:
             cache.append(lie_derivative(cache[-1], self.f, self.states))
         return cache[k]
 
+    def _lie_g_raw(self, k: int) -> sp.Matrix:
+        grad = sp.Matrix([self.lie_f(k)]).jacobian(self.states)
+        return (grad * self.G).applyfunc(sp.expand)
+
     def lie_g(self, k: int):
-        """``L_G L_f^k h``, eq. (7), simplified.
+        """``L_G L_f^k h``, eq. (7), in a tidy (factored) form.
+
+        A term that a numeric zero test at seeded random points (of the states
+        and the parameters) finds zero is returned as ``0``; the test
+        evaluates in 30 and 60 digits, so an identically zero expression is
+        told from a non-zero one without any symbolic simplification.
 
         Parameters
         ----------
@@ -439,44 +607,68 @@ class AffineSystem:
         -------
         sympy.Expr or sympy.Matrix
             A scalar for one input, a ``1 x m`` row for ``m`` inputs.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint(output="nonlinear").lie_g(1)
+        2*K_g*K_m*(x1 - x3)/(J_h*R_m)
         """
-        grad = sp.Matrix([self.lie_f(k)]).jacobian(self.states)
-        row = (grad * self.G).applyfunc(sp.simplify)
+        row = self._lie_g_raw(check_int(k, "k", low=0)).applyfunc(tidy)
         return row[0, 0] if self.ninputs == 1 else row
 
     def relative_degree(self) -> RelativeDegree:
         """The relative degree in the paper's sense, with its Case.
 
+        "Identically zero" is decided with the model's parameter values
+        substituted, by a numeric zero test at seeded random points: a
+        coupling that vanishes at the model's values makes the degree higher.
+        The Case is decided on the decoupling term with the values substituted
+        (see :class:`~zdcontrol.lie.RelativeDegree`).
+
         Returns
         -------
         RelativeDegree
-            ``degree``, ``decoupling`` (``L_G L_f^{r-1} h``), ``case`` and
-            ``dbz_set``.
+            ``degree``, ``decoupling`` (``L_G L_f^{r-1} h``), ``case``,
+            ``dbz_set`` and ``statement``.
 
         Raises
         ------
         RelativeDegreeError
-            If ``L_G L_f^k h`` is identically zero for every ``k < n``: the
-            input never reaches the output.
+            If ``L_G L_f^k h`` is zero for every ``k < n`` at the model's
+            values: the input never reaches the output.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint(output="x1").relative_degree().degree
+        2
         """
         return self._relative_degree
 
     @cached_property
     def _relative_degree(self) -> RelativeDegree:
-        for k in range(self.nstates):
-            term = self.lie_g(k)
-            zero = term == 0 if self.ninputs == 1 else term.is_zero_matrix
-            if not zero:
-                case, dbz = classify_decoupling(
-                    term if self.ninputs == 1 else term.norm() ** 2,
-                    self.states,
-                    self.params,
-                )
-                return RelativeDegree(k + 1, term, case, dbz)
-        raise RelativeDegreeError(
-            f"the output {self.h} of {self.name} has no relative degree: "
-            f"L_G L_f^k h is identically zero for k = 0..{self.nstates - 1}, so the "
-            "input never affects it. Choose an output that the input reaches."
+        return find_relative_degree(self)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, AffineSystem):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def _key(self) -> tuple:
+        return (
+            self.states,
+            tuple(self.f),
+            self.G.shape,
+            tuple(self.G),
+            self.h,
+            tuple(self.params.items()),
+            self.name,
+            self.inputs,
+            self.output_name,
         )
 
     # -- linearization --------------------------------------------------------
@@ -498,8 +690,13 @@ class AffineSystem:
             ``A = d(f + G u)/dx``, ``B = G(x)`` and ``C = dh/dx`` at the point.
         """
         n, m = self.nstates, self.ninputs
-        xeq = [0.0] * n if xeq is None else list(xeq)
-        ueq = [0.0] * m if ueq is None else list(sp.Matrix([ueq]).reshape(m, 1))
+        xeq = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").ravel()
+        ueq = np.zeros(m) if ueq is None else check_real_array(ueq, "ueq").ravel()
+        if xeq.size != n or ueq.size != m:
+            raise ArgumentError(
+                f"xeq needs {n} entries and ueq {m}; got {xeq.size} and {ueq.size}"
+            )
+        xeq, ueq = [sp.Float(v) for v in xeq], [sp.Float(v) for v in ueq]
         usyms = sp.symbols(f"_u0:{m}")
         rhs = self.f + self.G * sp.Matrix(usyms)
         point = dict(zip(self.states, xeq, strict=True)) | dict(

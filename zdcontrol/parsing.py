@@ -456,7 +456,7 @@ def check_expression(expr, what: str = "the expression") -> sp.Expr:
         raise ExpressionError(
             f"{what} is a {type(expr).__name__}; give one scalar expression"
         )
-    if isinstance(expr, sp.logic.boolalg.Boolean | sp.Rel):
+    if isinstance(expr, sp.logic.boolalg.Boolean | sp.Rel) and not expr.is_Symbol:
         raise ExpressionError(
             f"{what} is a relation or boolean ({expr}); give an expression with a "
             "numeric value"

@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
-from .exceptions import ReferenceSignalError
+from .exceptions import ArgumentTypeError, ReferenceSignalError
+from .parsing import RESERVED_NAMES, check_expression, parse_expression
+from .validation import check_int, check_real
 
-__all__ = ["reference", "reference_signal_names", "smooth_step"]
+__all__ = ["parse_path", "reference", "reference_signal_names", "smooth_step"]
 
 # Functions whose presence means sympy cannot certify smoothness.
 _NONSMOOTH = (
     sp.Abs,
+    sp.atan2,
+    sp.re,
+    sp.im,
+    sp.arg,
     sp.sign,
     sp.Heaviside,
     sp.DiracDelta,
@@ -95,16 +99,56 @@ def signal_index(name: str, prefix: str = "yd") -> int | None:
     return int(digits) if digits.isdigit() else None
 
 
-def _parse_path(expr) -> sp.Expr:
+class _AnyName(dict):
+    """The parser's symbol table for paths: ``t`` is time, any other name a symbol.
+
+    Other names are refused afterwards with the list of them, the same way
+    for strings and for sympy expressions.
+    """
+
+    def __contains__(self, key) -> bool:
+        return dict.__contains__(self, key) or (
+            isinstance(key, str) and key not in RESERVED_NAMES
+        )
+
+    def __missing__(self, key: str) -> sp.Symbol:
+        return sp.Symbol(key, real=True)
+
+
+def parse_path(expr) -> sp.Expr:
+    """The desired path ``y_d(t)`` as a checked sympy expression of ``t``.
+
+    The one parser of reference paths: strings go through the whitelist of
+    :func:`~zdcontrol.parsing.parse_expression`, sympy expressions through
+    :func:`~zdcontrol.parsing.check_expression`; any symbol named ``t`` is
+    the time symbol.
+
+    Parameters
+    ----------
+    expr : str, sympy.Expr or number
+        The path, for example ``"pi*sin(t)/4 + pi/4"``.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ExpressionError
+        For a string outside the whitelist, a complex value or an unsupported
+        construct.
+    ReferenceSignalError
+        If the path depends on symbols other than ``t``.
+
+    Examples
+    --------
+    >>> parse_path("sin(0.5*t)*exp(-t/5)")
+    exp(-t/5)*sin(0.5*t)
+    """
     if isinstance(expr, str):
-        try:
-            expr = sp.sympify(expr, locals={"t": TIME})
-        except (sp.SympifyError, SyntaxError, TypeError) as exc:
-            raise ReferenceSignalError(
-                f"cannot parse the path {expr!r}: {exc}"
-            ) from exc
-    expr = sp.sympify(expr)
-    # Accept any symbol named t as time.
+        expr = parse_expression(expr, _AnyName(t=TIME), "the path")
+    else:
+        expr = check_expression(expr, "the path")
     expr = expr.xreplace({s: TIME for s in expr.free_symbols if s.name == "t"})
     stray = sorted(str(s) for s in expr.free_symbols - {TIME})
     if stray:
@@ -122,7 +166,8 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
     ----------
     expr : sympy.Expr or str
         The desired path ``y_d(t)``, in the time symbol ``t``, for example
-        ``"pi*sin(t)/4 + pi/4"``.
+        ``"pi*sin(t)/4 + pi/4"``; strings are parsed by :func:`parse_path`
+        (a whitelist, never ``eval``).
     order : int
         Highest derivative to output (the relative degree ``r`` of the plant
         for a ZD controller of order ``r``).
@@ -137,12 +182,17 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
 
     Raises
     ------
+    ExpressionError
+        For a string outside the whitelist, a complex value or a construct the
+        code printers cannot handle.
     ReferenceSignalError
         If the path depends on symbols other than ``t``, is not certifiably
-        ``order`` times differentiable (its derivatives up to ``order``
-        contain ``Abs``, ``sign``, ``Heaviside``, ``DiracDelta``,
-        ``Piecewise``, ``Min``/``Max``, ``floor``...), or is not finite at
-        ``t = 0``.
+        ``order`` times differentiable (the path or one of its derivatives up
+        to ``order`` contains ``Abs``, ``sign``, ``atan2``, ``Heaviside``,
+        ``DiracDelta``, ``Piecewise``, ``Min``/``Max``, ``floor``,
+        ``ceiling``, ``frac``, ``Mod``...), or is not finite at ``t = 0``.
+    ArgumentTypeError, ArgumentError
+        If ``order`` is not an integer ``>= 0`` or ``name`` not a string.
 
     Examples
     --------
@@ -150,9 +200,10 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
     >>> ref.output_labels
     ['yd[0]', 'yd[1]', 'yd[2]']
     """
-    if not isinstance(order, int) or order < 0:
-        raise ReferenceSignalError(f"order must be an integer >= 0, got {order!r}")
-    path = _parse_path(expr)
+    order = check_int(order, "order", low=0)
+    if not isinstance(name, str):
+        raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
+    path = parse_path(expr)
     derivs = [path]
     for _ in range(order):
         derivs.append(sp.diff(derivs[-1], TIME))
@@ -223,8 +274,11 @@ def smooth_step(
 
     Raises
     ------
-    ReferenceSignalError
-        If ``rate`` is not finite and > 0 or ``amplitude`` is not finite.
+    ArgumentError
+        If ``rate`` is not finite and > 0, ``amplitude`` is not finite or
+        ``order`` is negative.
+    ArgumentTypeError
+        If one of them is not a real number (``order``: an integer).
 
     Examples
     --------
@@ -232,10 +286,9 @@ def smooth_step(
     >>> [float(v) for v in step.output(0.0, [], [])]
     [0.0, 0.0, 0.0]
     """
-    if not (math.isfinite(rate) and rate > 0):
-        raise ReferenceSignalError(f"rate must be finite and > 0, got {rate}")
-    if not math.isfinite(amplitude):
-        raise ReferenceSignalError(f"amplitude must be finite, got {amplitude}")
+    rate = check_real(rate, "rate", low=0, low_open=True)
+    amplitude = check_real(amplitude, "amplitude")
+    order = check_int(order, "order", low=0)
     a = sp.Float(rate)
     poly = sum((a * TIME) ** k / sp.factorial(k) for k in range(order + 1))
     path = sp.Float(amplitude) * (1 - sp.exp(-a * TIME) * poly)

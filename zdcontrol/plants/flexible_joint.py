@@ -8,6 +8,7 @@ import sympy as sp
 
 from ..affine import AffineSystem
 from ..exceptions import ModelError
+from ..validation import override_values
 
 __all__ = ["TABLE1", "flexible_joint"]
 
@@ -58,10 +59,16 @@ def flexible_joint(
 
     Raises
     ------
+    ArgumentError
+        For an unknown parameter name or a NaN/inf value.
+    ArgumentTypeError
+        For a value that is not a real number (``K_s="1.61"``).
     ModelError
-        For an unknown parameter name, a Table 1 parameter other than ``g``
-        that is not > 0, ``g >= 0``, or an output that uses symbols other
-        than the states and parameters.
+        For a Table 1 parameter other than ``g`` that is not > 0, ``g >= 0``,
+        or an output that uses symbols other than the states and parameters.
+    ExpressionError
+        For an output string outside the whitelist of
+        :func:`~zdcontrol.parsing.parse_expression`.
 
     Examples
     --------
@@ -74,11 +81,7 @@ def flexible_joint(
         "K_s J_h J_l K_m K_g R_m m h", positive=True
     )
     g = sp.Symbol("g", negative=True)
-    values = dict(TABLE1)
-    for key, val in (params or {}).items():
-        if key not in values:
-            raise ModelError(f"unknown parameter {key!r}; known: {sorted(TABLE1)}")
-        values[key] = val
+    values = override_values(TABLE1, params, "the parameters of flexible_joint")
     symbols = {
         "K_s": Ks,
         "J_h": Jh,
@@ -106,7 +109,7 @@ def flexible_joint(
     ]
     G = [0, k_in, 0, -k_in]
     if isinstance(output, str) and output in ("linear", "nonlinear"):
-        hexpr = x1 + x3 if output == "linear" else x1**2 + x3**2
+        hexpr: sp.Expr | str = x1 + x3 if output == "linear" else x1**2 + x3**2
     else:
         hexpr = output
     return AffineSystem(

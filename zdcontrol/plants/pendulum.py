@@ -7,12 +7,14 @@ from collections.abc import Mapping
 import sympy as sp
 
 from ..affine import AffineSystem
-from ..exceptions import ModelError
+from ..validation import override_values
 
 __all__ = ["pendulum"]
 
 
-def pendulum(params: Mapping[str, float] | None = None, name: str = "pendulum"):
+def pendulum(
+    params: Mapping[str, float] | None = None, name: str = "pendulum"
+) -> AffineSystem:
     """A damped pendulum ``theta'' = -g/l sin(theta) - c theta' + u/(m l^2)``.
 
     Parameters
@@ -30,8 +32,10 @@ def pendulum(params: Mapping[str, float] | None = None, name: str = "pendulum"):
 
     Raises
     ------
-    ModelError
-        For an unknown parameter name.
+    ArgumentError
+        For an unknown parameter name or a NaN/inf value.
+    ArgumentTypeError
+        For a value that is not a real number.
 
     Examples
     --------
@@ -40,12 +44,11 @@ def pendulum(params: Mapping[str, float] | None = None, name: str = "pendulum"):
     """
     th, om = sp.symbols("theta omega", real=True)
     g, length, m, c = sp.symbols("g l m c", positive=True)
-    values = {g: 9.81, length: 1.0, m: 1.0, c: 0.1}
-    by_name = {s.name: s for s in values}
-    for key, val in (params or {}).items():
-        if key not in by_name:
-            raise ModelError(f"unknown parameter {key!r}; known: {sorted(by_name)}")
-        values[by_name[key]] = val
+    defaults = {g: 9.81, length: 1.0, m: 1.0, c: 0.1}
+    given = override_values(
+        {s.name: v for s, v in defaults.items()}, params, "the parameters of pendulum"
+    )
+    values = {s: given[s.name] for s in defaults}
     return AffineSystem(
         [th, om],
         [om, -g / length * sp.sin(th) - c * om],
