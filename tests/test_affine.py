@@ -1,4 +1,4 @@
-"""The symbolic core (AffineSystem, Lie derivatives, ZD coefficients) and the flexible-joint plant."""
+"""The symbolic core (AffineSystem, Lie derivatives, eq. 5) and the flexible joint."""
 
 import control as ct
 import numpy as np
@@ -164,7 +164,10 @@ def test_multi_input_lie_g_is_a_row():
         ({"f": ["x2"]}, "f has 1 entries"),
         ({"g": [0, 1, 0]}, "G has 3 rows"),
         ({"f": ["x2", "-k*x1 - c*x2"]}, "unknown name 'c'"),
-        ({"f": ["x2", sp.Symbol("c") * sp.Symbol("x1", real=True)]}, "neither a state nor a"),
+        (
+            {"f": ["x2", sp.Symbol("c") * sp.Symbol("x1", real=True)]},
+            "neither a state nor a",
+        ),
         ({"params": {"k": None}}, "has no value"),
         ({"params": {"k": "abc"}}, "numeric value"),
         ({"params": {"k": float("inf")}}, "finite"),

@@ -174,7 +174,9 @@ class AffineSystem:
         inputs: Sequence[str] | None = None,
         output: str = "y",
     ):
-        self.states = tuple(_as_symbol(s, "a state") for s in _sequence(states, "states"))
+        self.states = tuple(
+            _as_symbol(s, "a state") for s in _sequence(states, "states")
+        )
         if not self.states:
             raise ModelError("a system needs at least one state")
         self.params = self._check_params(params)
@@ -495,7 +497,8 @@ class AffineSystem:
         if kwargs:
             if values is not None and not isinstance(values, Mapping):
                 raise ArgumentTypeError(
-                    f"values must be a dict (name -> value), got {type(values).__name__}"
+                    "values must be a dict (name -> value), got "
+                    f"{type(values).__name__}"
                 )
             overrides = {**dict(values or {}), **kwargs}
         new = self._values(overrides)

@@ -14,14 +14,14 @@ import numbers
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import combinations, pairwise
 
 import mpmath
 import numpy as np
 import sympy as sp
 
 from .exceptions import ArgumentTypeError, DesignError, RelativeDegreeError
-from .parsing import to_expression
+from .parsing import check_expression, to_expression
 from .validation import check_int
 
 __all__ = [
@@ -144,6 +144,12 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     points : int, default 4
         Valid points to evaluate at.
 
+    Raises
+    ------
+    ExpressionError
+        If ``expr`` is not a sympy expression zdcontrol accepts (strings are
+        refused: parse them first).
+
     Returns
     -------
     bool or None
@@ -159,14 +165,14 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     >>> is_zero((k - 2) * x, {k: 2.0}), is_zero((k - 2) * x)
     (True, False)
     """
-    expr = sp.sympify(expr)
+    expr = check_expression(expr)
     if expr.is_zero is True or expr == 0:
         return True
     fixed = {s: mpmath.mpf(repr(float(v))) for s, v in (values or {}).items()}
     free = sorted(expr.free_symbols, key=lambda s: s.name)
     try:
         function = sp.lambdify(free, expr, modules="mpmath")
-    except Exception:  # noqa: BLE001 - printers refuse some constructs
+    except Exception:
         return None
     rng = random.Random(_SEED)
     valid = 0
@@ -212,7 +218,7 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     >>> tidy(2*k*x - 2*k)
     2*k*(x - 1)
     """
-    expr = sp.sympify(expr)
+    expr = check_expression(expr)
     if is_zero(expr):
         return sp.S.Zero
     if sp.count_ops(expr) > _TIDY_OPS:
@@ -322,7 +328,9 @@ def find_relative_degree(system) -> RelativeDegree:
                 )
                 shown = ", ".join(f"{p} = {values[p]!r}" for p in used)
                 term = system.lie_g(k)
-                notes.append(f"L_G L_f^{k} h = {term} is zero at the parameter values {shown}")
+                notes.append(
+                    f"L_G L_f^{k} h = {term} is zero at the parameter values {shown}"
+                )
             continue
         term = system.lie_g(k)
         scalar = term if system.ninputs == 1 else sum(e**2 for e in term)
@@ -441,15 +449,19 @@ def _solution_set(solution, x: sp.Symbol, k: sp.Symbol) -> list | None:
             return None
     result = [sp.Eq(x, p) for p in sorted(points, key=sp.default_sort_key)]
     for period, offsets in families.items():
-        reduced = sorted({sp.Mod(o, period) for o in offsets}, key=float)
+        base = sp.S.Zero if offsets[0].is_number else offsets[0]
+        shifts = [sp.Mod(sp.expand(o - base), period) for o in offsets]
+        if not all(d.is_number for d in shifts):
+            return None
+        reduced = sorted(set(shifts), key=float)
         count = len(reduced)
         step = period / count
         if count > 1 and all(
-            sp.simplify(b - a - step) == 0 for a, b in zip(reduced, reduced[1:])
+            sp.simplify(b - a - step) == 0 for a, b in pairwise(reduced)
         ):
-            result.append(sp.Eq(x, reduced[0] + k * step))
+            result.append(sp.Eq(x, base + reduced[0] + k * step))
         else:
-            result.extend(sp.Eq(x, o + k * period) for o in reduced)
+            result.extend(sp.Eq(x, base + d + k * period) for d in reduced)
     return result
 
 
@@ -490,15 +502,15 @@ def _zero_set(f: sp.Expr, xs: list, k: sp.Symbol) -> tuple[str, list, str]:
                 return "vanishes", [sp.Eq(x, sp.expand(-f.subs(x, 0) / a))], ""
     if _bounded_away(f):
         return "never", [], f"{f} is bounded away from 0 (|sin|, |cos| <= 1)"
-    if len(xs) == 1 and sp.count_ops(f) <= 40:
-        try:
-            solution = sp.solveset(f, xs[0], sp.S.Reals)
-        except (NotImplementedError, ValueError, TypeError):
-            solution = None
-        if solution is sp.S.EmptySet:
-            return "never", [], f"{f} = 0 has no real solution"
-        if solution is not None:
-            conditions = _solution_set(solution, xs[0], k)
+    if sp.count_ops(f) <= (40 if len(xs) == 1 else 20):
+        for x in xs:
+            try:
+                solution = sp.solveset(f, x, sp.S.Reals)
+            except (NotImplementedError, ValueError, TypeError):
+                continue
+            if solution is sp.S.EmptySet and len(xs) == 1:
+                return "never", [], f"{f} = 0 has no real solution"
+            conditions = _solution_set(solution, x, k)
             if conditions:
                 return "vanishes", conditions, ""
     if _continuous(f) and _sign_change(f, xs):
@@ -549,7 +561,8 @@ def classify_decoupling(
     """
     real = {s: sp.Symbol(s.name, real=True) for s in states}
     back = {v: s for s, v in real.items()}
-    num = _exact_floats(sp.sympify(expr).xreplace(_exact_values(values)).xreplace(real))
+    term = check_expression(expr, "the decoupling term")
+    num = _exact_floats(term.xreplace(_exact_values(values)).xreplace(real))
     xs = [real[s] for s in states if num.has(real[s])]
     at_values = " (at the model's parameter values)" if values else ""
     if not xs:

@@ -178,7 +178,9 @@ class _Builder:
         if isinstance(node, ast.Call):
             return self.call(node, depth)
         if isinstance(node, ast.UnaryOp):
-            raise self.fail(f"the operator {type(node.op).__name__} is not allowed", node)
+            raise self.fail(
+                f"the operator {type(node.op).__name__} is not allowed", node
+            )
         raise self.fail(f"{_describe(node)} is not allowed", node)
 
     def constant(self, node: ast.Constant) -> sp.Expr:
@@ -239,9 +241,7 @@ class _Builder:
         if ident not in FUNCTIONS:
             known = ident in self.symbols or ident in CONSTANTS
             problem = (
-                f"{ident} is not a function"
-                if known
-                else f"unknown function {ident!r}"
+                f"{ident} is not a function" if known else f"unknown function {ident!r}"
             )
             raise self.fail(problem, node)
         if node.keywords:
@@ -297,7 +297,7 @@ def parse_expression(
     ... # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    zdcontrol.exceptions.ExpressionError: cannot use the expression ...: an attribute access ...
+    zdcontrol.exceptions.ExpressionError: cannot use the expression ...: an ...
     """
     if not isinstance(text, str):
         raise ExpressionError(
@@ -435,7 +435,7 @@ def check_expression(expr, what: str = "the expression") -> sp.Expr:
     >>> check_expression(sp.I * x)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    zdcontrol.exceptions.ExpressionError: the expression I*x contains the imaginary unit I ...
+    zdcontrol.exceptions.ExpressionError: the expression I*x contains the ...
     """
     if isinstance(expr, bool | np.bool_):
         raise ExpressionError(f"{what} is a boolean ({expr}); give an expression")
