@@ -13,9 +13,15 @@ import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
 from .exceptions import ArgumentError, ArgumentTypeError, DesignError, ModelError
-from .lie import RelativeDegree, find_relative_degree, lie_derivative, tidy
+from .lie import (
+    RelativeDegree,
+    check_order,
+    find_relative_degree,
+    lie_derivative,
+    tidy,
+)
 from .parsing import RESERVED_NAMES, to_expression
-from .validation import check_int, check_real_array, override_values
+from .validation import check_real_array, override_values
 
 __all__ = ["AffineSystem", "require_siso"]
 
@@ -583,7 +589,7 @@ class AffineSystem:
         >>> pendulum().lie_f(1)
         omega
         """
-        k = check_int(k, "k", low=0)
+        k = check_order(k)
         cache = self._lie_cache
         while len(cache) <= k:
             cache.append(lie_derivative(cache[-1], self.f, self.states))
@@ -617,7 +623,7 @@ class AffineSystem:
         >>> flexible_joint(output="nonlinear").lie_g(1)
         2*K_g*K_m*(x1 - x3)/(J_h*R_m)
         """
-        row = self._lie_g_raw(check_int(k, "k", low=0)).applyfunc(tidy)
+        row = self._lie_g_raw(check_order(k)).applyfunc(tidy)
         return row[0, 0] if self.ninputs == 1 else row
 
     def relative_degree(self) -> RelativeDegree:

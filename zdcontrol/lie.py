@@ -20,8 +20,13 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from .exceptions import ArgumentTypeError, DesignError, RelativeDegreeError
-from .parsing import check_expression, to_expression
+from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    DesignError,
+    RelativeDegreeError,
+)
+from .parsing import MAX_ORDER, check_expression, to_expression
 from .validation import check_int
 
 __all__ = [
@@ -78,9 +83,7 @@ def lie_derivative(expr, field: Sequence, states: Sequence, k: int = 1) -> sp.Ex
     >>> lie_derivative("x1**2", ["x2", "-x1"], ["x1", "x2"], k=2)
     -2*x1**2 + 2*x2**2
     """
-    from .exceptions import ArgumentError
-
-    k = check_int(k, "k", low=0)
+    k = check_order(k)
     if isinstance(states, str) or not isinstance(states, Sequence):
         raise ArgumentTypeError(
             f"states must be a list of symbols or names, got {type(states).__name__}"
@@ -113,6 +116,37 @@ def lie_derivative(expr, field: Sequence, states: Sequence, k: int = 1) -> sp.Ex
             sum(sp.diff(result, s) * fi for s, fi in zip(syms, vector, strict=True))
         )
     return result
+
+
+def check_order(k) -> int:
+    """Check a derivative order: an integer in ``0 .. MAX_ORDER``.
+
+    Parameters
+    ----------
+    k : int
+        Python or numpy integer.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``k`` is not an integer (``bool`` included).
+    ArgumentError
+        If it is negative or above :data:`~zdcontrol.parsing.MAX_ORDER`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check_order(np.int64(3))
+    3
+    """
+    k = check_int(k, "k", low=0)
+    if k > MAX_ORDER:
+        raise ArgumentError(f"k must be <= {MAX_ORDER}, got {k}")
+    return k
 
 
 def _point_value(symbol: sp.Symbol, rng: random.Random) -> mpmath.mpf:

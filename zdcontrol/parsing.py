@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ast
 import math
+import warnings
 from collections.abc import Iterable, Mapping
 
 import numpy as np
@@ -97,6 +98,9 @@ MAX_LENGTH = 20_000
 MAX_NODES = 5_000
 #: Deepest nesting accepted.
 MAX_DEPTH = 100
+#: Highest derivative order the symbolic layer computes (Lie derivatives,
+#: reference derivatives); higher orders would run for hours.
+MAX_ORDER = 50
 #: Largest magnitude of a numeric exponent (``x**n``); larger powers would
 #: make the symbolic expansions explode.
 MAX_EXPONENT = 1_000
@@ -212,6 +216,8 @@ class _Builder:
     def binop(self, node: ast.BinOp, depth: int) -> sp.Expr:
         if isinstance(node.op, ast.BitXor):
             raise self.fail("^ is not a power here; write ** for powers", node)
+        if type(node.op) in _BINARY:
+            return self.chain(node, depth)
         left = self.build(node.left, depth + 1)
         right = self.build(node.right, depth + 1)
         if isinstance(node.op, ast.Pow):
@@ -233,6 +239,20 @@ class _Builder:
         if isinstance(node.op, ast.Div) and right == 0:
             raise self.fail("division by zero", node)
         return operator(left, right)
+
+    def chain(self, node: ast.BinOp, depth: int) -> sp.Expr:
+        # a + b - c * d ... is nested on the left: walk it without recursion
+        links = []
+        while isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            links.append(node)
+            node = node.left
+        result = self.build(node, depth + 1)
+        for link in reversed(links):
+            right = self.build(link.right, depth + 1)
+            if isinstance(link.op, ast.Div) and right == 0:
+                raise self.fail("division by zero", link)
+            result = _BINARY[type(link.op)](result, right)
+        return result
 
     def call(self, node: ast.Call, depth: int) -> sp.Expr:
         if not isinstance(node.func, ast.Name):
@@ -311,7 +331,9 @@ def parse_expression(
     if not text.strip():
         raise ExpressionError(f"{what} is an empty string; give an expression")
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # e.g. invalid escapes in literals
+            tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as exc:
         raise ExpressionError(
             f"cannot parse {what} {text[:200]!r}: {exc.msg}; write it in Python "
@@ -454,7 +476,8 @@ def check_expression(expr, what: str = "the expression") -> sp.Expr:
         )
     if isinstance(expr, sp.MatrixBase | np.ndarray | list | tuple):
         raise ExpressionError(
-            f"{what} is a {type(expr).__name__}; give one scalar expression"
+            f"{what} is a matrix or sequence ({type(expr).__name__}); give one "
+            "scalar expression"
         )
     if isinstance(expr, sp.logic.boolalg.Boolean | sp.Rel) and not expr.is_Symbol:
         raise ExpressionError(

@@ -6,8 +6,8 @@ import numpy as np
 import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
-from .exceptions import ArgumentTypeError, ReferenceSignalError
-from .parsing import RESERVED_NAMES, check_expression, parse_expression
+from .exceptions import ArgumentError, ArgumentTypeError, ReferenceSignalError
+from .parsing import MAX_ORDER, RESERVED_NAMES, check_expression, parse_expression
 from .validation import check_int, check_real
 
 __all__ = ["parse_path", "reference", "reference_signal_names", "smooth_step"]
@@ -97,6 +97,16 @@ def signal_index(name: str, prefix: str = "yd") -> int | None:
         return None
     digits = tail[:-1]
     return int(digits) if digits.isdigit() else None
+
+
+def _check_order(order) -> int:
+    order = check_int(order, "order", low=0)
+    if order > MAX_ORDER:
+        raise ArgumentError(
+            f"order must be <= {MAX_ORDER} (the relative degree of the plant), "
+            f"got {order}"
+        )
+    return order
 
 
 class _AnyName(dict):
@@ -200,7 +210,7 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
     >>> ref.output_labels
     ['yd[0]', 'yd[1]', 'yd[2]']
     """
-    order = check_int(order, "order", low=0)
+    order = _check_order(order)
     if not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
     path = parse_path(expr)
@@ -288,7 +298,7 @@ def smooth_step(
     """
     rate = check_real(rate, "rate", low=0, low_open=True)
     amplitude = check_real(amplitude, "amplitude")
-    order = check_int(order, "order", low=0)
+    order = _check_order(order)
     a = sp.Float(rate)
     poly = sum((a * TIME) ** k / sp.factorial(k) for k in range(order + 1))
     path = sp.Float(amplitude) * (1 - sp.exp(-a * TIME) * poly)
