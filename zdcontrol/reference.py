@@ -235,7 +235,8 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
         name=name,
     )
     try:
-        start = np.asarray(block._out_fun(0.0, [], [], []), dtype=float)
+        with np.errstate(all="ignore"):
+            start = np.asarray(block._out_fun(0.0, [], [], []), dtype=float)
     except (ArithmeticError, ValueError):
         start = np.array([np.nan])
     if not np.all(np.isfinite(start)):
