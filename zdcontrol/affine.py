@@ -35,7 +35,7 @@ def _check_name(name: str, what: str) -> str:
         )
     if name in RESERVED_NAMES:
         raise ModelError(
-            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E, I... are "
+            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E... are "
             "functions and constants of the expressions); rename it"
         )
     if name.startswith("_"):

@@ -35,6 +35,7 @@ from .exceptions import ExpressionError
 __all__ = [
     "CONSTANTS",
     "FUNCTIONS",
+    "REFUSED_NAMES",
     "RESERVED_NAMES",
     "check_expression",
     "parse_expression",
@@ -76,8 +77,9 @@ FUNCTIONS: dict[str, tuple[object, tuple[int, ...]]] = {
 #: Named constants a user string may use.
 CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "E": sp.E}
 
-# Names sympify knows that the whitelist refuses with a specific reason.
-_REFUSED_NAMES = {
+#: Names sympify knows that the whitelist refuses, unless they are declared
+#: symbols, with the reason.
+REFUSED_NAMES = {
     "I": "complex values are not allowed (the imaginary unit I)",
     "j": "complex values are not allowed",
     "oo": "infinite values are not allowed (oo)",
@@ -86,11 +88,10 @@ _REFUSED_NAMES = {
     "inf": "infinite values are not allowed",
 }
 
-#: Names a state, parameter or input symbol may not take: the time symbol,
-#: the functions and constants of the whitelist, and the names above.
-RESERVED_NAMES: frozenset[str] = frozenset(
-    {"t", *FUNCTIONS, *CONSTANTS, *_REFUSED_NAMES}
-)
+#: Names a state, parameter or input symbol may not take: the time symbol
+#: and the functions and constants of the whitelist. (``I``, ``oo``... are
+#: free for models: a parameter ``I`` is an inertia, not the imaginary unit.)
+RESERVED_NAMES: frozenset[str] = frozenset({"t", *FUNCTIONS, *CONSTANTS})
 
 #: Longest string accepted, in characters.
 MAX_LENGTH = 20_000
@@ -209,8 +210,8 @@ class _Builder:
             return CONSTANTS[ident]
         if ident in FUNCTIONS:
             raise self.fail(f"{ident} is a function; call it as {ident}(...)", node)
-        if ident in _REFUSED_NAMES:
-            raise self.fail(_REFUSED_NAMES[ident], node)
+        if ident in REFUSED_NAMES:
+            raise self.fail(REFUSED_NAMES[ident], node)
         raise self.fail(f"unknown name {ident!r}", node)
 
     def binop(self, node: ast.BinOp, depth: int) -> sp.Expr:

@@ -7,7 +7,13 @@ import sympy as sp
 
 from .blocks import TIME, SymbolicIOSystem
 from .exceptions import ArgumentError, ArgumentTypeError, ReferenceSignalError
-from .parsing import MAX_ORDER, RESERVED_NAMES, check_expression, parse_expression
+from .parsing import (
+    MAX_ORDER,
+    REFUSED_NAMES,
+    RESERVED_NAMES,
+    check_expression,
+    parse_expression,
+)
 from .validation import check_int, check_real
 
 __all__ = ["parse_path", "reference", "reference_signal_names", "smooth_step"]
@@ -118,7 +124,9 @@ class _AnyName(dict):
 
     def __contains__(self, key) -> bool:
         return dict.__contains__(self, key) or (
-            isinstance(key, str) and key not in RESERVED_NAMES
+            isinstance(key, str)
+            and key not in RESERVED_NAMES
+            and key not in REFUSED_NAMES
         )
 
     def __missing__(self, key: str) -> sp.Symbol:
