@@ -78,6 +78,7 @@ def test_accepted_expressions(text, expected):
         ("1e999", "not finite"),
         ("x/0", "division by zero"),
         ("x**100000", "exponent"),
+        ("(x + k)**101", "larger than 100"),
         ("9**9**9", "exponent"),
         ("sin(x, k)", "takes 1"),
         ("True", "not a number"),

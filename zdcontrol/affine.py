@@ -133,25 +133,37 @@ def require_siso(system, purpose: str) -> AffineSystem:
 class AffineSystem:
     """A symbolic input-affine system ``dx/dt = f(x) + G(x) u, y = h(x)``.
 
+    Strings (entries of ``f``, ``G`` and ``h``) are parsed by the whitelist
+    of :func:`~zdcontrol.parsing.parse_expression` (numbers, the state and
+    parameter names, ``pi``, ``E``, arithmetic and elementary functions),
+    never by ``eval``; sympy expressions are checked by
+    :func:`~zdcontrol.parsing.check_expression` (real, finite, printable).
+
     Parameters
     ----------
     states : sequence of sympy.Symbol or str
-        The state variables, in order. Strings become real symbols.
+        The state variables, in order. Strings become real symbols. Names
+        must be Python identifiers (no ``[``), not ``t``, not a function or
+        constant of the whitelist (``sin``, ``pi``, ``E``...), not starting
+        with ``_``, and distinct from the input and output signal names (the
+        plant block exposes its states as outputs next to them).
     f : sequence of sympy.Expr or str
         The drift vector field, one entry per state.
     g : sequence or matrix
         The input field(s): an ``n``-vector for one input, or an ``n x m``
-        matrix for ``m`` inputs.
+        matrix (nested lists, numpy array or sympy Matrix) for ``m`` inputs.
     h : sympy.Expr or str
         The output function ``y = h(x)``.
     params : mapping, optional
-        Named parameters (sympy Symbol or name) with numeric default values.
-        They stay symbolic in every derived formula until a block is built.
+        Named parameters (sympy Symbol or name, same naming rules as the
+        states) with finite real default values. They stay symbolic in every
+        derived formula until a block is built.
     name : str, optional
         Name of the system, used as the default block name.
     inputs : sequence of str, optional
-        Input names; default ``["u"]`` for one input, ``["u[0]", ...]``
-        otherwise.
+        Input signal names, one per column of ``G``, used by
+        :meth:`to_iosys`, :meth:`from_dynamics` and the repr; default
+        ``["u"]`` for one input, ``["u[0]", ...]`` otherwise.
     output : str, default "y"
         Name of the output signal.
 
@@ -159,7 +171,14 @@ class AffineSystem:
     ------
     ModelError
         On shape mismatches, symbols that are neither states nor parameters,
-        parameters without a finite value, or duplicate names.
+        parameters without a finite real value, invalid, reserved or
+        duplicate names, or a state named like an input or the output.
+    ExpressionError
+        For a string outside the whitelist (unknown names are listed with the
+        known ones), complex values and unsupported sympy constructs.
+    ArgumentTypeError
+        If ``states``, ``f`` or ``inputs`` is not a sequence, ``params`` not a
+        mapping, or ``name`` not a string.
 
     Examples
     --------

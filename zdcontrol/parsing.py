@@ -104,7 +104,7 @@ MAX_DEPTH = 100
 MAX_ORDER = 50
 #: Largest magnitude of a numeric exponent (``x**n``); larger powers would
 #: make the symbolic expansions explode.
-MAX_EXPONENT = 1_000
+MAX_EXPONENT = 100
 
 _BINARY = {
     ast.Add: lambda a, b: a + b,
@@ -232,22 +232,16 @@ class _Builder:
                 if sp.log(abs(left), 2) * right > 4096:
                     raise self.fail("the number is too large", node)
             return left**right
-        operator = _BINARY.get(type(node.op))
-        if operator is None:
-            raise self.fail(
-                f"the operator {type(node.op).__name__} is not allowed", node
-            )
-        if isinstance(node.op, ast.Div) and right == 0:
-            raise self.fail("division by zero", node)
-        return operator(left, right)
+        raise self.fail(f"the operator {type(node.op).__name__} is not allowed", node)
 
     def chain(self, node: ast.BinOp, depth: int) -> sp.Expr:
         # a + b - c * d ... is nested on the left: walk it without recursion
         links = []
-        while isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            links.append(node)
-            node = node.left
-        result = self.build(node, depth + 1)
+        current: ast.expr = node
+        while isinstance(current, ast.BinOp) and type(current.op) in _BINARY:
+            links.append(current)
+            current = current.left
+        result = self.build(current, depth + 1)
         for link in reversed(links):
             right = self.build(link.right, depth + 1)
             if isinstance(link.op, ast.Div) and right == 0:
