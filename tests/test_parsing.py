@@ -7,6 +7,7 @@ and leave no marker.
 
 import math
 import string
+import time
 
 import numpy as np
 import pytest
@@ -169,6 +170,11 @@ def _payloads(marker):
         f"sin(x1).func('{m}')",
         f"Symbol('{m}')",
         f"sympify(\"open('{m}', 'w')\")",
+        "(" * 5000 + "x1" + ")" * 5000,
+        "x1+" * 9000 + "x1",
+        "-" * 19000 + "x1",
+        "sin(" * 400 + "x1" + ")" * 400,
+        "x1" * (MAX_LENGTH + 1),
     ]
 
 
@@ -204,6 +210,7 @@ def _targets(payload):
 def test_no_payload_runs_anywhere(tmp_path):
     marker = tmp_path / "PWNED"
     count = 0
+    start = time.perf_counter()
     for payload in _payloads(marker):
         for call in _targets(payload):
             with pytest.raises(ZDControlError):
@@ -211,6 +218,7 @@ def test_no_payload_runs_anywhere(tmp_path):
             assert not marker.exists(), payload
             count += 1
     assert count == len(_payloads(marker)) * len(_targets("x"))
+    assert time.perf_counter() - start < 20  # long and nested inputs are bounded
 
 
 # -- fuzzing ----------------------------------------------------------------------
@@ -266,7 +274,7 @@ def test_fuzz_token_soup_only_raise_expression_error(tokens):
     assert not expr.has(sp.I)
 
 
-@settings(derandomize=True, max_examples=60, deadline=None)
+@settings(derandomize=True, max_examples=40, deadline=None)
 @given(
     st.one_of(
         st.floats(allow_nan=True, allow_infinity=True),

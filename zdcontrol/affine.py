@@ -25,8 +25,15 @@ from .validation import check_real_array, override_values
 
 __all__ = ["AffineSystem", "require_siso"]
 
+_MAX_NAME = 100
+
 
 def _check_name(name: str, what: str) -> str:
+    if len(name) > _MAX_NAME:
+        raise ModelError(
+            f"{what} {name[:40]!r}... is {len(name)} characters long; names have at "
+            f"most {_MAX_NAME}"
+        )
     if not name.isidentifier() or keyword.iskeyword(name):
         raise ModelError(
             f"{what} {name!r} is not a valid name: use a Python identifier such as "
