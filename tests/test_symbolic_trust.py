@@ -42,6 +42,7 @@ def test_identities_are_zero(expr):
         sp.sin(X1) ** 2 + sp.cos(X1) ** 2 - 1 + sp.Rational(1, 10**15),
         X1 - X2,
         sp.sqrt(X1**2) - X1,  # |x1| - x1 is zero only for x1 >= 0
+        sp.Max(X1, 0) * sp.Max(X2, 0) * sp.Max(X3, 0),  # zero on 7/8 of space
     ],
 )
 def test_non_zero_expressions_are_not_zero(expr):

@@ -38,6 +38,18 @@ __all__ = [
 ]
 
 _SEED = 20231605
+# Functions that are not analytic: an expression built with them can vanish on
+# an open set without vanishing identically.
+_PIECEWISE = (
+    sp.Abs,
+    sp.sign,
+    sp.Heaviside,
+    sp.Max,
+    sp.Min,
+    sp.floor,
+    sp.ceiling,
+    sp.Piecewise,
+)
 #: Expressions with more operations than this are not simplified for display.
 _TIDY_OPS = 400
 
@@ -167,7 +179,8 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     up equal in both precisions; an identically zero expression gives
     rounding noise that shrinks with the precision. The answer is exact with
     probability one for analytic expressions (the idea of Wolfram's
-    ``ZeroTest``); no symbolic simplification is done.
+    ``ZeroTest``); expressions with ``Abs``, ``sign``, ``Max``... are tried at
+    64 points at least. No symbolic simplification is done.
 
     Parameters
     ----------
@@ -208,6 +221,8 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
         function = sp.lambdify(free, expr, modules="mpmath")
     except Exception:
         return None
+    if expr.has(*_PIECEWISE):
+        points = max(points, 64)  # may vanish on an open set: look harder
     rng = random.Random(_SEED)
     valid = 0
     for _ in range(8 * points):
