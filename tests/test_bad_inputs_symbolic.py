@@ -161,6 +161,8 @@ CASES = [
     (lambda: FJ.jacobians(["a", 0, 0, 0]), ArgumentTypeError, "xeq must be an array"),
     (lambda: FJ.jacobians(None, [np.nan]), ArgumentError, "NaN"),
     (lambda: FJ.to_iosys(params={"Q": 1.0}), ArgumentError, "unknown name 'Q'"),
+    (lambda: FJ.to_iosys(params=[1.0]), ArgumentTypeError, "must be a dict"),
+    (lambda: FJ.to_iosys(name=3), ArgumentTypeError, "name must be a str"),
     # plants
     (lambda: flexible_joint(params={"Jl": 1.0}), ArgumentError, "unknown name 'Jl'"),
     (lambda: flexible_joint(params={"K_s": "1.61"}), ArgumentTypeError, "got str"),

@@ -760,10 +760,25 @@ class AffineSystem:
         Returns
         -------
         SymbolicIOSystem
-            States named after the state symbols, inputs ``u`` (or
-            ``u[j]``), outputs ``y`` (the output name) followed by the states.
+            States named after the state symbols, inputs named by
+            :attr:`inputs` (``u`` by default), outputs ``y`` (the output name)
+            followed by the states.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For an unknown parameter name, a bad value or a non-string name.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> block = pendulum().to_iosys()
+        >>> block.input_labels, block.output_labels
+        (['u'], ['y', 'theta', 'omega'])
         """
-        model = self.with_params(params) if params else self
+        if name is not None and not isinstance(name, str):
+            raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
+        model = self if params is None else self.with_params(params)
         usyms = [sp.Symbol(f"_in{j}", real=True) for j in range(self.ninputs)]
         rhs = model.f + model.G * sp.Matrix(usyms)
         return SymbolicIOSystem(
