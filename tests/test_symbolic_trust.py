@@ -157,6 +157,14 @@ def test_zero_set_of_a_transcendental_factor_holds_on_the_set():
         assert x1 == pytest.approx((2 - np.sin(x2)) ** (1 / 3), rel=1e-12)
 
 
+def test_case_one_term_with_a_pole_says_where_it_is_infinite():
+    case, dbz, statement = classify_decoupling(1 / sp.cos(X2), [X1, X2], {})
+    assert (case, dbz) == (1, None)
+    k = sp.Symbol("k", integer=True)
+    assert str([sp.Eq(X2, sp.pi / 2 + k * sp.pi)]) in statement
+    assert "infinite" in statement
+
+
 def test_dbz_values_use_the_parameter_values_exactly():
     sys = AffineSystem(["x1", "x2"], ["x2", 0], [0, "x1 - a"], "x1", {"a": 0.25})
     assert sys.relative_degree().dbz_set == [sp.Eq(sys.states[0], sp.Rational(1, 4))]

@@ -567,6 +567,22 @@ def _zero_set(f: sp.Expr, xs: list, k: sp.Symbol) -> tuple[str, list, str]:
     return "unknown", [sp.Eq(f, 0, evaluate=False)], ""
 
 
+def _poles(denom: sp.Expr, xs: list, k: sp.Symbol, back: dict) -> str:
+    """A note on where a Case I term is infinite (its denominator vanishes)."""
+    if not denom.has(*xs):
+        return ""
+    poles = []
+    for factor in sp.factor_list(denom)[1]:
+        inside = [x for x in xs if factor[0].has(x)]
+        if inside:
+            verdict, conditions, _ = _zero_set(factor[0], inside, k)
+            if verdict != "never":
+                poles.extend(c.xreplace(back) for c in conditions)
+    if not poles:
+        return ""
+    return f"; note that it is infinite (undefined) on {poles}"
+
+
 def classify_decoupling(
     expr: sp.Expr, states: Sequence[sp.Symbol], values: dict
 ) -> tuple[int | None, list | None, str]:
@@ -618,11 +634,11 @@ def classify_decoupling(
         shown = f"{float(num):.6g}" if num.is_number else str(num)
         return 1, None, f"= {shown}{at_values} is a non-zero constant: Case I"
     small = sp.count_ops(num) <= _TIDY_OPS
-    numer = num
+    numer, denom = num, sp.S.One
     factors: list = [(num, 1)]
     if small:
         try:
-            numer = sp.fraction(sp.cancel(num))[0]
+            numer, denom = sp.fraction(sp.cancel(num))
             factors = sp.factor_list(numer)[1]
         except (sp.PolynomialError, NotImplementedError):
             factors = [(numer, 1)]
@@ -646,7 +662,8 @@ def classify_decoupling(
             1,
             None,
             f"= {shown}{at_values} never vanishes on the real state space "
-            f"({'; '.join(reasons)}): Case I",
+            f"({'; '.join(reasons) or 'its numerator is a non-zero constant'}): "
+            "Case I" + _poles(denom, xs, k, back),
         )
     family = any(c.has(k) for c in found)
     note = f" (for every integer {k})" if family else ""
