@@ -11,6 +11,7 @@ from conftest import eq23_bracket
 
 import zdcontrol as zd
 from zdcontrol import DesignError, ModelError, ReferenceSignalError, SingularityError
+from zdcontrol.blocks import TIME
 
 REF1 = "pi*sin(t)/4 + pi/4"
 X0 = {"x1": 0.2, "x2": -0.1, "x3": 0.05, "x4": 0.3}
@@ -285,14 +286,25 @@ def test_smooth_step_is_prefilter_step_response():
         ("Abs(t - 1)", "Abs"),
         ("Heaviside(t - 1)", "Heaviside"),
         ("sign(t)*t**2", "sign"),
-        ("Piecewise((0, t < 1), (t - 1, True))", "Piecewise"),
+        (sp.Piecewise((0, TIME < 1), (TIME - 1, True)), "Piecewise"),
         ("sin(t)*k", "free symbols"),
         ("1/t", "not finite at t = 0"),
-        ("sin(", "cannot parse"),
     ],
 )
 def test_bad_references(expr, match):
     with pytest.raises(ReferenceSignalError, match=match):
+        zd.reference(expr, 2)
+
+
+@pytest.mark.parametrize(
+    ("expr", "match"),
+    [
+        ("Piecewise((0, t < 1), (t - 1, True))", "unknown function 'Piecewise'"),
+        ("sin(", "cannot parse"),
+    ],
+)
+def test_unparsable_references(expr, match):
+    with pytest.raises(zd.ExpressionError, match=match):
         zd.reference(expr, 2)
 
 

@@ -23,6 +23,8 @@ import numpy as np
 import sympy as sp
 
 from .exceptions import ModelError, SimulationError, SingularityError
+from .parsing import check_expression
+from .validation import check_real
 
 __all__ = ["TIME", "Guard", "SymbolicIOSystem"]
 
@@ -58,6 +60,15 @@ class Guard:
     description: str
     numerator: sp.Expr = sp.S.Zero
     max_ratio: float = float("inf")
+
+    def __post_init__(self):
+        what = f"the guard {self.description!r}"
+        object.__setattr__(self, "expr", check_expression(self.expr, what))
+        numerator = check_expression(self.numerator, f"the numerator of {what}")
+        object.__setattr__(self, "numerator", numerator)
+        object.__setattr__(self, "tol", check_real(self.tol, "tol", low=0))
+        ratio = check_real(self.max_ratio, "max_ratio", low=0, allow_inf=True)
+        object.__setattr__(self, "max_ratio", ratio)
 
 
 def singularity_error(
@@ -197,8 +208,14 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
     ):
         self.sym_states = tuple(states)
         self.sym_inputs = tuple(inputs)
-        self.sym_dynamics = tuple(sp.sympify(e) for e in dynamics)
-        self.sym_outputs = tuple(sp.sympify(e) for e in outputs)
+        self.sym_dynamics = tuple(
+            check_expression(e, f"dynamics {i} of block {name!r}")
+            for i, e in enumerate(dynamics)
+        )
+        self.sym_outputs = tuple(
+            check_expression(e, f"output {i} of block {name!r}")
+            for i, e in enumerate(outputs)
+        )
         self.sym_params = dict(params or {})
         self.sym_time = TIME
         self.guards = tuple(guards)

@@ -34,9 +34,9 @@ from .exceptions import (
     ArgumentTypeError,
     DBZWarning,
     DesignError,
-    ExpressionError,
     ModelError,
 )
+from .parsing import check_expression
 from .reference import reference_signal_names
 from .validation import check_mapping, check_real
 
@@ -196,9 +196,6 @@ def _rebuild(design: ControllerDesign, name: str, params: dict) -> ControllerBlo
     return block
 
 
-_BAD_ATOMS = (sp.I, sp.zoo, sp.oo, sp.nan, -sp.oo)
-
-
 def _expression(value, what: str) -> sp.Expr:
     if isinstance(value, str):
         raise ArgumentTypeError(
@@ -210,15 +207,7 @@ def _expression(value, what: str) -> sp.Expr:
         raise ArgumentTypeError(
             f"{what} must be a sympy expression, got {type(value).__name__}"
         )
-    expr = sp.sympify(value)
-    if not isinstance(expr, sp.Expr) or expr.is_Relational:
-        raise ExpressionError(f"{what} must be a scalar expression, got {expr}")
-    bad = [a for a in _BAD_ATOMS if expr.has(a)]
-    if bad:
-        raise ExpressionError(
-            f"{what} = {expr} contains {bad[0]}; a control law must be real and finite"
-        )
-    return expr
+    return check_expression(value, what)
 
 
 def _symbols(values, what: str) -> tuple:
@@ -360,8 +349,8 @@ def controller_block(
         raise ArgumentTypeError("guards must be a sequence of Guard objects")
     allowed = readable | set(own)
     checked = [("law", expr), *(("dynamics", e) for e in dyn)]
-    checked += [("a guard", sp.sympify(g.expr)) for g in guards]
-    checked += [("a guard", sp.sympify(g.numerator)) for g in guards]
+    checked += [("a guard", g.expr) for g in guards]
+    checked += [("a guard", g.numerator) for g in guards]
     for what, e in checked:
         stray = sorted(map(str, e.free_symbols - allowed))
         if stray:
@@ -469,13 +458,17 @@ def zd_controller(
     tol = check_real(tol, "tol", low=0, low_open=True)
     umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
     design = zd_design(system, lambdas)
-    if design.case == 2:
+    if design.case != 1:
         rd = system.relative_degree()
+        where = (
+            f"which vanishes on {rd.dbz_set}"
+            if design.case == 2
+            else f"which may vanish (undecided: {rd.statement})"
+        )
         warnings.warn(
             f"the ZD law for {system.name} divides by L_G L_f^{design.degree - 1} h "
-            f"= {design.decoupling}, which vanishes on {rd.dbz_set} (the DBZ "
-            "problem); a simulation reaching it raises SingularityError. "
-            "Consider zgd_controller.",
+            f"= {design.decoupling}, {where} (the DBZ problem); a simulation "
+            "reaching it raises SingularityError. Consider zgd_controller.",
             DBZWarning,
             stacklevel=2,
         )

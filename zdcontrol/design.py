@@ -128,8 +128,8 @@ class ZDDesign:
         reference symbols ``yd[0] .. yd[r]``, with ``c_1 .. c_r``.
     reference_symbols : tuple of sympy.Symbol
         ``yd[0] .. yd[r]``.
-    case : int
-        1 or 2 (see :class:`~zdcontrol.RelativeDegree`).
+    case : int or None
+        1, 2 or None when undecided (see :class:`~zdcontrol.RelativeDegree`).
     order : int
         Order of the ZD polynomial, ``len(lambdas) >= degree``. When it is
         ``r + m``, the coefficients ``c_{r+1} .. c_{r+m}`` multiply the first
@@ -160,7 +160,7 @@ class ZDDesign:
     decoupling: sp.Expr
     J: sp.Expr
     reference_symbols: tuple
-    case: int
+    case: int | None
     order: int
     error: sp.Expr
 

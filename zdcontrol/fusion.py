@@ -167,7 +167,7 @@ def _symbolic_form(sys_: SymbolicIOSystem, syms: Symbols) -> Form:
         mapping[psym] = syms.param(str(psym), sys_.params.get(str(psym), default))
     exprs = [*sys_.sym_dynamics, *sys_.sym_outputs]
     for g in sys_.guards:
-        exprs += [g.expr, sp.sympify(g.numerator)]
+        exprs += [g.expr, g.numerator]
     stray = {s for e in exprs for s in e.free_symbols} - set(mapping) - {TIME}
     if stray:
         names = sorted(map(str, stray))
@@ -181,8 +181,8 @@ def _symbolic_form(sys_: SymbolicIOSystem, syms: Symbols) -> Form:
             g.description,
             float(g.tol),
             float(g.max_ratio),
-            sp.sympify(g.expr).xreplace(mapping),
-            sp.sympify(g.numerator).xreplace(mapping),
+            g.expr.xreplace(mapping),
+            g.numerator.xreplace(mapping),
             seen,
         )
         for g in sys_.guards

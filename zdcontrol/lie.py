@@ -571,7 +571,7 @@ def _poles(denom: sp.Expr, xs: list, k: sp.Symbol, back: dict) -> str:
     """A note on where a Case I term is infinite (its denominator vanishes)."""
     if not denom.has(*xs):
         return ""
-    poles = []
+    poles: list[sp.Basic] = []
     for factor in sp.factor_list(denom)[1]:
         inside = [x for x in xs if factor[0].has(x)]
         if inside:

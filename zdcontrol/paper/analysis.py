@@ -24,6 +24,7 @@ from ..affine import AffineSystem
 from ..blocks import TIME
 from ..exceptions import DesignError, ReferenceSignalError
 from ..metrics import convergence_time, tracking_metrics
+from ..reference import parse_path
 from .runner import Run
 from .scenarios import ControllerSpec, FigureScenario
 
@@ -132,11 +133,7 @@ def path_function(path):
     >>> float(fun(0.0))
     0.0
     """
-    expr = sp.sympify(path, locals={"t": TIME}) if isinstance(path, str) else path
-    expr = sp.sympify(expr)
-    expr = expr.xreplace({s: TIME for s in expr.free_symbols if s.name == "t"})
-    if expr.free_symbols - {TIME}:
-        raise ReferenceSignalError(f"the path {expr} depends on more than t")
+    expr = parse_path(path)
     return sp.lambdify(TIME, expr, modules="numpy"), expr
 
 
