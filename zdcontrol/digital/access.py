@@ -1,0 +1,161 @@
+"""The one place where :mod:`zdcontrol.digital` reads a controller's law.
+
+The digital tools need a controller's symbolic law, the model it was designed
+on and its own state. They read those through :func:`controller_law` only,
+so that a change of the controller attributes touches this module alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ..affine import AffineSystem
+from ..exceptions import ArgumentTypeError
+from ..reference import reference_signal_names
+
+__all__ = ["ControllerLaw", "controller_law"]
+
+
+@dataclass(frozen=True)
+class ControllerLaw:
+    """A controller's law, as the digital tools use it.
+
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
+    ----------
+    name : str
+        The controller block's name.
+    kind : str
+        ``"zd"``, ``"zgd"``, ``"gd"`` or another kind the block declares.
+    system : AffineSystem
+        The model the controller was designed on.
+    degree : int
+        Relative degree ``r``: the law reads ``yd[0] .. yd[r]``.
+    states : tuple of sympy.Symbol
+        The plant's states, as the law reads them.
+    references : tuple of sympy.Symbol
+        ``yd[0] .. yd[r]`` as the law's symbols.
+    own_state : sympy.Symbol or None
+        The controller's state (``u`` of ZGD/GD), or None for a static law.
+    law : sympy.Expr
+        ``u`` (static law) or ``du/dt`` (dynamic law), with the model's
+        parameters symbolic.
+    u0 : float
+        Default initial value of the controller's state.
+    tol : float or None
+        The law's singularity tolerance on ``|decoupling|`` (static laws that
+        divide by it), else None.
+    decoupling : sympy.Expr
+        ``a(x) = L_G L_f^{r-1} h``, symbolic parameters.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> law = controller_law(zd.zgd_controller(zd.plants.flexible_joint(), 10, 1e-5))
+    >>> law.kind, law.degree, law.own_state, law.input_names[-1]
+    ('zgd', 4, u_zgd, 'yd[4]')
+    """
+
+    name: str
+    kind: str
+    system: AffineSystem
+    degree: int
+    states: tuple
+    references: tuple
+    own_state: sp.Symbol | None
+    law: sp.Expr
+    u0: float
+    tol: float | None
+    decoupling: sp.Expr
+
+    @property
+    def input_names(self) -> list[str]:
+        """The controller's input signal names: the states, then ``yd[k]``."""
+        return [s.name for s in self.states] + reference_signal_names(self.degree)
+
+    @property
+    def parameters(self) -> dict:
+        """The model's parameters (sympy symbol to default value)."""
+        return dict(self.system.params)
+
+    def numeric(self, expr) -> sp.Expr:
+        """``expr`` with the model's parameter values substituted.
+
+        Parameters
+        ----------
+        expr : sympy.Expr
+
+        Returns
+        -------
+        sympy.Expr
+        """
+        return self.system.numeric(expr)
+
+
+def controller_law(controller) -> ControllerLaw:
+    """Read the symbolic law of a zdcontrol controller block.
+
+    Parameters
+    ----------
+    controller : ControllerBlock
+        A block built by :func:`~zdcontrol.zd_controller`,
+        :func:`~zdcontrol.zgd_controller` or :func:`~zdcontrol.gd_controller`.
+
+    Returns
+    -------
+    ControllerLaw
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``controller`` carries no symbolic law and design.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> law = controller_law(zd.zd_controller(zd.plants.flexible_joint(), 10))
+    >>> law.kind, law.own_state is None, law.tol
+    ('zd', True, 1e-06)
+    >>> controller_law(42)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentTypeError: controller must be a zdcontrol ...
+    """
+    design = getattr(controller, "design", None)
+    law = getattr(controller, "law", None)
+    if design is None or not isinstance(law, sp.Expr):
+        raise ArgumentTypeError(
+            "controller must be a zdcontrol controller block with a symbolic law "
+            "(zd_controller, zgd_controller or gd_controller), got "
+            f"{type(controller).__name__}"
+        )
+    system = design.system
+    refs = tuple(design.reference_symbols)
+    known = set(system.states) | set(system.params) | set(refs)
+    extra = sorted(law.free_symbols - known, key=str)
+    own = extra[0] if len(extra) == 1 else None
+    if len(extra) > 1:
+        raise ArgumentTypeError(
+            f"controller {controller.name}: its law has symbols {extra} that are "
+            "neither states, parameters nor references; only one own state is "
+            "supported"
+        )
+    x0 = getattr(controller, "x0", {}) or {}
+    guards = getattr(controller, "guards", ()) or ()
+    tol = float(guards[0].tol) if (own is None and guards) else None
+    return ControllerLaw(
+        name=str(controller.name),
+        kind=str(getattr(controller, "kind", "custom")),
+        system=system,
+        degree=int(design.degree),
+        states=tuple(system.states),
+        references=refs,
+        own_state=own,
+        law=law,
+        u0=float(next(iter(x0.values()), 0.0)),
+        tol=tol,
+        decoupling=design.decoupling,
+    )
