@@ -11,6 +11,15 @@ simulation, observers and C code export.
 - :func:`export_c`: C99 source and header of a controller's law.
 """
 
+from .hybrid import simulate_sampled
+from .observers import SampledObserver, extended_observer
 from .sampled import METHODS, SampledController, sampled
 
-__all__ = ["METHODS", "SampledController", "sampled"]
+__all__ = [
+    "METHODS",
+    "SampledController",
+    "SampledObserver",
+    "extended_observer",
+    "sampled",
+    "simulate_sampled",
+]

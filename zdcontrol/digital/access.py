@@ -9,13 +9,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 import sympy as sp
 
 from ..affine import AffineSystem
 from ..exceptions import ArgumentTypeError
-from ..reference import reference_signal_names
+from ..reference import reference_signal_names, signal_index
 
-__all__ = ["ControllerLaw", "controller_law"]
+__all__ = ["ControllerLaw", "controller_law", "reference_values"]
 
 
 @dataclass(frozen=True)
@@ -159,3 +161,61 @@ def controller_law(controller) -> ControllerLaw:
         tol=tol,
         decoupling=design.decoupling,
     )
+
+
+def reference_values(reference, names, times) -> np.ndarray:
+    """A reference block's outputs ``names`` at ``times`` (one row per name).
+
+    A zdcontrol :func:`~zdcontrol.reference` block (it keeps its path as a
+    sympy expression in ``path``) is evaluated vectorized; any other
+    python-control block without inputs and states through its ``output``.
+
+    Parameters
+    ----------
+    reference : control.InputOutputSystem
+        The reference generator.
+    names : sequence of str
+        Its outputs to evaluate (``yd[0]`` ..).
+    times : array_like
+        Times.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(names), len(times))``.
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``reference`` is not such a block or lacks one of the outputs.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> ref = zd.reference("sin(t)", 2)
+    >>> reference_values(ref, ["yd[0]", "yd[2]"], [0.0, np.pi / 2]).round(12)
+    array([[ 0.,  1.],
+           [-0., -1.]])
+    """
+    labels = list(getattr(reference, "output_labels", []))
+    missing = [n for n in names if n not in labels]
+    if missing or getattr(reference, "ninputs", 1) or getattr(reference, "nstates", 1):
+        raise ArgumentTypeError(
+            "reference must be a reference block without inputs or states "
+            f"(zd.reference(path, order)) with outputs {list(names)}; got "
+            f"{type(reference).__name__} with outputs {labels}"
+        )
+    times = np.asarray(times, dtype=float)
+    path = getattr(reference, "path", None)
+    if isinstance(path, sp.Expr) and len(path.free_symbols) <= 1:
+        t = next(iter(path.free_symbols), sp.Symbol("t"))
+        rows = []
+        for name in names:
+            k = signal_index(name)
+            func = sp.lambdify(t, sp.diff(path, t, k), modules="numpy")
+            rows.append(np.broadcast_to(func(times), times.shape))
+        return np.array(rows, dtype=float)
+    idx = [labels.index(n) for n in names]
+    return np.array(
+        [np.asarray(reference.output(float(t), [], []))[idx] for t in times]
+    ).T.reshape(len(names), len(times))

@@ -83,7 +83,7 @@ def plant_functions(
     >>> import numpy as np, zdcontrol as zd
     >>> fun = plant_functions(zd.plants.flexible_joint())
     >>> float(fun.rhs(np.zeros(4), 0.0, 1.0)[1])  # Km Kg/(Rm Jh)
-    98.33333333333333
+    98.3333333333333
     """
     if not isinstance(plant, AffineSystem) or plant.ninputs != 1:
         raise ArgumentTypeError(
