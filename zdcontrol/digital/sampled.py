@@ -4,61 +4,74 @@ r"""Discrete-time (sampled) versions of the ZD, ZGD and GD controllers.
 discrete-time block (``dt = T``; the update function returns the next state)
 whose output is held by a zero-order hold (ZOH) between samples.
 
-Three rules, one per ``method``; they differ in the value held over
-``[t_k, t_k + T)``. Write ``v_k`` for the continuous controller's output at
-the sample (the ZD law ``u*(x_k, yd_k)``, or the ZGD/GD state ``u_k``). While
-the input is held, the ZD error equation becomes
-``e^{(r)} + c_1 e^{(r-1)} + ... + c_r e = a(x) (u_k - u*(x(t), t))``: the
-tracking error is driven by the hold's deviation from the continuous law,
-and, because the error filter is much slower than the sampling, by that
-deviation's mean over each interval. The best constant to hold is the
-interval mean of ``u*``; the rules estimate it from the multi-instant values
-``v_k, v_{k-1}, v_{k-2}``:
+**Static laws (ZD).** While the input is held at ``w`` over
+``[t_k, t_k + T)``, the ZD error equation becomes ``e^{(r)} + c_1
+e^{(r-1)} + ... + c_r e = a(x) (w - u*(x(t), t))``: the tracking error is
+driven by the hold's deviation from the continuous law ``u*`` along the
+trajectory, and, since the error filter (poles ``-lambda_i``) is much slower
+than the sampling, by that deviation's mean over each interval (the DC gain
+``a / c_r`` maps it to ``e``). The best value to hold is the interval mean
+of ``u*``. Three rules:
 
-- ``"zoh"`` (emulation): hold ``v_k``. The mean deviation is
-  ``(T/2) du*/dt + O(T^2)``, so the steady-state tracking error is **O(T)**.
-- ``"euler"``: Euler-type discrete ZD. The law's time derivative is estimated
-  by the Euler-type (backward) difference ``(v_k - v_{k-1})/T`` (error O(T))
-  and the first-order Taylor expansion of ``u*`` is averaged over the hold:
-  ``v_k + (T/2)(v_k - v_{k-1})/T = (3 v_k - v_{k-1})/2``. The mean deviation
-  is O(T^2): the tracking error is **O(T^2)**.
-- ``"taylor"``: Taylor-type discrete ZD. The first and second derivatives come
-  from the three-instant formulas ``(3 v_k - 4 v_{k-1} + v_{k-2})/(2T)`` and
-  ``(v_k - 2 v_{k-1} + v_{k-2})/T^2`` (errors O(T^2) and O(T)), and the
-  second-order Taylor expansion averaged over the hold gives
-  ``v_k + (T/2) v' + (T^2/6) v'' = (23 v_k - 16 v_{k-1} + 5 v_{k-2})/12``.
-  The mean deviation is O(T^3): the tracking error is **O(T^3)**.
+- ``"zoh"`` (emulation): ``w = u*(x_k, yd_k)``. The mean deviation is
+  ``(T/2) du*/dt + O(T^2)``: the steady-state error is **O(T)**, about
+  ``a T |du*/dt| / (2 lambda^4)`` for the flexible joint with all
+  ``lambda_i = lambda``.
+- ``"euler"`` (Euler-type discrete ZD): the first-order Taylor expansion of
+  ``u*`` along the model over the hold, averaged,
+  ``w = u*_k + (T/2) D1(w)``, where ``D1 = du*/dt = L_{f + G w} u* + sum_j
+  (d u*/d yd_j) yd_{j+1}`` is derived symbolically (Lie derivative along the
+  plant under the held ``w`` and along the reference chain). ``D1`` is affine
+  in ``w``, so ``w = (u*_k + (T/2) D1|_{w=0}) / (1 - (T/2) dD1/dw)``. The law
+  receives ``yd_0 .. yd_r`` only; the one derivative more it needs,
+  ``yd_{r+1}``, comes from the Euler-type (backward) difference
+  ``(yd_r[k] - yd_r[k-1]) / T`` (error O(T)). Truncation and difference
+  errors are O(T^2) in ``w``: the tracking error is **O(T^2)**.
+- ``"taylor"`` (Taylor-type discrete ZD): the second-order expansion,
+  ``w = u*_k + (T/2) D1(w) + (T^2/6) D2``, ``D2 = d^2 u*/dt^2`` derived the
+  same way and evaluated at the previously held value (the difference is
+  O(T), times ``T^2``); ``yd_{r+1}`` and ``yd_{r+2}`` come from the
+  three-instant formulas ``(3 yd_r[k] - 4 yd_r[k-1] + yd_r[k-2]) / (2T)``
+  (error O(T^2)) and ``(yd_r[k] - 2 yd_r[k-1] + yd_r[k-2]) / T^2`` (error
+  O(T)). All errors in ``w`` are O(T^3): the tracking error is **O(T^3)**.
 
-The weights are those of the Adams-Bashforth formulas of orders 1, 2, 3, as
-they must be: both integrate the polynomial through past samples over the
-next interval. The Euler-type and Taylor-type names and the multi-instant
-difference formulas follow the discrete-time zeroing-dynamics literature:
-Y. Zhang, L. Jin, D. Guo, Y. Yin, Y. Chou, "Taylor-type 1-step-ahead
-numerical differentiation rule for first-order derivative approximation and
-ZNN discretization", J. Comput. Appl. Math. 273 (2015) 29-40; D. Guo,
-Y. Zhang, "Zhang neural network, Getz-Marsden dynamic system, and
-discrete-time algorithms for time-varying matrix inversion with application
-to robots' kinematic control", Neurocomputing 97 (2012) 22-32. There, the
-formulas discretize the ZD model of a time-varying equation (the solution
-``u*(t)`` of ``a(x) u + J(x, t) = 0``, eq. 15 of the paper, here); here they
-extrapolate the same solution over the hold, since a ZOH plant needs its
-mean, not its value at a point. The first samples use the lower-order rules
-until two past values exist.
+Why the model and not only past samples: along the hybrid trajectory
+``u*(x(t), t)`` has a kink at every sample (``du*/dt`` jumps by
+``(L_G u*) (w_k - w_{k-1}) = O(T)`` when the held input changes), so a
+polynomial extrapolation of past values of ``u*`` alone (Adams-Bashforth
+weights) is limited to O(T^2) whatever its order; measured on the flexible
+joint, its three-instant version gave slope 2.0, not 3.
+
+The Euler-type and Taylor-type names and the multi-instant difference
+formulas follow the discrete-time zeroing-dynamics (ZD/ZNN) literature, where
+they discretize the ZD model of a time-varying problem, e.g. the Taylor-type
+formula ``xdot_k ~ (2 x_{k+1} - 3 x_k + 2 x_{k-1} - x_{k-2}) / (2 tau)`` with
+O(tau^2) error: Y. Zhang, L. Jin, D. Guo, Y. Yin, Y. Chou, "Taylor-type
+1-step-ahead numerical differentiation rule for first-order derivative
+approximation and ZNN discretization", J. Comput. Appl. Math. 273 (2015)
+29-40; D. Guo, Y. Zhang, "Zhang neural network, Getz-Marsden dynamic
+system, and discrete-time algorithms for time-varying matrix inversion with
+application to robots' kinematic control", Neurocomputing 97 (2012) 22-32.
+Here the time-varying problem is ``a(x) u + J(x, t) = 0`` (eq. 15 of the
+paper), whose solution ``u*`` is held by the ZOH, and the backward
+(present and past instants only) versions of the formulas supply the
+reference derivatives the expansion needs. The first samples use the
+lower-order differences until enough past values exist.
 
 For the flexible joint with ``y1 = x1 + x3`` (relative degree 4,
-``a = K_s K_m K_g/(R_m J_h J_l)`` constant) the derivation is exact as
-stated: ``e`` obeys the fourth-order ZD error filter driven by
-``a (u_k - u*(t))``; its DC gain ``a / c_4`` (``c_4 = lambda^4``) maps the
-mean deviation to the steady-state error, e.g. ``e ~ -a T du*/dt /
-(2 lambda^4)`` for ``"zoh"``. The orders are measured in
-``tests/test_sampled.py`` and ``docs/digital.md``.
+``a = K_s K_m K_g/(R_m J_h J_l)`` constant, ``u* = -J/a``) the derivation
+holds as stated; the measured orders are in ``docs/digital.md`` and are
+tested in ``tests/test_sampled.py``.
 
-The controller's own state (``u`` of ZGD and GD) is integrated from sample to
-sample with ``x`` and ``yd`` frozen at the sample: when its law is affine in
-that state, ``du/dt = alpha u + beta`` (ZGD and GD: ``alpha = -eta a^2``),
-exactly (exponential Euler, ``u_{k+1} = u_k + T phi_1(alpha T)
-(alpha u_k + beta)`` with ``phi_1(z) = (e^z - 1)/z``), which stays stable
-for any ``eta T``; otherwise by forward Euler.
+**Dynamic laws (ZGD, GD).** The controller's state ``u`` is the output; it
+is integrated from sample to sample with ``x`` and ``yd`` frozen at the
+sample. ``"zoh"``: exactly for the frozen coefficients when the law is
+affine in ``u``, ``du/dt = alpha u + beta`` (ZGD and GD: ``alpha = -eta
+a^2``): ``u_{k+1} = u_k + T phi_1(alpha T) (alpha u_k + beta)``,
+``phi_1(z) = (e^z - 1)/z`` (exponential Euler, stable for any ``eta T``; a
+law not affine in ``u`` falls back to forward Euler). ``"euler"``: forward
+Euler ``u_{k+1} = u_k + T du/dt``, stable only for ``|alpha| T < 2``.
+``"taylor"`` is a design for static laws and is refused.
 """
 
 from __future__ import annotations
@@ -70,71 +83,99 @@ import control as ct
 import numpy as np
 import sympy as sp
 
-from ..exceptions import ArgumentTypeError, SingularityError
+from ..exceptions import ArgumentError, ArgumentTypeError, SingularityError
 from ..validation import check_choice, check_real
 from .access import ControllerLaw, controller_law
 
-__all__ = ["METHODS", "SampledController", "hold_weights", "sampled"]
+__all__ = ["METHODS", "SampledController", "hold_expressions", "sampled"]
 
-#: The sampling rules of :func:`sampled`, with the order of their
-#: steady-state tracking error in ``T``.
+#: The rules of :func:`sampled` and the order in ``T`` of the steady-state
+#: tracking error of a static (ZD) law under each.
 METHODS: dict[str, int] = {"zoh": 1, "euler": 2, "taylor": 3}
-
-_WEIGHTS = {
-    1: (1.0,),
-    2: (1.5, -0.5),
-    3: (23.0 / 12.0, -16.0 / 12.0, 5.0 / 12.0),
-}
-
-
-def hold_weights(order: int) -> tuple[float, ...]:
-    """Weights of ``v_k, v_{k-1}, ...`` in the held value of a given order.
-
-    Parameters
-    ----------
-    order : {1, 2, 3}
-        1 for ``"zoh"``, 2 for ``"euler"``, 3 for ``"taylor"``.
-
-    Returns
-    -------
-    tuple of float
-        They sum to 1 (a constant law is held unchanged).
-
-    Examples
-    --------
-    >>> hold_weights(3)
-    (1.9166666666666667, -1.3333333333333333, 0.4166666666666667)
-    >>> sum(hold_weights(2))
-    1.0
-    """
-    return _WEIGHTS[order]
 
 
 def _phi1(z: float) -> float:
     return 1.0 if z == 0.0 else math.expm1(z) / z
 
 
-def _lambdify(args, expr):
-    return sp.lambdify(args, expr, modules="math", cse=True)
+def hold_expressions(law: ControllerLaw) -> dict[str, sp.Expr]:
+    """The symbolic pieces of the Euler-/Taylor-type holds of a static law.
+
+    With ``w`` the held value, ``psi1``, ``psi2`` standing for
+    ``yd_{r+1}``, ``yd_{r+2}`` and the Lie derivative ``L`` along
+    ``(f + G w, yd_1, .., yd_r, psi1)`` (and ``psi1' = psi2``):
+    ``D1 = L u*`` split as ``D1_0 + D1_1 w``, and ``D2 = L D1``. Parameters
+    stay symbolic.
+
+    Parameters
+    ----------
+    law : ControllerLaw
+        A static law (no own state).
+
+    Returns
+    -------
+    dict
+        ``"u"``: ``u*``; ``"D1_0"``, ``"D1_1"``, ``"D2"`` (in ``w``);
+        ``"w"``, ``"psi1"``, ``"psi2"``: the symbols.
+
+    Examples
+    --------
+    A double integrator ``x1' = x2, x2' = u`` with ``y = x1`` and both
+    lambdas 1: ``u* = yd2 + 2 (yd1 - x2) + (yd0 - x1)``, so ``du*/dt =
+    psi1 + 2 (yd2 - w) + (yd1 - x2)``:
+
+    >>> import zdcontrol as zd
+    >>> from zdcontrol.digital.access import controller_law
+    >>> plant = zd.AffineSystem(["x1", "x2"], ["x2", 0], [0, 1], "x1")
+    >>> pieces = hold_expressions(controller_law(zd.zd_controller(plant, 1)))
+    >>> pieces["D1_0"], pieces["D1_1"]
+    (_psi1 - x2 + yd1 + 2*yd2, -2)
+    """
+    system = law.system
+    w, psi1, psi2 = sp.symbols("_w _psi1 _psi2", real=True)
+    flow = list(system.f + system.G[:, 0] * w)
+    refs = law.references
+    chain = [*refs[1:], psi1]
+
+    def lie(expr):
+        out = sum(sp.diff(expr, xi) * fi for xi, fi in zip(law.states, flow, strict=True))
+        out += sum(sp.diff(expr, yj) * gj for yj, gj in zip(refs, chain, strict=True))
+        return out + sp.diff(expr, psi1) * psi2
+
+    ustar = law.law
+    d1 = sp.expand(lie(ustar))
+    d1_1 = sp.diff(d1, w)
+    d1_0 = d1.subs(w, 0)
+    return {
+        "u": ustar,
+        "D1_0": d1_0,
+        "D1_1": d1_1,
+        "D2": lie(d1_0 + d1_1 * w),
+        "w": w,
+        "psi1": psi1,
+        "psi2": psi2,
+    }
 
 
 class SampledController(ct.NonlinearIOSystem):
     """A sampled controller: a python-control discrete-time block.
 
-    Build it with :func:`sampled`. Its state is the controller's own state
-    (``u`` for ZGD/GD), the past outputs the hold rule needs (``u[k-1]``,
-    ``u[k-2]``) and a sample counter (``count``, which starts the rule with
-    the lower orders); its output ``u`` is the value held until the next
-    sample.
+    Build it with :func:`sampled`. Its output ``u`` is the value held until
+    the next sample. Its state: for a dynamic law (ZGD/GD) the controller's
+    ``u``; for a static law under ``"euler"``/``"taylor"`` the past values of
+    ``yd[r]`` the difference formulas need, the last held value
+    (``"taylor"``) and a sample counter (``count``, which starts the
+    formulas with the lower orders).
 
     Parameters
     ----------
     law : ControllerLaw
-        The continuous law (from :func:`~zdcontrol.digital.access.controller_law`).
+        The continuous law (from
+        :func:`~zdcontrol.digital.access.controller_law`).
     dt : float
         Sample period ``T``.
     method : {"zoh", "euler", "taylor"}
-        The hold rule.
+        The rule (see :mod:`zdcontrol.digital.sampled`).
     name : str
         Block name.
 
@@ -142,8 +183,15 @@ class SampledController(ct.NonlinearIOSystem):
     ----------
     law : ControllerLaw
     method : str
-    order : int
-        Predicted order of the steady-state tracking error in ``T``.
+    period : float
+        ``T``.
+    order : int or None
+        Predicted order in ``T`` of the steady-state tracking error (static
+        laws), else None.
+    expressions : dict
+        The symbolic pieces the step evaluates (parameters symbolic):
+        :func:`hold_expressions` for a static law, ``{"g": du/dt,
+        "alpha": d(du/dt)/du}`` for a dynamic one.
     x0 : dict
         Default initial state.
     """
@@ -151,34 +199,43 @@ class SampledController(ct.NonlinearIOSystem):
     def __init__(self, law: ControllerLaw, dt: float, method: str, name: str):
         self.law = law
         self.method = method
-        self.order = METHODS[method]
         self.period = dt
+        self.dynamic = law.own_state is not None
+        if self.dynamic and method == "taylor":
+            raise ArgumentError(
+                f"method 'taylor' is a design for static (ZD) laws; controller "
+                f"{law.name} ({law.kind}) has its own state: use 'zoh' (exact for "
+                "the frozen coefficients) or 'euler'"
+            )
         inputs = [*law.states, *law.references]
-        own = law.own_state
-        nv = len(inputs)
-        vec = sp.IndexedBase("_v", shape=(nv,))
-        sub = {s: vec[i] for i, s in enumerate(inputs)}
-        z = sp.Symbol("_z", real=True)
-        if own is not None:
-            sub[own] = z
-        numeric = law.numeric(law.law).xreplace(sub)
-        self._dynamic = own is not None
-        if self._dynamic:
-            alpha = sp.diff(numeric, z)
-            self._affine = sp.diff(alpha, z) == 0
-            self._dyn = _lambdify((vec, z), numeric)
-            self._alpha = _lambdify((vec, z), alpha)
-            self._out = None
+        vec = sp.IndexedBase("_v", shape=(len(inputs),))
+        sub = {sym: vec[i] for i, sym in enumerate(inputs)}
+        if self.dynamic:
+            g = law.law
+            self.expressions = {"g": g, "alpha": sp.diff(g, law.own_state)}
+            self._affine = sp.diff(self.expressions["alpha"], law.own_state) == 0
+            z = sp.Symbol("_z", real=True)
+            sub[law.own_state] = z
+            num = [law.numeric(self.expressions[k]).xreplace(sub) for k in ("g", "alpha")]
+            self._gfun = sp.lambdify((vec, z), num, modules="math", cse=True)
+            self.order = None
+            states = ["u"]
+            self.x0 = {"u": law.u0}
         else:
-            self._out = _lambdify((vec, z), numeric)
-            self._a = _lambdify((vec,), law.numeric(law.decoupling).xreplace(sub))
-        self._nhist = self.order - 1
-        states = (["u"] if self._dynamic else []) + [
-            f"u[k-{j}]" for j in range(1, self.order)
-        ]
-        if self.order > 1:
-            states.append("count")
-        self.x0 = {"u": law.u0} if self._dynamic else {}
+            pieces = hold_expressions(law)
+            self.expressions = pieces
+            self.order = METHODS[method]
+            extra = (pieces["psi1"], pieces["psi2"], pieces["w"])
+            num = [law.numeric(pieces[k]).xreplace(sub) for k in ("u", "D1_0", "D1_1", "D2")]
+            num.append(law.numeric(law.decoupling).xreplace(sub))
+            self._hold = sp.lambdify((vec, *extra), num, modules="math", cse=True)
+            ydr = f"yd[{law.degree}]"
+            states = {
+                "zoh": [],
+                "euler": [f"{ydr}[k-1]", "count"],
+                "taylor": [f"{ydr}[k-1]", f"{ydr}[k-2]", "u[k-1]", "count"],
+            }[method]
+            self.x0 = {}
         super().__init__(
             self._update,
             self._output,
@@ -197,33 +254,26 @@ class SampledController(ct.NonlinearIOSystem):
         numpy.ndarray
         """
         x = np.zeros(self.nstates)
-        if self._dynamic:
+        if self.dynamic:
             x[0] = self.law.u0
         return x
 
-    def _raw(self, t, z, v):
-        """The continuous controller's output ``v_k`` at the sample."""
-        if self._dynamic:
-            return z
-        a = self._a(v)
-        tol = self.law.tol
-        if tol is not None and not abs(a) >= tol:
-            nx = len(self.law.states)
-            raise SingularityError(
-                f"{self.name}: L_G L_f^{self.law.degree - 1} h = {a:.3e} fell below "
-                f"the tolerance {tol:g} at the sample t = {t:.6g} (x = "
-                f"{np.array2string(np.asarray(v[:nx]), precision=6)}); the ZD law "
-                "divides by it. Use a ZGD controller, or start away from the "
-                "singular set.",
-                t=t,
-                x=np.asarray(v[:nx]),
-                tol=tol,
-                value=a,
-            )
-        return self._out(v, 0.0)
+    def _singular(self, t, v, a):
+        nx = len(self.law.states)
+        x = np.asarray(v[:nx], dtype=float)
+        return SingularityError(
+            f"{self.name}: L_G L_f^{self.law.degree - 1} h = {a:.3e} fell below "
+            f"the tolerance {self.law.tol:g} at the sample t = {t:.6g} (x = "
+            f"{np.array2string(x, precision=6)}); the ZD law divides by it. Use a "
+            "ZGD controller, or start away from the singular set.",
+            t=t,
+            x=x,
+            tol=self.law.tol,
+            value=a,
+        )
 
     def step(self, t: float, state, inputs) -> tuple[float, np.ndarray]:
-        """One sample: the held output and the next state.
+        """One sample: the value to hold and the next state.
 
         Parameters
         ----------
@@ -245,32 +295,38 @@ class SampledController(ct.NonlinearIOSystem):
         SingularityError
             If a ZD law's divisor is below its tolerance at the sample.
         """
-        state = np.asarray(state, dtype=float)
+        state = np.array(state, dtype=float)
         v = np.asarray(inputs, dtype=float)
-        z = float(state[0]) if self._dynamic else 0.0
-        raw = self._raw(t, z, v)
-        off = 1 if self._dynamic else 0
-        hist = state[off : off + self._nhist]
-        if self._nhist:
-            count = int(state[-1])
-            weights = _WEIGHTS[min(count, self._nhist) + 1]
-            u = weights[0] * raw + sum(
-                w * h for w, h in zip(weights[1:], hist, strict=False)
-            )
-        else:
-            u = raw
-        nxt = np.empty_like(state)
-        if self._dynamic:
-            g = self._dyn(v, z)
-            if self._affine:
-                nxt[0] = z + self.period * _phi1(self._alpha(v, z) * self.period) * g
-            else:
-                nxt[0] = z + self.period * g
-        if self._nhist:
-            nxt[off] = raw
-            nxt[off + 1 : off + self._nhist] = hist[: self._nhist - 1]
-            nxt[-1] = min(count + 1, self._nhist)
-        return float(u), nxt
+        T = self.period
+        if self.dynamic:
+            z = float(state[0])
+            g, alpha = self._gfun(v, z)
+            rate = _phi1(alpha * T) if (self.method == "zoh" and self._affine) else 1.0
+            return z, np.array([z + T * rate * g])
+        ydr = float(v[-1])
+        method = self.method
+        count = int(state[-1]) if method != "zoh" else 0
+        psi1 = psi2 = 0.0
+        if method == "euler" and count >= 1:
+            psi1 = (ydr - state[0]) / T
+        elif method == "taylor" and count >= 2:
+            psi1 = (3.0 * ydr - 4.0 * state[0] + state[1]) / (2.0 * T)
+            psi2 = (ydr - 2.0 * state[0] + state[1]) / T**2
+        elif method == "taylor" and count == 1:
+            psi1 = (ydr - state[0]) / T
+        ustar, d10, d11, _, a = self._hold(v, psi1, psi2, 0.0)
+        tol = self.law.tol
+        if tol is not None and not abs(a) >= tol:
+            raise self._singular(t, v, a)
+        if method == "zoh":
+            return float(ustar), state
+        if method == "euler":
+            w = (ustar + 0.5 * T * d10) / (1.0 - 0.5 * T * d11)
+            return float(w), np.array([ydr, min(count + 1, 1)])
+        previous = state[2] if count >= 1 else ustar
+        d2 = self._hold(v, psi1, psi2, previous)[3]
+        w = (ustar + 0.5 * T * d10 + T**2 / 6.0 * d2) / (1.0 - 0.5 * T * d11)
+        return float(w), np.array([ydr, state[0], w, min(count + 1, 2)])
 
     def _update(self, t, x, u, params=None):
         return self.step(t, x, u)[1]
@@ -287,7 +343,8 @@ def sampled(
 ) -> SampledController:
     """A discrete-time version of a ZD, ZGD or GD controller.
 
-    See the module documentation for the three rules and their orders.
+    See :mod:`zdcontrol.digital.sampled` for the rules, their derivation and
+    their orders.
 
     Parameters
     ----------
@@ -297,10 +354,12 @@ def sampled(
     dt : float
         Sample period ``T`` (s), > 0.
     method : {"zoh", "euler", "taylor"}, default "zoh"
-        ``"zoh"`` holds the law's value at the sample (O(T) tracking
-        error); ``"euler"`` (Euler-type, O(T^2)) and ``"taylor"``
-        (Taylor-type, O(T^3)) hold multi-instant estimates of the law's mean
-        over the hold.
+        ZD: ``"zoh"`` holds the law's value at the sample (O(T) tracking
+        error), ``"euler"`` (Euler-type, O(T^2)) and ``"taylor"``
+        (Taylor-type, O(T^3)) hold the law's Taylor expansion along the
+        model averaged over the hold. ZGD/GD: ``"zoh"`` integrates the
+        controller's state exactly for the frozen coefficients, ``"euler"``
+        by forward Euler.
     name : str, optional
         Block name (default: the controller's).
 
@@ -314,10 +373,11 @@ def sampled(
     Raises
     ------
     ArgumentTypeError
-        If ``controller`` is not a zdcontrol controller, ``dt`` is not a real
-        number or ``method`` is not a string.
+        If ``controller`` is not a continuous zdcontrol controller, ``dt``
+        is not a real number or ``method`` not a string.
     ArgumentError
-        If ``dt`` is not finite and > 0, or ``method`` is unknown.
+        If ``dt`` is not finite and > 0, ``method`` is unknown, or
+        ``"taylor"`` is asked for a dynamic law.
 
     Examples
     --------
@@ -326,7 +386,7 @@ def sampled(
     >>> plant = zd.plants.flexible_joint()
     >>> block = sampled(zd.zd_controller(plant, 10), 1e-3, method="taylor")
     >>> block.dt, block.order, block.state_labels
-    (0.001, 3, ['u[k-1]', 'u[k-2]', 'count'])
+    (0.001, 3, ['yd[4][k-1]', 'yd[4][k-2]', 'u[k-1]', 'count'])
     >>> block.isdtime(strict=True)
     True
     """
