@@ -11,6 +11,7 @@ simulation, observers and C code export.
 - :func:`export_c`: C99 source and header of a controller's law.
 """
 
+from .ccode import export_c
 from .hybrid import simulate_sampled
 from .observers import SampledObserver, extended_observer
 from .sampled import METHODS, SampledController, sampled
@@ -19,6 +20,7 @@ __all__ = [
     "METHODS",
     "SampledController",
     "SampledObserver",
+    "export_c",
     "extended_observer",
     "sampled",
     "simulate_sampled",

@@ -1,0 +1,383 @@
+"""C99 code of a controller's law and sampled step: :func:`export_c`.
+
+Every expression is printed by sympy's :class:`~sympy.printing.c.C99CodePrinter`
+after :func:`sympy.cse` (common subexpressions shared as ``const`` locals);
+only the fixed control flow around them (reading the arrays, the hold rule
+of :mod:`zdcontrol.digital.sampled`) is a template. The model's parameters
+stay symbolic and are read from a ``<name>_params`` struct whose defaults are
+the model's values, so one build serves a rig whose parameters were
+re-identified.
+"""
+
+from __future__ import annotations
+
+import keyword
+import os
+import re
+from pathlib import Path
+from typing import Literal
+
+import sympy as sp
+from sympy.codegen.ast import float32, float64, real
+from sympy.printing.c import C99CodePrinter
+
+from ..exceptions import ArgumentError, ArgumentTypeError
+from ..validation import check_choice
+from .access import ControllerLaw, controller_law
+from .sampled import SampledController, sampled
+
+__all__ = ["C_KEYWORDS", "export_c"]
+
+#: The C99 keywords (and C11's, and the identifiers the generated code uses
+#: for itself), refused as names.
+C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern
+    float for goto if inline int long register restrict return short signed
+    sizeof static struct switch typedef union unsigned void volatile while
+    _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic _Noreturn
+    _Static_assert _Thread_local p x yd state u own""".split()
+)
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+#: Default sample period written into the parameters of a continuous
+#: controller's export (set ``p.dt`` to the board's period).
+DEFAULT_DT = 1e-3
+
+
+def _check_name(name: str, what: str) -> str:
+    if not isinstance(name, str):
+        raise ArgumentTypeError(f"{what} must be a string, got {type(name).__name__}")
+    if not _IDENT.match(name) or name.startswith("__") or name in C_KEYWORDS:
+        raise ArgumentError(
+            f"{what} {name!r} is not usable as a C identifier (letters, digits "
+            "and '_', not starting with a digit or '__', not a C keyword or one "
+            "of the names the generated code uses: p, x, yd, state, u, own); "
+            "choose another"
+        )
+    return name
+
+
+class _Printer:
+    """A C99 printer for one precision, and the block writer around it."""
+
+    def __init__(self, precision: str):
+        alias = float32 if precision == "float" else float64
+        self.printer = C99CodePrinter({"type_aliases": {real: alias}})
+        self.ctype = precision
+        self.suffix = "F" if precision == "float" else ""
+
+    def expr(self, expr) -> str:
+        return self.printer.doprint(expr)
+
+    def block(self, exprs: dict, prefix: str = "cse_") -> tuple[str, dict]:
+        """``const`` locals for the common subexpressions; printed results."""
+        keys = list(exprs)
+        repl, reduced = sp.cse(
+            [exprs[k] for k in keys], symbols=sp.numbered_symbols(prefix)
+        )
+        lines = [f"    const {self.ctype} {s} = {self.expr(e)};" for s, e in repl]
+        return "\n".join(lines), {
+            k: self.expr(r) for k, r in zip(keys, reduced, strict=True)
+        }
+
+
+def _locals(law: ControllerLaw, ctype: str, exprs) -> str:
+    """``const`` locals for the parameters, states and references used."""
+    used = set().union(*(sp.sympify(e).free_symbols for e in exprs))
+    lines = [f"    const {ctype} {q.name} = p->{q.name};" for q in law.parameters if q in used]
+    lines += [
+        f"    const {ctype} {q.name} = x[{i}];"
+        for i, q in enumerate(law.states)
+        if q in used
+    ]
+    lines += [
+        f"    const {ctype} {q.name} = yd[{i}];"
+        for i, q in enumerate(law.references)
+        if q in used
+    ]
+    return "\n".join(["    (void)p; (void)x; (void)yd;", *lines])
+
+
+def _rename(law: ControllerLaw, expr):
+    """Give the hold's internal symbols and the own state C-safe names."""
+    sub = {}
+    for sym in expr.free_symbols:
+        if sym.name.startswith("_"):
+            sub[sym] = sp.Symbol("zd" + sym.name, real=True)
+    if law.own_state is not None:
+        sub[law.own_state] = sp.Symbol("own", real=True)
+    return expr.xreplace(sub)
+
+
+def _source(block: SampledController, name: str, printer: _Printer, dt: float) -> tuple:
+    law = block.law
+    ct_, sfx = printer.ctype, printer.suffix
+    nx, nref, ns = len(law.states), len(law.references), block.nstates
+    N = name.upper()
+    params = [(p.name, float(v)) for p, v in law.parameters.items()]
+    for symbol in (*law.parameters, *law.states):
+        _check_name(symbol.name, "the model symbol")
+        if symbol.name.startswith(("cse", "zd_")):
+            raise ArgumentError(
+                f"the model symbol {symbol.name!r} clashes with the generated "
+                "code's locals (cse*, zd_*); rename it"
+            )
+    tol = law.tol if law.tol is not None else 0.0
+    fields = "\n".join(f"    {ct_} {n};  /* default {v!r} */" for n, v in params)
+    defaults = "\n".join(f"    p->{n} = {printer.expr(sp.Float(v))};" for n, v in params)
+    ex = {k: _rename(law, v) for k, v in block.expressions.items() if isinstance(v, sp.Expr) and not isinstance(v, sp.Symbol)}
+    if block.dynamic:
+        head = _locals(law, ct_, [ex["g"], ex["alpha"]])
+        law_body, res = printer.block({"g": ex["g"]})
+        step_body, sres = printer.block({"g": ex["g"], "alpha": ex["alpha"]})
+        rule = (
+            "exact for the frozen coefficients (exponential Euler)"
+            if block.method == "zoh" and block._affine
+            else "forward Euler"
+        )
+        if block.method == "zoh" and block._affine:
+            update = (
+                f"    const {ct_} zd_z = zd_alpha * p->dt;\n"
+                f"    const {ct_} zd_phi1 = (zd_z == 0.0{sfx}) ? 1.0{sfx} : "
+                f"{'expm1f' if ct_ == 'float' else 'expm1'}(zd_z) / zd_z;\n"
+                f"    state[0] = own + p->dt * zd_phi1 * zd_g;"
+            )
+        else:
+            update = "    (void)zd_alpha;\n    state[0] = own + p->dt * zd_g;"
+        step = (
+            f"    const {ct_} own = state[0];\n{head}\n{step_body}\n"
+            f"    const {ct_} zd_g = {sres['g']};\n"
+            f"    const {ct_} zd_alpha = {sres['alpha']};\n"
+            f"    *u = own;\n{update}\n    return 0;"
+        )
+        law_doc = "du/dt of the controller's state (gradient dynamics)"
+        law_fn = f"{head}\n{law_body}\n    return {res['g']};"
+    else:
+        law_body, res = printer.block({"u": ex["u"]})
+        a_expr = _rename(law, law.decoupling)
+        rule = {
+            "zoh": "hold the law's value at the sample",
+            "euler": "Euler-type hold: w = u_star + (T/2) d(u_star)/dt",
+            "taylor": "Taylor-type hold: w = u_star + (T/2) d(u_star)/dt "
+            "+ (T^2/6) d2(u_star)/dt2",
+        }[block.method]
+        first, r = printer.block({"u": ex["u"], "a": a_expr})
+        later = {}
+        if block.method != "zoh":
+            later = {"D1_0": ex["D1_0"], "D1_1": ex["D1_1"]}
+        if block.method == "taylor":
+            later["D2"] = ex["D2"]
+        second, r2 = printer.block(later, "cseb_") if later else ("", {})
+        T, ydr, one = "p->dt", f"yd[{nref - 1}]", f"1.0{sfx}"
+        head = _locals(law, ct_, [ex["u"], a_expr, *later.values()])
+        guard = (
+            f"    if (!(fabs{'f' if ct_ == 'float' else ''}({r['a']}) >= p->tol)) "
+            "return 1;\n"
+            if law.tol is not None
+            else ""
+        )
+        if block.method == "zoh":
+            body = f"{first}\n{guard}    *u = {r['u']};\n    (void)state;"
+        elif block.method == "euler":
+            body = (
+                f"{first}\n{guard}"
+                f"    const {ct_} zd_psi1 = (state[1] >= {one}) ? ({ydr} - state[0]) / {T}"
+                f" : 0.0{sfx};\n{second}\n"
+                f"    *u = ({r['u']} + 0.5{sfx} * {T} * ({r2['D1_0']})) / "
+                f"({one} - 0.5{sfx} * {T} * ({r2['D1_1']}));\n"
+                f"    state[0] = {ydr};\n    state[1] = {one};"
+            )
+        else:
+            body = (
+                f"{first}\n{guard}"
+                f"    {ct_} zd_psi1 = 0.0{sfx}, zd_psi2 = 0.0{sfx};\n"
+                f"    if (state[3] >= 2.0{sfx}) {{\n"
+                f"        zd_psi1 = (3.0{sfx} * {ydr} - 4.0{sfx} * state[0] + state[1])"
+                f" / (2.0{sfx} * {T});\n"
+                f"        zd_psi2 = ({ydr} - 2.0{sfx} * state[0] + state[1]) / ({T} * {T});\n"
+                f"    }} else if (state[3] >= {one}) {{\n"
+                f"        zd_psi1 = ({ydr} - state[0]) / {T};\n    }}\n"
+                f"    const {ct_} zd_w = (state[3] >= {one}) ? state[2] : {r['u']};\n"
+                f"{second}\n"
+                f"    const {ct_} zd_w_new = ({r['u']} + 0.5{sfx} * {T} * ({r2['D1_0']}) + "
+                f"{T} * {T} / 6.0{sfx} * ({r2['D2']})) / "
+                f"({one} - 0.5{sfx} * {T} * ({r2['D1_1']}));\n"
+                f"    *u = zd_w_new;\n"
+                f"    state[1] = state[0];\n    state[0] = {ydr};\n    state[2] = zd_w_new;\n"
+                f"    state[3] = (state[3] >= 2.0{sfx}) ? 2.0{sfx} : state[3] + {one};"
+            )
+        step = f"{head}\n{body}\n    return 0;"
+        law_doc = "the control u of the static law"
+        law_fn = (
+            f"{_locals(law, ct_, [ex['u']])}\n    (void)own;\n{law_body}\n"
+            f"    return {res['u']};"
+        )
+    state_names = ", ".join(block.state_labels) or "none"
+    x_names = ", ".join(s.name for s in law.states)
+    yd_names = ", ".join(f"yd[{i}]" for i in range(nref))
+    law_text = str(law.law).replace("*/", "* /")
+    header = f"""/* {name}.h -- generated by zdcontrol.digital.export_c; do not edit.
+ *
+ * Controller {law.name!r} ({law.kind}), designed on the model {law.system.name!r}.
+ * Continuous law ({law_doc}), model parameters symbolic:
+ *   {law_text}
+ * Sampled step: method {block.method!r}: {rule}.
+ * Precision: {ct_}.
+ *
+ * Signatures:
+ *   void {name}_default_params({name}_params *p);
+ *       Fill p with the model's parameter values, dt = {dt!r} s and the
+ *       singularity tolerance tol = {tol!r}.
+ *   void {name}_init({ct_} *state);
+ *       Initial controller state ({N}_NSTATE = {ns} values: {state_names}).
+ *   {ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own);
+ *       The continuous law at plant state x = ({x_names}) and reference
+ *       yd = ({yd_names}) (yd[k] is the k-th time derivative of the desired
+ *       output); own is the controller's own state u (ignored by a static law).
+ *   int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u);
+ *       One sample at period p->dt: writes the value to hold until the next
+ *       sample to *u, advances state; returns 0, or 1 (u untouched) when the
+ *       law's divisor |L_G L_f^(r-1) h| is below p->tol.
+ */
+#ifndef {N}_H
+#define {N}_H
+
+#define {N}_NX {nx}
+#define {N}_NREF {nref}
+#define {N}_NSTATE {ns}
+
+typedef struct {{
+{fields}
+    {ct_} dt;   /* sample period (s) */
+    {ct_} tol;  /* singularity tolerance on |L_G L_f^(r-1) h| */
+}} {name}_params;
+
+void {name}_default_params({name}_params *p);
+void {name}_init({ct_} *state);
+{ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own);
+int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u);
+
+#endif /* {N}_H */
+"""
+    init = "\n".join(
+        f"    state[{i}] = {printer.expr(sp.Float(v))};"
+        for i, v in enumerate(block.initial_vector())
+    ) or "    (void)state;"
+    source = f"""/* {name}.c -- generated by zdcontrol.digital.export_c; do not edit.
+ * See {name}.h for the signatures. C99; link with -lm.
+ */
+#include <math.h>
+#include "{name}.h"
+
+void {name}_default_params({name}_params *p)
+{{
+{defaults}
+    p->dt = {printer.expr(sp.Float(dt))};
+    p->tol = {printer.expr(sp.Float(tol))};
+}}
+
+void {name}_init({ct_} *state)
+{{
+{init}
+}}
+
+{ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own)
+{{
+{law_fn}
+}}
+
+int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u)
+{{
+{step}
+}}
+"""
+    return source, header
+
+
+def export_c(
+    controller,
+    directory,
+    *,
+    name: str | None = None,
+    precision: Literal["double", "float"] = "double",
+) -> tuple[Path, Path]:
+    """Write a self-contained C99 source and header for a controller.
+
+    The header documents the four functions in a comment:
+    ``<name>_default_params`` (the model's parameter values, ``dt``, ``tol``),
+    ``<name>_init`` (the controller's initial state), ``<name>_law`` (the
+    continuous law: ``u`` for ZD, ``du/dt`` for ZGD/GD) and ``<name>_step``
+    (one sample of :func:`~zdcontrol.digital.sampled`'s rule: the value to
+    hold and the next state).
+
+    Parameters
+    ----------
+    controller : ControllerBlock or SampledController
+        A continuous ZD/ZGD/GD controller (its step is the ``"zoh"`` rule and
+        ``dt`` defaults to 1 ms in the parameters) or a sampled one (its rule
+        and period).
+    directory : str or os.PathLike
+        An existing, writable directory.
+    name : str, optional
+        The C name prefix and file stem (default: the controller's name). A
+        C identifier, not a C keyword.
+    precision : {"double", "float"}, default "double"
+        The floating-point type of every quantity (``"float"`` also prints
+        ``sinf``, ``powf``... and ``F`` literals).
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        The ``.c`` and ``.h`` files written.
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``controller`` is not a zdcontrol controller, or ``name`` or
+        ``precision`` is not a string.
+    ArgumentError
+        For a name that is not a C identifier or is a keyword, a precision
+        other than ``"double"``/``"float"``, or a directory that does not
+        exist or cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile, zdcontrol as zd
+    >>> from zdcontrol.digital import export_c
+    >>> ctrl = zd.zd_controller(zd.plants.flexible_joint(), 10)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     c_file, h_file = export_c(ctrl, tmp, name="fj_zd")
+    ...     header = h_file.read_text()
+    >>> c_file.name, h_file.name
+    ('fj_zd.c', 'fj_zd.h')
+    >>> "int fj_zd_step(const fj_zd_params *p" in header
+    True
+    """
+    if isinstance(controller, SampledController):
+        block, dt = controller, controller.period
+    else:
+        controller_law(controller)
+        block, dt = sampled(controller, DEFAULT_DT, "zoh"), DEFAULT_DT
+    precision = check_choice(precision, "precision", ("double", "float"))
+    stem = _check_name(block.law.name if name is None else name, "name")
+    if not isinstance(directory, str | os.PathLike):
+        raise ArgumentTypeError(
+            f"directory must be a path, got {type(directory).__name__}"
+        )
+    folder = Path(directory)
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise ArgumentError(
+            f"directory {str(folder)!r} does not exist or is not writable; create "
+            "it or choose a writable one"
+        )
+    source, header = _source(block, stem, _Printer(precision), dt)
+    c_path, h_path = folder / f"{stem}.c", folder / f"{stem}.h"
+    try:
+        c_path.write_text(source)
+        h_path.write_text(header)
+    except OSError as exc:
+        raise ArgumentError(
+            f"cannot write {c_path} / {h_path}: {exc}; choose a writable directory"
+        ) from exc
+    return c_path, h_path
