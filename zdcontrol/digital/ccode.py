@@ -159,8 +159,9 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
         rule = {
             "zoh": "hold the law's value at the sample",
             "euler": "Euler-type hold: w = u_star + (T/2) d(u_star)/dt",
-            "taylor": "Taylor-type hold: w = u_star + (T/2) d(u_star)/dt "
-            "+ (T^2/6) d2(u_star)/dt2",
+            "taylor": "Taylor-type hold: w = u_star + (T/2) D1 + (T^2/6) D2 "
+            "- (T/12) (D1 - D1[k-1]), D1, D2 the first two time derivatives of "
+            "u_star along the model under w",
         }[block.method]
         first, r = printer.block({"u": ex["u"], "a": a_expr})
         later = {}
@@ -192,20 +193,26 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
             body = (
                 f"{first}\n{guard}"
                 f"    {ct_} zd_psi1 = 0.0{sfx}, zd_psi2 = 0.0{sfx};\n"
-                f"    if (state[3] >= 2.0{sfx}) {{\n"
+                f"    if (state[4] >= 2.0{sfx}) {{\n"
                 f"        zd_psi1 = (3.0{sfx} * {ydr} - 4.0{sfx} * state[0] + state[1])"
                 f" / (2.0{sfx} * {T});\n"
                 f"        zd_psi2 = ({ydr} - 2.0{sfx} * state[0] + state[1]) / ({T} * {T});\n"
-                f"    }} else if (state[3] >= {one}) {{\n"
+                f"    }} else if (state[4] >= {one}) {{\n"
                 f"        zd_psi1 = ({ydr} - state[0]) / {T};\n    }}\n"
-                f"    const {ct_} zd_w = (state[3] >= {one}) ? state[2] : {r['u']};\n"
+                f"    const {ct_} zd_w = (state[4] >= {one}) ? state[2] : {r['u']};\n"
                 f"{second}\n"
-                f"    const {ct_} zd_w_new = ({r['u']} + 0.5{sfx} * {T} * ({r2['D1_0']}) + "
-                f"{T} * {T} / 6.0{sfx} * ({r2['D2']})) / "
-                f"({one} - 0.5{sfx} * {T} * ({r2['D1_1']}));\n"
+                f"    {ct_} zd_num = {r['u']} + 0.5{sfx} * {T} * ({r2['D1_0']}) + "
+                f"{T} * {T} / 6.0{sfx} * ({r2['D2']});\n"
+                f"    {ct_} zd_den = {one} - 0.5{sfx} * {T} * ({r2['D1_1']});\n"
+                f"    if (state[4] >= {one}) {{\n"
+                f"        zd_num -= {T} / 12.0{sfx} * (({r2['D1_0']}) - state[3]);\n"
+                f"        zd_den += {T} / 12.0{sfx} * ({r2['D1_1']});\n    }}\n"
+                f"    const {ct_} zd_w_new = zd_num / zd_den;\n"
                 f"    *u = zd_w_new;\n"
-                f"    state[1] = state[0];\n    state[0] = {ydr};\n    state[2] = zd_w_new;\n"
-                f"    state[3] = (state[3] >= 2.0{sfx}) ? 2.0{sfx} : state[3] + {one};"
+                f"    state[1] = state[0];\n    state[0] = {ydr};\n"
+                f"    state[2] = zd_w_new;\n"
+                f"    state[3] = ({r2['D1_0']}) + ({r2['D1_1']}) * zd_w_new;\n"
+                f"    state[4] = (state[4] >= 2.0{sfx}) ? 2.0{sfx} : state[4] + {one};"
             )
         step = f"{head}\n{body}\n    return 0;"
         law_doc = "the control u of the static law"

@@ -272,7 +272,7 @@ def simulate_sampled(
     R = reference_values(reference, refnames, tk[:-1])
     yd_out = reference_values(reference, ["yd[0]"], T)[0]
     rng = np.random.default_rng(seed)
-    bounds = np.searchsorted(T, tk, side="left")
+    bounds = np.searchsorted(T, tk - 1e-9 * period, side="left")
 
     nx = plant.nstates
     X = np.empty((nx, T.size))
@@ -303,7 +303,10 @@ def simulate_sampled(
         applied = min(max(held, -umax), umax)
         lo, hi = bounds[k], (bounds[k + 1] if k + 1 < nsamp else T.size)
         inside = T[lo:hi]
-        inner = inside[(inside > tk[k]) & (inside < tk[k + 1])]
+        eps = 1e-9 * period
+        at_start = inside - tk[k] <= eps
+        at_end = tk[k + 1] - inside <= eps
+        inner = inside[~at_start & ~at_end]
         grid = np.concatenate([[tk[k]], inner, [tk[k + 1]]])
         sol, info = odeint(
             fun.rhs,
@@ -323,12 +326,10 @@ def simulate_sampled(
                 t=float(tk[k]),
                 x=x,
             )
-        rows = [sol[1:-1]]
-        if inside.size and inside[0] == tk[k]:
-            rows.insert(0, x[None, :])
-        if inside.size and inside[-1] == tk[k + 1]:
-            rows.append(sol[-1:])
-        at = np.vstack(rows)
+        at = np.empty((inside.size, nx))
+        at[at_start] = x
+        at[at_end & ~at_start] = sol[-1]
+        at[~at_start & ~at_end] = sol[1:-1]
         X[:, lo:hi] = at.T
         U[lo:hi] = held
         if XH is not None:

@@ -6,17 +6,22 @@ whose output is held by a zero-order hold (ZOH) between samples.
 
 **Static laws (ZD).** While the input is held at ``w`` over
 ``[t_k, t_k + T)``, the ZD error equation becomes ``e^{(r)} + c_1
-e^{(r-1)} + ... + c_r e = a(x) (w - u*(x(t), t))``: the tracking error is
-driven by the hold's deviation from the continuous law ``u*`` along the
-trajectory, and, since the error filter (poles ``-lambda_i``) is much slower
-than the sampling, by that deviation's mean over each interval (the DC gain
-``a / c_r`` maps it to ``e``). The best value to hold is the interval mean
-of ``u*``. Three rules:
+e^{(r-1)} + ... + c_r e = a(x) delta(t)``, ``delta = w - u*(x(t), t)``: the
+tracking error is the hold's deviation from the continuous law ``u*`` along
+the trajectory, filtered by ``g``, the impulse response of
+``1/(s^r + c_1 s^{r-1} + ... + c_r)``. Expanding ``g`` over each interval
+(midpoint ``m``) and summing, with ``D1`` the slope of ``u*`` inside an
+interval (``delta ~ mean - D1 (s - m)``, so ``int (s - m) delta = -D1
+T^3/12``) and ``g(0) = 0`` (``r >= 2``), the filter being much slower than
+the sampling::
 
-- ``"zoh"`` (emulation): ``w = u*(x_k, yd_k)``. The mean deviation is
-  ``(T/2) du*/dt + O(T^2)``: the steady-state error is **O(T)**, about
-  ``a T |du*/dt| / (2 lambda^4)`` for the flexible joint with all
-  ``lambda_i = lambda``.
+    e ~ (a / c_r) [ mean(delta) + (T^2 / 12) dD1/dt ] + O(T^3)
+
+(``dD1/dt`` is the slow, sample-to-sample change of the slope). Three rules:
+
+- ``"zoh"`` (emulation): ``w = u*(x_k, yd_k)``. ``mean(delta) = -(T/2) D1 +
+  O(T^2)``: the steady-state error is **O(T)**, about ``a T |du*/dt| / (2
+  lambda^4)`` for the flexible joint with all ``lambda_i = lambda``.
 - ``"euler"`` (Euler-type discrete ZD): the first-order Taylor expansion of
   ``u*`` along the model over the hold, averaged,
   ``w = u*_k + (T/2) D1(w)``, where ``D1 = du*/dt = L_{f + G w} u* + sum_j
@@ -25,15 +30,20 @@ of ``u*``. Three rules:
   in ``w``, so ``w = (u*_k + (T/2) D1|_{w=0}) / (1 - (T/2) dD1/dw)``. The law
   receives ``yd_0 .. yd_r`` only; the one derivative more it needs,
   ``yd_{r+1}``, comes from the Euler-type (backward) difference
-  ``(yd_r[k] - yd_r[k-1]) / T`` (error O(T)). Truncation and difference
-  errors are O(T^2) in ``w``: the tracking error is **O(T^2)**.
-- ``"taylor"`` (Taylor-type discrete ZD): the second-order expansion,
-  ``w = u*_k + (T/2) D1(w) + (T^2/6) D2``, ``D2 = d^2 u*/dt^2`` derived the
-  same way and evaluated at the previously held value (the difference is
-  O(T), times ``T^2``); ``yd_{r+1}`` and ``yd_{r+2}`` come from the
-  three-instant formulas ``(3 yd_r[k] - 4 yd_r[k-1] + yd_r[k-2]) / (2T)``
-  (error O(T^2)) and ``(yd_r[k] - 2 yd_r[k-1] + yd_r[k-2]) / T^2`` (error
-  O(T)). All errors in ``w`` are O(T^3): the tracking error is **O(T^3)**.
+  ``(yd_r[k] - yd_r[k-1]) / T`` (error O(T)). ``mean(delta) = -(T^2/6) D2 +
+  O(T^2)`` with ``D2`` the curvature of ``u*`` inside the interval: the
+  tracking error is **O(T^2)**.
+- ``"taylor"`` (Taylor-type discrete ZD): the second-order expansion plus the
+  first-moment term, ``w = u*_k + (T/2) D1(w) + (T^2/6) D2 - (T/12) (D1_k(w)
+  - D1_{k-1})``, with ``D2 = d^2 u*/dt^2`` derived the same way and
+  evaluated at the previously held value (the difference is O(T), times
+  ``T^2``), and ``D1_{k-1}`` the slope of the previous interval;
+  ``yd_{r+1}`` and ``yd_{r+2}`` come from the three-instant formulas
+  ``(3 yd_r[k] - 4 yd_r[k-1] + yd_r[k-2]) / (2T)`` (error O(T^2)) and
+  ``(yd_r[k] - 2 yd_r[k-1] + yd_r[k-2]) / T^2`` (error O(T)). Both terms of
+  the error formula are then O(T^3): the tracking error is **O(T^3)**.
+  Without the first-moment term the measured slope is 2.2 (the mean
+  deviation is O(T^3), measured, but ``(T^2/12) dD1/dt`` remains).
 
 Why the model and not only past samples: along the hybrid trajectory
 ``u*(x(t), t)`` has a kink at every sample (``du*/dt`` jumps by
@@ -163,7 +173,7 @@ class SampledController(ct.NonlinearIOSystem):
     Build it with :func:`sampled`. Its output ``u`` is the value held until
     the next sample. Its state: for a dynamic law (ZGD/GD) the controller's
     ``u``; for a static law under ``"euler"``/``"taylor"`` the past values of
-    ``yd[r]`` the difference formulas need, the last held value
+    ``yd[r]`` the difference formulas need, the last held value and slope
     (``"taylor"``) and a sample counter (``count``, which starts the
     formulas with the lower orders).
 
@@ -233,7 +243,7 @@ class SampledController(ct.NonlinearIOSystem):
             states = {
                 "zoh": [],
                 "euler": [f"{ydr}[k-1]", "count"],
-                "taylor": [f"{ydr}[k-1]", f"{ydr}[k-2]", "u[k-1]", "count"],
+                "taylor": [f"{ydr}[k-1]", f"{ydr}[k-2]", "u[k-1]", "D1[k-1]", "count"],
             }[method]
             self.x0 = {}
         super().__init__(
@@ -325,8 +335,15 @@ class SampledController(ct.NonlinearIOSystem):
             return float(w), np.array([ydr, min(count + 1, 1)])
         previous = state[2] if count >= 1 else ustar
         d2 = self._hold(v, psi1, psi2, previous)[3]
-        w = (ustar + 0.5 * T * d10 + T**2 / 6.0 * d2) / (1.0 - 0.5 * T * d11)
-        return float(w), np.array([ydr, state[0], w, min(count + 1, 2)])
+        # first-moment correction -(T/12) (D1_k - D1_{k-1}), D1_k = d10 + d11 w
+        d1_prev = state[3] if count >= 1 else None
+        num = ustar + 0.5 * T * d10 + T**2 / 6.0 * d2
+        den = 1.0 - 0.5 * T * d11
+        if d1_prev is not None:
+            num -= T / 12.0 * (d10 - d1_prev)
+            den += T / 12.0 * d11
+        w = num / den
+        return float(w), np.array([ydr, state[0], w, d10 + d11 * w, min(count + 1, 2)])
 
     def _update(self, t, x, u, params=None):
         return self.step(t, x, u)[1]
@@ -386,7 +403,7 @@ def sampled(
     >>> plant = zd.plants.flexible_joint()
     >>> block = sampled(zd.zd_controller(plant, 10), 1e-3, method="taylor")
     >>> block.dt, block.order, block.state_labels
-    (0.001, 3, ['yd[4][k-1]', 'yd[4][k-2]', 'u[k-1]', 'count'])
+    (0.001, 3, ['yd[4][k-1]', 'yd[4][k-2]', 'u[k-1]', 'D1[k-1]', 'count'])
     >>> block.isdtime(strict=True)
     True
     """
