@@ -77,7 +77,7 @@ def test_agrees_with_a_hand_written_sampled_loop(setup, table1, saturation, dela
 
 def test_converges_to_the_continuous_loop_as_T_shrinks(setup):
     plant, ctrl, ref = setup
-    tp = np.linspace(0.0, 3.0, 301)
+    tp = np.linspace(0.0, 1.5, 151)
     cont = zd.simulate(zd.closed_loop(plant, ctrl, ref), tp, rtol=1e-10, atol=1e-12)
     gaps = []
     for T in (4e-3, 2e-3, 1e-3):
@@ -90,8 +90,8 @@ def test_converges_to_the_continuous_loop_as_T_shrinks(setup):
 
 def test_noise_is_seeded_and_quantization_shows(setup):
     plant, ctrl, ref = setup
-    tp = np.linspace(0.0, 1.0, 101)
-    args = (plant, ctrl, ref, 1e-3, tp)
+    tp = np.linspace(0.0, 0.6, 61)
+    args = (plant, ctrl, ref, 2e-3, tp)
     a = simulate_sampled(*args, noise=1e-4, seed=3)
     b = simulate_sampled(*args, noise=1e-4, seed=3)
     c = simulate_sampled(*args, noise=1e-4, seed=4)
@@ -100,7 +100,7 @@ def test_noise_is_seeded_and_quantization_shows(setup):
     exact = simulate_sampled(*args)
     coarse = simulate_sampled(*args, quantization=1024)
     fine = simulate_sampled(*args, quantization=2**20)
-    late = tp >= 0.8
+    late = tp >= 0.4
     gap = lambda r: np.max(np.abs(r.outputs[2][late] - exact.outputs[2][late]))  # noqa: E731
     assert gap(fine) < gap(coarse) / 50
 

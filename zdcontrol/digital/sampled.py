@@ -108,7 +108,7 @@ def _phi1(z: float) -> float:
     return 1.0 if z == 0.0 else math.expm1(z) / z
 
 
-def hold_expressions(law: ControllerLaw) -> dict[str, sp.Expr]:
+def hold_expressions(law: ControllerLaw, second: bool = True) -> dict[str, sp.Expr]:
     """The symbolic pieces of the Euler-/Taylor-type holds of a static law.
 
     With ``w`` the held value, ``psi1``, ``psi2`` standing for
@@ -121,6 +121,8 @@ def hold_expressions(law: ControllerLaw) -> dict[str, sp.Expr]:
     ----------
     law : ControllerLaw
         A static law (no own state).
+    second : bool, default True
+        Also derive ``D2`` (the Taylor-type rule needs it).
 
     Returns
     -------
@@ -138,8 +140,8 @@ def hold_expressions(law: ControllerLaw) -> dict[str, sp.Expr]:
     >>> from zdcontrol.digital.access import controller_law
     >>> plant = zd.AffineSystem(["x1", "x2"], ["x2", 0], [0, 1], "x1")
     >>> pieces = hold_expressions(controller_law(zd.zd_controller(plant, 1)))
-    >>> pieces["D1_0"], pieces["D1_1"]
-    (_psi1 - x2 + yd1 + 2*yd2, -2)
+    >>> sp.nsimplify(sp.expand(pieces["D1_0"])), float(pieces["D1_1"])
+    (_psi1 - x2 + yd1 + 2*yd2, -2.0)
     """
     system = law.system
     w, psi1, psi2 = sp.symbols("_w _psi1 _psi2", real=True)
@@ -153,18 +155,13 @@ def hold_expressions(law: ControllerLaw) -> dict[str, sp.Expr]:
         return out + sp.diff(expr, psi1) * psi2
 
     ustar = law.law
-    d1 = sp.expand(lie(ustar))
+    d1 = lie(ustar)
     d1_1 = sp.diff(d1, w)
-    d1_0 = d1.subs(w, 0)
-    return {
-        "u": ustar,
-        "D1_0": d1_0,
-        "D1_1": d1_1,
-        "D2": lie(d1_0 + d1_1 * w),
-        "w": w,
-        "psi1": psi1,
-        "psi2": psi2,
-    }
+    d1_0 = d1.xreplace({w: 0})
+    pieces = {"u": ustar, "D1_0": d1_0, "D1_1": d1_1, "w": w, "psi1": psi1}
+    if second:
+        pieces |= {"D2": lie(d1_0 + d1_1 * w), "psi2": psi2}
+    return pieces
 
 
 class SampledController(ct.NonlinearIOSystem):
@@ -232,13 +229,22 @@ class SampledController(ct.NonlinearIOSystem):
             states = ["u"]
             self.x0 = {"u": law.u0}
         else:
-            pieces = hold_expressions(law)
+            w, psi1, psi2 = sp.symbols("_w _psi1 _psi2", real=True)
+            if method == "zoh":
+                pieces = {"u": law.law}
+            else:
+                pieces = hold_expressions(law, second=method == "taylor")
             self.expressions = pieces
             self.order = METHODS[method]
-            extra = (pieces["psi1"], pieces["psi2"], pieces["w"])
-            num = [law.numeric(pieces[k]).xreplace(sub) for k in ("u", "D1_0", "D1_1", "D2")]
+            zero = sp.S.Zero
+            num = [
+                law.numeric(pieces.get(k, zero)).xreplace(sub)
+                for k in ("u", "D1_0", "D1_1", "D2")
+            ]
             num.append(law.numeric(law.decoupling).xreplace(sub))
-            self._hold = sp.lambdify((vec, *extra), num, modules="math", cse=True)
+            self._hold = sp.lambdify(
+                (vec, psi1, psi2, w), num, modules="math", cse=True
+            )
             ydr = f"yd[{law.degree}]"
             states = {
                 "zoh": [],
