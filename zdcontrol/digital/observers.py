@@ -26,7 +26,14 @@ board can afford (one 4 x 2 matrix, no matrix inverse). The nonlinear
 prediction keeps the estimate unbiased where the linearization is not exact.
 The noise covariances are the tuning: ``measurement_noise`` is the angle
 noise's standard deviation (for an encoder of ``N`` counts per revolution,
-``2 pi / (N sqrt(12))``), ``process_noise`` that of an input disturbance (V).
+``2 pi / (N sqrt(12))``), ``process_noise`` the intensity of white
+disturbances on the rates of the unmeasured states (``x2'``, ``x4'``: torque
+disturbances). That is where the noise must enter: put through the input
+direction only, or on every state, the Kalman gain leaves two slow observer
+poles at any noise ratio (measured on the flexible joint: ``-4.8 +- 14i``
+and ``-1.45, -52.9`` 1/s, the zeros of the noise-to-measurement map); on
+the rates every pole moves out like ``sqrt(q / r)`` (``-71`` 1/s for
+``q = 1``, ``r = 1e-4``).
 """
 
 from __future__ import annotations
@@ -217,8 +224,8 @@ def extended_observer(
         Standard deviation of the measurement noise on each measured signal
         (> 0).
     process_noise : float, default 1.0
-        Standard deviation (intensity, for the continuous observer) of a
-        disturbance entering with the input (> 0).
+        Intensity of white disturbances on the rates of the unmeasured
+        states (> 0); larger values make the observer faster and noisier.
     operating_point : sequence of float, optional
         State at which the model is linearized for the gain (default: 0).
     substeps : int, default 1
@@ -266,14 +273,14 @@ def extended_observer(
             f"operating_point must have {n} entries (one per state), got shape "
             f"{xeq.shape}"
         )
-    A, B, _ = plant.jacobians(list(xeq), [0.0])
-    A = np.array(A, dtype=float)
-    B = np.array(B, dtype=float).reshape(n, 1)
+    A = np.array(plant.jacobians(list(xeq), [0.0])[0], dtype=float)
     idx = [plant.state_names.index(m) for m in names]
     C = np.eye(n)[idx]
+    G = np.eye(n)[:, [i for i in range(n) if i not in idx] or list(range(n))]
+    Q = qn**2 * np.eye(G.shape[1])
     R = rn**2 * np.eye(len(names))
     if dt is None:
-        L = np.asarray(ct.lqe(A, B, C, np.array([[qn**2]]), R)[0])
+        L = np.asarray(ct.lqe(A, G, C, Q, R)[0])
         fun = functions.rhs
 
         def update(t, x, inputs, params=None):
@@ -292,13 +299,13 @@ def extended_observer(
         return block
     period = check_real(dt, "dt", low=0.0, low_open=True)
     Ad = scipy.linalg.expm(A * period)
-    # the input disturbance held over a period enters as int_0^T exp(A s) ds B
-    M = scipy.linalg.expm(
-        np.block([[A, B], [np.zeros((1, n + 1))]]) * period
-    )
-    Bd = M[:n, n:]
+    # white noise of intensity Q over a period: covariance ~ Gd (Q / T) Gd^T
+    # with Gd = int_0^T exp(A s) ds G (Van Loan, first order)
+    k = G.shape[1]
+    M = scipy.linalg.expm(np.block([[A, G], [np.zeros((k, n + k))]]) * period)
+    Gd = M[:n, n:]
     # dlqe's gain is the predictor's, A P C' (C P C' + R)^-1; the observer
     # corrects first, with the filter gain P C' (C P C' + R)^-1 of the same P
-    P = np.asarray(ct.dlqe(Ad, Bd, C, np.array([[qn**2]]), R)[1])
+    P = np.asarray(ct.dlqe(Ad, Gd, C, Q / period, R)[1])
     Ld = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
     return SampledObserver(plant, names, Ld, period, substeps, functions, name)
