@@ -13,22 +13,38 @@ from zdcontrol.digital import export_c, sampled
 
 CC = shutil.which("cc") or shutil.which("gcc")
 pytestmark = pytest.mark.skipif(
-    CC is None, reason="no C compiler (cc or gcc) on PATH: the generated code cannot be built"
+    CC is None,
+    reason="no C compiler (cc or gcc) on PATH: the generated code cannot be built",
 )
 
 N_SAMPLES = 1000
 #: float: 24-bit mantissa; the laws sum terms of size up to ~1e4 times the
-#: result (c_4 x1 = 1e4 x1 against u ~ 1), so single precision keeps ~1e-3
-FLOAT_RTOL = 5e-3
+#: result (c_4 x1 = 1e4 x1 against u ~ 1); measured max 1.2e-4 (double: 7e-13)
+FLOAT_RTOL = 1e-3
 
 
 def _build(tmp_path, block, name, precision="double"):
     c_file, h_file = export_c(block, tmp_path, name=name, precision=precision)
     lib_path = tmp_path / f"lib{name}.so"
     subprocess.run(
-        [CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-shared",
-         "-fPIC", "-o", str(lib_path), str(c_file), "-lm"],
-        check=True, capture_output=True, text=True,
+        [
+            CC,
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-pedantic",
+            "-Werror",
+            "-shared",
+            "-fPIC",
+            "-o",
+            str(lib_path),
+            str(c_file),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
     )
     lib = ctypes.CDLL(str(lib_path))
     real = ctypes.c_double if precision == "double" else ctypes.c_float
@@ -98,8 +114,13 @@ def test_sampled_step_matches_python(tmp_path, method):
     for k in range(200):
         t = k * 2e-3
         x = 0.1 * rng.normal(size=4) + [np.sin(t), 0.0, 0.0, 0.0]
-        yd = [np.pi / 4 * (1 + np.sin(t)), np.pi / 4 * np.cos(t), -np.pi / 4 * np.sin(t),
-              -np.pi / 4 * np.cos(t), np.pi / 4 * np.sin(t)]
+        yd = [
+            np.pi / 4 * (1 + np.sin(t)),
+            np.pi / 4 * np.cos(t),
+            -np.pi / 4 * np.sin(t),
+            -np.pi / 4 * np.cos(t),
+            np.pi / 4 * np.sin(t),
+        ]
         status = step(params, (real * 4)(*x), (real * 5)(*yd), c_state, ctypes.byref(u))
         held, py_state = block.step(t, py_state, np.concatenate([x, yd]))
         assert status == 0
@@ -111,9 +132,14 @@ def test_step_reports_the_singularity(tmp_path):
     plant = zd.plants.flexible_joint(output="nonlinear")
     with pytest.warns(zd.DBZWarning):
         ctrl = zd.zd_controller(plant, 5)
-    lib, params, _, step, real, _ = _build(tmp_path, sampled(ctrl, 1e-3), "dbz")
+    _, params, _, step, real, _ = _build(tmp_path, sampled(ctrl, 1e-3), "dbz")
     u = real(123.0)
     # x1 = x3: a = 2 Km Kg (x1 - x3)/(Rm Jh) = 0, the DBZ set
-    status = step(params, (real * 4)(0.3, 0.0, 0.3, 0.0), (real * 3)(0.1, 0, 0), None,
-                  ctypes.byref(u))
+    status = step(
+        params,
+        (real * 4)(0.3, 0.0, 0.3, 0.0),
+        (real * 3)(0.1, 0, 0),
+        None,
+        ctypes.byref(u),
+    )
     assert status == 1 and u.value == 123.0

@@ -3,10 +3,10 @@ and agreement with an independent hand-written sampled loop."""
 
 import numpy as np
 import pytest
+from conftest import hand_rhs
 from scipy.integrate import solve_ivp
 
 import zdcontrol as zd
-from conftest import hand_rhs
 from zdcontrol.digital import simulate_sampled
 
 PATH = "pi*sin(t)/4 + pi/4"
@@ -48,7 +48,11 @@ def _hand_loop(ctrl, T, horizon, p, saturation=np.inf, delay=0):
         pending = command
         u = min(max(held, -saturation), saturation)
         sol = solve_ivp(
-            lambda _t, z: hand_rhs(z, u, p), (t, t + T), x, rtol=1e-11, atol=1e-13,
+            lambda _t, z, u=u: hand_rhs(z, u, p),
+            (t, t + T),
+            x,
+            rtol=1e-11,
+            atol=1e-13,
             method="DOP853",
         )
         x = sol.y[:, -1]

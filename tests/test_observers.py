@@ -5,25 +5,36 @@ import math
 import control as ct
 import numpy as np
 import pytest
+from conftest import hand_rhs
 from scipy.integrate import solve_ivp
 
 import zdcontrol as zd
-from conftest import hand_rhs
 from zdcontrol.digital import extended_observer, simulate_sampled
 
 
 def test_gains_make_the_error_dynamics_stable(fj_linear):
     # the linearization typed from eq. (17) at the origin, by hand
-    p = {"K_s": 1.61, "J_h": 0.0021, "J_l": 0.0059, "K_m": 0.00767, "K_g": 70.0,
-         "R_m": 2.6, "m": 0.403, "g": -9.81, "h": 0.06}
+    p = {
+        "K_s": 1.61,
+        "J_h": 0.0021,
+        "J_l": 0.0059,
+        "K_m": 0.00767,
+        "K_g": 70.0,
+        "R_m": 2.6,
+        "m": 0.403,
+        "g": -9.81,
+        "h": 0.06,
+    }
     kb = p["K_m"] ** 2 * p["K_g"] ** 2 / (p["R_m"] * p["J_h"])
     mgh = p["m"] * p["g"] * p["h"] / p["J_l"]
-    A = np.array([
-        [0, 1, 0, 0],
-        [0, -kb, p["K_s"] / p["J_h"], 0],
-        [0, 0, 0, 1],
-        [mgh, kb, -p["K_s"] / p["J_h"] - p["K_s"] / p["J_l"] + mgh, 0],
-    ])
+    A = np.array(
+        [
+            [0, 1, 0, 0],
+            [0, -kb, p["K_s"] / p["J_h"], 0],
+            [0, 0, 0, 1],
+            [mgh, kb, -p["K_s"] / p["J_h"] - p["K_s"] / p["J_l"] + mgh, 0],
+        ]
+    )
     C = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
     cont = extended_observer(fj_linear)
     assert np.max(np.linalg.eigvals(A - cont.gain @ C).real) < 0
@@ -41,8 +52,14 @@ def _open_loop(T, n, p):
     xs, us = [x], []
     for k in range(n):
         u = 0.5 * math.sin(3 * k * T)
-        sol = solve_ivp(lambda _t, z: hand_rhs(z, u, p), (0, T), x, rtol=1e-12,
-                        atol=1e-14, method="DOP853")
+        sol = solve_ivp(
+            lambda _t, z, u=u: hand_rhs(z, u, p),
+            (0, T),
+            x,
+            rtol=1e-12,
+            atol=1e-14,
+            method="DOP853",
+        )
         x = sol.y[:, -1]
         xs.append(x)
         us.append(u)
@@ -74,8 +91,9 @@ def test_continuous_observer_in_an_interconnect(fj_linear):
     )
     tp = np.linspace(0, 1.0, 51)
     x0 = np.concatenate([[0.2, 0.5, -0.05, 0.0], np.zeros(4)])
-    resp = ct.input_output_response(sys, tp, np.sin(3 * tp), x0,
-                                    solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-11})
+    resp = ct.input_output_response(
+        sys, tp, np.sin(3 * tp), x0, solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-11}
+    )
     y = resp.outputs
     assert abs(y[0, -1] - y[1, -1]) < 1e-5 and abs(y[2, -1] - y[3, -1]) < 1e-5
 
@@ -99,12 +117,24 @@ def test_quantized_noisy_loop_error_is_at_the_encoder_resolution(fj_linear):
     ref = zd.reference("pi*sin(t)/4 + pi/4", 4)
     T, counts, sigma = 1e-3, 4096, 1e-4
     q = 2 * math.pi / counts
-    obs = extended_observer(fj_linear, dt=T, measurement_noise=math.hypot(q / 12**0.5, sigma))
+    obs = extended_observer(
+        fj_linear, dt=T, measurement_noise=math.hypot(q / 12**0.5, sigma)
+    )
     tp = np.arange(0, 2.0 + T / 2, T)
     start = {"x1": math.pi / 4, "x2": math.pi / 4}  # on the path: y, y' = yd, yd'
-    resp = simulate_sampled(fj_linear, ctrl, ref, T, tp, method="taylor", observer=obs,
-                            quantization=counts, noise=sigma, seed=1,
-                            initial_state=start)
+    resp = simulate_sampled(
+        fj_linear,
+        ctrl,
+        ref,
+        T,
+        tp,
+        method="taylor",
+        observer=obs,
+        quantization=counts,
+        noise=sigma,
+        seed=1,
+        initial_state=start,
+    )
     e = resp.outputs[2][tp > 1.5]
     # y = x1 + x3 is read through two encoders: a few counts, not more
     assert np.max(np.abs(e)) < 4 * q
@@ -114,6 +144,11 @@ def test_quantized_noisy_loop_error_is_at_the_encoder_resolution(fj_linear):
 def test_observer_of_another_plant_is_refused(fj_linear):
     other = zd.AffineSystem(["z1", "z2"], ["z2", 0], [0, 1], "z1")
     with pytest.raises(zd.ArgumentError, match="estimates the states"):
-        simulate_sampled(fj_linear, zd.zd_controller(fj_linear, 10),
-                         zd.reference("sin(t)", 4), 1e-3, [0, 0.01],
-                         observer=extended_observer(other, dt=1e-3))
+        simulate_sampled(
+            fj_linear,
+            zd.zd_controller(fj_linear, 10),
+            zd.reference("sin(t)", 4),
+            1e-3,
+            [0, 0.01],
+            observer=extended_observer(other, dt=1e-3),
+        )

@@ -22,7 +22,15 @@ def test_block_follows_python_controls_discrete_convention(fj_linear):
     block = sampled(zd.zgd_controller(fj_linear, 10, 1e-5), 2e-3)
     assert block.isdtime(strict=True) and block.dt == 2e-3
     assert block.input_labels == [
-        "x1", "x2", "x3", "x4", "yd[0]", "yd[1]", "yd[2]", "yd[3]", "yd[4]"
+        "x1",
+        "x2",
+        "x3",
+        "x4",
+        "yd[0]",
+        "yd[1]",
+        "yd[2]",
+        "yd[3]",
+        "yd[4]",
     ]
     assert block.output_labels == ["u"] and block.state_labels == ["u"]
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 import sympy as sp
 
 from ..affine import AffineSystem
@@ -197,9 +196,10 @@ def reference_values(reference, names, times) -> np.ndarray:
     array([[ 0.,  1.],
            [-0., -1.]])
     """
-    labels = list(getattr(reference, "output_labels", []))
+    labels: list[str] = list(getattr(reference, "output_labels", None) or [])
     missing = [n for n in names if n not in labels]
-    if missing or getattr(reference, "ninputs", 1) or getattr(reference, "nstates", 1):
+    dynamic = getattr(reference, "ninputs", 1) or getattr(reference, "nstates", 1)
+    if missing or dynamic:
         raise ArgumentTypeError(
             "reference must be a reference block without inputs or states "
             f"(zd.reference(path, order)) with outputs {list(names)}; got "

@@ -11,7 +11,6 @@ re-identified.
 
 from __future__ import annotations
 
-import keyword
 import os
 import re
 from pathlib import Path
@@ -85,7 +84,11 @@ class _Printer:
 def _locals(law: ControllerLaw, ctype: str, exprs) -> str:
     """``const`` locals for the parameters, states and references used."""
     used = set().union(*(sp.sympify(e).free_symbols for e in exprs))
-    lines = [f"    const {ctype} {q.name} = p->{q.name};" for q in law.parameters if q in used]
+    lines = [
+        f"    const {ctype} {q.name} = p->{q.name};"
+        for q in law.parameters
+        if q in used
+    ]
     lines += [
         f"    const {ctype} {q.name} = x[{i}];"
         for i, q in enumerate(law.states)
@@ -125,8 +128,14 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
             )
     tol = law.tol if law.tol is not None else 0.0
     fields = "\n".join(f"    {ct_} {n};  /* default {v!r} */" for n, v in params)
-    defaults = "\n".join(f"    p->{n} = {printer.expr(sp.Float(v))};" for n, v in params)
-    ex = {k: _rename(law, v) for k, v in block.expressions.items() if isinstance(v, sp.Expr) and not isinstance(v, sp.Symbol)}
+    defaults = "\n".join(
+        f"    p->{n} = {printer.expr(sp.Float(v))};" for n, v in params
+    )
+    ex = {
+        k: _rename(law, v)
+        for k, v in block.expressions.items()
+        if isinstance(v, sp.Expr) and not isinstance(v, sp.Symbol)
+    }
     if block.dynamic:
         head = _locals(law, ct_, [ex["g"], ex["alpha"]])
         law_body, res = printer.block({"g": ex["g"]})
@@ -183,8 +192,8 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
         elif block.method == "euler":
             body = (
                 f"{first}\n{guard}"
-                f"    const {ct_} zd_psi1 = (state[1] >= {one}) ? ({ydr} - state[0]) / {T}"
-                f" : 0.0{sfx};\n{second}\n"
+                f"    const {ct_} zd_psi1 = (state[1] >= {one})"
+                f" ? ({ydr} - state[0]) / {T} : 0.0{sfx};\n{second}\n"
                 f"    *u = ({r['u']} + 0.5{sfx} * {T} * ({r2['D1_0']})) / "
                 f"({one} - 0.5{sfx} * {T} * ({r2['D1_1']}));\n"
                 f"    state[0] = {ydr};\n    state[1] = {one};"
@@ -196,7 +205,8 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
                 f"    if (state[4] >= 2.0{sfx}) {{\n"
                 f"        zd_psi1 = (3.0{sfx} * {ydr} - 4.0{sfx} * state[0] + state[1])"
                 f" / (2.0{sfx} * {T});\n"
-                f"        zd_psi2 = ({ydr} - 2.0{sfx} * state[0] + state[1]) / ({T} * {T});\n"
+                f"        zd_psi2 = ({ydr} - 2.0{sfx} * state[0] + state[1])"
+                f" / ({T} * {T});\n"
                 f"    }} else if (state[4] >= {one}) {{\n"
                 f"        zd_psi1 = ({ydr} - state[0]) / {T};\n    }}\n"
                 f"    const {ct_} zd_w = (state[4] >= {one}) ? state[2] : {r['u']};\n"
@@ -220,6 +230,9 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
             f"{_locals(law, ct_, [ex['u']])}\n    (void)own;\n{law_body}\n"
             f"    return {res['u']};"
         )
+    args = f"const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}]"
+    sig_law = f"{ct_} {name}_law({args}, {ct_} own)"
+    sig_step = f"int {name}_step({args}, {ct_} *state, {ct_} *u)"
     state_names = ", ".join(block.state_labels) or "none"
     x_names = ", ".join(s.name for s in law.states)
     yd_names = ", ".join(f"yd[{i}]" for i in range(nref))
@@ -238,11 +251,11 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
  *       singularity tolerance tol = {tol!r}.
  *   void {name}_init({ct_} *state);
  *       Initial controller state ({N}_NSTATE = {ns} values: {state_names}).
- *   {ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own);
+ *   {sig_law};
  *       The continuous law at plant state x = ({x_names}) and reference
  *       yd = ({yd_names}) (yd[k] is the k-th time derivative of the desired
  *       output); own is the controller's own state u (ignored by a static law).
- *   int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u);
+ *   {sig_step};
  *       One sample at period p->dt: writes the value to hold until the next
  *       sample to *u, advances state; returns 0, or 1 (u untouched) when the
  *       law's divisor |L_G L_f^(r-1) h| is below p->tol.
@@ -262,15 +275,18 @@ typedef struct {{
 
 void {name}_default_params({name}_params *p);
 void {name}_init({ct_} *state);
-{ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own);
-int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u);
+{sig_law};
+{sig_step};
 
 #endif /* {N}_H */
 """
-    init = "\n".join(
-        f"    state[{i}] = {printer.expr(sp.Float(v))};"
-        for i, v in enumerate(block.initial_vector())
-    ) or "    (void)state;"
+    init = (
+        "\n".join(
+            f"    state[{i}] = {printer.expr(sp.Float(v))};"
+            for i, v in enumerate(block.initial_vector())
+        )
+        or "    (void)state;"
+    )
     source = f"""/* {name}.c -- generated by zdcontrol.digital.export_c; do not edit.
  * See {name}.h for the signatures. C99; link with -lm.
  */
@@ -289,12 +305,12 @@ void {name}_init({ct_} *state)
 {init}
 }}
 
-{ct_} {name}_law(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} own)
+{sig_law}
 {{
 {law_fn}
 }}
 
-int {name}_step(const {name}_params *p, const {ct_} x[{nx}], const {ct_} yd[{nref}], {ct_} *state, {ct_} *u)
+{sig_step}
 {{
 {step}
 }}
@@ -366,7 +382,7 @@ def export_c(
     else:
         controller_law(controller)
         block, dt = sampled(controller, DEFAULT_DT, "zoh"), DEFAULT_DT
-    precision = check_choice(precision, "precision", ("double", "float"))
+    ctype = check_choice(precision, "precision", ("double", "float"))
     stem = _check_name(block.law.name if name is None else name, "name")
     if not isinstance(directory, str | os.PathLike):
         raise ArgumentTypeError(
@@ -378,7 +394,7 @@ def export_c(
             f"directory {str(folder)!r} does not exist or is not writable; create "
             "it or choose a writable one"
         )
-    source, header = _source(block, stem, _Printer(precision), dt)
+    source, header = _source(block, stem, _Printer(ctype), dt)
     c_path, h_path = folder / f"{stem}.c", folder / f"{stem}.h"
     try:
         c_path.write_text(source)

@@ -101,7 +101,11 @@ def _check_observer(observer, plant: AffineSystem, dt: float):
             "observer must be a sampled observer, "
             "extended_observer(plant, dt=...), got "
             f"{type(observer).__name__}"
-            + (" (a continuous observer: give it dt)" if hasattr(observer, "gain") else "")
+            + (
+                " (a continuous observer: give it dt)"
+                if hasattr(observer, "gain")
+                else ""
+            )
         )
     if observer.plant.state_names != plant.state_names:
         raise ArgumentError(

@@ -150,7 +150,9 @@ def hold_expressions(law: ControllerLaw, second: bool = True) -> dict[str, sp.Ex
     chain = [*refs[1:], psi1]
 
     def lie(expr):
-        out = sum(sp.diff(expr, xi) * fi for xi, fi in zip(law.states, flow, strict=True))
+        out = sum(
+            sp.diff(expr, xi) * fi for xi, fi in zip(law.states, flow, strict=True)
+        )
         out += sum(sp.diff(expr, yj) * gj for yj, gj in zip(refs, chain, strict=True))
         return out + sp.diff(expr, psi1) * psi2
 
@@ -223,7 +225,9 @@ class SampledController(ct.NonlinearIOSystem):
             self._affine = sp.diff(self.expressions["alpha"], law.own_state) == 0
             z = sp.Symbol("_z", real=True)
             sub[law.own_state] = z
-            num = [law.numeric(self.expressions[k]).xreplace(sub) for k in ("g", "alpha")]
+            num = [
+                law.numeric(self.expressions[k]).xreplace(sub) for k in ("g", "alpha")
+            ]
             self._gfun = sp.lambdify((vec, z), num, modules="math", cse=True)
             self.order = None
             states = ["u"]
@@ -420,7 +424,7 @@ def sampled(
         )
     law = controller_law(controller)
     period = check_real(dt, "dt", low=0.0, low_open=True)
-    method = check_choice(method, "method", METHODS)
+    rule = check_choice(method, "method", METHODS)
     if name is not None and not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a string, got {type(name).__name__}")
-    return SampledController(law, period, method, name or law.name)
+    return SampledController(law, period, rule, name or law.name)
