@@ -3,6 +3,7 @@ against hand derivations, and the measured order of the tracking error."""
 
 import math
 
+import control as ct
 import numpy as np
 import pytest
 
@@ -129,3 +130,16 @@ def test_order_of_the_steady_state_error(fj_linear, method):
     slope = math.log(errors[0] / errors[1]) / math.log(Ts[0] / Ts[1])
     expected = {"zoh": 1.0, "euler": 2.0, "taylor": 3.0}[method]
     assert slope == pytest.approx(expected, abs=0.25), (errors, slope)
+
+
+def test_python_control_runs_the_block_as_a_discrete_system(fj_linear, rng):
+    block = sampled(zd.zd_controller(fj_linear, 10), 1e-2, method="taylor")
+    n = 12
+    timepts = 1e-2 * np.arange(n)
+    U = rng.normal(size=(9, n))
+    resp = ct.input_output_response(block, timepts, U, block.initial_vector())
+    state, held = block.initial_vector(), []
+    for k in range(n):
+        u, state = block.step(timepts[k], state, U[:, k])
+        held.append(u)
+    assert np.allclose(resp.outputs, held, rtol=1e-13, atol=0)
