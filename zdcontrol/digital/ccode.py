@@ -142,10 +142,10 @@ def _source(block: SampledController, name: str, printer: _Printer, dt: float) -
         step_body, sres = printer.block({"g": ex["g"], "alpha": ex["alpha"]})
         rule = (
             "exact for the frozen coefficients (exponential Euler)"
-            if block.method == "zoh" and block._affine
+            if block.method == "zoh" and block.affine_in_state
             else "forward Euler"
         )
-        if block.method == "zoh" and block._affine:
+        if block.method == "zoh" and block.affine_in_state:
             update = (
                 f"    const {ct_} zd_z = zd_alpha * p->dt;\n"
                 f"    const {ct_} zd_phi1 = (zd_z == 0.0{sfx}) ? 1.0{sfx} : "

@@ -197,6 +197,11 @@ class SampledController(ct.NonlinearIOSystem):
     order : int or None
         Predicted order in ``T`` of the steady-state tracking error (static
         laws), else None.
+    dynamic : bool
+        Whether the law has its own state (ZGD/GD).
+    affine_in_state : bool
+        (Dynamic laws) whether ``du/dt`` is affine in ``u``, so that
+        ``"zoh"`` integrates it exactly for frozen coefficients.
     expressions : dict
         The symbolic pieces the step evaluates (parameters symbolic):
         :func:`hold_expressions` for a static law, ``{"g": du/dt,
@@ -222,7 +227,9 @@ class SampledController(ct.NonlinearIOSystem):
         if self.dynamic:
             g = law.law
             self.expressions = {"g": g, "alpha": sp.diff(g, law.own_state)}
-            self._affine = sp.diff(self.expressions["alpha"], law.own_state) == 0
+            self.affine_in_state = (
+                sp.diff(self.expressions["alpha"], law.own_state) == 0
+            )
             z = sp.Symbol("_z", real=True)
             sub[law.own_state] = z
             num = [
@@ -256,6 +263,7 @@ class SampledController(ct.NonlinearIOSystem):
                 "taylor": [f"{ydr}[k-1]", f"{ydr}[k-2]", "u[k-1]", "D1[k-1]", "count"],
             }[method]
             self.x0 = {}
+            self.affine_in_state = False
         super().__init__(
             self._update,
             self._output,
@@ -321,7 +329,11 @@ class SampledController(ct.NonlinearIOSystem):
         if self.dynamic:
             z = float(state[0])
             g, alpha = self._gfun(v, z)
-            rate = _phi1(alpha * T) if (self.method == "zoh" and self._affine) else 1.0
+            rate = (
+                _phi1(alpha * T)
+                if (self.method == "zoh" and self.affine_in_state)
+                else 1.0
+            )
             return z, np.array([z + T * rate * g])
         ydr = float(v[-1])
         method = self.method
