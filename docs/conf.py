@@ -73,17 +73,20 @@ OPTIONAL_PAGES = ("reproduction", "errata")
 API_SECTIONS = {
     "zdcontrol.affine": "Symbolic model",
     "zdcontrol.lie": "Lie derivatives and the relative degree",
-    "zdcontrol.controllers": "Design: ZD, ZGD and GD controllers",
+    "zdcontrol.design": "Design: the ZD derivation",
+    "zdcontrol.controllers": "Controllers: ZD, ZGD, GD and your own laws",
     "zdcontrol.blocks": "Blocks",
     "zdcontrol.reference": "Reference generators",
     "zdcontrol.loop": "Closed loop",
     "zdcontrol.simulate": "Simulation",
     "zdcontrol.compiled": "Compiled backend",
     "zdcontrol.batch": "Batch runs",
+    "zdcontrol.outcome": "Run outcomes",
     "zdcontrol.metrics": "Metrics",
     "zdcontrol.linear": "Linear baselines: LQR and PID",
     "zdcontrol.study": "Comparative studies",
     "zdcontrol.plants": "Plants",
+    "zdcontrol.digital": "Digital: sampled controllers, sampled-data loops, C export",
     "zdcontrol.exceptions": "Exceptions and warnings",
 }
 
@@ -105,9 +108,10 @@ def _module_of(obj) -> str:
     if inspect.ismodule(obj):
         return obj.__name__
     module = getattr(obj, "__module__", "") or ""
-    return (
-        module.rsplit(".", 1)[0] if module.startswith("zdcontrol.plants.") else module
-    )
+    for package in ("zdcontrol.plants.", "zdcontrol.digital."):
+        if module.startswith(package):
+            return package[:-1]
+    return module
 
 
 class PublicAPI(SphinxDirective):

@@ -299,7 +299,7 @@ def test_bad_references(expr, match):
 @pytest.mark.parametrize(
     ("expr", "match"),
     [
-        ("Piecewise((0, t < 1), (t - 1, True))", "unknown function 'Piecewise'"),
+        ("Piecewise((0, t < 1), (t - 1, True))", "Piecewise is not a function"),
         ("sin(", "cannot parse"),
     ],
 )

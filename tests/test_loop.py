@@ -54,7 +54,7 @@ def test_plant_input_not_called_u(backend):
     np.testing.assert_allclose(e, 2 * np.exp(-t) - np.exp(-2 * t), atol=1e-7)
 
 
-@pytest.mark.parametrize("state", ["y", "e", "u", "yd"])
+@pytest.mark.parametrize("state", ["y", "e", "yd"])
 def test_states_named_like_loop_signals_are_refused(state):
     s = sp.Symbol(state, real=True)
     plant = zd.AffineSystem([X1, s], [s, 0], [[0], [1]], X1, output="theta")
@@ -62,17 +62,19 @@ def test_states_named_like_loop_signals_are_refused(state):
         zd.closed_loop(plant, zd.zd_controller(plant, 1), zd.reference(0, 2))
 
 
+def test_a_state_named_like_the_input_is_refused_by_the_model():
+    u = sp.Symbol("u", real=True)
+    with pytest.raises(zd.ModelError, match="state 'u' has the name of an input"):
+        zd.AffineSystem([X1, u], [u, 0], [[0], [1]], X1, output="theta")
+
+
 def test_steering_example_state_y_is_refused():
     """python-control's kinematic car has a state y (and an output y)."""
     x, y, th = sp.symbols("x y theta", real=True)
-    car = zd.AffineSystem(
-        [x, y, th], [sp.cos(th), sp.sin(th), 0], [[0], [0], [1]], y, name="car"
-    )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", zd.DBZWarning)
-        ctrl = zd.zd_controller(car, 1)
-    with pytest.raises(zd.ModelError, match=r"\['y'\].*clash"):
-        zd.closed_loop(car, ctrl, zd.reference(0, 2))
+    with pytest.raises(zd.ModelError, match="state 'y' has the name of the output"):
+        zd.AffineSystem(
+            [x, y, th], [sp.cos(th), sp.sin(th), 0], [[0], [0], [1]], y, name="car"
+        )
 
 
 def test_error_sign_for_python_control_pid(fj_linear):

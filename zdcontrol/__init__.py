@@ -27,6 +27,14 @@ from .controllers import (
     zd_design,
     zgd_controller,
 )
+from .digital import (
+    SampledController,
+    SampledObserver,
+    export_c,
+    extended_observer,
+    sampled,
+    simulate_sampled,
+)
 from .exceptions import (
     ArgumentError,
     ArgumentTypeError,
@@ -56,7 +64,7 @@ from .loop import closed_loop, plant_block
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
-from .simulate import initial_state, simulate
+from .simulate import RunInfo, initial_state, simulate
 from .study import (
     Scenario,
     compare,
@@ -87,7 +95,10 @@ __all__ = [
     "ReferenceSignalError",
     "RelativeDegree",
     "RelativeDegreeError",
+    "RunInfo",
     "RunOutcome",
+    "SampledController",
+    "SampledObserver",
     "Scenario",
     "SimulationError",
     "SingularityError",
@@ -100,6 +111,8 @@ __all__ = [
     "compile_loop",
     "controller_block",
     "convergence_time",
+    "export_c",
+    "extended_observer",
     "flat_reference_map",
     "gd_controller",
     "initial_state",
@@ -113,9 +126,11 @@ __all__ = [
     "plants",
     "reference",
     "run_loop",
+    "sampled",
     "saturation",
     "simulate",
     "simulate_many",
+    "simulate_sampled",
     "smooth_step",
     "step_table",
     "tracking_metrics",

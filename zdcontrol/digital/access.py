@@ -13,6 +13,7 @@ import numpy as np
 import sympy as sp
 
 from ..affine import AffineSystem
+from ..controllers import ControllerDesign
 from ..exceptions import ArgumentTypeError
 from ..reference import reference_signal_names, signal_index
 
@@ -126,37 +127,35 @@ def controller_law(controller) -> ControllerLaw:
     zdcontrol.exceptions.ArgumentTypeError: controller must be a zdcontrol ...
     """
     design = getattr(controller, "design", None)
-    law = getattr(controller, "law", None)
-    if design is None or not isinstance(law, sp.Expr):
+    if not isinstance(design, ControllerDesign):
         raise ArgumentTypeError(
             "controller must be a zdcontrol controller block with a symbolic law "
-            "(zd_controller, zgd_controller or gd_controller), got "
-            f"{type(controller).__name__}"
+            "(zd_controller, zgd_controller, gd_controller or controller_block), "
+            f"got {type(controller).__name__}"
         )
     system = design.system
-    refs = tuple(design.reference_symbols)
-    known = set(system.states) | set(system.params) | set(refs)
-    extra = sorted(law.free_symbols - known, key=str)
-    own = extra[0] if len(extra) == 1 else None
-    if len(extra) > 1:
+    if not design.states:
+        own, law = None, design.law
+    elif len(design.states) == 1 and design.law == design.states[0]:
+        own, law = design.states[0], design.dynamics[0]
+    else:
         raise ArgumentTypeError(
-            f"controller {controller.name}: its law has symbols {extra} that are "
-            "neither states, parameters nor references; only one own state is "
-            "supported"
+            f"controller {controller.name}: the digital tools take a static law "
+            "u(x, yd) or a law whose one state is u itself (ZGD, GD); this one "
+            f"has the states {list(design.states)} and u = {design.law}"
         )
-    x0 = getattr(controller, "x0", {}) or {}
-    guards = getattr(controller, "guards", ()) or ()
+    guards = design.guards
     tol = float(guards[0].tol) if (own is None and guards) else None
     return ControllerLaw(
         name=str(controller.name),
-        kind=str(getattr(controller, "kind", "custom")),
+        kind=design.kind,
         system=system,
         degree=int(design.degree),
         states=tuple(system.states),
-        references=refs,
+        references=tuple(design.reference_symbols),
         own_state=own,
         law=law,
-        u0=float(next(iter(x0.values()), 0.0)),
+        u0=float(design.x0[0]) if design.x0 else 0.0,
         tol=tol,
         decoupling=design.decoupling,
     )
