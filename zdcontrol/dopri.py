@@ -46,9 +46,19 @@ True
 
 from __future__ import annotations
 
+import inspect
 import math
+import sys
 
 import numpy as np
+
+try:
+    from numba import njit as _njit
+except ImportError:  # plain Python
+
+    def _njit(**_options):
+        return lambda fn: fn
+
 
 __all__ = [
     "DIVERGED",
@@ -58,8 +68,11 @@ __all__ = [
     "STIFF",
     "UNDERFLOW",
     "integrate_run",
+    "kernel_source",
 ]
 
+_KERNEL_START = "# -- kernel source starts here --"
+# -- kernel source starts here --
 #: The run reached the last sample.
 OK = 0
 #: A state (at a step) or an output (at a sample) left the divergence bound.
@@ -96,10 +109,11 @@ _EPS = 2.220446049250313e-16
 _NSTIFF = 1000
 
 
+@_njit(error_model="numpy")
 def _exceeds(v, bound) -> int:
     """Index of the first entry of ``v`` with ``|v_i| > bound``, or -1."""
     for i in range(v.shape[0]):
-        if not abs(v[i]) <= bound:
+        if not abs(v[i]) <= bound:  # NaN counts too
             return i
     return -1
 
@@ -195,7 +209,7 @@ def integrate_run(
 
     code = rhs(t, x, p, T, U, K[0])
     if code != 0:
-        return _failed(code, t, -1 if code < 0 else code - 1, 0)
+        return _failed(code, t, 0)
     outputs(t, x, p, T, U, y)
     if store_x:
         for i in range(n):
@@ -207,7 +221,7 @@ def integrate_run(
         return DIVERGED, t, bad, 0
     bad = _exceeds(y, bound)
     if bad >= 0:
-        return DIVERGED, t, n + bad, 0
+        return _out_of_bound(y[bad], t, n + bad, 0)
 
     # Initial step (Hairer's HINIT, order 5).
     dnf = 0.0
@@ -225,7 +239,7 @@ def integrate_run(
     if code != 0:
         for i in range(n):
             fail_x[i] = xs[i]
-        return _failed(code, t + h, -1 if code < 0 else code - 1, 0)
+        return _failed(code, t + h, 0)
     der2 = 0.0
     for i in range(n):
         sk = atol + rtol * abs(x[i])
@@ -253,21 +267,25 @@ def integrate_run(
         # stages 2..6, then the new point and its derivative (FSAL)
         for i in range(n):
             xs[i] = x[i] + h * _A21 * K[0, i]
-        code = rhs(t + _C2 * h, xs, p, T, U, K[1])
+        tc = t + _C2 * h
+        code = rhs(tc, xs, p, T, U, K[1])
         if code == 0:
             for i in range(n):
                 xs[i] = x[i] + h * (_A31 * K[0, i] + _A32 * K[1, i])
-            code = rhs(t + _C3 * h, xs, p, T, U, K[2])
+            tc = t + _C3 * h
+            code = rhs(tc, xs, p, T, U, K[2])
         if code == 0:
             for i in range(n):
                 xs[i] = x[i] + h * (_A41 * K[0, i] + _A42 * K[1, i] + _A43 * K[2, i])
-            code = rhs(t + _C4 * h, xs, p, T, U, K[3])
+            tc = t + _C4 * h
+            code = rhs(tc, xs, p, T, U, K[3])
         if code == 0:
             for i in range(n):
                 xs[i] = x[i] + h * (
                     _A51 * K[0, i] + _A52 * K[1, i] + _A53 * K[2, i] + _A54 * K[3, i]
                 )
-            code = rhs(t + _C5 * h, xs, p, T, U, K[4])
+            tc = t + _C5 * h
+            code = rhs(tc, xs, p, T, U, K[4])
         if code == 0:
             for i in range(n):
                 xsti[i] = x[i] + h * (
@@ -278,7 +296,8 @@ def integrate_run(
                     + _A65 * K[4, i]
                 )
                 xs[i] = xsti[i]
-            code = rhs(t + h, xsti, p, T, U, K[5])
+            tc = t + h
+            code = rhs(tc, xsti, p, T, U, K[5])
         if code == 0:
             for i in range(n):
                 x1[i] = x[i] + h * (
@@ -289,12 +308,12 @@ def integrate_run(
                     + _A76 * K[5, i]
                 )
                 xs[i] = x1[i]
-            code = rhs(t + h, x1, p, T, U, K[6])
+            code = rhs(tc, x1, p, T, U, K[6])
         if code != 0:
             # The stage that failed left its argument in ``xs``.
             for i in range(n):
                 fail_x[i] = xs[i]
-            return _failed(code, t, -1 if code < 0 else code - 1, steps)
+            return _failed(code, tc, steps)
 
         err = 0.0
         for i in range(n):
@@ -369,7 +388,7 @@ def integrate_run(
                 if bad >= 0:
                     for i in range(n):
                         fail_x[i] = xs[i]
-                    return DIVERGED, ts[nxt], n + bad, steps
+                    return _out_of_bound(y[bad], ts[nxt], n + bad, steps)
                 if store_x:
                     for i in range(n):
                         X[i, nxt] = xs[i]
@@ -398,7 +417,46 @@ def integrate_run(
     return OK, t_end, -1, steps
 
 
-def _failed(code, t, detail, steps):
+@_njit(error_model="numpy")
+def _failed(code, t, steps):
+    """The status of a right-hand side that returned ``code`` != 0."""
     if code < 0:
         return NONFINITE, t, -1, steps
-    return SINGULAR, t, detail, steps
+    return SINGULAR, t, code - 1, steps
+
+
+@_njit(error_model="numpy")
+def _out_of_bound(value, t, detail, steps):
+    """An output past the bound: diverged, or not finite at all."""
+    if math.isfinite(value):
+        return DIVERGED, t, detail, steps
+    return NONFINITE, t, detail, steps
+
+
+def kernel_source() -> str:
+    """This integrator as source for a generated module with its own ``rhs``.
+
+    The coefficients and functions above, with numba decorators, and with
+    ``integrate_run``'s ``rhs`` and ``outputs`` parameters removed, so that
+    they are the generated module's globals: numba then compiles direct
+    calls (and can cache the module), where passing jitted functions as
+    arguments defeats its cache.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> src = kernel_source()
+    >>> src.count("def integrate_run("), "@numba.njit" in src
+    (1, True)
+    """
+    text = inspect.getsource(sys.modules[__name__])
+    text = text[text.index(_KERNEL_START) : text.index("\n\ndef kernel_source")]
+    text = text.replace("@_njit(", "@numba.njit(cache=True, ")
+    text = text.replace(
+        "def integrate_run(\n    rhs,\n    outputs,\n",
+        '@numba.njit(cache=True, error_model="numpy")\ndef integrate_run(\n',
+    )
+    return text + "\n"
