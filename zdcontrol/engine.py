@@ -106,6 +106,9 @@ import numba
 import numpy as np
 
 _JIT = {{"cache": True, "error_model": "numpy"}}
+# The loop's functions may contract to FMA and use faster libm calls, but keep
+# IEEE NaN/inf semantics (the finiteness checks rely on them).
+_FAST = {{**_JIT, "fastmath": {{"nsz", "arcp", "contract", "afn"}}}}
 
 
 @numba.njit(**_JIT)
@@ -171,7 +174,7 @@ def _codegen(name: str, form, param_syms: list) -> str:
 
     exprs = [*guard_exprs, *form.dynamics]
     lines, red, split = body(exprs, first=len(guard_exprs))
-    src += ["", "@numba.njit(**_JIT)", "def rhs(t, x, p, T, U, out):"]
+    src += ["", "@numba.njit(**_FAST)", "def rhs(t, x, p, T, U, out):"]
     src += unpack(exprs) + lines[:split]
     for gi, g in enumerate(form.guards):
         ratio = "math.inf" if math.isinf(g.max_ratio) else repr(g.max_ratio)
@@ -191,7 +194,7 @@ def _codegen(name: str, form, param_syms: list) -> str:
     ]
 
     lines, red, _ = body(form.outputs)
-    src += ["", "", "@numba.njit(**_JIT)", "def outputs(t, x, p, T, U, y):"]
+    src += ["", "", "@numba.njit(**_FAST)", "def outputs(t, x, p, T, U, y):"]
     src += unpack(form.outputs) + lines
     src += [f"    y[{i}] = {e}" for i, e in enumerate(red)]
     src.append("    return 0")
@@ -739,31 +742,47 @@ def _error(kernel, fn, code, t, detail, x, p, context) -> Exception:
 
 
 def _lsoda_run(kernel, T, x0, p, U, rtol, atol, bound, sel, X, Y):
-    """One run through the per-run LSODA path; fills ``X``/``Y`` in place."""
+    """One run through the per-run LSODA path; fills ``X``/``Y`` in place.
+
+    A run that fails is integrated again up to its failure, so that its
+    samples are kept and a divergence before the failure is reported first.
+    """
     X[...] = np.nan
     Y[...] = np.nan
+    status, t_fail, error, stop = "ok", float(T[-1]), None, T.size
     try:
         Xr, Yr = kernel.compiled.integrate(T, x0, p, U, "LSODA", rtol, atol)
-    except SingularityError as exc:
-        return "singular", exc.t, exc
-    except SimulationError as exc:
-        return "solver failure", (T[0] if exc.t is None else exc.t), exc
-    over = np.any(np.abs(Xr) > bound, axis=0) | np.any(np.abs(Yr) > bound, axis=0)
-    stop = int(np.argmax(over)) if over.any() else T.size
+    except (SingularityError, SimulationError) as exc:
+        status = "singular" if isinstance(exc, SingularityError) else "solver failure"
+        t_fail = float(T[0] if exc.t is None else exc.t)
+        error, stop = exc, int(np.searchsorted(T, t_fail, side="right"))
+        Xr, Yr = np.zeros((len(x0), 0)), np.zeros((Y.shape[0], 0))
+        if stop >= 2:
+            try:
+                Xr, Yr = kernel.compiled.integrate(
+                    T[:stop], x0, p, U[:, :stop], "LSODA", rtol, atol
+                )
+            except (SingularityError, SimulationError):
+                stop = 0
+        stop = min(stop, Xr.shape[1])
+    over = np.any(np.abs(Xr[:, :stop]) > bound, axis=0) | np.any(
+        np.abs(Yr[:, :stop]) > bound, axis=0
+    )
+    if over.any():
+        k = int(np.argmax(over))
+        t = float(T[k])
+        status, t_fail, stop = "diverged", t, k
+        error = DivergenceError(
+            f"{kernel.name}: a state or output left the divergence bound {bound:g} "
+            f"at t = {t:.6g} (x = {np.array2string(Xr[:, k], precision=6)}); the "
+            "loop is unstable from this start, or raise divergence_bound",
+            t=t,
+            x=Xr[:, k],
+        )
     if X.shape[1]:
         X[:, :stop] = Xr[:, :stop]
     Y[:, :stop] = Yr[sel, :stop]
-    if stop == T.size:
-        return "ok", float(T[-1]), None
-    t = float(T[stop])
-    error = DivergenceError(
-        f"{kernel.name}: a state or output left the divergence bound {bound:g} at "
-        f"t = {t:.6g} (x = {np.array2string(Xr[:, stop], precision=6)}); the loop "
-        "is unstable from this start, or raise divergence_bound",
-        t=t,
-        x=Xr[:, stop],
-    )
-    return "diverged", t, error
+    return status, t_fail, error
 
 
 def param_matrix(kernel: BatchKernel, params, nruns: int) -> np.ndarray:
