@@ -54,8 +54,9 @@ def per_run(loop, T, x0, params=None, rtol=1e-8, atol=1e-10):
 def test_figure4_matches_per_run_path(fig4):
     kernel = batch_kernel(fig4)
     X0 = np.random.default_rng(4).uniform(-1, 1, (6, 4))
-    res = run_batch(kernel, T4, X0, kernel.compiled.param_vector(), rtol=1e-10,
-                    atol=1e-12)
+    res = run_batch(
+        kernel, T4, X0, kernel.compiled.param_vector(), rtol=1e-10, atol=1e-12
+    )
     assert res.status == ["ok"] * 6
     assert res.methods == ["dopri5"] * 6
     for i, x0 in enumerate(X0):
@@ -181,8 +182,9 @@ def test_threads_and_output_selection_same_numbers(fig4):
     X0 = np.random.default_rng(11).uniform(-1, 1, (8, 4))
     p = kernel.compiled.param_vector()
     one = run_batch(kernel, T4, X0, p, threads=1)
-    two = run_batch(kernel, T4, X0, p, threads=2, store_states=False,
-                    outputs=["u", "e"])
+    two = run_batch(
+        kernel, T4, X0, p, threads=2, store_states=False, outputs=["u", "e"]
+    )
     assert two.states.shape == (8, 4, 0) and two.output_labels == ["u", "e"]
     np.testing.assert_array_equal(two.outputs[:, 0], one.outputs[:, 3])
     np.testing.assert_array_equal(two.outputs[:, 1], one.outputs[:, 2])
@@ -202,8 +204,23 @@ def test_integrator_closed_form():
     ts = np.linspace(0, 3, 31)
     X, Y, fail = np.zeros((2, 31)), np.zeros((2, 31)), np.zeros(2)
     code, t_stop, _, steps = dopri.integrate_run(
-        rhs, outputs, ts, np.array([1.0, 0.0]), np.zeros(0), ts, np.zeros((0, 31)),
-        1e-9, 1e-12, np.inf, 10_000, True, 2, np.array([0, 1]), X, Y, fail,
+        rhs,
+        outputs,
+        ts,
+        np.array([1.0, 0.0]),
+        np.zeros(0),
+        ts,
+        np.zeros((0, 31)),
+        1e-9,
+        1e-12,
+        np.inf,
+        10_000,
+        True,
+        2,
+        np.array([0, 1]),
+        X,
+        Y,
+        fail,
     )
     assert code == dopri.OK and t_stop == 3.0 and 0 < steps < 400
     np.testing.assert_allclose(Y[0], np.exp(-ts), rtol=1e-7)

@@ -46,6 +46,7 @@ from .linear import (
 )
 from .loop import closed_loop
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .montecarlo import monte_carlo, uncertain_params
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
 from .simulate import initial_state, simulate
@@ -97,6 +98,7 @@ __all__ = [
     "lie_derivative",
     "linearize",
     "lqr_tracker",
+    "monte_carlo",
     "operating_point",
     "overlay_plot",
     "pid_controller",
@@ -108,6 +110,7 @@ __all__ = [
     "smooth_step",
     "step_table",
     "tracking_metrics",
+    "uncertain_params",
     "zd_coefficients",
     "zd_controller",
     "zd_design",

@@ -218,7 +218,13 @@ def simulate_on_client(
         for a in range(0, X0.shape[0], chunksize)
     ]
     parts = run_on_client(
-        client, kernel, _trajectory_chunk, T, U, {**options, "threads": 1}, chunks,
+        client,
+        kernel,
+        _trajectory_chunk,
+        T,
+        U,
+        {**options, "threads": 1},
+        chunks,
         progress,
     )
     return concat_results(parts)

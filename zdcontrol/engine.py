@@ -62,6 +62,7 @@ __all__ = [
     "batch_kernel",
     "param_matrix",
     "run_batch",
+    "simulate_runs",
 ]
 
 EngineMethod = Literal["auto", "dopri5", "LSODA"]
@@ -123,7 +124,7 @@ def _interp(t, T, row):
     return row[i - 1] * (1.0 - w) + row[i] * w
 '''
 
-_BATCH = '''
+_BATCH = """
 
 @numba.njit(parallel=True, **_JIT)
 def batch(ts, X0, P, T, U, rtol, atol, bound, max_steps, store_x, nout, sel, X, Y,
@@ -137,7 +138,7 @@ def batch(ts, X0, P, T, U, rtol, atol, bound, max_steps, store_x, nout, sel, X, 
         detail[i] = d
         steps[i] = k
     return 0
-'''
+"""
 
 
 def _codegen(name: str, form, param_syms: list) -> str:
@@ -146,8 +147,12 @@ def _codegen(name: str, form, param_syms: list) -> str:
 
     def unpack(exprs, indent="    "):
         used = set().union(*(sp.sympify(e).free_symbols for e in exprs))
-        lines = [f"{indent}{s} = x[{i}]" for i, s in enumerate(form.states) if s in used]
-        lines += [f"{indent}{s} = p[{i}]" for i, s in enumerate(param_syms) if s in used]
+        lines = [
+            f"{indent}{s} = x[{i}]" for i, s in enumerate(form.states) if s in used
+        ]
+        lines += [
+            f"{indent}{s} = p[{i}]" for i, s in enumerate(param_syms) if s in used
+        ]
         lines += [
             f"{indent}{s} = _interp(t, T, U[{m}])"
             for m, s in enumerate(form.inputs)
@@ -477,8 +482,7 @@ def _check_runs(kernel, timepts, x0s, pvecs, inputs):
     T = np.asarray(timepts, dtype=float)
     if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)):
         raise ArgumentError(
-            "timepts must be a 1-D array of >= 2 finite times, got shape "
-            f"{T.shape}"
+            f"timepts must be a 1-D array of >= 2 finite times, got shape {T.shape}"
         )
     if np.any(np.diff(T) <= 0):
         raise ArgumentError("timepts must be strictly increasing")
@@ -486,8 +490,7 @@ def _check_runs(kernel, timepts, x0s, pvecs, inputs):
     X0 = np.ascontiguousarray(x0s, dtype=float)
     if X0.ndim != 2 or X0.shape[1] != n:
         raise ArgumentError(
-            f"x0s must be an (nruns, {n}) array of initial states, got shape "
-            f"{X0.shape}"
+            f"x0s must be an (nruns, {n}) array of initial states, got shape {X0.shape}"
         )
     P = np.ascontiguousarray(pvecs, dtype=float)
     if P.ndim == 1 and P.size == npar:
@@ -672,7 +675,13 @@ def run_batch(
         status[i] = _STATUS[code]
         if code != dopri.OK and errors[i] is None:
             errors[i] = _error(
-                kernel, fn, code, float(t_stop[i]), int(detail[i]), fail_x[i], P[i],
+                kernel,
+                fn,
+                code,
+                float(t_stop[i]),
+                int(detail[i]),
+                fail_x[i],
+                P[i],
                 (T, U, bound, Y, sel),
             )
     return BatchResult(
@@ -835,3 +844,108 @@ def param_matrix(kernel: BatchKernel, params, nruns: int) -> np.ndarray:
         )
     rows = [list(override_values(defaults, p, what).values()) for p in params]
     return np.array(rows, dtype=float).reshape(nruns, len(defaults))
+
+
+def simulate_runs(
+    loop: ct.InputOutputSystem,
+    timepts,
+    x0s,
+    params=None,
+    inputs=None,
+    *,
+    executor=None,
+    method: EngineMethod = "auto",
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    divergence_bound: float | None = None,
+    chunksize: int | None = None,
+    errors: Literal["raise", "return"] = "raise",
+    progress=None,
+    threads: int | None = None,
+) -> list:
+    """``simulate_many``'s runs through the batch engine, here or on dask.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop.
+    timepts : array_like
+        Sample times.
+    x0s : array_like
+        ``(nruns, nstates)`` initial state vectors.
+    params : None, mapping or sequence of mappings
+        As :func:`param_matrix`.
+    inputs : float or array_like, optional
+        Loop inputs (see :meth:`~zdcontrol.CompiledLoop.input_array`).
+    executor : None or dask.distributed.Client
+        None: numba threads in this process; a Client: chunks on its
+        workers (:func:`~zdcontrol.distributed.simulate_on_client`).
+    method, rtol, atol, divergence_bound
+        As :func:`run_batch`.
+    chunksize : int, optional
+        Runs per dask task (default: about 4 tasks per worker).
+    errors : {"raise", "return"}, default "raise"
+        As :meth:`BatchResult.responses`.
+    progress : callable, optional
+        Called with the number of runs of each finished dask chunk.
+    threads : int, optional
+        numba threads (executor None only).
+
+    Returns
+    -------
+    list of control.TimeResponseData or Exception
+        One per run, in order, each with an ``outcome``.
+
+    Raises
+    ------
+    ArgumentTypeError
+        For an executor that is neither None nor a dask Client.
+    SingularityError, SimulationError
+        With ``errors="raise"``, the first failed run's.
+
+    Examples
+    --------
+    >>> import numpy as np, zdcontrol as zd
+    >>> from zdcontrol.engine import simulate_runs
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> runs = simulate_runs(loop, np.linspace(0, 1, 11), [[0.1, 0, 0, 0]])
+    >>> runs[0].outcome.status, float(runs[0].states[0, 0])
+    ('ok', 0.1)
+    """
+    from . import distributed
+
+    kernel = batch_kernel(loop)
+    X0 = np.asarray(x0s, dtype=float)
+    nruns = X0.shape[0] if X0.ndim == 2 else 0
+    P = param_matrix(kernel, params, nruns)
+    options = {
+        "method": method,
+        "rtol": rtol,
+        "atol": atol,
+        "divergence_bound": divergence_bound,
+    }
+    if distributed.is_client(executor):
+        workers = max(1, len(executor.scheduler_info().get("workers", {})))
+        size = chunksize or max(1, -(-nruns // (4 * workers)))
+        result = distributed.simulate_on_client(
+            executor,
+            kernel,
+            timepts,
+            X0,
+            P,
+            inputs,
+            chunksize=size,
+            progress=progress,
+            **options,
+        )
+    elif executor is None:
+        result = run_batch(kernel, timepts, X0, P, inputs, threads=threads, **options)
+    else:
+        raise ArgumentTypeError(
+            "the batch engine runs in this process (executor=None) or on a "
+            f"dask.distributed.Client, got {type(executor).__name__}"
+        )
+    per_run = params if params is not None and not isinstance(params, Mapping) else None
+    return result.responses(kernel, per_run, errors)

@@ -18,6 +18,7 @@ their nominal values, seeded.
 
 from __future__ import annotations
 
+import itertools
 import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
@@ -114,13 +115,14 @@ def uncertain_params(
         raise ArgumentTypeError(
             f"names must be a list of parameter names, got {type(names).__name__}"
         )
-    nominal = override_values(defaults, {k: defaults.get(k, 0.0) for k in names},
-                              f"the parameters of {loop.name}")
+    nominal = override_values(
+        defaults,
+        {k: defaults.get(k, 0.0) for k in names},
+        f"the parameters of {loop.name}",
+    )
     rng = np.random.default_rng(seed)
     factors = rng.uniform(1.0 - spread, 1.0 + spread, (n, len(names)))
-    return pd.DataFrame(
-        {k: nominal[k] * factors[:, j] for j, k in enumerate(names)}
-    )
+    return pd.DataFrame({k: nominal[k] * factors[:, j] for j, k in enumerate(names)})
 
 
 def _state_matrix(loop, kernel: BatchKernel, initial_states, nruns: int):
@@ -152,8 +154,9 @@ def _state_matrix(loop, kernel: BatchKernel, initial_states, nruns: int):
             f"{type(initial_states).__name__}"
         )
     rows = [initial_state(loop, x0) for x0 in initial_states]
-    X0 = _finite_rows(np.array(rows, dtype=float).reshape(-1, len(labels)),
-                      "initial_states")
+    X0 = _finite_rows(
+        np.array(rows, dtype=float).reshape(-1, len(labels)), "initial_states"
+    )
     return X0, list(labels)
 
 
@@ -191,8 +194,11 @@ def _param_matrix(loop, kernel: BatchKernel, params, nruns: int):
     pd = _pandas()
     if isinstance(params, pd.DataFrame):
         defaults = kernel.compiled.param_defaults
-        override_values(defaults, dict.fromkeys(params.columns, 1.0),
-                        f"the parameters of {loop.name}")
+        override_values(
+            defaults,
+            dict.fromkeys(params.columns, 1.0),
+            f"the parameters of {loop.name}",
+        )
         P = np.tile(np.array(list(defaults.values()), dtype=float), (len(params), 1))
         for col in params.columns:
             P[:, kernel.param_names.index(col)] = _finite_column(params[col], col)
@@ -200,8 +206,9 @@ def _param_matrix(loop, kernel: BatchKernel, params, nruns: int):
     if params is None or isinstance(params, Mapping):
         return param_matrix(kernel, params, nruns), []
     P = param_matrix(kernel, params, nruns)
-    names = sorted({str(k) for p in params for k in (p or {})},
-                   key=kernel.param_names.index)
+    names = sorted(
+        {str(k) for p in params for k in (p or {})}, key=kernel.param_names.index
+    )
     return P, names
 
 
@@ -256,9 +263,13 @@ def summarize(result, t_transient: float, tol: float) -> dict:
     max_error = np.max(absE[:, window], axis=1)
     peak_u = np.max(np.abs(Uc), axis=1)
     above = absE > tol
-    last = np.where(above.any(axis=1), t.size - 1 - np.argmax(above[:, ::-1], axis=1), -1)
+    last = np.where(
+        above.any(axis=1), t.size - 1 - np.argmax(above[:, ::-1], axis=1), -1
+    )
     conv = np.where(
-        last < 0, t[0], np.where(last == t.size - 1, np.inf, t[np.minimum(last + 1, t.size - 1)])
+        last < 0,
+        t[0],
+        np.where(last == t.size - 1, np.inf, t[np.minimum(last + 1, t.size - 1)]),
     )
     out = {
         "status": np.array(result.status, dtype=object),
@@ -266,9 +277,7 @@ def summarize(result, t_transient: float, tol: float) -> dict:
         "method": np.array(result.methods, dtype=object),
         "message": np.array([str(e or "") for e in result.errors], dtype=object),
     }
-    for name, values in zip(
-        METRICS, (iae, ise, max_error, peak_u, conv), strict=True
-    ):
+    for name, values in zip(METRICS, (iae, ise, max_error, peak_u, conv), strict=True):
         out[name] = np.where(ok, values, np.nan)
     return out
 
@@ -437,7 +446,10 @@ def monte_carlo(
     >>> df = zd.monte_carlo(loop, np.linspace(0, 10, 1001), params=P, keep=2)
     >>> len(df), sorted(set(df["status"])), len(df.attrs["trajectories"])
     (20, ['ok'], 2)
-    >>> bool((df["max_error"] < 1e-2).all())
+    >>> bool((df["max_error"] > 1e-3).all())  # the law is designed for nominal values
+    True
+    >>> nominal = zd.monte_carlo(loop, np.linspace(0, 10, 1001))
+    >>> bool(nominal["max_error"].iloc[0] < 1e-9)
     True
     """
     pd = _pandas()
@@ -487,16 +499,20 @@ def monte_carlo(
     check_choice(method, "method", ("auto", "dopri5", "LSODA"))
     signals = (error, control)
     bounds = [0, min(keep, nruns)] if keep else [0]
-    bounds += list(range(bounds[-1] + chunksize, nruns, chunksize)) + [nruns]
-    spans = [(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
-    tasks = [
-        (X0[a:b], P[a:b], (t_transient, tol, signals, a < keep)) for a, b in spans
-    ]
+    bounds += [*range(bounds[-1] + chunksize, nruns, chunksize), nruns]
+    spans = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
+    tasks = [(X0[a:b], P[a:b], (t_transient, tol, signals, a < keep)) for a, b in spans]
     bar = _Progress(nruns, progress, "monte_carlo")
     try:
         if is_client:
             parts = distributed.run_on_client(
-                executor, kernel, _chunk, T, U, {**options, "threads": 1}, tasks,
+                executor,
+                kernel,
+                _chunk,
+                T,
+                U,
+                {**options, "threads": 1},
+                tasks,
                 bar.update,
             )
         elif executor is not None:
@@ -532,4 +548,3 @@ def monte_carlo(
     df.attrs["t_transient"] = float(t_transient)
     df.attrs["tol"] = float(tol)
     return df
-
