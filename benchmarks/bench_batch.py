@@ -1,0 +1,152 @@
+"""Figure 4 sweep through the batch engine, side by side with CasADi.
+
+ZD controller (lambda = 10 x 4) on the linear output, reference
+pi sin(t)/4 + pi/4, 10 s sampled every 10 ms, rtol 1e-8 atol 1e-10; 1000
+initial states uniform in [-1, 1]^4 (seed 4), as ``bench_sweep.py``. Runs
+per second, in one process, one after the other:
+
+- the batch engine (``zdcontrol.engine.run_batch``: Dormand–Prince 5(4) in
+  numba, parallel over the runs) on 1 and 2 threads, states and every output
+  sampled;
+- today's ``simulate_many``, serial (per-run LSODA through odeint);
+- CasADi's ``integrator("cvodes", ...).map`` over the same initial states,
+  serial and with 2 threads, same tolerances and output grid; its right-hand
+  side is the hand-typed Figure-4 loop of ``_reference.py`` in CasADi SX
+  (CVODES gets its exact Jacobian from CasADi).
+
+Each row is timed ``--repeats`` times (min and median); the compilation is
+done before the timing (numba's disk cache). Requires ``pip install
+zdcontrol[bench]`` (casadi).
+
+Run: ``python benchmarks/bench_batch.py [--runs 1000] [--repeats 3]``
+"""
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+from _reference import AL, BE, B, C, K
+
+import zdcontrol as zd
+from zdcontrol.engine import batch_kernel, run_batch
+
+T = np.linspace(0, 10, 1001)
+RTOL, ATOL = 1e-8, 1e-10
+
+
+def casadi_map(X0, threads):
+    """CVODES over every initial state with ``integrator.map``; (4, runs, N)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 4)
+    t = ca.SX.sym("t")
+    x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
+    c1, c2, c3, c4 = 40.0, 600.0, 4000.0, 10000.0  # (s + 10)^4
+    q = math.pi / 4
+    s, co = ca.sin(t), ca.cos(t)
+    yd0, yd1, yd2, yd3, yd4 = q * s + q, q * co, -q * s, -q * co, q * s
+    y = x1 + x3
+    y1 = x2 + x4
+    y2 = -B * x3 + C * ca.sin(y)
+    y3 = -B * x4 + C * ca.cos(y) * y1
+    F = (
+        -B * (-(K + B) * x3 + AL * x2 + C * ca.sin(y))
+        - C * ca.sin(y) * y1 * y1
+        + C * ca.cos(y) * y2
+    )
+    v = yd4 - c1 * (y3 - yd3) - c2 * (y2 - yd2) - c3 * (y1 - yd1) - c4 * (y - yd0)
+    u = (v - F) / (B * BE)
+    ode = ca.vertcat(
+        x2,
+        K * x3 - AL * x2 + BE * u,
+        x4,
+        -K * x3 + AL * x2 - BE * u - B * x3 + C * ca.sin(x1 + x3),
+    )
+    dae = {"x": x, "t": t, "ode": ode}
+    F_int = ca.integrator(
+        "fig4", "cvodes", dae, T[0], T[1:], {"reltol": RTOL, "abstol": ATOL}
+    )
+    n = X0.shape[0]
+    mapped = F_int.map(n, "thread", threads) if threads > 1 else F_int.map(n)
+
+    def run():
+        xf = np.asarray(mapped(x0=X0.T)["xf"])  # (4, n * (N - 1))
+        out = np.empty((4, n, T.size))
+        out[:, :, 0] = X0.T
+        out[:, :, 1:] = xf.reshape(4, n, T.size - 1)
+        return out
+
+    return run
+
+
+def timed(fn, repeats):
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return result, min(times), statistics.median(times)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    n, rep = args.runs, args.repeats
+
+    plant = zd.plants.flexible_joint()
+    loop = zd.closed_loop(
+        plant, zd.zd_controller(plant, [10] * 4), zd.reference("pi*sin(t)/4 + pi/4", 4)
+    )
+    X0 = np.random.default_rng(4).uniform(-1, 1, (n, 4))
+    start = time.perf_counter()
+    kernel = batch_kernel(loop)
+    p = kernel.compiled.param_vector()
+    run_batch(kernel, T, X0[:2], p)  # compile (or load numba's cache)
+    print(f"Figure 4 sweep: {n} initial states, 10 s, {T.size} samples, rtol {RTOL}")
+    print(f"kernel build + first call: {time.perf_counter() - start:.2f} s")
+
+    rows = []
+    engine = {}
+    for threads in (1, 2):
+        res, best, med = timed(
+            lambda th=threads: run_batch(kernel, T, X0, p, threads=th), rep
+        )
+        engine[threads] = res
+        rows.append((f"engine (dopri5, numba) {threads} thread(s)", best, med))
+    many, best, med = timed(
+        lambda: zd.simulate_many(loop, T, X0s=X0, progress=False), rep
+    )
+    rows.append(("simulate_many serial (LSODA per run)", best, med))
+    casadi = {}
+    for threads in (1, 2):
+        run = casadi_map(X0, threads)
+        casadi[threads], best, med = timed(run, rep)
+        label = "serial" if threads == 1 else f"{threads} threads"
+        rows.append((f"CasADi cvodes integrator.map, {label}", best, med))
+
+    print(f"{'how':<46s} {'min s':>8s} {'median s':>9s} {'runs/s (best)':>14s}")
+    for label, best, med in rows:
+        print(f"{label:<46s} {best:8.3f} {med:9.3f} {n / best:14.0f}")
+    best_engine = min(r[1] for r in rows[:2])
+    best_casadi = min(r[1] for r in rows[3:])
+    print(f"engine (best) / CasADi map (best): {best_casadi / best_engine:.2f} x")
+    print(f"engine 2 threads / 1 thread: {rows[0][1] / rows[1][1]:.2f} x")
+    states = engine[2].states
+    same = np.array_equal(engine[1].states, states)
+    print(f"engine 1 vs 2 threads bit-identical: {same}")
+    d_many = max(np.max(np.abs(r.states - states[i])) for i, r in enumerate(many))
+    d_cas = np.max(np.abs(np.moveaxis(casadi[1], 1, 0) - states))
+    print(f"max |x_engine - x_simulate_many| = {d_many:.2e}")
+    print(f"max |x_engine - x_casadi| = {d_cas:.2e}")
+    print(
+        f"engine statuses: {sorted(set(engine[2].status))}; "
+        f"mean steps/run {engine[2].steps.mean():.0f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
