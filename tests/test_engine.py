@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 import zdcontrol as zd
-from zdcontrol import dopri
+from zdcontrol import adams, dopri
 from zdcontrol.engine import batch_kernel, param_matrix, run_batch
 
 pytest.importorskip("numba")
 
 T4 = np.linspace(0, 10, 1001)
+INTEGRATORS = pytest.mark.parametrize("method", ["adams", "dopri5"])
 
 
 @pytest.fixture(scope="module")
@@ -51,14 +52,21 @@ def per_run(loop, T, x0, params=None, rtol=1e-8, atol=1e-10):
     return "ok", T[-1], resp
 
 
-def test_figure4_matches_per_run_path(fig4):
+@INTEGRATORS
+def test_figure4_matches_per_run_path(fig4, method):
     kernel = batch_kernel(fig4)
     X0 = np.random.default_rng(4).uniform(-1, 1, (6, 4))
     res = run_batch(
-        kernel, T4, X0, kernel.compiled.param_vector(), rtol=1e-10, atol=1e-12
+        kernel,
+        T4,
+        X0,
+        kernel.compiled.param_vector(),
+        rtol=1e-10,
+        atol=1e-12,
+        method=method,
     )
     assert res.status == ["ok"] * 6
-    assert res.methods == ["dopri5"] * 6
+    assert res.methods == [method] * 6
     for i, x0 in enumerate(X0):
         status, _, resp = per_run(fig4, T4, x0, rtol=1e-10, atol=1e-12)
         assert status == "ok"
@@ -66,6 +74,12 @@ def test_figure4_matches_per_run_path(fig4):
         np.testing.assert_allclose(res.outputs[i], resp.outputs, atol=1e-6)
     # the ZD law makes every run track: |e(10 s)| is tiny
     assert np.max(np.abs(res.outputs[:, 2, -1])) < 1e-7
+
+
+def test_auto_uses_adams_on_a_nonstiff_loop(fig4):
+    kernel = batch_kernel(fig4)
+    res = run_batch(kernel, T4, np.zeros((1, 4)), kernel.compiled.param_vector())
+    assert res.methods == ["adams"]
 
 
 def test_figure4_default_tolerances_and_responses(fig4):
@@ -92,7 +106,8 @@ def test_parameters_per_run_match_per_run_path(fig4):
     assert np.max(np.abs(res.states[0] - res.states[1])) > 1e-3
 
 
-def test_singular_statuses_match_per_run_path(zd_nonlinear):
+@INTEGRATORS
+def test_singular_statuses_match_per_run_path(zd_nonlinear, method):
     # a(x) ~ x1 - x3: x1 = x3 is singular at once; the others are ok or reach
     # the singular set later (as the per-run path finds)
     T = np.linspace(0, 5, 501)
@@ -106,7 +121,7 @@ def test_singular_statuses_match_per_run_path(zd_nonlinear):
         ]
     )
     kernel = batch_kernel(zd_nonlinear)
-    res = run_batch(kernel, T, X0, kernel.compiled.param_vector())
+    res = run_batch(kernel, T, X0, kernel.compiled.param_vector(), method=method)
     expected = [per_run(zd_nonlinear, T, x0) for x0 in X0]
     assert res.status == [s for s, _, _ in expected]
     assert res.status.count("singular") >= 2 and "ok" in res.status
@@ -121,14 +136,15 @@ def test_singular_statuses_match_per_run_path(zd_nonlinear):
     assert np.all(np.isnan(res.outputs[3, :, k + 1 :]))
 
 
-def test_diverging_run_matches_per_run_path(fig4):
+@INTEGRATORS
+def test_diverging_run_matches_per_run_path(fig4, method):
     # a plant with a third of the nominal joint stiffness: the ZD law designed
     # for the nominal one no longer stabilizes the loop
     kernel = batch_kernel(fig4)
     x0 = np.array([0.1, 0.0, 0.0, 0.0])
     bad = {"K_s": 0.5}
     P = param_matrix(kernel, [{}, bad], 2)
-    res = run_batch(kernel, T4, [x0, x0], P, divergence_bound=1e3)
+    res = run_batch(kernel, T4, [x0, x0], P, divergence_bound=1e3, method=method)
     assert res.status == ["ok", "diverged"]
     assert isinstance(res.errors[1], zd.DivergenceError)
     assert "divergence bound" in str(res.errors[1])
@@ -142,7 +158,7 @@ def test_diverging_run_matches_per_run_path(fig4):
     assert first - 0.01 - 1e-12 <= res.t_stop[1] <= first + 1e-12
     # without a bound both paths stop at the guard, at the same time
     status, t_stop, _ = per_run(fig4, T4, x0, params=bad)
-    free = run_batch(kernel, T4, [x0], P[1:])
+    free = run_batch(kernel, T4, [x0], P[1:], method=method)
     assert (status, free.status) == ("singular", ["singular"])
     assert free.t_stop[0] == pytest.approx(t_stop, abs=1e-4)
     # the same through the LSODA path
@@ -151,7 +167,8 @@ def test_diverging_run_matches_per_run_path(fig4):
     assert lsoda.t_stop[1] == pytest.approx(first)
 
 
-def test_step_limit_falls_back_to_lsoda(fig4):
+@INTEGRATORS
+def test_step_limit_falls_back_to_lsoda(fig4, method):
     kernel = batch_kernel(fig4)
     x0 = np.array([[0.5, 0.0, 0.0, 0.0]])
     p = kernel.compiled.param_vector()
@@ -159,7 +176,7 @@ def test_step_limit_falls_back_to_lsoda(fig4):
     assert auto.methods == ["LSODA"] and auto.status == ["ok"]
     _, _, ref = per_run(fig4, T4, x0[0])
     np.testing.assert_array_equal(auto.states[0], ref.states)
-    only = run_batch(kernel, T4, x0, p, max_steps=50, method="dopri5")
+    only = run_batch(kernel, T4, x0, p, max_steps=50, method=method)
     assert only.status == ["solver failure"]
     assert "method='auto'" in str(only.errors[0])
 
@@ -177,20 +194,29 @@ def test_stiff_zgd_loop_goes_to_lsoda():
     np.testing.assert_allclose(res.states[0], ref.states, atol=1e-9)
 
 
-def test_threads_and_output_selection_same_numbers(fig4):
+@INTEGRATORS
+def test_threads_and_output_selection_same_numbers(fig4, method):
     kernel = batch_kernel(fig4)
     X0 = np.random.default_rng(11).uniform(-1, 1, (8, 4))
     p = kernel.compiled.param_vector()
-    one = run_batch(kernel, T4, X0, p, threads=1)
+    one = run_batch(kernel, T4, X0, p, threads=1, method=method)
     two = run_batch(
-        kernel, T4, X0, p, threads=2, store_states=False, outputs=["u", "e"]
+        kernel,
+        T4,
+        X0,
+        p,
+        threads=2,
+        store_states=False,
+        outputs=["u", "e"],
+        method=method,
     )
     assert two.states.shape == (8, 4, 0) and two.output_labels == ["u", "e"]
     np.testing.assert_array_equal(two.outputs[:, 0], one.outputs[:, 3])
     np.testing.assert_array_equal(two.outputs[:, 1], one.outputs[:, 2])
 
 
-def test_integrator_closed_form():
+@pytest.mark.parametrize("integrate", [adams.integrate_run, dopri.integrate_run])
+def test_integrator_closed_form(integrate):
     # dx/dt = -x and dx/dt = cos t as plain Python: exp(-t) and sin t
     def rhs(t, x, p, T, U, out):
         out[0] = -x[0]
@@ -203,7 +229,7 @@ def test_integrator_closed_form():
 
     ts = np.linspace(0, 3, 31)
     X, Y, fail = np.zeros((2, 31)), np.zeros((2, 31)), np.zeros(2)
-    code, t_stop, _, steps = dopri.integrate_run(
+    code, t_stop, _, steps = integrate(
         rhs,
         outputs,
         ts,

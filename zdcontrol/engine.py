@@ -41,7 +41,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from . import dopri
+from . import adams, dopri
 from .blocks import singularity_error
 from .compiled import CompiledLoop, compile_loop, numba_available
 from .exceptions import (
@@ -65,8 +65,11 @@ __all__ = [
     "simulate_runs",
 ]
 
-EngineMethod = Literal["auto", "dopri5", "LSODA"]
-_METHODS = ("auto", "dopri5", "LSODA")
+EngineMethod = Literal["auto", "adams", "dopri5", "LSODA"]
+_METHODS = ("auto", "adams", "dopri5", "LSODA")
+#: The explicit integrator ``method="auto"`` uses before LSODA.
+_AUTO = "adams"
+_NAMES = {"adams": "Adams", "dopri5": "Dormand–Prince"}
 _STATUS = {
     dopri.OK: "ok",
     dopri.DIVERGED: "diverged",
@@ -127,12 +130,11 @@ def _interp(t, T, row):
 _BATCH = """
 
 @numba.njit(parallel=True, **_JIT)
-def batch(ts, X0, P, T, U, rtol, atol, bound, max_steps, store_x, nout, sel, X, Y,
-          codes, t_stop, detail, steps, fail_x):
+def batch_{method}(ts, X0, P, T, U, rtol, atol, bound, max_steps, store_x, nout, sel,
+          X, Y, codes, t_stop, detail, steps, fail_x):
     for i in numba.prange(X0.shape[0]):
-        c, s, d, k = integrate_run(ts, X0[i], P[i], T, U, rtol, atol, bound,
-                                   max_steps, store_x, nout, sel, X[i], Y[i],
-                                   fail_x[i])
+        c, s, d, k = {entry}(ts, X0[i], P[i], T, U, rtol, atol, bound, max_steps,
+                             store_x, nout, sel, X[i], Y[i], fail_x[i])
         codes[i] = c
         t_stop[i] = s
         detail[i] = d
@@ -203,7 +205,11 @@ def _codegen(name: str, form, param_syms: list) -> str:
     src += unpack(form.outputs) + lines
     src += [f"    y[{i}] = {e}" for i, e in enumerate(red)]
     src.append("    return 0")
-    src += ["", "", dopri.kernel_source(), _BATCH]
+    src += ["", "", dopri.kernel_source(), adams.kernel_source()]
+    src += [
+        _BATCH.format(method="dopri5", entry="integrate_run"),
+        _BATCH.format(method="adams", entry="adams_run"),
+    ]
 
     # Python only: the guard values and what each guard's block saw as the
     # plant state, to describe a singular run with the library's error.
@@ -243,7 +249,8 @@ def _load(source: str) -> dict:
     module = importlib.util.module_from_spec(spec)
     sys.modules[modname] = module
     spec.loader.exec_module(module)
-    funcs = {k: getattr(module, k) for k in ("batch", "guard_values", "seen")}
+    names = ("batch_dopri5", "batch_adams", "guard_values", "seen")
+    funcs = {k: getattr(module, k) for k in names}
     _LOADED[digest] = funcs
     return funcs
 
@@ -644,9 +651,10 @@ def run_batch(
     fail_x = np.zeros((nruns, n))
     start = time.perf_counter()
     fn = kernel.functions()
-    if method != "LSODA" and nruns:
+    integrator = _AUTO if method == "auto" else method
+    if integrator != "LSODA" and nruns:
         _run_kernel(
-            fn["batch"],
+            fn[f"batch_{integrator}"],
             threads,
             (T, X0, P, T, U, rtol, atol, bound, max_steps, store_states),
             (len(kernel.output_labels), sel, X, Y, codes, t_stop, detail, steps),
@@ -654,13 +662,13 @@ def run_batch(
         )
     status: list = [""] * nruns
     errors: list = [None] * nruns
-    methods = ["dopri5"] * nruns
+    methods = [integrator] * nruns
     for i in range(nruns):
         code = int(codes[i])
-        if code == dopri.STIFF and method == "dopri5":
+        if code == dopri.STIFF and method in _NAMES:
             code = dopri.UNDERFLOW
             errors[i] = SimulationError(
-                f"{kernel.name}: Dormand–Prince gave up at t = {t_stop[i]:.6g} after "
+                f"{kernel.name}: {_NAMES[method]} gave up at t = {t_stop[i]:.6g} after "
                 f"{steps[i]} steps (the loop is stiff here); use method='auto' or "
                 "'LSODA'",
                 t=float(t_stop[i]),
