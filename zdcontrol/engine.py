@@ -4,17 +4,25 @@
 :func:`~zdcontrol.compile_loop`) and generates a right-hand side and an
 output map that return status codes instead of raising, so that numba can
 run them in a parallel loop; :func:`run_batch` integrates every run there,
-in parallel over the runs (numba's ``prange``), with the Dormand–Prince 5(4)
-integrator of :mod:`zdcontrol.dopri` (adaptive steps, PI step control,
-samples at ``timepts`` by its dense output). Each run ends with a status —
-``"ok"``, ``"diverged"`` (the divergence bound), ``"singular"`` (a controller
-guard) or ``"solver failure"`` (step-size underflow, a non-finite value) —
-and its stop time, as :class:`~zdcontrol.RunOutcome`.
+in parallel over the runs (numba's ``prange``), with an integrator that runs
+there too and samples at ``timepts`` by its own interpolant:
+
+- ``method="adams"`` (what ``"auto"`` uses first): the variable-order Adams
+  methods of LSODE, the non-stiff half of LSODA (:mod:`zdcontrol.adams`); on
+  the smooth loops of this library at tight tolerances it needs about five
+  times fewer right-hand-side evaluations than an explicit Runge–Kutta pair;
+- ``method="dopri5"``: the Dormand–Prince 5(4) pair with PI step control,
+  its dense output and its stiffness test (:mod:`zdcontrol.dopri`).
+
+Each run ends with a status — ``"ok"``, ``"diverged"`` (the divergence
+bound), ``"singular"`` (a controller guard) or ``"solver failure"``
+(step-size underflow, a non-finite value) — and its stop time, as
+:class:`~zdcontrol.RunOutcome`.
 
 Stiff runs (a ZGD controller with a large ``eta``) keep the implicit path:
-with ``method="auto"`` a run whose explicit integration trips the stiffness
-test of Hairer's ``DOPRI5`` or exceeds ``max_steps`` is run again by the
-per-run path, ODEPACK's LSODA with the analytic Jacobian
+with ``method="auto"`` a run whose Adams corrector keeps failing to converge
+(the signature of a stiff stretch) or that exceeds ``max_steps`` is run again
+by the per-run path, ODEPACK's LSODA with the analytic Jacobian
 (:meth:`~zdcontrol.CompiledLoop.integrate`); ``method="LSODA"`` sends every
 run there.
 
@@ -392,9 +400,11 @@ class BatchResult:
     errors : list of Exception or None
         The library's exception describing each failed run.
     methods : list of str
-        The integrator that produced each run: ``"dopri5"`` or ``"LSODA"``.
+        The integrator that produced each run: ``"adams"``, ``"dopri5"`` or
+        ``"LSODA"``.
     steps : numpy.ndarray
-        The Dormand–Prince steps of each run (0 for LSODA runs).
+        The steps of the batch integrator in each run (before a fallback to
+        LSODA).
     """
 
     timepts: np.ndarray
@@ -572,17 +582,18 @@ def run_batch(
     inputs : float or array_like, optional
         Loop inputs shared by the runs (see
         :meth:`~zdcontrol.CompiledLoop.input_array`); None: zero.
-    method : {"auto", "dopri5", "LSODA"}, default "auto"
-        ``"dopri5"``: Dormand–Prince for every run (a stiff run ends as a
-        ``"solver failure"``); ``"LSODA"``: the per-run path for every run;
-        ``"auto"``: Dormand–Prince, and LSODA for the runs it finds stiff.
+    method : {"auto", "adams", "dopri5", "LSODA"}, default "auto"
+        ``"adams"`` / ``"dopri5"``: variable-order Adams / Dormand–Prince
+        5(4) for every run (a stiff run ends as a ``"solver failure"``);
+        ``"LSODA"``: the per-run path for every run; ``"auto"``: Adams, and
+        LSODA for the runs it finds stiff.
     rtol, atol : float
         Tolerances.
     divergence_bound : float, optional
         A run whose state (at a step) or output (at a sample) exceeds it in
         magnitude stops as ``"diverged"``.
     max_steps : int, default 50000
-        Dormand–Prince steps after which a run counts as stiff.
+        Steps of the explicit integrator after which a run counts as stiff.
     threads : int, optional
         numba threads (default: numba's setting, all cores).
     store_states : bool, default True
@@ -750,7 +761,7 @@ def _error(kernel, fn, code, t, detail, x, p, context) -> Exception:
             x=x,
         )
     return SimulationError(
-        f"{kernel.name}: Dormand–Prince step size underflow at t = {t:.6g} "
+        f"{kernel.name}: step size underflow at t = {t:.6g} "
         f"(x = {xs}); the solution blows up or is not smooth here, try "
         "method='LSODA' or a looser rtol",
         t=t,
