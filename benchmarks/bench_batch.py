@@ -5,9 +5,10 @@ pi sin(t)/4 + pi/4, 10 s sampled every 10 ms, rtol 1e-8 atol 1e-10; 1000
 initial states uniform in [-1, 1]^4 (seed 4), as ``bench_sweep.py``. Runs
 per second, in one process, one after the other:
 
-- the batch engine (``zdcontrol.engine.run_batch``: Dormand–Prince 5(4) in
-  numba, parallel over the runs) on 1 and 2 threads, states and every output
-  sampled;
+- the batch engine (``zdcontrol.engine.run_batch``, in numba, parallel over
+  the runs) on 1 and 2 threads, states and every output sampled, with its
+  default integrator (variable-order Adams, ``method="auto"``) and with
+  Dormand–Prince 5(4) (``method="dopri5"``);
 - today's ``simulate_many``, serial (per-run LSODA through odeint);
 - CasADi's ``integrator("cvodes", ...).map`` over the same initial states,
   serial and with 2 threads, same tolerances and output grid; its right-hand
@@ -111,12 +112,17 @@ def main():
 
     rows = []
     engine = {}
-    for threads in (1, 2):
-        res, best, med = timed(
-            lambda th=threads: run_batch(kernel, T, X0, p, threads=th), rep
-        )
-        engine[threads] = res
-        rows.append((f"engine (dopri5, numba) {threads} thread(s)", best, med))
+    for method in ("adams", "dopri5"):
+        run_batch(kernel, T, X0[:2], p, method=method)  # compile / load
+        for threads in (1, 2):
+            res, best, med = timed(
+                lambda m=method, th=threads: run_batch(
+                    kernel, T, X0, p, threads=th, method=m
+                ),
+                rep,
+            )
+            engine[method, threads] = res
+            rows.append((f"engine ({method}) {threads} thread(s)", best, med))
     many, best, med = timed(
         lambda: zd.simulate_many(loop, T, X0s=X0, progress=False), rep
     )
@@ -131,21 +137,34 @@ def main():
     print(f"{'how':<46s} {'min s':>8s} {'median s':>9s} {'runs/s (best)':>14s}")
     for label, best, med in rows:
         print(f"{label:<46s} {best:8.3f} {med:9.3f} {n / best:14.0f}")
-    best_engine = min(r[1] for r in rows[:2])
-    best_casadi = min(r[1] for r in rows[3:])
-    print(f"engine (best) / CasADi map (best): {best_casadi / best_engine:.2f} x")
-    print(f"engine 2 threads / 1 thread: {rows[0][1] / rows[1][1]:.2f} x")
-    states = engine[2].states
-    same = np.array_equal(engine[1].states, states)
+    best = {label: b for label, b, _ in rows}
+    cas = min(
+        best["CasADi cvodes integrator.map, serial"],
+        best["CasADi cvodes integrator.map, 2 threads"],
+    )
+    for method in ("adams", "dopri5"):
+        one, two = (
+            best[f"engine ({method}) 1 thread(s)"],
+            best[f"engine ({method}) 2 thread(s)"],
+        )
+        print(
+            f"{method}: 2 threads / CasADi map (best of its two rows) "
+            f"{cas / two:.2f} x; 1 thread {cas / one:.2f} x; 2 threads / 1 thread "
+            f"{one / two:.2f} x; steps/run {engine[method, 2].steps.mean():.0f}"
+        )
+    states = engine["adams", 2].states
+    same = all(
+        np.array_equal(engine[m, 1].states, engine[m, 2].states)
+        for m in ("adams", "dopri5")
+    )
     print(f"engine 1 vs 2 threads bit-identical: {same}")
     d_many = max(np.max(np.abs(r.states - states[i])) for i, r in enumerate(many))
     d_cas = np.max(np.abs(np.moveaxis(casadi[1], 1, 0) - states))
-    print(f"max |x_engine - x_simulate_many| = {d_many:.2e}")
-    print(f"max |x_engine - x_casadi| = {d_cas:.2e}")
-    print(
-        f"engine statuses: {sorted(set(engine[2].status))}; "
-        f"mean steps/run {engine[2].steps.mean():.0f}"
-    )
+    d_rk = np.max(np.abs(engine["dopri5", 2].states - states))
+    print(f"max |x_adams - x_simulate_many| = {d_many:.2e}")
+    print(f"max |x_adams - x_casadi| = {d_cas:.2e}")
+    print(f"max |x_adams - x_dopri5| = {d_rk:.2e}")
+    print(f"statuses: {sorted(set(engine['adams', 2].status))}")
 
 
 if __name__ == "__main__":

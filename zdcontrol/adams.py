@@ -63,8 +63,10 @@ _KERNEL_START = "# -- kernel source starts here --"
 # -- kernel source starts here --
 #: Highest Adams order.
 MAXORD = 12
-# Corrector convergence failures after which a run counts as stiff.
+# Corrector convergence failures within _STIFF_WINDOW steps after which a run
+# counts as stiff (a non-stiff run has a few now and then).
 _STIFF_NCF = 25
+_STIFF_WINDOW = 100
 
 
 @_njit(error_model="numpy")
@@ -227,7 +229,8 @@ def integrate_run(
     crate = 0.7
     nfail = 0
     ncf = 0
-    ncf_total = 0
+    ncf_window = 0
+    window = 0
     steps = 0
     hu = h
     nxt = 1
@@ -277,9 +280,12 @@ def integrate_run(
         if not converged:
             _predict(yh, nq, -1.0)
             ncf += 1
-            ncf_total += 1
-            if ncf_total == _STIFF_NCF:
-                # the corrector keeps diverging: h |lambda| ~ 1, a stiff stretch
+            if steps - window > _STIFF_WINDOW:
+                window, ncf_window = steps, 0
+            ncf_window += 1
+            if ncf_window == _STIFF_NCF:
+                # the corrector keeps diverging: h |lambda| ~ 1 on every step
+                # tried, the step is bounded by stability, a stiff stretch
                 return STIFF, t, -1, steps
             if ncf == 10:
                 return UNDERFLOW, t, -1, steps

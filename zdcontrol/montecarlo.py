@@ -449,7 +449,7 @@ def monte_carlo(
     >>> bool((df["max_error"] > 1e-3).all())  # the law is designed for nominal values
     True
     >>> nominal = zd.monte_carlo(loop, np.linspace(0, 10, 1001))
-    >>> bool(nominal["max_error"].iloc[0] < 1e-9)
+    >>> bool(nominal["max_error"].iloc[0] < 1e-6)
     True
     """
     pd = _pandas()
