@@ -56,7 +56,7 @@ try:
     from numba import njit as _njit
 except ImportError:  # plain Python
 
-    def _njit(**_options):
+    def _njit(**_options):  # type: ignore[no-redef]
         return lambda fn: fn
 
 

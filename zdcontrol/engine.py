@@ -42,7 +42,7 @@ import time
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import control as ct
 import numpy as np
@@ -254,6 +254,8 @@ def _load(source: str) -> dict:
             fh.write(source)
         os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(modname, path)
+    if spec is None or spec.loader is None:
+        raise SimulationError(f"cannot import the generated kernel {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[modname] = module
     spec.loader.exec_module(module)
@@ -631,7 +633,7 @@ def run_batch(
             f"kernel must be a BatchKernel (from batch_kernel(loop)), got "
             f"{type(kernel).__name__}"
         )
-    method = check_choice(method, "method", _METHODS)
+    check_choice(method, "method", _METHODS)
     rtol = check_real(rtol, "rtol", low=0.0, low_open=True)
     atol = check_real(atol, "atol", low=0.0, low_open=True)
     bound = (
@@ -644,11 +646,11 @@ def run_batch(
         import numba
 
         threads = check_int(threads, "threads", low=1)
-        if threads > numba.config.NUMBA_NUM_THREADS:
+        most = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        if threads > most:
             raise ArgumentError(
-                f"threads = {threads} is more than numba's "
-                f"{numba.config.NUMBA_NUM_THREADS}; set NUMBA_NUM_THREADS or use "
-                "fewer"
+                f"threads = {threads} is more than numba's {most}; set "
+                "NUMBA_NUM_THREADS or use fewer"
             )
     T, X0, P, U = _check_runs(kernel, timepts, x0s, pvecs, inputs)
     sel = _output_rows(kernel, outputs)
@@ -939,7 +941,7 @@ def simulate_runs(
     X0 = np.asarray(x0s, dtype=float)
     nruns = X0.shape[0] if X0.ndim == 2 else 0
     P = param_matrix(kernel, params, nruns)
-    options = {
+    options: dict[str, Any] = {
         "method": method,
         "rtol": rtol,
         "atol": atol,
