@@ -2,6 +2,7 @@
 
 import tracemalloc
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -138,3 +139,11 @@ def test_peak_memory_is_bounded_by_the_chunk(fig4):
     assert large < 2.0 * small
     # the chunk's samples (800 runs x 2 signals x 2001 samples x 8 bytes) do show
     assert bigger_chunk > large + 0.5 * 800 * 2 * 2001 * 8
+
+
+def test_executor_chunks_equal_the_serial_table(fig4):
+    P = zd.uncertain_params(fig4, 12, names=["K_s", "m"], seed=4)
+    serial = zd.monte_carlo(fig4, T4, params=P, chunksize=12)
+    with ThreadPoolExecutor(2) as pool:
+        pooled = zd.monte_carlo(fig4, T4, params=P, chunksize=5, executor=pool)
+    pd.testing.assert_frame_equal(pooled, serial)

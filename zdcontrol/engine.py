@@ -38,6 +38,7 @@ import importlib.util
 import math
 import os
 import sys
+import threading
 import time
 import weakref
 from collections.abc import Mapping, Sequence
@@ -720,17 +721,24 @@ def run_batch(
     )
 
 
+# numba's default threading layer (workqueue) must not launch parallel
+# kernels from two Python threads at once: calls from threads (a thread pool,
+# a dask worker with several threads) take turns.
+_KERNEL_LOCK = threading.Lock()
+
+
 def _run_kernel(batch, threads, args, more, fail_x):
     import numba
 
-    previous = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(threads)
-    try:
-        with np.errstate(all="ignore"):
-            batch(*args, *more, fail_x)
-    finally:
-        numba.set_num_threads(previous)
+    with _KERNEL_LOCK:
+        previous = numba.get_num_threads()
+        if threads is not None:
+            numba.set_num_threads(threads)
+        try:
+            with np.errstate(all="ignore"):
+                batch(*args, *more, fail_x)
+        finally:
+            numba.set_num_threads(previous)
 
 
 def _error(kernel, fn, code, t, detail, x, p, context) -> Exception:
