@@ -106,8 +106,9 @@ def test_parameters_per_run_match_per_run_path(fig4):
     assert np.max(np.abs(res.states[0] - res.states[1])) > 1e-3
 
 
-@INTEGRATORS
-def test_singular_statuses_match_per_run_path(zd_nonlinear, method):
+def test_singular_statuses_match_per_run_path(zd_nonlinear):
+    # (Dormand–Prince's singular runs: test_diverging_run_matches_per_run_path)
+    method = "auto"
     # a(x) ~ x1 - x3: x1 = x3 is singular at once; the others are ok or reach
     # the singular set later (as the per-run path finds)
     T = np.linspace(0, 5, 501)
