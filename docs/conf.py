@@ -81,6 +81,7 @@ API_SECTIONS = {
     "zdcontrol.simulate": "Simulation",
     "zdcontrol.compiled": "Compiled backend",
     "zdcontrol.batch": "Batch runs",
+    "zdcontrol.montecarlo": "Monte Carlo",
     "zdcontrol.outcome": "Run outcomes",
     "zdcontrol.metrics": "Metrics",
     "zdcontrol.linear": "Linear baselines: LQR and PID",

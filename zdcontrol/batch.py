@@ -13,6 +13,7 @@ with its :class:`~zdcontrol.RunOutcome`; a failed run is never lost.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -23,6 +24,7 @@ import control as ct
 import numpy as np
 
 from .compiled import compiled_for
+from .distributed import is_client
 from .exceptions import ArgumentError, ArgumentTypeError
 from .simulate import (
     BACKENDS,
@@ -170,6 +172,51 @@ def _execute(pool, work, payload, chunks, T, U, options, bar) -> list:
     return results
 
 
+def _on_client(
+    loop,
+    T,
+    x0s,
+    params,
+    U,
+    client,
+    backend,
+    options,
+    chunksize,
+    on_failure,
+    combine,
+    progress,
+):
+    """The runs on a dask cluster: the batch engine, the kernel sent once per worker."""
+    from .engine import simulate_runs
+
+    if backend == "control" or options.method != "LSODA" or options.solver_kwargs:
+        raise ArgumentError(
+            "on a dask Client the runs go through the batch engine (zdcontrol."
+            "engine: Adams, LSODA for stiff runs): use backend='auto', 'numba' or "
+            "'compiled', method='LSODA' and no solver_kwargs"
+        )
+    bar = _Progress(len(x0s), progress)
+    bound = options.divergence_bound
+    try:
+        responses = simulate_runs(
+            loop,
+            T,
+            np.vstack(x0s),
+            params,
+            U,
+            executor=client,
+            rtol=options.rtol,
+            atol=options.atol,
+            divergence_bound=bound if math.isfinite(bound) else None,
+            chunksize=chunksize,
+            on_failure=on_failure,
+            progress=bar.update,
+        )
+    finally:
+        bar.close()
+    return _combine(responses) if combine else responses
+
+
 def simulate_many(
     loop: ct.InputOutputSystem,
     timepts,
@@ -295,6 +342,21 @@ def simulate_many(
     x0s = [initial_state(loop, x0) for x0 in x_list]
     U = input_array(loop, T, inputs)
     p_checked = [check_params(loop, p) for p in p_list]
+    if is_client(executor):
+        return _on_client(
+            loop,
+            T,
+            x0s,
+            p_checked,
+            U,
+            executor,
+            chosen,
+            options,
+            chunksize,
+            on_failure,
+            combine,
+            progress,
+        )
     executor = _executor(executor)
 
     compiled, reason, spent = None, None, 0.0

@@ -137,15 +137,54 @@ def _write_verified(path: str, source: str) -> bool:
     return True
 
 
-def _namespace(source: str, modname: str, path: str | None) -> dict:
-    """Execute the freshly generated ``source`` (never a file's content)."""
+def _namespace(source: str, modname: str, disk: bool) -> tuple[dict, str | None]:
+    """Execute the freshly generated ``source`` (never a file's content).
+
+    With ``disk``, the source is also written (verified) to the cache
+    directory, so that numba can keep machine code beside it; the module's
+    global ``_ZD_CACHE`` says whether that worked (the path, else None).
+    """
+    path = None
+    directory = cache_dir() if disk else None
+    if directory is not None:
+        candidate = os.path.join(directory, modname + ".py")
+        if _write_verified(candidate, source):
+            path = candidate
     module = types.ModuleType(modname)
+    module.__dict__["_ZD_CACHE"] = path is not None
     if path is not None:
         module.__file__ = path
         sys.modules[modname] = module
     code = compile(source, path or f"<zdcontrol {modname}>", "exec")
     exec(code, vars(module))  # the source generated in this process, not a file
-    return vars(module)
+    return vars(module), path
+
+
+def load_generated(source: str, prefix: str) -> dict:
+    """The namespace of generated source that compiles itself with numba.
+
+    For generated modules whose functions carry their own numba decorators
+    (the batch engine's kernels): the module's global ``_ZD_CACHE`` is True
+    when the verified file in the per-user cache lets numba cache machine
+    code, and the decorators should pass it as ``cache=``.
+
+    Parameters
+    ----------
+    source : str
+        The generated source.
+    prefix : str
+        Module name prefix (the source's digest is appended).
+
+    Returns
+    -------
+    dict
+        The module's namespace; the same dict for the same source.
+    """
+    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
+    key = (digest, prefix)
+    if key not in _LOADED:
+        _LOADED[key] = _namespace(source, f"{prefix}_{digest}", True)[0]
+    return _LOADED[key]
 
 
 def load(source: str, jit: bool) -> dict:
@@ -168,14 +207,7 @@ def load(source: str, jit: bool) -> dict:
     key = (digest, jit)
     if key in _LOADED:
         return _LOADED[key]
-    modname = f"_zdcontrol_loop_{digest}"
-    directory = cache_dir() if jit else None
-    path = None
-    if directory is not None:
-        candidate = os.path.join(directory, modname + ".py")
-        if _write_verified(candidate, source):
-            path = candidate
-    namespace = _namespace(source, modname, path)
+    namespace, path = _namespace(source, f"_zdcontrol_loop_{digest}", jit)
     funcs = {k: namespace[k] for k in FUNCTIONS}
     if jit:
         import numba
