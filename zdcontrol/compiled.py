@@ -400,7 +400,16 @@ def _codegen(name: str, form: _Form, param_syms: list) -> str:
     ]
 
     # Jacobian
-    jac = [sp.diff(f, x) for f in form.dynamics for x in form.states]
+    # A non-smooth right-hand side (sign, Abs, Heaviside: finite-time ZD
+    # activations, saturations) differentiates into DiracDelta terms, which
+    # no code printer knows. They vanish away from the switching surface
+    # (a set of measure zero, which the solver's Newton iterations never
+    # need), so the Jacobian keeps the derivative of each smooth piece.
+    jac = [
+        sp.diff(f, x).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
+        for f in form.dynamics
+        for x in form.states
+    ]
     lines, red, _ = body(jac)
     src += ["", "", "def jac(t, x, p, T, U, st):"]
     src += unpack(lambda i: f"x[{i}]", jac) + lines
