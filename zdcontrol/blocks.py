@@ -119,8 +119,9 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
     name : str, optional
         System name.
     guards : sequence of Guard, optional
-        Divisors checked each time the outputs are evaluated (the block must
-        then have no states). A failing guard is recorded in
+        Divisors checked each time the outputs are evaluated (python-control
+        evaluates a block's outputs before its update at every step, so this
+        covers blocks with states too). A failing guard is recorded in
         :attr:`singularity` (the outputs are then zero) and raised as
         :class:`SingularityError` at the block's next evaluation at another
         time, or by :func:`~zdcontrol.simulate` at the end of a run.
@@ -142,7 +143,7 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
     ------
     ValueError
         If the number of dynamics expressions differs from the number of
-        states, or a block with states has guards.
+        states.
 
     Examples
     --------
@@ -190,8 +191,6 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         self.guard_slice = guard_state_slice or slice(None)
         if len(self.sym_dynamics) != len(self.sym_states):
             raise ValueError("one dynamics expression per state is required")
-        if self.guards and self.sym_states:
-            raise ValueError("guards are supported on static blocks only")
 
         psyms = list(self.sym_params)
         self._pnames = [str(p) for p in psyms]
