@@ -50,6 +50,7 @@ from .loop import closed_loop
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
+from .robust import integral_zgd_controller, regularized_zd_controller, zg_controller
 from .simulate import initial_state, simulate
 from .study import (
     Scenario,
@@ -98,6 +99,7 @@ __all__ = [
     "flat_reference_map",
     "gd_controller",
     "initial_state",
+    "integral_zgd_controller",
     "lie_derivative",
     "linearize",
     "lqr_tracker",
@@ -106,6 +108,7 @@ __all__ = [
     "pid_controller",
     "plants",
     "reference",
+    "regularized_zd_controller",
     "saturation",
     "simulate",
     "simulate_many",
@@ -115,5 +118,6 @@ __all__ = [
     "zd_coefficients",
     "zd_controller",
     "zd_design",
+    "zg_controller",
     "zgd_controller",
 ]

@@ -20,11 +20,12 @@ A new ZD variant is written the same way (see the example of
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 
 import sympy as sp
 
+from .activations import ActivationName
 from .affine import AffineSystem
 from .blocks import TIME, Guard, SymbolicIOSystem
 from .design import ZDDesign, zd_design
@@ -412,6 +413,10 @@ def zd_controller(
     name: str = "zd",
     tol: float = 1e-6,
     umax: float = 1e6,
+    *,
+    activation: ActivationName | Callable[[sp.Symbol], sp.Expr] = "linear",
+    p: float | None = None,
+    integral: bool = False,
 ) -> ControllerBlock:
     """The ZD tracking controller of order ``r`` (eq. 14) as a static block.
 
@@ -436,6 +441,16 @@ def zd_controller(
         It also raises it when the law would exceed ``umax`` in magnitude:
         near the DBZ set ``|u|`` grows like ``1/|a|`` and a trajectory may
         approach the set without ever reaching ``tol``.
+    activation : str or callable, default "linear"
+        The last ZD stage ``de_r/dt = -lambda_r phi(e_r)`` with ``phi`` from
+        :mod:`zdcontrol.activations` ("linear", "power-sigmoid", "sinh",
+        "sign-bi-power" (finite time)) or a callable building a sympy
+        expression; see :func:`zdcontrol.robust.zd_variant_controller`.
+    p : float, optional
+        The activation's shape parameter (sign-bi-power: 0 < p < 1).
+    integral : bool, default False
+        Integral-enhanced ZD: the block's state is ``xi = int e`` and the ZD
+        polynomial has order ``r + 1`` (so ``r + 1`` lambdas).
 
     Returns
     -------
@@ -467,6 +482,19 @@ def zd_controller(
     >>> ctrl.input_labels[-1], ctrl.output_labels
     ('yd[4]', ['u'])
     """
+    if integral is not False or p is not None or not _is_linear(activation):
+        from .robust import zd_variant_controller
+
+        return zd_variant_controller(
+            system,
+            lambdas,
+            activation=activation,
+            p=p,
+            integral=integral,
+            name=name,
+            tol=tol,
+            umax=umax,
+        )
     name = _check_name(name)
     tol = check_real(tol, "tol", low=0, low_open=True)
     umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
@@ -492,6 +520,10 @@ def zd_controller(
         name=name,
         settings={"tol": tol, "umax": umax},
     )
+
+
+def _is_linear(activation) -> bool:
+    return isinstance(activation, str) and activation == "linear"
 
 
 def zgd_controller(
