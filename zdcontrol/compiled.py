@@ -501,6 +501,34 @@ def _load(source: str, jit: bool) -> dict:
 # -- the compiled loop --------------------------------------------------------
 
 
+def _tolerant_jacobian(rhs, jacf):
+    """The analytic Jacobian, by forward differences where it is not finite.
+
+    At a point where the right-hand side is continuous but not differentiable
+    (``sign(e) |e|^p`` at ``e = 0``, a finite-time ZD activation) the
+    analytic Jacobian divides by zero; the solver only needs an approximate
+    Jacobian for its Newton iterations, so a difference quotient serves there.
+    """
+
+    def jac(t, x, *args):
+        try:
+            J = jacf(t, x, *args)
+            if np.all(np.isfinite(J)):
+                return J
+        except ArithmeticError:
+            pass
+        f0 = np.asarray(rhs(t, x, *args), dtype=float)
+        J = np.empty((x.size, x.size))
+        for j in range(x.size):
+            h = 1.49e-8 * max(1.0, abs(x[j]))
+            step = np.array(x, dtype=float)
+            step[j] += h
+            J[:, j] = (np.asarray(rhs(t, step, *args), dtype=float) - f0) / h
+        return J
+
+    return jac
+
+
 def _raised_inside(exc: Exception, st: np.ndarray) -> bool:
     """Whether an exception comes from evaluating the generated functions."""
     if st[0] != 0 or isinstance(exc, ArithmeticError):
@@ -788,7 +816,7 @@ class CompiledLoop:
                     x0,
                     T,
                     args=args,
-                    Dfun=fn["jac"],
+                    Dfun=_tolerant_jacobian(fn["rhs"], fn["jac"]),
                     tfirst=True,
                     rtol=rtol,
                     atol=atol,
@@ -813,7 +841,7 @@ class CompiledLoop:
         return np.ascontiguousarray(X.T)
 
     def _solve_ivp(self, fn, T, x0, args, method, rtol, atol, kwargs):
-        rhs, jacf = fn["rhs"], fn["jac"]
+        rhs, jacf = fn["rhs"], _tolerant_jacobian(fn["rhs"], fn["jac"])
         options = dict(kwargs)
         if method in _JACOBIAN_METHODS:
             options.setdefault("jac", lambda t, x: jacf(t, x, *args))
