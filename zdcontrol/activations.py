@@ -20,7 +20,7 @@ name               ``phi(e)``                                        ``p`` (defa
 ``power-sigmoid``  ``e^p`` for ``|e| >= 1``, else                    odd integer >= 3 (3)
                    ``tanh(xi e / 2) / tanh(xi / 2)``, ``xi = 4``
 ``sinh``           ``sinh(p e)``                                     gain > 0 (1)
-``sign-bi-power``  ``(sgn(e)|e|^p + sgn(e)|e|^(1/p)) / 2``           exponent in (0, 1) (1/2)
+``sign-bi-power``  ``(sgn(e)|e|^p + sgn(e)|e|^(1/p)) / 2``           exponent in (0, 1) (3/4)
 =================  ===============================================  ==========================
 
 A callable ``phi(e) -> sympy.Expr`` adds a user activation (checked: real,
@@ -36,6 +36,16 @@ Dropping ``w^(1/p)`` gives ``t_f <= 2 w_0^(1-p) / (lambda (1-p))``. For
 above) gives the tighter ``t_f <= 2 (1 + p - p w_0^((p-1)/p)) / (lambda
 (1-p))``, which stays below ``2 (1 + p) / (lambda (1-p))`` for every
 ``w_0``: :func:`finite_time_bound` returns the smaller of the two.
+
+**Solver settings.** ``phi`` is continuous but not Lipschitz at 0, so after
+the finite-time hit a solver keeps ``e_n`` at zero only to its tolerance and
+its step size shrinks like ``atol^(1-p)``. With ``p >= 0.7`` the default
+LSODA (compiled backends) integrates the flexible-joint loop in under a
+second (20 s horizon); ``p = 1/2`` costs ten times more there and a minute
+per simulated 2 s on the python-control backend, hence the default ``p =
+3/4``. On small loops ``method="BDF"`` (implicit: its backward step on
+``-k sgn(e)|e|^p`` cannot overshoot zero) is clean for every ``p``;
+``method="Radau"`` does not finish.
 """
 
 from __future__ import annotations
@@ -150,7 +160,7 @@ def _check_p(name: str, p) -> float | None:
         return float(power)
     if name == "sinh":
         return check_real(1.0 if p is None else p, "p (the gain of sinh)", low=0, low_open=True)
-    value = 0.5 if p is None else p
+    value = 0.75 if p is None else p
     try:
         return check_real(value, "p", low=0, high=1, low_open=True, high_open=True)
     except ArgumentError as exc:
@@ -175,7 +185,7 @@ def activation(
     p : float, optional
         The activation's shape parameter: the odd power of power-sigmoid
         (default 3), the gain of sinh (default 1), the exponent of
-        sign-bi-power in (0, 1) (default 1/2). Not accepted for linear or a
+        sign-bi-power in (0, 1) (default 3/4). Not accepted for linear or a
         callable.
 
     Returns
