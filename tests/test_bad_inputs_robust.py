@@ -56,14 +56,14 @@ CASES = [
     (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=float("nan")), zd.DesignError, "delta"),
     (lambda: zd.zg_controller(PLANT, 10, eta=0.0, delta=1.0), zd.DesignError, "eta must be finite and > 0"),
     (lambda: zd.zg_controller(PLANT, 10, eta=float("inf"), delta=1.0), zd.DesignError, "eta"),
-    (lambda: zd.zg_controller(PLANT, 10, eta="1", delta=1.0), zd.DesignError, "eta"),
+    (lambda: zd.zg_controller(PLANT, 10, eta="1", delta=1.0), zd.ArgumentTypeError, "eta must be a real"),
     (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=1.0, u0=float("nan")), zd.ArgumentError, "u0"),
     (lambda: zd.zg_controller(PLANT, [1, 2], eta=1.0, delta=1.0), zd.DesignError, "order 4"),
     # regularized ZD
     (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=0.0), zd.DesignError, "epsilon must be finite and > 0"),
     (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=-1e-3), zd.DesignError, "epsilon"),
     (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=float("nan")), zd.DesignError, "epsilon"),
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=True), zd.DesignError, "epsilon"),
+    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=True), zd.ArgumentTypeError, "epsilon must be a real"),
     (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=1.0, name=""), zd.ArgumentTypeError, "name"),
     # the finite-time bound
     (lambda: activations.finite_time_bound(1.0, 10.0, 1.5), zd.ArgumentError, "p must be < 1"),
