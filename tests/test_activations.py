@@ -144,7 +144,9 @@ def test_bound_tighter_branch_by_hand():
     assert finite_time_bound(16.0, 1.0, 0.5) < 16.0
     # and settling_time is the quadrature (w^p + w^(1/p) with p = 1/2):
     # int_0^1 dw / (sqrt(w) + w^2) = int_0^1 2 s ds / (s + s^4), s = sqrt(w)
-    hand = 2 * 2 * sum(1 / (1 + s**3) for s in (np.arange(200000) + 0.5) / 200000) / 200000
+    hand = (
+        2 * 2 * sum(1 / (1 + s**3) for s in (np.arange(200000) + 0.5) / 200000) / 200000
+    )
     assert settling_time(1.0, 1.0, 0.5) == pytest.approx(hand, rel=1e-8)
 
 

@@ -44,33 +44,105 @@ CASES = [
     (fj(activation=lambda e: e + sp.I), zd.ExpressionError, "real and finite"),
     (fj(activation=lambda e: sp.atan(e), p=2), zd.ArgumentError, "inside your"),
     # integral-enhanced ZD
-    (lambda: zd.zd_controller(PLANT, [10] * 4, integral=True), zd.DesignError, "r + 1 = 5"),
-    (lambda: zd.zd_controller(PLANT, [10] * 6, integral=True), zd.DesignError, "r + 1 = 5"),
+    (
+        lambda: zd.zd_controller(PLANT, [10] * 4, integral=True),
+        zd.DesignError,
+        "r + 1 = 5",
+    ),
+    (
+        lambda: zd.zd_controller(PLANT, [10] * 6, integral=True),
+        zd.DesignError,
+        "r + 1 = 5",
+    ),
     (fj(integral=1), zd.ArgumentTypeError, "integral must be True or False"),
     (fj(integral="yes"), zd.ArgumentTypeError, "integral must be True or False"),
     (fj(integral=True, tol=0.0), zd.ArgumentError, "tol must be > 0"),
-    (lambda: zd.integral_zgd_controller(PLANT, [1] * 4, eta=1.0), zd.DesignError, "r + 1"),
+    (
+        lambda: zd.integral_zgd_controller(PLANT, [1] * 4, eta=1.0),
+        zd.DesignError,
+        "r + 1",
+    ),
     # ZG switching
-    (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=0.0), zd.DesignError, "delta must be finite and > 0"),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=0.0),
+        zd.DesignError,
+        "delta must be finite and > 0",
+    ),
     (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=-1.0), zd.DesignError, "delta"),
-    (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=float("nan")), zd.DesignError, "delta"),
-    (lambda: zd.zg_controller(PLANT, 10, eta=0.0, delta=1.0), zd.DesignError, "eta must be finite and > 0"),
-    (lambda: zd.zg_controller(PLANT, 10, eta=float("inf"), delta=1.0), zd.DesignError, "eta"),
-    (lambda: zd.zg_controller(PLANT, 10, eta="1", delta=1.0), zd.ArgumentTypeError, "eta must be a real"),
-    (lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=1.0, u0=float("nan")), zd.ArgumentError, "u0"),
-    (lambda: zd.zg_controller(PLANT, [1, 2], eta=1.0, delta=1.0), zd.DesignError, "order 4"),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=float("nan")),
+        zd.DesignError,
+        "delta",
+    ),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta=0.0, delta=1.0),
+        zd.DesignError,
+        "eta must be finite and > 0",
+    ),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta=float("inf"), delta=1.0),
+        zd.DesignError,
+        "eta",
+    ),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta="1", delta=1.0),
+        zd.ArgumentTypeError,
+        "eta must be a real",
+    ),
+    (
+        lambda: zd.zg_controller(PLANT, 10, eta=1.0, delta=1.0, u0=float("nan")),
+        zd.ArgumentError,
+        "u0",
+    ),
+    (
+        lambda: zd.zg_controller(PLANT, [1, 2], eta=1.0, delta=1.0),
+        zd.DesignError,
+        "order 4",
+    ),
     # regularized ZD
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=0.0), zd.DesignError, "epsilon must be finite and > 0"),
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=-1e-3), zd.DesignError, "epsilon"),
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=float("nan")), zd.DesignError, "epsilon"),
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=True), zd.ArgumentTypeError, "epsilon must be a real"),
-    (lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=1.0, name=""), zd.ArgumentTypeError, "name"),
+    (
+        lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=0.0),
+        zd.DesignError,
+        "epsilon must be finite and > 0",
+    ),
+    (
+        lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=-1e-3),
+        zd.DesignError,
+        "epsilon",
+    ),
+    (
+        lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=float("nan")),
+        zd.DesignError,
+        "epsilon",
+    ),
+    (
+        lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=True),
+        zd.ArgumentTypeError,
+        "epsilon must be a real",
+    ),
+    (
+        lambda: zd.regularized_zd_controller(PLANT, 10, epsilon=1.0, name=""),
+        zd.ArgumentTypeError,
+        "name",
+    ),
     # the finite-time bound
-    (lambda: activations.finite_time_bound(1.0, 10.0, 1.5), zd.ArgumentError, "p must be < 1"),
-    (lambda: activations.finite_time_bound(1.0, 0.0, 0.5), zd.ArgumentError, "lam must be > 0"),
+    (
+        lambda: activations.finite_time_bound(1.0, 10.0, 1.5),
+        zd.ArgumentError,
+        "p must be < 1",
+    ),
+    (
+        lambda: activations.finite_time_bound(1.0, 0.0, 0.5),
+        zd.ArgumentError,
+        "lam must be > 0",
+    ),
     (lambda: activations.settling_time(float("inf"), 1.0, 0.5), zd.ArgumentError, "e0"),
     # error stages
-    (lambda: robust.error_stages(zd.zd_design(PLANT, 10, order=5)), zd.DesignError, "1 integral"),
+    (
+        lambda: robust.error_stages(zd.zd_design(PLANT, 10, order=5)),
+        zd.DesignError,
+        "1 integral",
+    ),
 ]
 
 

@@ -46,8 +46,9 @@ def test_integral_law_by_hand():
 
 def test_plain_zd_offset_is_a_d_over_lambda4(plant):
     """P(s) E = a D: a constant d leaves e = a d / c_4 = a d / lambda^4."""
-    loop = zd.closed_loop(plant, zd.zd_controller(plant, 10), zd.reference(PATH1, 4),
-                          disturbance=True)
+    loop = zd.closed_loop(
+        plant, zd.zd_controller(plant, 10), zd.reference(PATH1, 4), disturbance=True
+    )
     resp = zd.simulate(loop, np.linspace(0, 8, 81), inputs={"d": 0.5})
     assert resp.outputs[2, -1] == pytest.approx(A_FJ * 0.5 / 1e4, rel=1e-6)
 
@@ -58,8 +59,9 @@ def test_integral_zd_rejects_a_constant_disturbance(plant, backend):
     loop = zd.closed_loop(plant, ctrl, zd.reference(PATH1, 4), disturbance=True)
     with warnings.catch_warnings():
         warnings.simplefilter("error", zd.FallbackWarning)
-        resp = zd.simulate(loop, np.linspace(0, 8, 401), inputs={"d": 0.5},
-                           backend=backend)
+        resp = zd.simulate(
+            loop, np.linspace(0, 8, 401), inputs={"d": 0.5}, backend=backend
+        )
     assert _steady(resp, 6.0) <= 1e-6
     # xi settles where c_5 xi = a d, i.e. xi -> a d / lambda^5
     assert resp.states[4, -1] == pytest.approx(A_FJ * 0.5 / 1e5, rel=1e-4)
@@ -69,11 +71,18 @@ def test_integral_zd_rejects_a_constant_error_in_the_law(plant):
     """u = law + 0.3 is the same as d = 0.3; plain ZD keeps a d / lambda^4."""
     izd = zd.zd_controller(plant, 10, integral=True)
     d = izd.design
-    biased = zd.controller_block(d.zd, d.law + 0.3, states=d.states,
-                                 dynamics=d.dynamics, state_names=d.state_names,
-                                 kind="izd", name="biased")
-    resp = zd.simulate(zd.closed_loop(plant, biased, zd.reference(PATH1, 4)),
-                       np.linspace(0, 8, 401))
+    biased = zd.controller_block(
+        d.zd,
+        d.law + 0.3,
+        states=d.states,
+        dynamics=d.dynamics,
+        state_names=d.state_names,
+        kind="izd",
+        name="biased",
+    )
+    resp = zd.simulate(
+        zd.closed_loop(plant, biased, zd.reference(PATH1, 4)), np.linspace(0, 8, 401)
+    )
     assert _steady(resp, 6.0) <= 1e-6
 
 
@@ -161,8 +170,9 @@ def test_regularized_error_grows_with_epsilon_as_the_reduced_equation(scalar):
             x = 2 + np.sin(tt) + z[0]
             return [-5 * z[0] + eps * (1 + 5 * z[0] - np.cos(tt)) / (x**2 + eps)]
 
-        sol = solve_ivp(reduced, (5, 10), [e[500]], t_eval=t[500:], rtol=1e-11,
-                        atol=1e-14)
+        sol = solve_ivp(
+            reduced, (5, 10), [e[500]], t_eval=t[500:], rtol=1e-11, atol=1e-14
+        )
         np.testing.assert_allclose(e[500:], sol.y[0], atol=1e-7)
         peaks.append(np.abs(e[500:]).max())
     assert peaks[0] < peaks[1] < peaks[2]
@@ -172,8 +182,9 @@ def test_regularized_error_grows_with_epsilon_as_the_reduced_equation(scalar):
 VARIANTS = {
     "izd": lambda p: zd.zd_controller(p, 10, integral=True),
     "ftzd": lambda p: zd.zd_controller(p, 10, activation="sign-bi-power"),
-    "izd-ps": lambda p: zd.zd_controller(p, 10, integral=True,
-                                         activation="power-sigmoid"),
+    "izd-ps": lambda p: zd.zd_controller(
+        p, 10, integral=True, activation="power-sigmoid"
+    ),
     "zg": lambda p: zd.zg_controller(p, 10, eta=1e-5, delta=1.0),
     "rzd": lambda p: zd.regularized_zd_controller(p, 10, epsilon=1e3),
     "izgd": lambda p: zd.integral_zgd_controller(p, 10, eta=1e-5),
@@ -183,8 +194,13 @@ VARIANTS = {
 @pytest.mark.parametrize("make", VARIANTS.values(), ids=list(VARIANTS))
 def test_every_variant_fuses_and_matches_python_control(plant, make):
     ctrl = make(plant)
-    loop = zd.closed_loop(plant, ctrl, zd.reference("0.1*sin(t)", 4),
-                          disturbance=True, params={"K_s": 1.61 * 0.9})
+    loop = zd.closed_loop(
+        plant,
+        ctrl,
+        zd.reference("0.1*sin(t)", 4),
+        disturbance=True,
+        params={"K_s": 1.61 * 0.9},
+    )
     t = np.linspace(0, 1, 101)
     with warnings.catch_warnings():
         warnings.simplefilter("error", zd.FallbackWarning)

@@ -13,15 +13,15 @@ with ``phi(0) = 0``, so ``V = e_n^2 / 2`` has ``dV/dt = -lambda_n e_n
 phi(e_n) < 0`` for ``e_n != 0``: ``e_n -> 0``, and the earlier (linear,
 stable) stages then bring ``e`` to zero.
 
-=================  ===============================================  ==========================
-name               ``phi(e)``                                        ``p`` (default)
-=================  ===============================================  ==========================
-``linear``         ``e``                                             none
-``power-sigmoid``  ``e^p`` for ``|e| >= 1``, else                    odd integer >= 3 (3)
-                   ``tanh(xi e / 2) / tanh(xi / 2)``, ``xi = 4``
-``sinh``           ``sinh(p e)``                                     gain > 0 (1)
-``sign-bi-power``  ``(sgn(e)|e|^p + sgn(e)|e|^(1/p)) / 2``           exponent in (0, 1) (3/4)
-=================  ===============================================  ==========================
+=================  ==========================================  ===================
+name               ``phi(e)``                                  ``p`` (default)
+=================  ==========================================  ===================
+``linear``         ``e``                                       none
+``power-sigmoid``  ``e^p`` for ``|e| >= 1``, else              odd integer >= 3
+                   ``tanh(xi e / 2) / tanh(xi / 2)``, xi = 4   (3)
+``sinh``           ``sinh(p e)``                               gain > 0 (1)
+``sign-bi-power``  ``(sgn(e)|e|^p + sgn(e)|e|^(1/p)) / 2``     in (0, 1) (3/4)
+=================  ==========================================  ===================
 
 A callable ``phi(e) -> sympy.Expr`` adds a user activation (checked: real,
 finite, ``phi(0) = 0`` and strictly increasing on ``[-5, 5]``).
@@ -159,7 +159,9 @@ def _check_p(name: str, p) -> float | None:
             )
         return float(power)
     if name == "sinh":
-        return check_real(1.0 if p is None else p, "p (the gain of sinh)", low=0, low_open=True)
+        return check_real(
+            1.0 if p is None else p, "p (the gain of sinh)", low=0, low_open=True
+        )
     value = 0.75 if p is None else p
     try:
         return check_real(value, "p", low=0, high=1, low_open=True, high_open=True)
@@ -248,8 +250,9 @@ def _user_phi(fn: Callable) -> sp.Expr:
         out = fn(E)
     except Exception as exc:
         raise ArgumentTypeError(
-            f"the activation callable failed on the sympy symbol e ({type(exc).__name__}: "
-            f"{exc}); write it with sympy functions (sp.tanh, sp.Abs), not numpy"
+            f"the activation callable failed on the sympy symbol e "
+            f"({type(exc).__name__}: {exc}); write it with sympy functions "
+            "(sp.tanh, sp.Abs), not numpy"
         ) from exc
     if isinstance(out, bool) or not isinstance(out, sp.Expr | int | float):
         raise ArgumentTypeError(
@@ -275,9 +278,7 @@ def _user_phi(fn: Callable) -> sp.Expr:
             sp.lambdify(E, phi, "numpy")(_GRID) * np.ones_like(_GRID), dtype=complex
         )
     if not np.all(np.isfinite(values)) or np.any(np.abs(values.imag) > 0):
-        raise ExpressionError(
-            f"the activation {phi} is not real and finite on [-5, 5]"
-        )
+        raise ExpressionError(f"the activation {phi} is not real and finite on [-5, 5]")
     real = values.real
     at0 = real[len(_GRID) // 2]
     if abs(at0) > 1e-12:

@@ -115,7 +115,11 @@ def error_stages(design: ZDDesign, integrals: Sequence[sp.Expr] = ()) -> tuple:
     derivs = [*reversed(list(integrals)), *(system.lie_f(j) - yd[j] for j in range(r))]
     stages = []
     for k in range(1, n + 1):
-        b = (sp.S.One, *zd_coefficients(design.lambdas[: k - 1])) if k > 1 else (sp.S.One,)
+        b = (
+            (sp.S.One, *zd_coefficients(design.lambdas[: k - 1]))
+            if k > 1
+            else (sp.S.One,)
+        )
         stages.append(sp.Add(*(bj * derivs[k - 1 - j] for j, bj in enumerate(b))))
     return tuple(stages)
 
@@ -298,7 +302,8 @@ def smooth_weight(s: sp.Expr) -> sp.Expr:
     --------
     >>> import sympy as sp
     >>> s = sp.Symbol("s")
-    >>> [smooth_weight(s).subs(s, v) for v in (0, sp.Rational(1, 4), sp.Rational(5, 8), 1, 2)]
+    >>> quarter, mid = sp.Rational(1, 4), sp.Rational(5, 8)
+    >>> [smooth_weight(s).subs(s, v) for v in (0, quarter, mid, 1, 2)]
     [0, 0, 1/2, 1, 1]
     """
     tau = (s - sp.Rational(1, 4)) * sp.Rational(4, 3)
