@@ -142,14 +142,7 @@ def _sign_bi_power(p: float) -> sp.Expr:
     return (sp.sign(E) * sp.Abs(E) ** q + sp.sign(E) * sp.Abs(E) ** (1 / q)) / 2
 
 
-def _check_p(name: str, p) -> float | None:
-    if name == "linear":
-        if p is not None:
-            raise ArgumentError(
-                f"the linear activation takes no p, got p={p!r}; leave p out or "
-                "choose activation='sign-bi-power', 'power-sigmoid' or 'sinh'"
-            )
-        return None
+def _check_p(name: str, p) -> float:
     if name == "power-sigmoid":
         power = check_int(3 if p is None else p, "p (the power of power-sigmoid)")
         if power < 3 or power % 2 == 0:
@@ -233,10 +226,15 @@ def activation(
             f"{type(kind).__name__} {kind!r}"
         )
     name = check_choice(kind, "activation", ACTIVATIONS)
-    value = _check_p(name, p)
     if name == "linear":
-        phi: sp.Expr = E
-    elif name == "power-sigmoid":
+        if p is not None:
+            raise ArgumentError(
+                f"the linear activation takes no p, got p={p!r}; leave p out or "
+                "choose activation='sign-bi-power', 'power-sigmoid' or 'sinh'"
+            )
+        return Activation(name, E, None)
+    value = _check_p(name, p)
+    if name == "power-sigmoid":
         phi = _power_sigmoid(value)
     elif name == "sinh":
         phi = sp.sinh(sp.Float(value) * E)
