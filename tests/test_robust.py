@@ -98,6 +98,18 @@ def test_integral_zd_ramp_disturbance_error_is_a_k_over_lambda5(plant):
     assert errors[0] > errors[1] > errors[2] > 0
 
 
+@pytest.mark.parametrize("backend", ["auto", "control"])
+def test_integral_zd_keeps_the_dbz_guard(scalar, backend):
+    """A block with a state keeps ZD's guard on a(x) = x."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.DBZWarning)
+        izd = zd.zd_controller(scalar, 5, integral=True)
+    loop = zd.closed_loop(scalar, izd, zd.reference("2 + sin(t)", 1))
+    with pytest.raises(zd.SingularityError) as info:
+        zd.simulate(loop, np.linspace(0, 1, 11), X0={"x": 0.0}, backend=backend)
+    assert info.value.t == 0.0
+
+
 def test_integral_zgd_rejects_a_constant_disturbance(plant):
     ctrl = zd.integral_zgd_controller(plant, 10, eta=1e-5)
     loop = zd.closed_loop(plant, ctrl, zd.reference("pi/4", 4), disturbance=True)

@@ -481,6 +481,13 @@ def zd_controller(
     >>> ctrl = zd_controller(flexible_joint(), [10, 10, 10, 10])
     >>> ctrl.input_labels[-1], ctrl.output_labels
     ('yd[4]', ['u'])
+
+    Integral-enhanced (``r + 1 = 5`` lambdas) and finite-time variants:
+
+    >>> zd_controller(flexible_joint(), [10] * 5, integral=True).state_labels
+    ['xi']
+    >>> zd_controller(flexible_joint(), 10, activation="sign-bi-power").design.kind
+    'zd-sign-bi-power'
     """
     if integral is not False or p is not None or not _is_linear(activation):
         from .robust import zd_variant_controller
