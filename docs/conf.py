@@ -75,6 +75,7 @@ API_SECTIONS = {
     "zdcontrol.lie": "Lie derivatives and the relative degree",
     "zdcontrol.design": "Design: the ZD derivation",
     "zdcontrol.controllers": "Controllers: ZD, ZGD, GD and your own laws",
+    "zdcontrol.robust": "The robust ZD family",
     "zdcontrol.blocks": "Blocks",
     "zdcontrol.reference": "Reference generators",
     "zdcontrol.loop": "Closed loop",

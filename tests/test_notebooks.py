@@ -17,7 +17,7 @@ NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 
 def test_the_notebooks_are_there():
     stems = [path.stem[:2] for path in NOTEBOOKS]
-    assert stems == ["01", "02", "03", "04", "05", "06"]
+    assert stems == ["01", "02", "03", "04", "05", "06", "07"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

@@ -65,6 +65,7 @@ from .metrics import TrackingMetrics, convergence_time, tracking_metrics
 from .montecarlo import monte_carlo, uncertain_params
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
+from .robust import integral_zgd_controller, regularized_zd_controller, zg_controller
 from .simulate import RunInfo, initial_state, simulate
 from .study import (
     Scenario,
@@ -117,6 +118,7 @@ __all__ = [
     "flat_reference_map",
     "gd_controller",
     "initial_state",
+    "integral_zgd_controller",
     "lie_derivative",
     "linearize",
     "lqr_tracker",
@@ -127,6 +129,7 @@ __all__ = [
     "plant_block",
     "plants",
     "reference",
+    "regularized_zd_controller",
     "run_loop",
     "sampled",
     "saturation",
@@ -140,5 +143,6 @@ __all__ = [
     "zd_coefficients",
     "zd_controller",
     "zd_design",
+    "zg_controller",
     "zgd_controller",
 ]

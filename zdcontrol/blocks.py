@@ -141,11 +141,12 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
     name : str, optional
         System name.
     guards : sequence of Guard, optional
-        Divisors checked each time the outputs are evaluated. A failing
-        guard is recorded in :attr:`singularity` (the outputs are then zero)
-        and raised as :class:`SingularityError` at the block's next
-        evaluation at another time, or by :func:`~zdcontrol.simulate` at the
-        end of a run.
+        Divisors checked each time the outputs are evaluated (python-control
+        evaluates a block's outputs before its update at every step, so this
+        covers blocks with states too). A failing guard is recorded in
+        :attr:`singularity` (the outputs are then zero) and raised as
+        :class:`SingularityError` at the block's next evaluation at another
+        time, or by :func:`~zdcontrol.simulate` at the end of a run.
     guard_state_slice : slice, optional
         Which inputs to report as the plant state ``x`` in a
         :class:`SingularityError` (default: all inputs); kept as

@@ -147,6 +147,34 @@ class _Failure(Exception):
     """Internal: the generated code stopped the solver (see ``st``)."""
 
 
+def _tolerant_jacobian(rhs, jacf):
+    """The analytic Jacobian, by forward differences where it is not finite.
+
+    At a point where the right-hand side is continuous but not differentiable
+    (``sign(e) |e|^p`` at ``e = 0``, a finite-time ZD activation) the
+    analytic Jacobian divides by zero; the solver only needs an approximate
+    Jacobian for its Newton iterations, so a difference quotient serves there.
+    """
+
+    def jac(t, x, *args):
+        try:
+            J = jacf(t, x, *args)
+            if np.all(np.isfinite(J)):
+                return J
+        except ArithmeticError:
+            pass
+        f0 = np.asarray(rhs(t, x, *args), dtype=float)
+        J = np.empty((x.size, x.size))
+        for j in range(x.size):
+            h = 1.49e-8 * max(1.0, abs(x[j]))
+            step = np.array(x, dtype=float)
+            step[j] += h
+            J[:, j] = (np.asarray(rhs(t, step, *args), dtype=float) - f0) / h
+        return J
+
+    return jac
+
+
 class CompiledLoop:
     """A loop fused into one compiled right-hand side, Jacobian and output map.
 
@@ -546,7 +574,7 @@ class CompiledLoop:
                     x0,
                     T,
                     args=args,
-                    Dfun=fn["jac"],
+                    Dfun=_tolerant_jacobian(fn["rhs"], fn["jac"]),
                     tfirst=True,
                     rtol=options.rtol,
                     atol=options.atol,
@@ -566,7 +594,7 @@ class CompiledLoop:
         return np.ascontiguousarray(X.T)
 
     def _solve_ivp(self, fn, T, x0, args, options):
-        rhs, jacf = fn["rhs"], fn["jac"]
+        rhs, jacf = fn["rhs"], _tolerant_jacobian(fn["rhs"], fn["jac"])
         extra = dict(options.solver_kwargs)
         if options.method != "LSODA":
             extra.pop("min_step", None)
@@ -699,7 +727,8 @@ class CompiledLoop:
         if options.method != "LSODA":
             extra.pop("min_step", None)
         if options.method in _JACOBIAN_METHODS:
-            extra["jac"] = lambda t, x: fn["jac"](t, x, p, T, U, st)
+            jacf = _tolerant_jacobian(fn["rhs"], fn["jac"])
+            extra["jac"] = lambda t, x: jacf(t, x, p, T, U, st)
         try:
             with np.errstate(all="ignore"):
                 sol = solve_ivp(

@@ -17,6 +17,7 @@ from ..affine import AffineSystem
 from ..controllers import gd_controller, zd_controller, zgd_controller
 from ..linear import lqr_tracker, pid_controller
 from ..plants import flexible_joint
+from ..robust import regularized_zd_controller, zg_controller
 from ..study import Scenario, compare, step_table
 from .output import prepare_out
 from .report import comparison_report
@@ -38,14 +39,20 @@ ETA = 1e-5
 def default_controllers(
     plant: AffineSystem | None = None, lam: float = LAMBDA, eta: float = ETA
 ) -> dict[str, ct.InputOutputSystem]:
-    """The five controllers of the default study, designed on ``plant``.
+    """The nine controllers of the default study, designed on ``plant``.
 
     ZD, ZGD and GD with all ``lambda_i = lam`` (for the flexible joint's
     ``y1`` the ZD error poles are then at ``-lam``), ZGD/GD with gain
     ``eta`` (``eta a^2`` is the rate at which ``u`` follows the ZD law; with
-    ``a = 26833`` and ``eta = 1e-5`` that is about 7200/s), and the PID and
-    LQR baselines with their documented defaults (:func:`pid_controller`,
-    :func:`lqr_tracker`) on the linearization at the origin.
+    ``a = 26833`` and ``eta = 1e-5`` that is about 7200/s); the robust ZD
+    family (:mod:`zdcontrol.robust`): integral-enhanced ZD (``IZD``, one more
+    lambda for the integral of the error), finite-time ZD with the
+    sign-bi-power activation (``FTZD``), the ZG switching law (``ZG``, ZD
+    away from the DBZ set, ZGD near it, blended over ``|a| < delta = 1``)
+    and the regularized ZD law (``RZD``, ``epsilon = 1e3``, negligible next to
+    ``a^2 = 7.2e8``); and the PID and LQR baselines with their documented
+    defaults (:func:`pid_controller`, :func:`lqr_tracker`) on the
+    linearization at the origin.
 
     Parameters
     ----------
@@ -59,15 +66,15 @@ def default_controllers(
     Returns
     -------
     dict of str to control.InputOutputSystem
-        Keys ``ZD, ZGD, GD, PID, LQR``.
+        Keys ``ZD, ZGD, GD, IZD, FTZD, ZG, RZD, PID, LQR``.
 
     Examples
     --------
     >>> controllers = default_controllers()
     >>> list(controllers)
-    ['ZD', 'ZGD', 'GD', 'PID', 'LQR']
-    >>> [c.output_labels for c in controllers.values()]
-    [['u'], ['u'], ['u'], ['u'], ['u']]
+    ['ZD', 'ZGD', 'GD', 'IZD', 'FTZD', 'ZG', 'RZD', 'PID', 'LQR']
+    >>> {c.output_labels[0] for c in controllers.values()}
+    {'u'}
     >>> controllers["PID"].input_labels, controllers["ZGD"].x0
     (['e'], {'u': 0.0})
     """
@@ -76,6 +83,10 @@ def default_controllers(
         "ZD": zd_controller(plant, lam),
         "ZGD": zgd_controller(plant, lam, eta=eta),
         "GD": gd_controller(plant, lam, eta=eta),
+        "IZD": zd_controller(plant, lam, integral=True, name="izd"),
+        "FTZD": zd_controller(plant, lam, activation="sign-bi-power", name="ftzd"),
+        "ZG": zg_controller(plant, lam, eta=eta, delta=1.0),
+        "RZD": regularized_zd_controller(plant, lam, epsilon=1e3),
         "PID": pid_controller(plant),
         "LQR": lqr_tracker(plant),
     }
@@ -89,9 +100,11 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     1.3 s); ``mismatch`` is ``path1`` on a plant with
     ``J_l`` 20 % larger and ``K_s`` 20 % smaller than the design model;
     ``noise`` adds white noise of standard deviation 1e-3 (rad, rad/s) to the
-    measurements; ``disturbance`` a 0.5 V step at the plant input from mid
-    horizon; ``saturation`` limits the input to 1.5 V (the gravity load alone
-    needs up to about 1.15 V at ``y = pi/2``).
+    measurements; ``disturbance`` a 0.5 V step at the plant input from a
+    quarter of the horizon (so that the steady-state window, the second half,
+    measures the error after the step's transient); ``saturation`` limits the
+    input to 1.5 V (the gravity load alone needs up to about 1.15 V at
+    ``y = pi/2``).
 
     Parameters
     ----------
@@ -142,8 +155,8 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
             p1,
             T,
             disturbance=0.5,
-            disturbance_time=T / 2,
-            description="path1, 0.5 V input step at mid horizon",
+            disturbance_time=T / 4,
+            description="path1, 0.5 V input step at a quarter of the horizon",
         ),
         Scenario(
             "saturation", p1, T, saturation=1.5, description="path1, |u| <= 1.5 V"
