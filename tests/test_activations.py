@@ -169,7 +169,7 @@ def test_flexible_joint_backends_agree_and_fuse(kind, p):
     with warnings.catch_warnings():
         warnings.simplefilter("error", zd.FallbackWarning)
         fused = zd.simulate(loop, t, backend="auto")
-    assert fused.backend == "compiled"
+    assert fused.info.backend in ("python", "numba")
     ref = zd.simulate(loop, t, backend="control")
     np.testing.assert_allclose(fused.outputs, ref.outputs, rtol=1e-5, atol=1e-6)
     assert abs(fused.outputs[2, -1]) < 1e-4

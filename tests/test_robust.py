@@ -217,7 +217,7 @@ def test_every_variant_fuses_and_matches_python_control(plant, make):
     with warnings.catch_warnings():
         warnings.simplefilter("error", zd.FallbackWarning)
         fused = zd.simulate(loop, t, inputs={"d": 0.1}, backend="auto")
-    assert fused.backend == "compiled"
+    assert fused.info.backend in ("python", "numba")
     ref = zd.simulate(loop, t, inputs={"d": 0.1}, backend="control")
     np.testing.assert_allclose(fused.outputs, ref.outputs, rtol=1e-5, atol=1e-6)
     assert ctrl._repr_latex_().startswith("$")
