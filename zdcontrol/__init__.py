@@ -41,6 +41,7 @@ from .exceptions import (
     SimulationError,
     SingularityError,
     ZDControlError,
+    ZeroDynamicsWarning,
 )
 from .lie import RelativeDegree, lie_derivative, zd_coefficients
 from .linear import (
@@ -54,6 +55,15 @@ from .linear import (
 )
 from .loop import closed_loop, plant_block
 from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .mimo import (
+    MIMOControllerBlock,
+    MIMODesign,
+    VectorRelativeDegree,
+    ZeroDynamics,
+    mimo_design,
+    vector_relative_degree,
+    zero_dynamics,
+)
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
 from .simulate import initial_state, simulate
@@ -82,6 +92,8 @@ __all__ = [
     "ExpressionError",
     "FallbackWarning",
     "LQRDesign",
+    "MIMOControllerBlock",
+    "MIMODesign",
     "ModelError",
     "PIDDesign",
     "ReferenceSignalError",
@@ -93,8 +105,11 @@ __all__ = [
     "SingularityError",
     "SymbolicIOSystem",
     "TrackingMetrics",
+    "VectorRelativeDegree",
     "ZDControlError",
     "ZDDesign",
+    "ZeroDynamics",
+    "ZeroDynamicsWarning",
     "closed_loop",
     "compare",
     "compile_loop",
@@ -106,6 +121,7 @@ __all__ = [
     "lie_derivative",
     "linearize",
     "lqr_tracker",
+    "mimo_design",
     "operating_point",
     "overlay_plot",
     "pid_controller",
@@ -119,8 +135,10 @@ __all__ = [
     "smooth_step",
     "step_table",
     "tracking_metrics",
+    "vector_relative_degree",
     "zd_coefficients",
     "zd_controller",
     "zd_design",
+    "zero_dynamics",
     "zgd_controller",
 ]

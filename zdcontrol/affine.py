@@ -132,7 +132,13 @@ def require_siso(system, purpose: str) -> AffineSystem:
         )
     if system.ninputs != 1:
         raise DesignError(
-            f"{purpose} is single-input; {system.name} has {system.ninputs} inputs"
+            f"{purpose} is single-input; {system.name} has {system.ninputs} inputs "
+            "(zd_controller, zgd_controller and mimo_design take several)"
+        )
+    if system.noutputs != 1:
+        raise DesignError(
+            f"{purpose} is single-output; {system.name} has {system.noutputs} "
+            "outputs (zd_controller, zgd_controller and mimo_design take several)"
         )
     return system
 
@@ -159,8 +165,9 @@ class AffineSystem:
     g : sequence or matrix
         The input field(s): an ``n``-vector for one input, or an ``n x m``
         matrix (nested lists, numpy array or sympy Matrix) for ``m`` inputs.
-    h : sympy.Expr or str
-        The output function ``y = h(x)``.
+    h : sympy.Expr or str, or a sequence of them
+        The output function ``y = h(x)``; a list of ``p`` expressions for
+        ``p`` outputs (a list of one is the single-output system).
     params : mapping, optional
         Named parameters (sympy Symbol or name, same naming rules as the
         states) with finite real default values. They stay symbolic in every
@@ -172,7 +179,10 @@ class AffineSystem:
         :meth:`to_iosys`, :meth:`from_dynamics` and the repr; default
         ``["u"]`` for one input, ``["u[0]", ...]`` otherwise.
     output : str, default "y"
-        Name of the output signal.
+        Name of the output signal (one output).
+    outputs : sequence of str, optional
+        Names of the ``p`` output signals (default ``y1 .. yp`` for ``p > 1``;
+        for one output, the same as ``output=``).
 
     Raises
     ------
@@ -205,6 +215,7 @@ class AffineSystem:
         name: str | None = None,
         inputs: Sequence[str] | None = None,
         output: str = "y",
+        outputs: Sequence[str] | None = None,
     ):
         self.states = tuple(
             _as_symbol(s, "a state") for s in _sequence(states, "states")
@@ -217,7 +228,6 @@ class AffineSystem:
         self.name = name or "plant"
         if not isinstance(output, str) or not output:
             raise ArgumentTypeError(f"output must be a non-empty str, got {output!r}")
-        self.output_name = output
         namespace = {str(s): s for s in (*self.states, *self.params)}
         namespace.setdefault("t", TIME)
         self._check_names()
@@ -230,7 +240,12 @@ class AffineSystem:
             [to_expression(fi, namespace, f"f[{i}]") for i, fi in enumerate(f)]
         )
         self.G = self._parse_g(g, namespace, n)
-        self.h = to_expression(h, namespace, "the output h")
+        self.outputs_h = self._parse_h(h, namespace)
+        self.h = (
+            self.outputs_h[0] if len(self.outputs_h) == 1 else sp.Matrix(self.outputs_h)
+        )
+        self.output_names = self._output_names(output, outputs, len(self.outputs_h))
+        self.output_name = self.output_names[0]
         m = self.G.shape[1]
         if inputs is None:
             inputs = ["u"] if m == 1 else [f"u[{j}]" for j in range(m)]
@@ -250,6 +265,7 @@ class AffineSystem:
         params: Mapping | None = None,
         name: str | None = None,
         output: str = "y",
+        outputs: Sequence[str] | None = None,
     ) -> AffineSystem:
         """Build an affine system from ``dx/dt = F(x, u)`` when F is affine in u.
 
@@ -271,6 +287,8 @@ class AffineSystem:
             System name.
         output : str, default "y"
             Output signal name.
+        outputs : sequence of str, optional
+            Output names when ``h`` is a list.
 
         Returns
         -------
@@ -324,7 +342,7 @@ class AffineSystem:
                     )
             f.append(Fi.subs({u: 0 for u in us}))
             G.append(row)
-        return cls(xs, f, G, h, pars, name, [u.name for u in us], output)
+        return cls(xs, f, G, h, pars, name, [u.name for u in us], output, outputs)
 
     # -- validation -------------------------------------------------------
     @staticmethod
@@ -344,6 +362,48 @@ class AffineSystem:
             out[sym] = _param_value(sym.name, value)
         return out
 
+    @staticmethod
+    def _parse_h(h, namespace) -> tuple:
+        if not isinstance(h, list | tuple):
+            return (to_expression(h, namespace, "the output h"),)
+        items = list(h)
+        if len(items) < 2:
+            # one output is given as an expression, as always (a list of one
+            # is refused, so that a single output has one spelling)
+            return (to_expression(h, namespace, "the output h"),)
+        return tuple(
+            to_expression(hi, namespace, f"the output h[{i}]")
+            for i, hi in enumerate(items)
+        )
+
+    @staticmethod
+    def _output_names(output, outputs, p) -> tuple:
+        if outputs is None:
+            if p == 1:
+                return (output,)
+            if output != "y":
+                raise ModelError(
+                    f"output={output!r} names one output but h has {p}; pass "
+                    f"outputs=[...] with {p} names"
+                )
+            return tuple(f"y{i + 1}" for i in range(p))
+        names = tuple(_sequence(outputs, "outputs"))
+        if output != "y" and names != (output,):
+            raise ModelError(
+                f"give output= (one output) or outputs= (a list), not both: got "
+                f"output={output!r} and outputs={list(names)}"
+            )
+        if len(names) != p:
+            raise ModelError(f"h has {p} output(s) but {len(names)} output names")
+        for name in names:
+            if not isinstance(name, str) or not name:
+                raise ArgumentTypeError(
+                    f"output names must be non-empty strings, got {name!r}"
+                )
+        if len(set(names)) != len(names):
+            raise ModelError(f"duplicate output names {list(names)}")
+        return names
+
     def _check_names(self):
         names = [s.name for s in self.states] + [p.name for p in self.params]
         dupes = sorted({x for x in names if names.count(x) > 1})
@@ -361,12 +421,13 @@ class AffineSystem:
         if len(set(self.inputs)) != len(self.inputs):
             raise ModelError(f"duplicate input names {list(self.inputs)}")
         signals = {name: "an input" for name in self.inputs}
-        signals.setdefault(self.output_name, "the output")
-        if self.output_name in self.inputs:
-            raise ModelError(
-                f"the output name {self.output_name!r} is also an input name; "
-                "pass another output= or inputs="
-            )
+        for output in self.output_names:
+            signals.setdefault(output, "the output")
+            if output in self.inputs:
+                raise ModelError(
+                    f"the output name {output!r} is also an input name; "
+                    "pass another output= (outputs=) or inputs="
+                )
         for state in self.state_names:
             if state in signals:
                 raise ModelError(
@@ -418,7 +479,8 @@ class AffineSystem:
 
     def _check_symbols(self):
         allowed = set(self.states) | set(self.params)
-        for what, expr in (("f", self.f), ("G", self.G), ("h", self.h)):
+        h = sp.Matrix(self.outputs_h)
+        for what, expr in (("f", self.f), ("G", self.G), ("h", h)):
             stray = sorted(expr.free_symbols - allowed, key=str)
             if any(s.name == "t" for s in stray):
                 raise ModelError(
@@ -451,6 +513,19 @@ class AffineSystem:
         return self.G.shape[1]
 
     @property
+    def noutputs(self) -> int:
+        """Number of outputs ``p``."""
+        return len(self.outputs_h)
+
+    def _require_one_output(self, what: str) -> None:
+        if self.noutputs != 1:
+            raise ModelError(
+                f"{what} is defined for one output; {self.name} has {self.noutputs} "
+                "outputs: use vector_relative_degree() (zd_controller and "
+                "zgd_controller accept several outputs)"
+            )
+
+    @property
     def state_names(self) -> list[str]:
         """State names, as used for the block signals."""
         return [s.name for s in self.states]
@@ -465,16 +540,20 @@ class AffineSystem:
         names["t"] = TIME
         return names
 
-    def with_output(self, h, output: str | None = None) -> AffineSystem:
+    def with_output(
+        self, h, output: str | None = None, outputs: Sequence[str] | None = None
+    ) -> AffineSystem:
         """Return the same dynamics with another output ``h``.
 
         Parameters
         ----------
-        h : sympy.Expr or str
-            The new output function (strings are parsed through the
+        h : sympy.Expr or str, or a list of them
+            The new output function(s) (strings are parsed through the
             whitelist of :func:`~zdcontrol.parsing.parse_expression`).
         output : str, optional
             The output signal name (default: unchanged).
+        outputs : sequence of str, optional
+            The output names for a list ``h`` (default ``y1 .. yp``).
 
         Returns
         -------
@@ -486,6 +565,18 @@ class AffineSystem:
         >>> flexible_joint().with_output("x1").relative_degree().degree
         2
         """
+        if isinstance(h, str | sp.Expr | numbers.Number):
+            default = self.output_name if self.noutputs == 1 else "y"
+            return AffineSystem(
+                self.states,
+                self.f,
+                self.G,
+                h,
+                self.params,
+                self.name,
+                self.inputs,
+                output or default,
+            )
         return AffineSystem(
             self.states,
             self.f,
@@ -494,7 +585,8 @@ class AffineSystem:
             self.params,
             self.name,
             self.inputs,
-            output or self.output_name,
+            output or "y",
+            outputs=outputs,
         )
 
     def with_params(self, values: Mapping | None = None, **kwargs) -> AffineSystem:
@@ -538,11 +630,11 @@ class AffineSystem:
             self.states,
             self.f,
             self.G,
-            self.h,
+            list(self.outputs_h) if self.noutputs > 1 else self.h,
             new,
             self.name,
             self.inputs,
-            self.output_name,
+            outputs=list(self.output_names),
         )
 
     def _values(self, overrides) -> dict[sp.Symbol, float]:
@@ -616,6 +708,7 @@ class AffineSystem:
         omega
         """
         k = check_order(k)
+        self._require_one_output("lie_f")
         cache = self._lie_cache
         while len(cache) <= k:
             cache.append(lie_derivative(cache[-1], self.f, self.states))
@@ -649,6 +742,7 @@ class AffineSystem:
         >>> flexible_joint(output="nonlinear").lie_g(1)
         2*K_g*K_m*(x1 - x3)/(J_h*R_m)
         """
+        self._require_one_output("lie_g")
         row = self._lie_g_raw(check_order(k)).applyfunc(tidy)
         return row[0, 0] if self.ninputs == 1 else row
 
@@ -679,7 +773,56 @@ class AffineSystem:
         >>> flexible_joint(output="x1").relative_degree().degree
         2
         """
+        self._require_one_output("relative_degree()")
         return self._relative_degree
+
+    def vector_relative_degree(self):
+        """The vector relative degree and the decoupling matrix (several outputs).
+
+        See :func:`zdcontrol.mimo.vector_relative_degree`.
+
+        Returns
+        -------
+        VectorRelativeDegree
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import two_link_arm
+        >>> two_link_arm().vector_relative_degree().degrees
+        (2, 2)
+        """
+        return self._vector_relative_degree
+
+    @cached_property
+    def _vector_relative_degree(self):
+        from .mimo import vector_relative_degree
+
+        return vector_relative_degree(self)
+
+    def zero_dynamics(self, at=None):
+        """The zero dynamics: dimension, linearized eigenvalues, phase verdict.
+
+        See :func:`zdcontrol.mimo.zero_dynamics`.
+
+        Parameters
+        ----------
+        at : sequence of float, optional
+            The operating point (an equilibrium for some input); default the
+            origin.
+
+        Returns
+        -------
+        ZeroDynamics
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint().zero_dynamics().dimension
+        0
+        """
+        from .mimo import zero_dynamics
+
+        return zero_dynamics(self, at)
 
     @cached_property
     def _relative_degree(self) -> RelativeDegree:
@@ -699,11 +842,11 @@ class AffineSystem:
             tuple(self.f),
             self.G.shape,
             tuple(self.G),
-            self.h,
+            self.outputs_h,
             tuple(self.params.items()),
             self.name,
             self.inputs,
-            self.output_name,
+            self.output_names,
         )
 
     # -- linearization --------------------------------------------------------
@@ -739,7 +882,8 @@ class AffineSystem:
         )
         A = self.numeric(rhs.jacobian(self.states), params).subs(point)
         B = self.numeric(self.G, params).subs(point)
-        C = self.numeric(sp.Matrix([self.h]).jacobian(self.states), params).subs(point)
+        hs = sp.Matrix(self.outputs_h)
+        C = self.numeric(hs.jacobian(self.states), params).subs(point)
         return A, B, C
 
     # -- blocks ---------------------------------------------------------------
@@ -785,11 +929,11 @@ class AffineSystem:
             states=self.states,
             inputs=usyms,
             dynamics=list(rhs),
-            outputs=[model.h, *self.states],
+            outputs=[*model.outputs_h, *self.states],
             params=model.params,
             state_names=self.state_names,
             input_names=list(self.inputs),
-            output_names=[self.output_name, *self.state_names],
+            output_names=[*self.output_names, *self.state_names],
             name=name or self.name,
         )
 
@@ -805,5 +949,7 @@ class AffineSystem:
     def __repr__(self) -> str:
         return (
             f"AffineSystem(name={self.name!r}, states={self.state_names}, "
-            f"inputs={list(self.inputs)}, h={self.h}, params={self.param_values})"
+            f"inputs={list(self.inputs)}, "
+            f"h={self.h if self.noutputs == 1 else list(self.outputs_h)}, "
+            f"params={self.param_values})"
         )

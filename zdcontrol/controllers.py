@@ -36,6 +36,7 @@ from .exceptions import (
     DesignError,
     ModelError,
 )
+from .mimo import is_mimo, mimo_gradient_controller, mimo_zd_controller
 from .parsing import check_expression
 from .reference import reference_signal_names
 from .validation import check_mapping, check_real
@@ -455,6 +456,8 @@ def zd_controller(
     ('yd[4]', ['u'])
     """
     name = _check_name(name)
+    if is_mimo(system):
+        return mimo_zd_controller(system, lambdas, name, tol, umax)
     tol = check_real(tol, "tol", low=0, low_open=True)
     umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
     design = zd_design(system, lambdas)
@@ -614,6 +617,8 @@ def _gradient_controller(system, lambdas, eta, u0, name, kind) -> ControllerBloc
     """``du/dt = -eta a (a u + J)``; for GD, J without the path's derivatives."""
     name = _check_name(name)
     eta = _check_eta(eta)
+    if is_mimo(system):
+        return mimo_gradient_controller(system, lambdas, eta, u0, name, kind)
     u0 = check_real(u0, "u0")
     design = zd_design(system, lambdas)
     J = design.J

@@ -280,6 +280,10 @@ def zd_design(system: AffineSystem, lambdas, *, order: int | None = None) -> ZDD
         )
     require_siso(system, "a ZD design")
     rd = system.relative_degree()
+    if rd.degree < system.nstates:
+        from .mimo import warn_zero_dynamics
+
+        warn_zero_dynamics(system, stacklevel=3)
     r = rd.degree
     n = r if order is None else check_int(order, "order")
     if n < r:

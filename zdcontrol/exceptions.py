@@ -24,6 +24,7 @@ __all__ = [
     "SimulationError",
     "SingularityError",
     "ZDControlError",
+    "ZeroDynamicsWarning",
 ]
 
 
@@ -272,4 +273,22 @@ class CacheWarning(UserWarning):
     >>> import warnings, zdcontrol as zd
     >>> issubclass(zd.CacheWarning, UserWarning)
     True
+    """
+
+
+class ZeroDynamicsWarning(UserWarning):
+    """The zero dynamics of the design are unstable (non-minimum phase).
+
+    A ZD-type law makes the outputs follow their error equations and leaves
+    the remaining ``n - sum(r_i)`` states to the zero dynamics; when these are
+    unstable, the internal states diverge while the outputs track.
+
+    Examples
+    --------
+    >>> import warnings, zdcontrol as zd
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     ctrl = zd.zd_controller(zd.plants.pendubot(), 5.0)
+    >>> [w.category.__name__ for w in caught]
+    ['ZeroDynamicsWarning']
     """

@@ -23,6 +23,7 @@ from .exceptions import (
     ModelError,
     ZDControlError,
 )
+from .mimo import is_mimo, mimo_closed_loop
 from .reference import signal_index
 from .validation import check_choice, override_values
 
@@ -363,6 +364,14 @@ def closed_loop(
         raise ArgumentError(
             f"error_sign must be 1 (e = y - yd) or -1 (e = yd - y), got {error_sign!r}"
         )
+    if is_mimo(plant):
+        if noise or actuator is not None or error_sign not in (None, 1):
+            raise ModelError(
+                "a loop with several inputs or outputs takes no noise=, actuator= "
+                "or error_sign=-1 (they are single-signal options); add them as "
+                "blocks with control.interconnect"
+            )
+        return mimo_closed_loop(plant, controller, reference, name, disturbance, params)
     pblock = _plant(plant, params)
     _check_names(pblock, controller, reference, actuator)
     args = (pblock, controller, reference, actuator, disturbance, noise)

@@ -177,18 +177,21 @@ def parse_path(expr) -> sp.Expr:
     return expr
 
 
-def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
+def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     """A reference generator block: a desired path and its derivatives.
 
     Parameters
     ----------
-    expr : sympy.Expr or str
+    expr : sympy.Expr or str, or a list of them
         The desired path ``y_d(t)``, in the time symbol ``t``, for example
         ``"pi*sin(t)/4 + pi/4"``; strings are parsed by :func:`parse_path`
-        (a whitelist, never ``eval``).
-    order : int
+        (a whitelist, never ``eval``). A list of ``p >= 2`` paths makes a
+        reference for ``p`` outputs, with signals ``yd1[0..r_1]``,
+        ``yd2[0..r_2]``, ... (output ``i`` counted from 1).
+    order : int, or a sequence of int for several paths
         Highest derivative to output (the relative degree ``r`` of the plant
-        for a ZD controller of order ``r``).
+        for a ZD controller of order ``r``); for several paths one order per
+        path, or one for all.
     name : str, default "ref"
         Block name.
 
@@ -217,7 +220,11 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
     >>> ref = reference("sin(t)", 2)
     >>> ref.output_labels
     ['yd[0]', 'yd[1]', 'yd[2]']
+    >>> reference(["sin(t)", "cos(t)"], [1, 2]).output_labels
+    ['yd1[0]', 'yd1[1]', 'yd2[0]', 'yd2[1]', 'yd2[2]']
     """
+    if isinstance(expr, list | tuple):
+        return _multi_reference(expr, order, name)
     order = _check_order(order)
     if not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
@@ -253,6 +260,39 @@ def reference(expr, order: int, name: str = "ref") -> SymbolicIOSystem:
         )
     block.path = path
     block.order = order
+    return block
+
+
+def _multi_reference(paths, orders, name) -> SymbolicIOSystem:
+    if len(paths) < 2:
+        raise ReferenceSignalError(
+            f"a list of paths needs at least two (one per output), got {len(paths)}; "
+            "give a single path as an expression"
+        )
+    if isinstance(orders, list | tuple):
+        orders = [_check_order(r) for r in orders]
+        if len(orders) != len(paths):
+            raise ReferenceSignalError(
+                f"got {len(paths)} paths but {len(orders)} orders; give one order "
+                "per path (or one for all)"
+            )
+    else:
+        orders = [_check_order(orders)] * len(paths)
+    blocks = [reference(path, r, name) for path, r in zip(paths, orders, strict=True)]
+    outputs = [e for b in blocks for e in b.sym_outputs]
+    names = [
+        n for i, r in enumerate(orders) for n in reference_signal_names(r, f"yd{i + 1}")
+    ]
+    block = SymbolicIOSystem(
+        states=[],
+        inputs=[],
+        dynamics=[],
+        outputs=outputs,
+        output_names=names,
+        name=name,
+    )
+    block.path = tuple(b.path for b in blocks)
+    block.order = tuple(orders)
     return block
 
 
