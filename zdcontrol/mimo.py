@@ -49,7 +49,7 @@ from .exceptions import (
     ZDControlError,
     ZeroDynamicsWarning,
 )
-from .lie import _SEED, _zero_at, classify_decoupling, lie_derivative, tidy
+from .lie import _SEED, _zero_at, classify_decoupling, tidy
 from .reference import reference_signal_names
 from .validation import check_real, check_real_array
 
@@ -71,7 +71,17 @@ def _lie(system: AffineSystem, i: int, k: int) -> sp.Expr:
     cache = system.__dict__.setdefault("_mimo_lie", {})
     chain = cache.setdefault(i, [sp.expand(system.outputs_h[i])])
     while len(chain) <= k:
-        chain.append(lie_derivative(chain[-1], system.f, system.states))
+        # not expanded: rational fields (M(q)^{-1}) would blow up
+        last = chain[-1]
+        chain.append(
+            sp.Add(
+                *(
+                    sp.diff(last, x) * fx
+                    for x, fx in zip(system.states, system.f, strict=True)
+                    if fx != 0 and last.has(x)
+                )
+            )
+        )
     return chain[k]
 
 
