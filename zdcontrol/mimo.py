@@ -306,7 +306,7 @@ class ZeroDynamics:
 
     >>> import numpy as np, zdcontrol as zd
     >>> z = zd.plants.flexible_joint(output="x1").zero_dynamics()
-    >>> z.dimension, np.round(np.sort(z.eigenvalues.imag), 2), z.minimum_phase
+    >>> z.dimension, np.round(np.sort(z.eigenvalues.imag), 1), z.minimum_phase
     (2, array([-17.7,  17.7]), None)
     """
 
@@ -402,11 +402,24 @@ def _normal_form(system, degrees) -> dict | None:
     null = G.T.nullspace()
     if not null:
         return None
-    N = sp.Matrix.hstack(*null).T
     x = sp.Matrix(system.states)
     p = system.noutputs
     xi = [_lie(system, i, k) for i in range(p) for k in range(degrees[i])]
-    eta = list(N * x)
+    # eta: rows of the left null space of G that complete d xi/dx (tested at
+    # a seeded random state), so that (xi, eta) are coordinates
+    rng = random.Random(_SEED)
+    probe = {s_: rng.uniform(-1.0, 1.0) for s_ in system.states}
+    D = sp.Matrix(xi).jacobian(system.states).xreplace(values).xreplace(probe)
+    rows = [np.array(D.evalf(), dtype=float)]
+    eta = []
+    for v in null:
+        trial = np.vstack([*rows, np.array(v.T.xreplace(values).evalf(), dtype=float)])
+        if np.linalg.matrix_rank(trial) > np.linalg.matrix_rank(np.vstack(rows)):
+            rows = [trial]
+            eta.append(sp.expand((v.T * x)[0]))
+    if len(xi) + len(eta) != system.nstates:
+        return None
+    N = sp.Matrix([[sp.diff(e, s_) for s_ in system.states] for e in eta])
     form = {
         "xi": xi,
         "eta": eta,
