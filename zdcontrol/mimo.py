@@ -360,7 +360,13 @@ def _invariant_zeros(system, degrees, x, u) -> np.ndarray | None:
     pencil = np.block([[A, B], [C, np.zeros((m, m))]])
     mass = np.block([[np.eye(n), np.zeros((n, m))], [np.zeros((m, n + m))]])
     eig = scipy.linalg.eigvals(pencil, mass)
-    return np.sort_complex(eig[np.isfinite(eig)])
+    finite = eig[np.isfinite(eig)]
+    # with a vector relative degree and a non-singular decoupling matrix there
+    # are exactly n - sum(r) finite zeros; the rest are the pencil's infinite
+    # eigenvalues, which rounding may return as huge finite numbers
+    count = n - sum(degrees)
+    finite = finite[np.argsort(np.abs(finite))][:count]
+    return np.sort_complex(finite)
 
 
 def _normal_form_eigenvalues(system, degrees, A_dec, x) -> np.ndarray | None:
@@ -513,9 +519,10 @@ def zero_dynamics(system: AffineSystem, at=None) -> ZeroDynamics:
     nf = _normal_form_eigenvalues(system, degrees, A_dec, x)
     eigs = nf if nf is not None else zeros
     verdict = _verdict(eigs, dimension)
+    shown_at = [float(v) for v in x]
     if eigs is None:
         text = (
-            f"dimension {dimension}; not linearizable at {list(x)}: d xi/dx is "
+            f"dimension {dimension}; not linearizable at {shown_at}: d xi/dx is "
             "rank-deficient there and the linearization has other relative "
             "degrees; pass another operating point (at=)"
         )
@@ -524,7 +531,7 @@ def zero_dynamics(system: AffineSystem, at=None) -> ZeroDynamics:
         word = {True: "minimum phase", False: "non-minimum phase (unstable)"}.get(
             verdict, "undecided by the linearization (eigenvalues on the axis)"
         )
-        text = f"dimension {dimension}; eigenvalues {shown} at {list(x)}: {word}"
+        text = f"dimension {dimension}; eigenvalues {shown} at {shown_at}: {word}"
     return ZeroDynamics(
         dimension, x, u, eigs, zeros, nf, verdict, _normal_form(system, degrees), text
     )
