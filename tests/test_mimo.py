@@ -163,8 +163,9 @@ def test_zd_error_per_output_closed_form_two_link(arm):
     np.testing.assert_allclose(
         out["e2"], _closed_form([4, 5], [-0.1, 0.0], T), atol=1e-7
     )
-    m = zd.tracking_metrics(resp, error="e2", control="tau2")
-    assert m.max_error == pytest.approx(0.1, rel=1e-9)
+    m = zd.per_output_metrics(resp, ["tau1", "tau2"])
+    assert m["e2"].max_error == pytest.approx(0.1, rel=1e-9)
+    assert m["e1"].max_error == pytest.approx(np.max(np.abs(out["e1"])), rel=1e-12)
 
 
 def test_minimum_norm_law():

@@ -54,7 +54,12 @@ from .linear import (
     pid_controller,
 )
 from .loop import closed_loop, plant_block
-from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .metrics import (
+    TrackingMetrics,
+    convergence_time,
+    per_output_metrics,
+    tracking_metrics,
+)
 from .mimo import (
     MIMOControllerBlock,
     MIMODesign,
@@ -124,6 +129,7 @@ __all__ = [
     "mimo_design",
     "operating_point",
     "overlay_plot",
+    "per_output_metrics",
     "pid_controller",
     "plant_block",
     "plants",

@@ -408,6 +408,11 @@ def zd_controller(
     ``e^{(r)} + c_1 e^{(r-1)} + ... + c_r e = 0``, whose characteristic roots
     are ``-lambda_i`` (Theorem 2).
 
+    A model with several inputs or outputs gets the MIMO law ``u = -A(x)^{-1}
+    J`` (``-A^T (A A^T)^{-1} J`` for more inputs than outputs), ``lambdas``
+    one sequence per output, a :class:`~zdcontrol.MIMOControllerBlock` and a
+    guard on ``det A`` (see :mod:`zdcontrol.mimo`).
+
     Parameters
     ----------
     system : AffineSystem
@@ -502,6 +507,10 @@ def zgd_controller(
     ``a(x)``, so it keeps running through the DBZ set; away from it ``u``
     converges to the ZD law at the rate ``eta a(x)^2``, and the tracking
     error is bounded as in Theorem 3.
+
+    A model with several inputs or outputs gets ``du/dt = -eta A^T (A u +
+    J)``, ``lambdas`` one sequence per output, one state per input and ``u0``
+    one number or one per input (see :mod:`zdcontrol.mimo`).
 
     Parameters
     ----------

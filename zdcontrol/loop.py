@@ -261,6 +261,12 @@ def closed_loop(
     tracking error. This covers the ZD/ZGD/GD controllers (which read the
     states and ``yd[0..r]``) and linear controllers acting on ``e``.
 
+    A model with several inputs or outputs is wired by
+    :func:`zdcontrol.mimo.mimo_closed_loop` with the names of
+    :mod:`zdcontrol.mimo` (outputs ``y<i>``, ``yd<i>``, ``e<i>``, the plant's
+    input names, the states; ``disturbance`` adds ``d[0..m-1]``; no ``noise``
+    or ``actuator``).
+
     Parameters
     ----------
     plant : AffineSystem or control.InputOutputSystem

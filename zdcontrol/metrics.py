@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -10,7 +11,12 @@ from scipy.integrate import trapezoid
 from .exceptions import ArgumentError, ArgumentTypeError
 from .validation import check_real, check_real_array
 
-__all__ = ["TrackingMetrics", "convergence_time", "tracking_metrics"]
+__all__ = [
+    "TrackingMetrics",
+    "convergence_time",
+    "per_output_metrics",
+    "tracking_metrics",
+]
 
 
 @dataclass(frozen=True)
@@ -227,3 +233,70 @@ def tracking_metrics(
         energy_u=float(trapezoid(u**2, t)),
         finished=finished,
     )
+
+
+def per_output_metrics(
+    response,
+    controls: Sequence[str],
+    t_transient: float = 0.0,
+    tol: float = 1e-3,
+    t_final: float | None = None,
+) -> dict[str, TrackingMetrics]:
+    """:func:`tracking_metrics` of each output of a loop with several outputs.
+
+    The errors are the loop outputs ``e1, e2, ...`` (see
+    :mod:`zdcontrol.mimo`), paired in order with ``controls``.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        A response of a loop with several outputs.
+    controls : sequence of str
+        One control signal per output, e.g. ``["tau1", "tau2"]`` (the input
+        that drives joint ``i``).
+    t_transient, tol, t_final
+        As :func:`tracking_metrics`.
+
+    Returns
+    -------
+    dict of str to TrackingMetrics
+        Keyed by error name.
+
+    Raises
+    ------
+    ArgumentError
+        If the response has no ``e1`` or the counts differ.
+    ArgumentTypeError
+        If ``controls`` is not a sequence of names.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> t = np.linspace(0, 10, 10001)
+    >>> resp = ct.TimeResponseData(t, np.vstack([np.exp(-t), 2 * np.exp(-t), 0 * t,
+    ...     0 * t]), output_labels=["e1", "e2", "u1", "u2"], issiso=False)
+    >>> {k: round(m.iae, 3) for k, m in per_output_metrics(resp, ["u1", "u2"]).items()}
+    {'e1': 1.0, 'e2': 2.0}
+    """
+    if isinstance(controls, str) or not isinstance(controls, Sequence):
+        raise ArgumentTypeError(
+            f"controls must be a list of signal names, got {type(controls).__name__}"
+        )
+    labels = list(getattr(response, "output_labels", []))
+    errors = []
+    while f"e{len(errors) + 1}" in labels:
+        errors.append(f"e{len(errors) + 1}")
+    if not errors:
+        raise ArgumentError(
+            f"the response has no output e1 (outputs {labels}); per_output_metrics "
+            "is for loops with several outputs (use tracking_metrics for one)"
+        )
+    if len(controls) != len(errors):
+        raise ArgumentError(
+            f"the response has {len(errors)} errors {errors} but {len(controls)} "
+            "controls were given; give one control name per output"
+        )
+    return {
+        e: tracking_metrics(response, t_transient, tol, e, c, t_final)
+        for e, c in zip(errors, controls, strict=True)
+    }
