@@ -249,3 +249,40 @@ def test_bad_input(case):
 
 def test_catalogue_size():
     assert len(CASES) >= 25
+
+
+PID_CASES = {
+    "pid on SISO": (
+        lambda: zd.decentralized_pid(zd.plants.pendulum(), 1, 1, 1),
+        DesignError,
+        "as many inputs as outputs",
+    ),
+    "pid gain count": (
+        lambda: zd.decentralized_pid(ARM, [1, 2, 3], 1, 1),
+        ArgumentError,
+        "one per joint",
+    ),
+    "pid negative gain": (
+        lambda: zd.decentralized_pid(ARM, 1, -1, 1),
+        ArgumentError,
+        "ki must be one gain >= 0",
+    ),
+    "pid tf zero": (
+        lambda: zd.decentralized_pid(ARM, 1, 1, 1, tf=0.0),
+        ArgumentError,
+        "tf",
+    ),
+    "pid string gain": (
+        lambda: zd.decentralized_pid(ARM, "1", 1, 1),
+        ArgumentTypeError,
+        "kp",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(PID_CASES))
+def test_bad_pid_input(case):
+    call, kind, fragment = PID_CASES[case]
+    with pytest.raises(kind) as info:
+        call()
+    assert fragment in str(info.value), str(info.value)

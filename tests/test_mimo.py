@@ -146,6 +146,7 @@ def test_two_link_arm_zd_and_zgd_backends_agree(arm):
         loop = zd.closed_loop(arm, ctrl, ref)
         a = zd.simulate(loop, T, backend="auto", method="Radau")
         b = zd.simulate(loop, T, backend="control", method="Radau")
+        assert a.info.backend != "control"
         np.testing.assert_allclose(a.outputs, b.outputs, rtol=1e-6, atol=1e-7)
         e = a.outputs[loop.output_labels.index("e2")]
         assert abs(e[0] + 0.3) < 1e-12 and abs(e[-1]) < 0.05
@@ -251,3 +252,22 @@ def test_gd_mimo_ignores_path_derivatives(arm):
     # the GD dynamics read yd<i>[0] only
     free = {str(s) for e in gd.sym_dynamics for s in e.free_symbols}
     assert "yd1_1" not in free and "yd1_2" not in free and "yd1_0" in free
+
+
+def test_decentralized_pid_baseline_backends_agree(arm):
+    pid = zd.decentralized_pid(arm, 400, 200, 40)
+    loop = zd.closed_loop(arm, pid, zd.reference(["0.5*sin(t)", "0.3*cos(2*t)"], 2))
+    T = np.linspace(0, 5, 51)
+    a = zd.simulate(loop, T, backend="auto")
+    b = zd.simulate(loop, T, backend="control")
+    assert a.info.backend != "control"  # the fused backend composes the MIMO loop
+    # (the filtered derivative kick at t = 0 is stiff: solver-level agreement)
+    np.testing.assert_allclose(a.outputs, b.outputs, rtol=1e-5, atol=1e-5)
+    e = dict(zip(loop.output_labels, a.outputs, strict=True))
+    # PID lags a moving path; ZD does not (see the closed-form tests above)
+    assert 1e-3 < np.max(np.abs(e["e1"][20:])) < 0.05
+
+
+def test_decentralized_pid_sign_and_gains(arm):
+    pid = zd.decentralized_pid(arm, [3.0, 5.0], 0.0, 0.0)
+    np.testing.assert_allclose(np.asarray(pid.D), -np.diag([3.0, 5.0]))

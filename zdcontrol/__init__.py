@@ -47,6 +47,7 @@ from .lie import RelativeDegree, lie_derivative, zd_coefficients
 from .linear import (
     LQRDesign,
     PIDDesign,
+    decentralized_pid,
     flat_reference_map,
     linearize,
     lqr_tracker,
@@ -120,6 +121,7 @@ __all__ = [
     "compile_loop",
     "controller_block",
     "convergence_time",
+    "decentralized_pid",
     "flat_reference_map",
     "gd_controller",
     "initial_state",

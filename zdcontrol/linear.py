@@ -29,7 +29,7 @@ from scipy.optimize import brentq
 
 from .affine import AffineSystem, require_siso
 from .blocks import SymbolicIOSystem
-from .exceptions import ArgumentTypeError, DesignError
+from .exceptions import ArgumentError, ArgumentTypeError, DesignError
 from .loop import plant_block
 from .reference import reference_signal_names, reference_symbols
 from .validation import check_choice, check_real, check_real_array
@@ -37,6 +37,7 @@ from .validation import check_choice, check_real, check_real_array
 __all__ = [
     "LQRDesign",
     "PIDDesign",
+    "decentralized_pid",
     "flat_reference_map",
     "linearize",
     "lqr_tracker",
@@ -810,3 +811,82 @@ def pid_controller(
         ueq=u,
     )
     return pid
+
+
+def decentralized_pid(
+    system: AffineSystem,
+    kp,
+    ki,
+    kd,
+    tf: float = 0.01,
+    name: str = "pid",
+) -> ct.StateSpace:
+    """One PID per output of a square model, the joint-space baseline of arms.
+
+    Input ``j`` (the ``j``-th plant input, e.g. the torque of joint ``j``)
+    is ``u_j = -(kp_j e_j + ki_j int e_j + kd_j de_j/dt)`` with ``e_j`` the
+    loop error ``y_j - yd_j`` (``e1, e2, ...``, see :mod:`zdcontrol.mimo`)
+    and the derivative filtered by ``1/(tf s + 1)``; no model is used.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        With as many inputs as outputs (``p > 1``).
+    kp, ki, kd : float or sequence of float
+        Gains, one per joint (or one for all), ``>= 0``.
+    tf : float, default 0.01
+        Derivative filter time constant, > 0.
+    name : str, default "pid"
+        Block name.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``e1 .. ep``, outputs the plant's input names.
+
+    Raises
+    ------
+    DesignError
+        If the model is not square with several outputs.
+    ArgumentError
+        For gains of the wrong count, negative, NaN or infinite.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> pid = decentralized_pid(zd.plants.two_link_arm(), 100, 10, 20)
+    >>> pid.input_labels, pid.output_labels
+    (['e1', 'e2'], ['tau1', 'tau2'])
+    """
+    if not isinstance(system, AffineSystem):
+        raise ArgumentTypeError(
+            f"system must be an AffineSystem, got {type(system).__name__}"
+        )
+    p = system.noutputs
+    if p < 2 or system.ninputs != p:
+        raise DesignError(
+            f"decentralized_pid needs as many inputs as outputs (> 1); "
+            f"{system.name} has {system.ninputs} input(s) and {p} output(s) "
+            "(use pid_controller for one)"
+        )
+    tf = check_real(tf, "tf", low=0, low_open=True)
+    gains = []
+    for label, value in (("kp", kp), ("ki", ki), ("kd", kd)):
+        array = check_real_array(value, label).ravel()
+        if array.size == 1:
+            array = np.full(p, float(array[0]))
+        if array.size != p or np.any(array < 0):
+            raise ArgumentError(
+                f"{label} must be one gain >= 0 or {p} of them (one per joint), "
+                f"got {value!r}"
+            )
+        gains.append(array)
+    blocks = [
+        ct.ss(-_pid_law(gains[0][j], gains[1][j], gains[2][j], tf)) for j in range(p)
+    ]
+    return ct.ss(
+        ct.append(*blocks),
+        inputs=[f"e{j + 1}" for j in range(p)],
+        outputs=list(system.inputs),
+        name=name,
+    )
