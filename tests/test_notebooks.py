@@ -15,9 +15,9 @@ NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 
 
-def test_the_five_notebooks_are_there():
+def test_the_notebooks_are_there():
     stems = [path.stem[:2] for path in NOTEBOOKS]
-    assert stems == ["01", "02", "03", "04", "05"]
+    assert stems == ["01", "02", "03", "04", "05", "08"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
