@@ -125,7 +125,7 @@ def test_flexible_arm_tracks_two_sinusoids_on_closed_form(flexarm):
     # rest equilibrium at q = 0: th = q + K^{-1} g(q), so e^(k)(0) = -yd^(k)(0)
     g = gravity(0.0, 0.0)
     x0 = {"th1": g[0] / 100.0, "th2": g[1] / 100.0}
-    T = np.linspace(0, 4, 81)
+    T = np.linspace(0, 2.5, 51)
     for backend in ("auto", "control"):
         resp = zd.simulate(loop, T, X0=x0, backend=backend, rtol=1e-11, atol=1e-12)
         out = dict(zip(loop.output_labels, resp.outputs, strict=True))

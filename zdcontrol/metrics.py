@@ -283,7 +283,7 @@ def per_output_metrics(
             f"controls must be a list of signal names, got {type(controls).__name__}"
         )
     labels = list(getattr(response, "output_labels", []))
-    errors = []
+    errors: list[str] = []
     while f"e{len(errors) + 1}" in labels:
         errors.append(f"e{len(errors) + 1}")
     if not errors:

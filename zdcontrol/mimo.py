@@ -528,9 +528,12 @@ def zero_dynamics(system: AffineSystem, at=None) -> ZeroDynamics:
         )
     else:
         shown = np.array2string(np.asarray(eigs), precision=4)
-        word = {True: "minimum phase", False: "non-minimum phase (unstable)"}.get(
-            verdict, "undecided by the linearization (eigenvalues on the axis)"
-        )
+        if verdict is None:
+            word = "undecided by the linearization (eigenvalues on the axis)"
+        elif verdict:
+            word = "minimum phase"
+        else:
+            word = "non-minimum phase (unstable)"
         text = f"dimension {dimension}; eigenvalues {shown} at {shown_at}: {word}"
     return ZeroDynamics(
         dimension, x, u, eigs, zeros, nf, verdict, _normal_form(system, degrees), text
