@@ -252,6 +252,30 @@ def test_catalogue_size():
 
 
 PID_CASES = {
+    "lqr on SISO with internal dynamics": (
+        lambda: zd.mimo_lqr_tracker(zd.plants.pendubot()),
+        DesignError,
+        "sum(r_i) = n",
+    ),
+    "lqr not square": (
+        lambda: zd.mimo_lqr_tracker(
+            zd.AffineSystem(["x"], ["-x"], [[1, 2]], "x", inputs=["a", "b"])
+        ),
+        DesignError,
+        "as many inputs as outputs",
+    ),
+    "lqr Q shape": (
+        lambda: zd.mimo_lqr_tracker(
+            ARM, Q=np.eye(3), xeq=[-1.5707963267948966, 0, 0, 0]
+        ),
+        ArgumentError,
+        "Q must be 4 x 4",
+    ),
+    "lqr not an equilibrium": (
+        lambda: zd.mimo_lqr_tracker(ARM, xeq=[0, 0, 1, 0]),
+        ArgumentError,
+        "not an equilibrium",
+    ),
     "pid on SISO": (
         lambda: zd.decentralized_pid(zd.plants.pendulum(), 1, 1, 1),
         DesignError,

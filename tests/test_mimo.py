@@ -10,6 +10,7 @@ hand-derived zero dynamics of the Pendubot and of the paper's plant.
 import math
 import warnings
 
+import control as ct
 import numpy as np
 import pytest
 import sympy as sp
@@ -271,3 +272,35 @@ def test_decentralized_pid_baseline_backends_agree(arm):
 def test_decentralized_pid_sign_and_gains(arm):
     pid = zd.decentralized_pid(arm, [3.0, 5.0], 0.0, 0.0)
     np.testing.assert_allclose(np.asarray(pid.D), -np.diag([3.0, 5.0]))
+
+
+def _double_integrators():
+    return zd.AffineSystem(
+        ["a", "b", "c", "d"],
+        ["b", 0, "d", 0],
+        [[0, 0], [1, 0], [0, 0], [0, 1]],
+        ["a", "c"],
+    )
+
+
+def test_lqr_tracker_exact_on_a_linear_plant():
+    plant = _double_integrators()
+    lqr = zd.mimo_lqr_tracker(plant)
+    A = np.array([[0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]], float)
+    B = np.array([[0, 0], [1, 0], [0, 0], [0, 1]], float)
+    K, _, _ = ct.lqr(A, B, 100 * np.eye(4), np.eye(2))
+    np.testing.assert_allclose(lqr.K, K, rtol=1e-10)
+    loop = zd.closed_loop(plant, lqr, zd.reference(["sin(t)", "cos(t)"], 2))
+    T = np.linspace(0, 5, 51)
+    resp = zd.simulate(loop, T, X0={"b": 1.0, "c": 1.0}, rtol=1e-11, atol=1e-12)
+    out = dict(zip(loop.output_labels, resp.outputs, strict=True))
+    assert np.max(np.abs(out["e1"])) < 1e-6 and np.max(np.abs(out["e2"])) < 1e-6
+
+
+def test_lqr_tracker_on_the_arm_lags_zd(arm):
+    lqr = zd.mimo_lqr_tracker(arm, xeq=[-np.pi / 2, 0, 0, 0])
+    ref = zd.reference(["-pi/2 + 0.2*sin(t)", "0.2*sin(2*t)"], 2)
+    loop = zd.closed_loop(arm, lqr, ref)
+    resp = zd.simulate(loop, np.linspace(0, 5, 51), X0={"q1": -np.pi / 2})
+    out = dict(zip(loop.output_labels, resp.outputs, strict=True))
+    assert 1e-3 < np.max(np.abs(out["e1"])) < 0.2

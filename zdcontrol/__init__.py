@@ -67,6 +67,7 @@ from .mimo import (
     VectorRelativeDegree,
     ZeroDynamics,
     mimo_design,
+    mimo_lqr_tracker,
     vector_relative_degree,
     zero_dynamics,
 )
@@ -129,6 +130,7 @@ __all__ = [
     "linearize",
     "lqr_tracker",
     "mimo_design",
+    "mimo_lqr_tracker",
     "operating_point",
     "overlay_plot",
     "per_output_metrics",

@@ -60,6 +60,7 @@ __all__ = [
     "ZeroDynamics",
     "mimo_closed_loop",
     "mimo_design",
+    "mimo_lqr_tracker",
     "mimo_reference_symbols",
     "vector_relative_degree",
     "zero_dynamics",
@@ -1062,3 +1063,133 @@ def mimo_closed_loop(
         name=name or f"{C}-loop",
         check_unused=False,
     )
+
+
+def mimo_lqr_tracker(
+    system: AffineSystem,
+    Q=None,
+    R=None,
+    xeq=None,
+    name: str = "lqr",
+) -> SymbolicIOSystem:
+    """An LQR tracking baseline for a square model with ``sum(r_i) = n``.
+
+    The model is linearized at the equilibrium ``(xeq, ueq)`` (``ueq`` found
+    by least squares), ``K`` comes from :func:`control.lqr`, and the
+    reference state and input follow from the paths and their derivatives
+    through the linearization's output chains (``xi = T dx`` with rows ``C_i
+    A^k``, ``k < r_i``, and ``C_i A^{r_i - 1} B`` non-singular)::
+
+        u = ueq + du_ref - K (x - xeq - dx_ref)
+
+    For a linear plant started on the reference this tracks exactly; for a
+    nonlinear one it is the usual linear baseline.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        Several outputs, as many inputs, ``sum(r_i) = n``.
+    Q : array_like, optional
+        State weight (default ``100 I``).
+    R : array_like, optional
+        Input weight (default ``I``).
+    xeq : sequence of float, optional
+        The equilibrium (default: origin).
+    name : str, default "lqr"
+        Block name.
+
+    Returns
+    -------
+    SymbolicIOSystem
+        Inputs the plant states then ``yd<i>[0..r_i]``; outputs the plant's
+        input names. Its ``K`` attribute is the gain.
+
+    Raises
+    ------
+    DesignError
+        If the model is not square, ``sum(r_i) < n``, or the linearization has
+        other relative degrees at ``xeq``.
+    ArgumentError
+        If ``xeq`` is not an equilibrium or the weights have wrong shapes.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> lqr = zd.mimo_lqr_tracker(zd.plants.two_link_arm(), xeq=[-1.5708, 0, 0, 0])
+    >>> lqr.output_labels, lqr.K.shape
+    (['tau1', 'tau2'], (2, 4))
+    """
+    if not isinstance(system, AffineSystem):
+        raise ArgumentTypeError(
+            f"system must be an AffineSystem, got {type(system).__name__}"
+        )
+    n, m, p = system.nstates, system.ninputs, system.noutputs
+    if m != p:
+        raise DesignError(
+            f"mimo_lqr_tracker needs as many inputs as outputs; {system.name} has "
+            f"{m} and {p}"
+        )
+    degrees = system.vector_relative_degree().degrees
+    if sum(degrees) != n:
+        raise DesignError(
+            f"mimo_lqr_tracker needs sum(r_i) = n (a full-state reference from the "
+            f"paths); {system.name} has degrees {degrees} and n = {n}"
+        )
+    x0 = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").ravel()
+    if x0.size != n:
+        raise ArgumentError(f"xeq needs {n} entries, got {x0.size}")
+    u0 = _equilibrium_input(system, x0)
+    A, B, C = (np.array(M_, dtype=float) for M_ in system.jacobians(x0, u0))
+    rows, last, top = [], [], []
+    for i, r in enumerate(degrees):
+        for k in range(r):
+            rows.append(C[i] @ np.linalg.matrix_power(A, k))
+        last.append(C[i] @ np.linalg.matrix_power(A, r))
+        top.append(C[i] @ np.linalg.matrix_power(A, r - 1) @ B)
+    T, L = np.array(rows), np.array(top)
+    if abs(np.linalg.det(T)) < 1e-12 or abs(np.linalg.det(L)) < 1e-12:
+        raise DesignError(
+            f"the linearization of {system.name} at xeq = {list(map(float, x0))} does "
+            f"not have the degrees {degrees} (its output chains are singular there); "
+            "pass another xeq"
+        )
+    Qm = 100.0 * np.eye(n) if Q is None else check_real_array(Q, "Q")
+    Rm = np.eye(m) if R is None else check_real_array(R, "R")
+    if Qm.shape != (n, n) or Rm.shape != (m, m):
+        raise ArgumentError(
+            f"Q must be {n} x {n} and R {m} x {m}, got {Qm.shape} and {Rm.shape}"
+        )
+    K, _, _ = ct.lqr(A, B, Qm, Rm)
+    syms = mimo_reference_symbols(degrees)
+    y0 = [
+        float(system.numeric(h).xreplace(dict(zip(system.states, x0, strict=True))))
+        for h in system.outputs_h
+    ]
+    xi = sp.Matrix(
+        [
+            yd[k] - (y0[i] if k == 0 else 0)
+            for i, yd in enumerate(syms)
+            for k in range(degrees[i])
+        ]
+    )
+    dx_ref = sp.Matrix(np.linalg.inv(T)) * xi
+    top_ref = sp.Matrix([yd[r] for yd, r in zip(syms, degrees, strict=True)])
+    du_ref = sp.Matrix(np.linalg.inv(L)) * (
+        top_ref - sp.Matrix(np.array(last)) * dx_ref
+    )
+    x = sp.Matrix(system.states)
+    law = sp.Matrix(u0) + du_ref - sp.Matrix(K) * (x - sp.Matrix(x0) - dx_ref)
+    block = SymbolicIOSystem(
+        states=[],
+        inputs=[*system.states, *(s for g in syms for s in g)],
+        dynamics=[],
+        outputs=list(law),
+        input_names=[
+            *system.state_names,
+            *(nm for g in reference_names(degrees) for nm in g),
+        ],
+        output_names=list(system.inputs),
+        name=name,
+    )
+    block.K = np.asarray(K)
+    return block
