@@ -73,6 +73,7 @@ OPTIONAL_PAGES = ("reproduction", "errata")
 API_SECTIONS = {
     "zdcontrol.affine": "Symbolic model",
     "zdcontrol.lie": "Lie derivatives and the relative degree",
+    "zdcontrol.mimo": "Several inputs and outputs, zero dynamics",
     "zdcontrol.controllers": "Design: ZD, ZGD and GD controllers",
     "zdcontrol.blocks": "Blocks",
     "zdcontrol.reference": "Reference generators",

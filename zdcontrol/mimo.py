@@ -829,11 +829,12 @@ def _warn_design(system, design, law_word: str) -> None:
             if design.case == 2
             else f"which may vanish (undecided: {vrd.statement})"
         )
+        what = "det A" if system.ninputs == system.noutputs else "det(A A^T)"
         warnings.warn(
             f"the {law_word} law for {system.name} needs the decoupling matrix of "
-            f"full rank; {vrd.statement.split(' ')[0]} ... = {vrd.determinant}, "
-            f"{where} (the MIMO DBZ problem); a simulation reaching it raises "
-            "SingularityError. Consider zgd_controller.",
+            f"full rank; {what} = {vrd.determinant}, {where} (the MIMO DBZ "
+            "problem); a simulation reaching it raises SingularityError. Consider "
+            "zgd_controller.",
             DBZWarning,
             stacklevel=4,
         )
