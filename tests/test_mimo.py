@@ -304,3 +304,49 @@ def test_lqr_tracker_on_the_arm_lags_zd(arm):
     resp = zd.simulate(loop, np.linspace(0, 5, 51), X0={"q1": -np.pi / 2})
     out = dict(zip(loop.output_labels, resp.outputs, strict=True))
     assert 1e-3 < np.max(np.abs(out["e1"])) < 0.2
+
+
+def test_paper_y2_puzzle_zero_dynamics_carry_the_state_to_the_dbz_line():
+    plant = zd.plants.flexible_joint(output="nonlinear")
+    p = zd.plants.TABLE1
+    # the equilibrium on the circle y2 = 0.3: K_s x3 = m g h sin(x1 + x3)
+    from scipy.optimize import fsolve
+
+    x1, x3 = fsolve(
+        lambda v: [
+            v[0] ** 2 + v[1] ** 2 - 0.3,
+            p["K_s"] * v[1] - p["m"] * p["g"] * p["h"] * np.sin(v[0] + v[1]),
+        ],
+        [0.55, 0.0],
+    )
+    z = plant.zero_dynamics(at=[x1, 0, x3, 0])
+    np.testing.assert_allclose(
+        np.sort_complex(z.invariant_zeros),
+        np.sort_complex(z.normal_form_eigenvalues),
+        atol=1e-8,
+    )
+    w = float(np.max(z.eigenvalues.imag))
+    assert z.minimum_phase is None and np.max(np.abs(z.eigenvalues.real)) < 1e-9
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.DBZWarning)
+        ctrl = zd.zgd_controller(plant, [5, 5], eta=1e3)
+    loop = zd.closed_loop(plant, ctrl, zd.reference("0.3 + 0.1*sin(t)", 2))
+    T = np.linspace(0, 3.2, 3201)
+    resp = zd.simulate(
+        loop,
+        T,
+        X0={"x1": 0.41, "x3": 0.4},
+        method="Radau",
+        on_failure="return",
+        divergence_bound=1e3,
+    )
+    out = dict(zip(loop.output_labels, resp.outputs, strict=True))
+    t = resp.time
+    assert resp.outcome.status == "diverged" and 2.8 < resp.outcome.t_stop < 3.0
+    x = resp.outcome.error.x
+    assert abs(x[0] - x[2]) < 0.02  # back on the DBZ line x1 = x3
+    assert np.max(np.abs(out["e"][(t > 1.5) & (t < 2.5)])) < 1e-4  # y2 tracked
+    phi = np.arctan2(out["x3"], out["x1"])
+    peaks = t[1:-1][(phi[1:-1] > phi[:-2]) & (phi[1:-1] > phi[2:])]
+    # the angle on the circle swings with the zero dynamics' frequency
+    np.testing.assert_allclose(np.diff(peaks), 2 * np.pi / w, rtol=0.03)
