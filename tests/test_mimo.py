@@ -350,3 +350,35 @@ def test_paper_y2_puzzle_zero_dynamics_carry_the_state_to_the_dbz_line():
     peaks = t[1:-1][(phi[1:-1] > phi[:-2]) & (phi[1:-1] > phi[2:])]
     # the angle on the circle swings with the zero dynamics' frequency
     np.testing.assert_allclose(np.diff(peaks), 2 * np.pi / w, rtol=0.03)
+
+
+def test_minimum_norm_loop_error_closed_form():
+    sys = zd.AffineSystem(["x"], ["-x"], [[1, 2]], "x", inputs=["a", "b"])
+    loop = zd.closed_loop(sys, zd.zd_controller(sys, [4.0]), zd.reference("sin(t)", 1))
+    assert loop.output_labels == ["y", "yd", "e", "a", "b", "x"]
+    T = np.linspace(0, 2, 41)
+    resp = zd.simulate(loop, T, X0={"x": 0.5}, rtol=1e-11, atol=1e-12)
+    out = dict(zip(loop.output_labels, resp.outputs, strict=True))
+    np.testing.assert_allclose(out["e"], 0.5 * np.exp(-4 * T), atol=1e-8)
+    np.testing.assert_allclose(out["b"], 2 * out["a"], rtol=1e-9, atol=1e-12)
+
+
+def test_from_dynamics_with_outputs_and_copies_keep_them():
+    sys = zd.AffineSystem.from_dynamics(
+        ["x1", "x2"],
+        ["x2 + u1", "-x1 + k*u2"],
+        ["u1", "u2"],
+        ["x1", "x2"],
+        params={"k": 2.0},
+        outputs=["p", "v"],
+    )
+    assert sys.output_names == ("p", "v") and sys.vector_relative_degree().degrees == (
+        1,
+        1,
+    )
+    assert sys.with_params(k=3.0).output_names == ("p", "v")
+    other = sys.with_output(["x1 + x2", "x2"], outputs=["s", "v"])
+    assert other.output_names == ("s", "v")
+    assert sys.with_output("x1").noutputs == 1
+    A = sys.vector_relative_degree().decoupling
+    assert A == sp.Matrix([[1, 0], [0, sp.Symbol("k", real=True)]])
