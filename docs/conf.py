@@ -76,6 +76,7 @@ API_SECTIONS = {
     "zdcontrol.design": "Design: the ZD derivation",
     "zdcontrol.controllers": "Controllers: ZD, ZGD, GD and your own laws",
     "zdcontrol.robust": "The robust ZD family",
+    "zdcontrol.mimo": "Several inputs and outputs, zero dynamics",
     "zdcontrol.blocks": "Blocks",
     "zdcontrol.reference": "Reference generators",
     "zdcontrol.loop": "Closed loop",

@@ -49,11 +49,13 @@ from .exceptions import (
     SimulationError,
     SingularityError,
     ZDControlError,
+    ZeroDynamicsWarning,
 )
 from .lie import RelativeDegree, lie_derivative, zd_coefficients
 from .linear import (
     LQRDesign,
     PIDDesign,
+    decentralized_pid,
     flat_reference_map,
     linearize,
     lqr_tracker,
@@ -61,7 +63,22 @@ from .linear import (
     pid_controller,
 )
 from .loop import closed_loop, plant_block
-from .metrics import TrackingMetrics, convergence_time, tracking_metrics
+from .metrics import (
+    TrackingMetrics,
+    convergence_time,
+    per_output_metrics,
+    tracking_metrics,
+)
+from .mimo import (
+    MIMOControllerBlock,
+    MIMODesign,
+    VectorRelativeDegree,
+    ZeroDynamics,
+    mimo_design,
+    mimo_lqr_tracker,
+    vector_relative_degree,
+    zero_dynamics,
+)
 from .montecarlo import monte_carlo, uncertain_params
 from .outcome import RunOutcome
 from .reference import reference, smooth_step
@@ -92,6 +109,8 @@ __all__ = [
     "ExpressionError",
     "FallbackWarning",
     "LQRDesign",
+    "MIMOControllerBlock",
+    "MIMODesign",
     "ModelError",
     "PIDDesign",
     "ReferenceSignalError",
@@ -106,13 +125,17 @@ __all__ = [
     "SingularityError",
     "SymbolicIOSystem",
     "TrackingMetrics",
+    "VectorRelativeDegree",
     "ZDControlError",
     "ZDDesign",
+    "ZeroDynamics",
+    "ZeroDynamicsWarning",
     "closed_loop",
     "compare",
     "compile_loop",
     "controller_block",
     "convergence_time",
+    "decentralized_pid",
     "export_c",
     "extended_observer",
     "flat_reference_map",
@@ -122,9 +145,12 @@ __all__ = [
     "lie_derivative",
     "linearize",
     "lqr_tracker",
+    "mimo_design",
+    "mimo_lqr_tracker",
     "monte_carlo",
     "operating_point",
     "overlay_plot",
+    "per_output_metrics",
     "pid_controller",
     "plant_block",
     "plants",
@@ -140,9 +166,11 @@ __all__ = [
     "step_table",
     "tracking_metrics",
     "uncertain_params",
+    "vector_relative_degree",
     "zd_coefficients",
     "zd_controller",
     "zd_design",
+    "zero_dynamics",
     "zg_controller",
     "zgd_controller",
 ]

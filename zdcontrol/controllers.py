@@ -37,6 +37,7 @@ from .exceptions import (
     DesignError,
     ModelError,
 )
+from .mimo import is_mimo, mimo_gradient_controller, mimo_zd_controller
 from .parsing import check_expression
 from .reference import reference_signal_names
 from .validation import check_mapping, check_real
@@ -412,6 +413,11 @@ def zd_controller(
     ``e^{(r)} + c_1 e^{(r-1)} + ... + c_r e = 0``, whose characteristic roots
     are ``-lambda_i`` (Theorem 2).
 
+    A model with several inputs or outputs gets the MIMO law ``u = -A(x)^{-1}
+    J`` (``-A^T (A A^T)^{-1} J`` for more inputs than outputs), ``lambdas``
+    one sequence per output, a :class:`~zdcontrol.MIMOControllerBlock` and a
+    guard on ``det A`` (see :mod:`zdcontrol.mimo`).
+
     Parameters
     ----------
     system : AffineSystem
@@ -490,6 +496,8 @@ def zd_controller(
             umax=umax,
         )
     name = _check_name(name)
+    if is_mimo(system):
+        return mimo_zd_controller(system, lambdas, name, tol, umax)
     tol = check_real(tol, "tol", low=0, low_open=True)
     umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
     design = zd_design(system, lambdas)
@@ -538,6 +546,10 @@ def zgd_controller(
     ``a(x)``, so it keeps running through the DBZ set; away from it ``u``
     converges to the ZD law at the rate ``eta a(x)^2``, and the tracking
     error is bounded as in Theorem 3.
+
+    A model with several inputs or outputs gets ``du/dt = -eta A^T (A u +
+    J)``, ``lambdas`` one sequence per output, one state per input and ``u0``
+    one number or one per input (see :mod:`zdcontrol.mimo`).
 
     Parameters
     ----------
@@ -653,6 +665,8 @@ def _gradient_controller(system, lambdas, eta, u0, name, kind) -> ControllerBloc
     """``du/dt = -eta a (a u + J)``; for GD, J without the path's derivatives."""
     name = _check_name(name)
     eta = _check_eta(eta)
+    if is_mimo(system):
+        return mimo_gradient_controller(system, lambdas, eta, u0, name, kind)
     u0 = check_real(u0, "u0")
     design = zd_design(system, lambdas)
     J = design.J

@@ -23,6 +23,7 @@ from .exceptions import (
     ModelError,
     ZDControlError,
 )
+from .mimo import is_mimo, mimo_closed_loop
 from .reference import signal_index
 from .validation import check_choice, override_values
 
@@ -260,6 +261,12 @@ def closed_loop(
     tracking error. This covers the ZD/ZGD/GD controllers (which read the
     states and ``yd[0..r]``) and linear controllers acting on ``e``.
 
+    A model with several inputs or outputs is wired by
+    :func:`zdcontrol.mimo.mimo_closed_loop` with the names of
+    :mod:`zdcontrol.mimo` (outputs ``y<i>``, ``yd<i>``, ``e<i>``, the plant's
+    input names, the states; ``disturbance`` adds ``d[0..m-1]``; no ``noise``
+    or ``actuator``).
+
     Parameters
     ----------
     plant : AffineSystem or control.InputOutputSystem
@@ -363,6 +370,14 @@ def closed_loop(
         raise ArgumentError(
             f"error_sign must be 1 (e = y - yd) or -1 (e = yd - y), got {error_sign!r}"
         )
+    if is_mimo(plant):
+        if noise or actuator is not None or error_sign not in (None, 1):
+            raise ModelError(
+                "a loop with several inputs or outputs takes no noise=, actuator= "
+                "or error_sign=-1 (they are single-signal options); add them as "
+                "blocks with control.interconnect"
+            )
+        return mimo_closed_loop(plant, controller, reference, name, disturbance, params)
     pblock = _plant(plant, params)
     _check_names(pblock, controller, reference, actuator)
     args = (pblock, controller, reference, actuator, disturbance, noise)
