@@ -1,4 +1,4 @@
-"""Bad inputs of the batch engine, monte_carlo and the dask adapter (issue 10).
+"""Bad inputs of the batch engine, monte_carlo and the dask adapter.
 
 Each case is (callable, ZDControlError subclass, message fragment).
 """

@@ -301,6 +301,11 @@ def simulate_many(
         When the loop cannot be compiled: the runs then go through the
         python-control backend.
 
+    See Also
+    --------
+    simulate : One run.
+    monte_carlo : Per-run metrics instead of trajectories, in bounded memory.
+
     Examples
     --------
     >>> import numpy as np, zdcontrol as zd

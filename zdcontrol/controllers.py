@@ -285,6 +285,11 @@ def controller_block(
         For symbols the block cannot read, state names that clash with the
         block's inputs, or a count mismatch of states and dynamics.
 
+    See Also
+    --------
+    zd_design : The design record a law is written in.
+    zd_controller : The ZD law built with it.
+
     Examples
     --------
     An integral-enhanced ZD law, from public names only: with ``xi = int e``
@@ -468,6 +473,12 @@ def zd_controller(
     DBZWarning
         For a Case II system, where ``a(x)`` vanishes on the DBZ set.
 
+    See Also
+    --------
+    zgd_controller : The gradient law that never divides by zero.
+    controller_block : Build your own ZD-type law.
+    zg_controller, regularized_zd_controller : Variants near the DBZ set.
+
     Examples
     --------
     >>> from zdcontrol.plants import flexible_joint
@@ -580,6 +591,11 @@ def zgd_controller(
         On invalid lambdas or eta not finite and > 0.
     ArgumentError
         For a NaN or infinite ``u0``.
+
+    See Also
+    --------
+    zd_controller : The static ZD law.
+    gd_controller : The same without the path's derivatives.
 
     Examples
     --------

@@ -322,6 +322,11 @@ def closed_loop(
         If a linear controller stabilizes the loop only with the other
         ``error_sign`` (see there).
 
+    See Also
+    --------
+    plant_block : The plant alone as a python-control block.
+    simulate : Run the loop.
+
     Examples
     --------
     >>> import zdcontrol as zd

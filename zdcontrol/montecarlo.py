@@ -436,6 +436,11 @@ def monte_carlo(
     ModelError
         If the loop cannot be compiled.
 
+    See Also
+    --------
+    simulate_many : The runs' trajectories.
+    uncertain_params : Seeded parameter samples around the defaults.
+
     Examples
     --------
     >>> import numpy as np, zdcontrol as zd

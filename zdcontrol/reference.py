@@ -215,6 +215,11 @@ def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     ArgumentTypeError, ArgumentError
         If ``order`` is not an integer ``>= 0`` or ``name`` not a string.
 
+    See Also
+    --------
+    smooth_step : A smooth set-point change.
+    closed_loop : Where the reference is wired in.
+
     Examples
     --------
     >>> ref = reference("sin(t)", 2)

@@ -481,6 +481,13 @@ def simulate(
     ModelError
         For an algebraic loop.
 
+    See Also
+    --------
+    simulate_many : Many initial states or parameter sets of one loop.
+    initial_state : The loop's initial state from names.
+    compile_loop : The fused backend's compiled loop, reusable.
+    run_loop : A run that records its outcome instead of raising.
+
     Examples
     --------
     >>> import numpy as np, zdcontrol as zd

@@ -210,6 +210,11 @@ def simulate_sampled(
     SimulationError
         If the integrator fails over an interval.
 
+    See Also
+    --------
+    sampled : The discrete-time controller.
+    extended_observer : Full state from the measured angles.
+
     Examples
     --------
     >>> import numpy as np, zdcontrol as zd

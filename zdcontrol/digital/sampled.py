@@ -418,6 +418,11 @@ def sampled(
         If ``dt`` is not finite and > 0, ``method`` is unknown, or
         ``"taylor"`` is asked for a dynamic law.
 
+    See Also
+    --------
+    simulate_sampled : The sampled-data loop.
+    export_c : The law as C code.
+
     Examples
     --------
     >>> import zdcontrol as zd
