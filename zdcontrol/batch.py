@@ -82,26 +82,26 @@ def _chunk_control(loop, T, U, tasks, options: SolverOptions):
     return out
 
 
-class _Progress:
-    """tqdm when it is installed, else a counter on stderr."""
+class Progress:
+    """tqdm when installed, else a counter on stderr; silent when disabled."""
 
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.done, self.bar = total, 0, None
-        self.enabled = enabled
+    def __init__(self, total: int, enabled: bool, desc: str):
+        self.total, self.done, self.bar, self.enabled = total, 0, None, enabled
+        self.desc = desc
         if enabled:
             try:
                 from tqdm.auto import tqdm
             except ImportError:
                 tqdm = None
             if tqdm is not None:
-                self.bar = tqdm(total=total, desc="simulate_many", unit="run")
+                self.bar = tqdm(total=total, desc=desc, unit="run")
 
     def update(self, n: int):
         self.done += n
         if self.bar is not None:
             self.bar.update(n)
         elif self.enabled:
-            sys.stderr.write(f"\rsimulate_many: {self.done}/{self.total} runs")
+            sys.stderr.write(f"\r{self.desc}: {self.done}/{self.total} runs")
             sys.stderr.flush()
 
     def close(self):
@@ -195,7 +195,7 @@ def _on_client(
             "engine: Adams, LSODA for stiff runs): use backend='auto', 'numba' or "
             "'compiled', method='LSODA' and no solver_kwargs"
         )
-    bar = _Progress(len(x0s), progress)
+    bar = Progress(len(x0s), progress, "simulate_many")
     bound = options.divergence_bound
     try:
         responses = simulate_runs(
@@ -385,7 +385,7 @@ def simulate_many(
     chunks = [tasks[i : i + size] for i in range(0, nruns, size)]
     own = isinstance(executor, int)
     pool: Any = ProcessPoolExecutor(executor) if isinstance(executor, int) else executor
-    bar = _Progress(nruns, progress)
+    bar = Progress(nruns, progress, "simulate_many")
     try:
         results = _execute(pool, work, payload, chunks, T, U, options, bar)
     finally:

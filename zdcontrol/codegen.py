@@ -34,7 +34,7 @@ __all__ = ["STATUS_FIELDS", "generate"]
 STATUS_FIELDS = 4
 
 
-class _Printer(PythonCodePrinter):
+class Printer(PythonCodePrinter):
     """Python printer with round-trip float literals (17 digits)."""
 
     def _print_Float(self, expr):
@@ -60,6 +60,81 @@ def _interp(t, T, row):
 '''
 
 
+def unpack_lines(
+    form: Form, param_syms: list, exprs, x_item=lambda i: f"x[{i}]", indent="    "
+) -> list[str]:
+    """Assignments of the states, parameters and inputs that ``exprs`` use.
+
+    Parameters
+    ----------
+    form : zdcontrol.fusion.Form
+        The fused loop (its state and input symbols).
+    param_syms : list of sympy.Symbol
+        The parameter symbols, in the order of the vector ``p``.
+    exprs : sequence of sympy.Expr
+        The expressions about to be printed.
+    x_item : callable, optional
+        State index -> the source of its value (default ``x[i]``).
+    indent : str, default four spaces
+        Indentation of the lines.
+
+    Returns
+    -------
+    list of str
+    """
+    used = set().union(*(sp.sympify(e).free_symbols for e in exprs)) if exprs else set()
+    lines = [
+        f"{indent}{s} = {x_item(i)}" for i, s in enumerate(form.states) if s in used
+    ]
+    lines += [f"{indent}{s} = p[{i}]" for i, s in enumerate(param_syms) if s in used]
+    lines += [
+        f"{indent}{s} = _interp(t, T, U[{m}])"
+        for m, s in enumerate(form.inputs)
+        if s in used
+    ]
+    return lines
+
+
+def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
+    """Common subexpressions of ``exprs`` as assignments, and the reduced exprs.
+
+    With ``first`` > 0, the subexpressions the first ``first`` expressions
+    need come before the others (``lines[:split]``), so that guards can be
+    checked before anything divides by their divisor.
+
+    Parameters
+    ----------
+    printer : sympy.printing.pycode.PythonCodePrinter
+        The printer.
+    exprs : sequence of sympy.Expr
+        The expressions.
+    indent : str, default four spaces
+        Indentation of the lines.
+    first : int, default 0
+        How many leading expressions to serve first.
+
+    Returns
+    -------
+    lines : list of str
+    reduced : list of str
+        The printed reduced expressions.
+    split : int
+        How many of ``lines`` the first ``first`` expressions need.
+    """
+    # With ``first`` > 0, the common subexpressions the first ``first``
+    # expressions need come before the others (``lines[:split]``), so the
+    # guards can be checked before anything divides by their divisor.
+    repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
+    need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
+    for s, e in reversed(repl):
+        if s in need:
+            need |= e.free_symbols
+    early = [(s, e) for s, e in repl if s in need]
+    late = [(s, e) for s, e in repl if s not in need]
+    lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in early + late]
+    return lines, [printer.doprint(e) for e in red], len(early)
+
+
 def generate(form: Form, param_syms: list) -> str:
     """Python source of a fused loop's functions.
 
@@ -76,41 +151,14 @@ def generate(form: Form, param_syms: list) -> str:
         A module defining ``rhs``, ``jac``, ``outputs`` and ``seen`` (see
         the module docstring for their signatures and the status array).
     """
-    printer = _Printer({"fully_qualified_modules": True, "strict": True})
+    printer = Printer({"fully_qualified_modules": True, "strict": True})
     n = len(form.states)
 
     def unpack(x_item, exprs, indent="    "):
-        used = (
-            set().union(*(sp.sympify(e).free_symbols for e in exprs))
-            if exprs
-            else set()
-        )
-        lines = [
-            f"{indent}{s} = {x_item(i)}" for i, s in enumerate(form.states) if s in used
-        ]
-        lines += [
-            f"{indent}{s} = p[{i}]" for i, s in enumerate(param_syms) if s in used
-        ]
-        lines += [
-            f"{indent}{s} = _interp(t, T, U[{m}])"
-            for m, s in enumerate(form.inputs)
-            if s in used
-        ]
-        return lines
+        return unpack_lines(form, param_syms, exprs, x_item, indent)
 
     def body(exprs, indent="    ", first=0):
-        # With ``first`` > 0, the common subexpressions the first ``first``
-        # expressions need come before the others (``lines[:split]``), so the
-        # guards can be checked before anything divides by their divisor.
-        repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
-        need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
-        for s, e in reversed(repl):
-            if s in need:
-                need |= e.free_symbols
-        early = [(s, e) for s, e in repl if s in need]
-        late = [(s, e) for s, e in repl if s not in need]
-        lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in early + late]
-        return lines, [printer.doprint(e) for e in red], len(early)
+        return cse_lines(printer, exprs, indent, first)
 
     guard_exprs = [e for g in form.guards for e in (g.expr, g.numerator)]
     src = [_HEADER]

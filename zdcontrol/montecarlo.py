@@ -19,13 +19,13 @@ their nominal values, seeded.
 from __future__ import annotations
 
 import itertools
-import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
 
 import control as ct
 import numpy as np
 
+from .batch import Progress
 from .engine import (
     BatchKernel,
     EngineMethod,
@@ -319,35 +319,6 @@ def _trajectories(kernel, result) -> list:
     return out
 
 
-class _Progress:
-    """tqdm when installed, else a counter on stderr; silent when disabled."""
-
-    def __init__(self, total: int, enabled: bool, desc: str):
-        self.total, self.done, self.bar, self.enabled = total, 0, None, enabled
-        self.desc = desc
-        if enabled:
-            try:
-                from tqdm.auto import tqdm
-            except ImportError:
-                tqdm = None
-            if tqdm is not None:
-                self.bar = tqdm(total=total, desc=desc, unit="run")
-
-    def update(self, n: int):
-        self.done += n
-        if self.bar is not None:
-            self.bar.update(n)
-        elif self.enabled:
-            sys.stderr.write(f"\r{self.desc}: {self.done}/{self.total} runs")
-            sys.stderr.flush()
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-        elif self.enabled:
-            sys.stderr.write("\n")
-
-
 def monte_carlo(
     loop: ct.InputOutputSystem,
     timepts,
@@ -507,7 +478,7 @@ def monte_carlo(
     bounds += [*range(bounds[-1] + chunksize, nruns, chunksize), nruns]
     spans = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
     tasks = [(X0[a:b], P[a:b], (t_transient, tol, signals, a < keep)) for a, b in spans]
-    bar = _Progress(nruns, progress, "monte_carlo")
+    bar = Progress(nruns, progress, "monte_carlo")
     try:
         if is_client:
             parts = distributed.run_on_client(
