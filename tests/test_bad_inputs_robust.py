@@ -41,7 +41,7 @@ CASES = [
     (fj(activation=lambda e: e + 1), zd.ArgumentError, "phi(0) = 1"),
     (fj(activation=lambda e: sp.Integer(0)), zd.ArgumentError, "does not depend"),
     (fj(activation=lambda e: sp.sqrt(e)), zd.ExpressionError, "real and finite"),
-    (fj(activation=lambda e: e + sp.I), zd.ExpressionError, "real and finite"),
+    (fj(activation=lambda e: e + sp.I), zd.ExpressionError, "imaginary unit"),
     (fj(activation=lambda e: sp.atan(e), p=2), zd.ArgumentError, "inside your"),
     # integral-enhanced ZD
     (

@@ -59,6 +59,7 @@ import sympy as sp
 from scipy.integrate import quad
 
 from .exceptions import ArgumentError, ArgumentTypeError, ExpressionError
+from .parsing import check_expression
 from .validation import check_choice, check_int, check_real
 
 __all__ = [
@@ -257,7 +258,7 @@ def _user_phi(fn: Callable) -> sp.Expr:
             f"the activation callable must return a sympy expression in e, got "
             f"{type(out).__name__} {out!r}"
         )
-    phi = sp.sympify(out)
+    phi = check_expression(out, "the activation")
     stray = sorted(map(str, phi.free_symbols - {E}))
     if stray:
         raise ExpressionError(
@@ -269,8 +270,6 @@ def _user_phi(fn: Callable) -> sp.Expr:
             f"the activation {phi} does not depend on e; it must be strictly "
             "increasing with phi(0) = 0"
         )
-    if any(phi.has(a) for a in (sp.I, sp.zoo, sp.oo, -sp.oo, sp.nan)):
-        raise ExpressionError(f"the activation {phi} is not real and finite")
     with np.errstate(all="ignore"):
         values = np.asarray(
             sp.lambdify(E, phi, "numpy")(_GRID) * np.ones_like(_GRID), dtype=complex
