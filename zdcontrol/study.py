@@ -43,6 +43,7 @@ from .metrics import _signal, tracking_metrics
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
 from .solver import Method
+from .validation import override_values
 
 __all__ = [
     "DIVERGENCE_BOUND",
@@ -93,8 +94,9 @@ class Scenario:
     ----------
     name : str
         Short identifier (used as the table's ``scenario`` and the PNG name).
-    path : str or sympy.Expr, optional
-        Desired path ``y_d(t)``; ignored when ``step`` is given.
+    path : str, sympy.Expr or sequence of them, optional
+        Desired path ``y_d(t)``; for a plant with several outputs one path
+        per output (a tuple ``(path1, path2, ...)``, see :attr:`paths`).
     t_final : float, default 20.0
         Horizon in seconds.
     step : float, optional
@@ -108,13 +110,16 @@ class Scenario:
         number of derivatives it reads, so this must be at least the highest
         derivative any controller reads (4 for the flexible joint's ``y1``).
     plant_params : mapping, optional
-        Plant parameter overrides (the controllers keep their design model),
-        for model-mismatch studies.
+        Plant parameter overrides by name (the controllers keep their design
+        model), for model-mismatch studies; :func:`compare` checks the names
+        against the plant before running.
     noise_std : float, default 0.0
         Standard deviation of white Gaussian noise added to every signal the
         controller measures, sampled on the time grid (seeded).
-    disturbance : float, default 0.0
-        Amplitude of a step input disturbance added to ``u`` at the plant.
+    disturbance : float or sequence of float, default 0.0
+        Amplitude of a step input disturbance added to ``u`` at the plant;
+        for a plant with several inputs one amplitude per input (added to
+        the loop inputs ``d[0] .. d[m-1]``, e.g. joint torques).
     disturbance_time : float, default 0.0
         When the disturbance step starts.
     saturation : float, optional
@@ -131,8 +136,9 @@ class Scenario:
     ------
     ModelError
         For a name that is not an identifier, both or neither of ``path`` and
-        ``step``, a ``t_final`` that is not > 0, a negative ``noise_std`` or
-        a ``saturation`` that is not > 0.
+        ``step``, an empty sequence of paths, a ``t_final`` that is not > 0,
+        a negative ``noise_std``, a ``saturation`` that is not > 0 or a
+        disturbance that is not finite.
 
     Examples
     --------
@@ -145,17 +151,25 @@ class Scenario:
     Traceback (most recent call last):
     ...
     zdcontrol.exceptions.ModelError: scenario bad: give exactly one of path, step
+
+    Two paths, for a plant with two outputs, and a torque on the second input:
+
+    >>> arm = Scenario("arm", path=("0.5*sin(t)", "0.3"), disturbance=(0.0, 2.0))
+    >>> arm.paths, arm.disturbances
+    (('0.5*sin(t)', '0.3'), (0.0, 2.0))
+    >>> arm.reference([2, 0]).output_labels
+    ['yd1[0]', 'yd1[1]', 'yd1[2]', 'yd2[0]']
     """
 
     name: str
-    path: str | sp.Expr | None = None
+    path: str | sp.Expr | Sequence[str | sp.Expr] | None = None
     t_final: float = 20.0
     step: float | None = None
     step_rate: float = 2.0
     step_order: int = 4
     plant_params: Mapping[str, float] | None = field(default=None)
     noise_std: float = 0.0
-    disturbance: float = 0.0
+    disturbance: float | Sequence[float] = 0.0
     disturbance_time: float = 0.0
     saturation: float | None = None
     t_transient: float | None = None
@@ -169,6 +183,23 @@ class Scenario:
             )
         if (self.path is None) == (self.step is None):
             raise ModelError(f"scenario {self.name}: give exactly one of path, step")
+        if isinstance(self.path, Sequence) and not isinstance(self.path, str):
+            if not self.path:
+                raise ModelError(
+                    f"scenario {self.name}: path is an empty sequence; give one "
+                    "path per plant output"
+                )
+            object.__setattr__(self, "path", tuple(self.path))
+        if isinstance(self.disturbance, Sequence):
+            object.__setattr__(self, "disturbance", tuple(self.disturbance))
+        if not all(
+            isinstance(v, int | float) and math.isfinite(v) for v in self.disturbances
+        ):
+            raise ModelError(
+                f"scenario {self.name}: disturbance must be a finite number or a "
+                f"sequence of finite numbers (one per plant input), got "
+                f"{self.disturbance!r}"
+            )
         if not (math.isfinite(self.t_final) and self.t_final > 0):
             raise ModelError(f"scenario {self.name}: t_final must be > 0")
         if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
@@ -177,17 +208,42 @@ class Scenario:
             raise ModelError(f"scenario {self.name}: saturation must be > 0")
 
     @property
+    def paths(self) -> tuple:
+        """The desired paths, one per output (a 1-tuple for one output).
+
+        Returns
+        -------
+        tuple
+            Empty for a smooth-step scenario.
+        """
+        if self.path is None:
+            return ()
+        return self.path if isinstance(self.path, tuple) else (self.path,)
+
+    @property
+    def disturbances(self) -> tuple[float, ...]:
+        """The disturbance amplitudes as a tuple (one entry for a number).
+
+        Returns
+        -------
+        tuple of float
+        """
+        d = self.disturbance
+        return d if isinstance(d, tuple) else (d,)
+
+    @property
     def transient(self) -> float:
         """Start of the steady-state window (``t_transient`` or ``t_final/2``)."""
         return self.t_final / 2 if self.t_transient is None else self.t_transient
 
-    def reference(self, order: int) -> SymbolicIOSystem:
+    def reference(self, order: int | Sequence[int]) -> SymbolicIOSystem:
         """The reference block of this scenario, with derivatives up to ``order``.
 
         Parameters
         ----------
-        order : int
-            Highest derivative the controller reads.
+        order : int or sequence of int
+            Highest derivative the controller reads (one per path when the
+            scenario has several paths).
 
         Returns
         -------
@@ -199,6 +255,8 @@ class Scenario:
             If a smooth-step scenario is asked for more derivatives than its
             ``step_order``.
         """
+        if isinstance(self.path, tuple):
+            return reference(list(self.path), order)
         if self.step is None:
             return reference(self.path, order)
         if order > self.step_order:
@@ -251,17 +309,70 @@ def saturation(limit: float, name: str = "sat") -> SymbolicIOSystem:
     )
 
 
-def _reference_order(controller) -> int:
-    orders = [signal_index(lab) for lab in controller.input_labels]
-    return max((k for k in orders if k is not None), default=0)
+def _reference_order(controller, p: int = 1) -> int | list[int]:
+    if p == 1:
+        orders = [signal_index(lab) for lab in controller.input_labels]
+        return max((k for k in orders if k is not None), default=0)
+    return [
+        max(
+            (
+                k
+                for k in (
+                    signal_index(lab, f"yd{i}") for lab in controller.input_labels
+                )
+                if k is not None
+            ),
+            default=0,
+        )
+        for i in range(1, p + 1)
+    ]
+
+
+def _check_scenario(scenario: Scenario, plant) -> None:
+    """Refuse a scenario that does not fit the plant, before anything runs."""
+    p, m = plant.noutputs, plant.ninputs
+    where = f"scenario {scenario.name}"
+    if scenario.path is not None and len(scenario.paths) != p:
+        raise ModelError(
+            f"{where} gives {len(scenario.paths)} path(s) for a plant with {p} "
+            f"output(s) {list(plant.output_names)}; give one path per output"
+        )
+    if p > 1 or m > 1:
+        if scenario.step is not None:
+            raise ModelError(
+                f"{where}: a smooth step is a single-output reference; for a plant "
+                "with several outputs give one path per output"
+            )
+        if scenario.noise_std > 0 or scenario.saturation is not None:
+            raise ModelError(
+                f"{where}: noise_std and saturation are single-signal options; a "
+                "plant with several inputs or outputs takes paths, plant_params "
+                "and disturbance"
+            )
+    d = scenario.disturbances
+    if any(d) and len(d) != m:
+        raise ModelError(
+            f"{where} gives {len(d)} disturbance amplitude(s) for a plant with "
+            f"{m} input(s) {list(plant.inputs)}; give one per input"
+        )
+    if scenario.plant_params:
+        override_values(
+            plant.param_values, scenario.plant_params, f"the parameters of {where}"
+        )
 
 
 def _inputs(loop, scenario: Scenario, timepts: np.ndarray) -> dict:
     inputs = {}
-    if scenario.disturbance:
-        inputs["d"] = np.where(
-            timepts >= scenario.disturbance_time, scenario.disturbance, 0.0
+    amplitudes = scenario.disturbances
+    if any(amplitudes):
+        names = (
+            ["d"]
+            if "d" in loop.input_labels
+            else [f"d[{j}]" for j in range(len(amplitudes))]
         )
+        step = timepts >= scenario.disturbance_time
+        for name, value in zip(names, amplitudes, strict=True):
+            inputs[name] = np.where(step, value, 0.0)
     noise = [lab for lab in loop.input_labels if lab.startswith("n[")]
     if noise:
         rng = np.random.default_rng(scenario.seed)
@@ -353,13 +464,13 @@ def run_loop(
 
 
 def _run(plant, controller, scenario, samples_per_second, bound, backend, solver):
-    ref = scenario.reference(_reference_order(controller))
+    ref = scenario.reference(_reference_order(controller, plant.noutputs))
     actuator = saturation(scenario.saturation) if scenario.saturation else None
     loop = closed_loop(
         plant,
         controller,
         ref,
-        disturbance=bool(scenario.disturbance),
+        disturbance=any(scenario.disturbances),
         noise=scenario.noise_std > 0,
         actuator=actuator,
         params=scenario.plant_params,
@@ -378,6 +489,38 @@ def _run(plant, controller, scenario, samples_per_second, bound, backend, solver
     )
 
 
+#: Metrics of a multi-output study that add up over the outputs (or inputs);
+#: the others are the worst (largest) over the outputs (or inputs).
+_SUMMED = ("iae", "ise", "itae", "energy_u")
+_ERROR_METRICS = METRICS[:6]
+
+
+def _columns(plant) -> list[str]:
+    p, m = plant.noutputs, plant.ninputs
+    if p == 1 and m == 1:
+        return list(METRICS)
+    per_output = [f"{k}[{i}]" for k in _ERROR_METRICS for i in range(1, p + 1)]
+    per_input = [f"{k}[{j}]" for k in METRICS[6:] for j in range(1, m + 1)]
+    return [*METRICS, *per_output, *per_input]
+
+
+def _metrics(resp, scenario: Scenario, tol: float, plant) -> dict:
+    args = (scenario.transient, tol)
+    p, m = plant.noutputs, plant.ninputs
+    if p == 1 and m == 1:
+        metrics = tracking_metrics(resp, *args, t_final=scenario.t_final)
+        return {k: getattr(metrics, k) for k in METRICS}
+    first = plant.inputs[0]
+    errors = [tracking_metrics(resp, *args, f"e{i}", first) for i in range(1, p + 1)]
+    inputs = [tracking_metrics(resp, *args, "e1", u) for u in plant.inputs]
+    row = {}
+    for key, group in zip(METRICS, [errors] * 6 + [inputs] * 2, strict=True):
+        values = [getattr(mt, key) for mt in group]
+        row[key] = float(sum(values)) if key in _SUMMED else max(values)
+        row.update({f"{key}[{i}]": v for i, v in enumerate(values, start=1)})
+    return row
+
+
 def compare(
     controllers: Mapping[str, ct.InputOutputSystem],
     scenarios: Sequence[Scenario],
@@ -391,6 +534,7 @@ def compare(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     plot_dir: str | Path | None = None,
+    plot_prefix: str = "",
     responses: dict | None = None,
     progress: bool = False,
 ):
@@ -420,7 +564,9 @@ def compare(
         Solver tolerances.
     plot_dir : str or Path, optional
         When given, write one overlay PNG per scenario there
-        (:func:`overlay_plot`).
+        (:func:`overlay_plot`), named ``<plot_prefix><scenario>.png``.
+    plot_prefix : str, default ""
+        Prefix of the PNG names (to keep two studies in one directory).
     responses : dict, optional
         When given, filled with the responses keyed by ``(controller,
         scenario)`` of the runs that ended ``"ok"`` or ``"diverged"`` (the
@@ -440,12 +586,27 @@ def compare(
         ``"singular"`` or ``"solver failure"``) and ``t_end`` the time it
         stopped; the metrics of a run that did not end ``"ok"`` are NaN.
 
+        For a plant with ``p`` outputs or ``m`` inputs beyond one (a
+        :mod:`zdcontrol.mimo` loop, errors ``e1 .. ep``), the :data:`METRICS`
+        columns summarize the outputs (inputs): ``iae``, ``ise``, ``itae``
+        and ``energy_u`` are sums, ``max_error``, ``rms_residual``,
+        ``settling_time`` and ``peak_u`` the largest value; the columns
+        ``max_error[i]`` (and likewise every error metric, ``i = 1 .. p``)
+        hold output ``i``'s figure and ``peak_u[j]``, ``energy_u[j]`` input
+        ``j``'s (``j = 1 .. m``, in the plant's input order), before
+        ``wall_time``.
+
     Raises
     ------
     ImportError
         If pandas is not installed.
     ModelError
-        If a controller cannot be wired to the plant.
+        If a controller cannot be wired to the plant, or a scenario does not
+        fit it: a number of paths other than the plant's outputs, of
+        disturbance amplitudes other than its inputs, or a smooth step,
+        noise or saturation on a plant with several inputs or outputs.
+    ArgumentError
+        For a ``plant_params`` name the plant does not have.
 
     Examples
     --------
@@ -462,6 +623,9 @@ def compare(
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
+    for scenario in scenarios:
+        _check_scenario(scenario, plant)
+    columns = _columns(plant)
     rows, store = [], {}
     total = len(scenarios) * len(controllers)
     for scenario in scenarios:
@@ -483,12 +647,9 @@ def compare(
                 "status": outcome.status,
                 "t_end": outcome.t_stop,
             }
-            row.update(dict.fromkeys(METRICS, math.nan))
+            row.update(dict.fromkeys(columns, math.nan))
             if outcome.ok:
-                metrics = tracking_metrics(
-                    resp, scenario.transient, tol, t_final=scenario.t_final
-                )
-                row.update({k: getattr(metrics, k) for k in METRICS})
+                row.update(_metrics(resp, scenario, tol, plant))
             if outcome.status in ("ok", "diverged") and resp.time.size:
                 store[cname, scenario.name] = resp
             row["wall_time"] = time.perf_counter() - start
@@ -517,8 +678,9 @@ def compare(
                 {c: store.get((c, scenario.name)) for c in controllers},
                 scenario,
                 notes,
+                controls=list(plant.inputs) if plant.noutputs > 1 else None,
             )
-            fig.savefig(out / f"{scenario.name}.png", dpi=110)
+            fig.savefig(out / f"{plot_prefix}{scenario.name}.png", dpi=110)
     return table
 
 
@@ -526,6 +688,7 @@ def overlay_plot(
     responses: Mapping[str, ct.TimeResponseData | None],
     scenario,
     notes: Mapping[str, str] | None = None,
+    controls: Sequence[str] | None = None,
 ):
     """One figure per scenario: output, tracking error and input of every run.
 
@@ -539,13 +702,19 @@ def overlay_plot(
     notes : mapping of str to str, optional
         Controller name to a note listed under the title (for example
         ``"singular at t = 0"``); a controller with a note is not drawn.
+    controls : sequence of str, optional
+        For responses of a loop with several outputs (errors ``e1 .. ep``):
+        the command names (default: the ``p`` loop outputs after ``ep``, the
+        commands of a square plant); input ``j`` is drawn under output
+        ``j``, and any inputs beyond the ``p``-th under the last output.
 
     Returns
     -------
     matplotlib.figure.Figure
         Three stacked axes sharing the time axis: ``y`` with the desired
         path, ``|e|`` on a log scale (floored at 1e-12), and the controller's
-        command ``u`` (before any actuator block).
+        command ``u`` (before any actuator block); for several outputs, one
+        such column per output.
 
     Examples
     --------
@@ -562,34 +731,62 @@ def overlay_plot(
     notes = dict(notes or {})
     name = getattr(scenario, "name", str(scenario))
     text = getattr(scenario, "description", "")
-    fig = Figure(figsize=(8, 8), layout="constrained")
-    ax_y, ax_e, ax_u = fig.subplots(3, 1, sharex=True)
-    ref_drawn = False
-    for cname, resp in responses.items():
-        if resp is None or cname in notes:
-            continue
-        t = resp.time
-        out = {k: _signal(resp, k) for k in ("y", "yd", "e", "u")}
-        if not ref_drawn:
-            ax_y.plot(t, out["yd"], "k--", lw=1.5, label="desired $y_d$")
-            ref_drawn = True
-        (line,) = ax_y.plot(t, out["y"], lw=1.2, label=cname)
-        color = line.get_color()
-        ax_e.semilogy(t, np.maximum(np.abs(out["e"]), 1e-12), lw=1.2, color=color)
-        ax_u.plot(t, out["u"], lw=1.2, color=color)
-    ax_y.set_ylabel("output y (rad)")
-    ax_e.set_ylabel("tracking error |e| = |y - yd| (rad)")
-    ax_u.set_ylabel("controller command u (V)")
-    ax_u.set_xlabel("time t (s)")
-    for ax in (ax_y, ax_e, ax_u):
-        ax.grid(True, alpha=0.3)
-    if ref_drawn:
-        ax_y.legend(loc="best", fontsize="small")
+    drawn = {c: r for c, r in responses.items() if r is not None and c not in notes}
+    first = next(iter(drawn.values()), None)
+    labels = [] if first is None else list(first.output_labels)
+    p = 1
+    while f"e{p + 1}" in labels:
+        p += 1
+    if "e1" not in labels:
+        p = 0
+    fig = Figure(figsize=(8 if p < 2 else 5 * p, 8), layout="constrained")
+    axes = np.asarray(fig.subplots(3, max(p, 1), sharex=True, squeeze=False))
+    columns = [("y", "yd", "e", "u")] if p == 0 else _mimo_signals(labels, p, controls)
+    for col, (y, yd, e, u) in enumerate(columns):
+        ax_y, ax_e, ax_u = axes[:, col]
+        for k, (cname, resp) in enumerate(drawn.items()):
+            t = resp.time
+            if k == 0:
+                ax_y.plot(t, _signal(resp, yd), "k--", lw=1.5, label="desired $y_d$")
+            (line,) = ax_y.plot(t, _signal(resp, y), lw=1.2, label=cname)
+            color = line.get_color()
+            err = np.maximum(np.abs(_signal(resp, e)), 1e-12)
+            ax_e.semilogy(t, err, lw=1.2, color=color)
+            for name_u in u if isinstance(u, list) else [u]:
+                ax_u.plot(t, _signal(resp, name_u), lw=1.2, color=color)
+        if p == 0:
+            ax_y.set_ylabel("output y (rad)")
+            ax_e.set_ylabel("tracking error |e| = |y - yd| (rad)")
+            ax_u.set_ylabel("controller command u (V)")
+        else:
+            ax_y.set_ylabel(f"output {y}")
+            ax_e.set_ylabel(f"tracking error |{e}| = |{y} - {yd}|")
+            ax_u.set_ylabel("command " + ", ".join(u))
+        ax_u.set_xlabel("time t (s)")
+        for ax in (ax_y, ax_e, ax_u):
+            ax.grid(True, alpha=0.3)
+        if drawn:
+            ax_y.legend(loc="best", fontsize="small")
     title = f"scenario {name}" + (f": {text}" if text else "")
     if notes:
         title += "\nnot drawn: " + "; ".join(f"{c} ({n})" for c, n in notes.items())
     fig.suptitle(title)
     return fig
+
+
+def _mimo_signals(labels: list[str], p: int, controls) -> list[tuple]:
+    """Per output ``i``: its name, ``yd<i>``, ``e<i>`` and the commands drawn."""
+    yd_at = labels.index("yd1")
+    outputs = labels[yd_at - p : yd_at]
+    commands = list(controls) if controls else labels[yd_at + 2 * p : yd_at + 3 * p]
+    return [
+        (outputs[i - 1], f"yd{i}", f"e{i}", _commands(commands, i, p))
+        for i in range(1, p + 1)
+    ]
+
+
+def _commands(commands: list[str], i: int, p: int) -> list[str]:
+    return commands[i - 1 : i] if i < p else commands[p - 1 :]
 
 
 def step_table(

@@ -16,9 +16,10 @@ never imports this package), as python-control keeps ``flatsys`` and
   ``comparison.md``);
 - :mod:`.figures`: the paper-style figures;
 - :mod:`.reproduce`: :func:`reproduce`, behind ``zdcontrol reproduce``;
-- :mod:`.comparison`: the flexible-joint comparison study
+- :mod:`.comparison`: the flexible-joint and two-link arm comparison studies
   (:func:`default_controllers`, :func:`default_scenarios`,
-  :func:`run_comparison`), behind ``zdcontrol compare``;
+  :func:`arm_controllers`, :func:`arm_scenarios`, :func:`run_comparison`),
+  behind ``zdcontrol compare``;
 - :mod:`.cli`: the ``zdcontrol`` command line.
 """
 
@@ -32,6 +33,8 @@ from .analysis import (
 from .comparison import (
     ETA,
     LAMBDA,
+    arm_controllers,
+    arm_scenarios,
     default_controllers,
     default_scenarios,
     run_comparison,
@@ -58,6 +61,8 @@ __all__ = [
     "FigureScenario",
     "Run",
     "SolverSettings",
+    "arm_controllers",
+    "arm_scenarios",
     "default_controllers",
     "default_scenarios",
     "feasibility",

@@ -84,7 +84,10 @@ def _run_compare(args: argparse.Namespace) -> int:
     print(markdown_table(table))
     print()
     print(markdown_table(steps))
-    print(f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv and PNGs")
+    print(
+        f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv, "
+        "arm_comparison.csv and PNGs"
+    )
     return EXIT_OK
 
 

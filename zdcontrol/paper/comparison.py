@@ -1,9 +1,12 @@
-"""The flexible-joint comparison study behind ``zdcontrol compare``.
+"""The comparison studies behind ``zdcontrol compare``.
 
-The study's choices (:data:`LAMBDA`, :data:`ETA`, :func:`default_controllers`,
-:func:`default_scenarios`) and :func:`run_comparison`, which runs them with
-the toolbox's :func:`~zdcontrol.compare` and writes the tables, the plots and
-the Markdown report (worded in :mod:`zdcontrol.paper.report`).
+The flexible-joint study's choices (:data:`LAMBDA`, :data:`ETA`,
+:func:`default_controllers`, :func:`default_scenarios`), the two-link arm's
+(:data:`ARM_LAMBDA`, :data:`ARM_ETA`, :data:`ARM_PID`,
+:func:`arm_controllers`, :func:`arm_scenarios`) and :func:`run_comparison`,
+which runs both with the toolbox's :func:`~zdcontrol.compare` and writes the
+tables, the plots and the Markdown report (worded in
+:mod:`zdcontrol.paper.report`).
 """
 
 from __future__ import annotations
@@ -15,18 +18,25 @@ import control as ct
 
 from ..affine import AffineSystem
 from ..controllers import gd_controller, zd_controller, zgd_controller
-from ..linear import lqr_tracker, pid_controller
-from ..plants import flexible_joint
+from ..linear import decentralized_pid, lqr_tracker, pid_controller
+from ..mimo import mimo_lqr_tracker
+from ..plants import flexible_joint, two_link_arm
 from ..robust import regularized_zd_controller, zg_controller
 from ..study import Scenario, compare, step_table
 from .output import prepare_out
-from .report import comparison_report
+from .report import arm_report, comparison_report
 
 __all__ = [
+    "ARM_ETA",
+    "ARM_LAMBDA",
+    "ARM_PID",
     "ETA",
     "LAMBDA",
+    "arm_controllers",
+    "arm_scenarios",
     "default_controllers",
     "default_scenarios",
+    "run_arm_comparison",
     "run_comparison",
 ]
 
@@ -34,6 +44,13 @@ __all__ = [
 LAMBDA = 10.0
 #: ZGD/GD gain of the default study.
 ETA = 1e-5
+
+#: ZD design parameter of the arm study (every ``lambda_i`` of both joints).
+ARM_LAMBDA = 5.0
+#: ZGD gain of the arm study.
+ARM_ETA = 1e3
+#: Decentralized PID gains ``(kp, ki, kd)`` of the arm study, every joint.
+ARM_PID = (400.0, 200.0, 40.0)
 
 
 def default_controllers(
@@ -164,6 +181,158 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     ]
 
 
+def arm_controllers(
+    plant: AffineSystem | None = None,
+    lam: float = ARM_LAMBDA,
+    eta: float = ARM_ETA,
+    pid: tuple[float, float, float] = ARM_PID,
+) -> dict[str, ct.InputOutputSystem]:
+    """The four controllers of the two-link arm study, designed on ``plant``.
+
+    MIMO ZD with every ``lambda_i = lam`` (the computed-torque law with
+    ``K_p = lam^2``, ``K_d = 2 lam`` per joint: each joint error obeys
+    ``(d/dt + lam)^2 e_i = 0``), MIMO ZGD with gain ``eta``, one PID per
+    joint (:func:`~zdcontrol.decentralized_pid`, gains ``pid``) and the
+    MIMO LQR tracker (:func:`~zdcontrol.mimo_lqr_tracker`, its documented
+    defaults, linearized at the origin).
+
+    Parameters
+    ----------
+    plant : AffineSystem, optional
+        Design model (default: :func:`~zdcontrol.plants.two_link_arm`).
+    lam : float, default 5.0
+        ZD design parameter.
+    eta : float, default 1e3
+        ZGD gain.
+    pid : tuple of float, default (400, 200, 40)
+        ``(kp, ki, kd)`` of every joint's PID.
+
+    Returns
+    -------
+    dict of str to control.InputOutputSystem
+        Keys ``ZD, ZGD, PID, LQR``; outputs ``tau1, tau2``.
+
+    Examples
+    --------
+    >>> controllers = arm_controllers()
+    >>> list(controllers), controllers["PID"].input_labels
+    (['ZD', 'ZGD', 'PID', 'LQR'], ['e1', 'e2'])
+    """
+    plant = two_link_arm() if plant is None else plant
+    return {
+        "ZD": zd_controller(plant, lam),
+        "ZGD": zgd_controller(plant, lam, eta=eta),
+        "PID": decentralized_pid(plant, *pid),
+        "LQR": mimo_lqr_tracker(plant),
+    }
+
+
+def arm_scenarios(quick: bool = False) -> list[Scenario]:
+    """The scenarios of the two-link arm study (outputs the joint angles).
+
+    ``paths``: ``q1d = 0.5 (1 - cos t)``, ``q2d = 0.3 sin(t)^2`` (both start
+    at rest at zero with zero velocity, so a law that tracks exactly has no
+    transient from the arm at rest in ``q = 0``); ``slow``: ``q1d = 0.8 sin(t/2)^2``,
+    ``q2d = -0.4 (1 - cos(t/2))``; ``payload``: ``paths`` on an arm whose
+    second link's mass is 50 % larger (``m2 = 1.5`` kg, a payload the
+    controllers do not know); ``torque``: ``paths`` with constant
+    disturbance torques of 2 and 1 N m on the joints from a quarter of the
+    horizon.
+
+    Parameters
+    ----------
+    quick : bool, default False
+        Horizons of 6 s instead of 20 s.
+
+    Returns
+    -------
+    list of Scenario
+
+    Examples
+    --------
+    >>> [sc.name for sc in arm_scenarios()]
+    ['paths', 'slow', 'payload', 'torque']
+    >>> arm_scenarios()[2].plant_params
+    {'m2': 1.5}
+    """
+    T = 6.0 if quick else 20.0
+    paths = ("0.5*(1 - cos(t))", "0.3*sin(t)**2")
+    return [
+        Scenario(
+            "paths", paths, T, description="q1d = 0.5 (1 - cos t), q2d = 0.3 sin(t)^2"
+        ),
+        Scenario(
+            "slow",
+            ("0.8*sin(t/2)**2", "-0.4*(1 - cos(t/2))"),
+            T,
+            description="q1d = 0.8 sin(t/2)^2, q2d = -0.4 (1 - cos(t/2))",
+        ),
+        Scenario(
+            "payload",
+            paths,
+            T,
+            plant_params={"m2": 1.5},
+            description="paths, second link's mass +50 % (m2 = 1.5 kg)",
+        ),
+        Scenario(
+            "torque",
+            paths,
+            T,
+            disturbance=(2.0, 1.0),
+            disturbance_time=T / 4,
+            description="paths, torques of 2 and 1 N m on the joints from T/4",
+        ),
+    ]
+
+
+def run_arm_comparison(
+    out: str | os.PathLike,
+    quick: bool = False,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    progress: bool = False,
+):
+    """Run the two-link arm study and write ``arm_comparison.csv`` and PNGs.
+
+    Parameters
+    ----------
+    out : path
+        Output directory (created if needed).
+    quick : bool, default False
+        6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
+    backend : {"auto", "compiled", "control"}, default "auto"
+        Simulation backend.
+    progress : bool, default False
+        Print one line per run to standard error.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        :func:`~zdcontrol.compare`'s table (with the per-joint columns).
+    section : str
+        The arm section of ``comparison.md``.
+
+    Raises
+    ------
+    OSError
+        If ``out`` cannot be created or written (the message names it).
+    """
+    path = prepare_out(out)
+    scenarios = arm_scenarios(quick=quick)
+    controllers = arm_controllers()
+    table = compare(
+        controllers,
+        scenarios,
+        two_link_arm(),
+        samples_per_second=50.0 if quick else 100.0,
+        backend=backend,
+        plot_dir=path,
+        plot_prefix="arm_",
+        progress=progress,
+    )
+    table.to_csv(path / "arm_comparison.csv", index=False)
+    return table, arm_report(controllers, scenarios, table)
+
+
 def run_comparison(
     out: str | os.PathLike,
     quick: bool = False,
@@ -174,8 +343,11 @@ def run_comparison(
 
     Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table),
     ``step_info.csv`` (:func:`~zdcontrol.step_table` of the ``step``
-    scenario), ``comparison.md`` and one PNG per scenario. The directory is
-    checked writable before anything is simulated.
+    scenario), ``comparison.md`` and one PNG per scenario of the
+    flexible-joint study, then the two-link arm study
+    (:func:`run_arm_comparison`: ``arm_comparison.csv``, ``arm_<scenario>.png``
+    and a last section of ``comparison.md``). The directory is checked
+    writable before anything is simulated.
 
     Parameters
     ----------
@@ -191,7 +363,8 @@ def run_comparison(
     Returns
     -------
     table, steps : pandas.DataFrame
-        The metrics table and the step-response table.
+        The metrics table and the step-response table of the flexible-joint
+        study (the arm's table is in ``arm_comparison.csv``).
 
     Raises
     ------
@@ -229,5 +402,6 @@ def run_comparison(
     )
     steps.to_csv(path / "step_info.csv", index=False)
     text = comparison_report(controllers, scenarios, table, steps, backend)
-    (path / "comparison.md").write_text(text)
+    _, arm_text = run_arm_comparison(path, quick, backend, progress)
+    (path / "comparison.md").write_text(text + "\n" + arm_text)
     return table, steps

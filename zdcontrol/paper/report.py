@@ -21,6 +21,7 @@ from .scenarios import FigureScenario
 __all__ = [
     "ERRATA_PAGE",
     "WHY",
+    "arm_report",
     "comparison_report",
     "errata",
     "fmt",
@@ -503,6 +504,66 @@ def comparison_report(controllers, scenarios, table, steps, backend: str) -> str
         f"## Step response ({step.step:g} rad smooth step)",
         "",
         markdown_table(steps),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# The columns of the arm table shown in ``comparison.md`` (the CSV has all).
+_ARM_COLUMNS = [
+    "controller",
+    "scenario",
+    "status",
+    "max_error",
+    "max_error[1]",
+    "max_error[2]",
+    "rms_residual",
+    "iae",
+    "peak_u",
+    "energy_u",
+]
+
+
+def arm_report(controllers, scenarios, table) -> str:
+    """The two-link arm section of ``comparison.md``.
+
+    Parameters
+    ----------
+    controllers : mapping of str to control.InputOutputSystem
+        The arm study's controllers.
+    scenarios : sequence of zdcontrol.Scenario
+        Its scenarios.
+    table : pandas.DataFrame
+        :func:`~zdcontrol.compare`'s table of the arm study.
+
+    Returns
+    -------
+    str
+    """
+    from .comparison import ARM_ETA, ARM_LAMBDA, ARM_PID
+
+    kp, ki, kd = ARM_PID
+    lines = [
+        "# Two-link arm",
+        "",
+        "Plant: the planar two-link rigid arm (two_link_arm(), Spong-Hutchinson-"
+        "Vidyasagar), outputs the joint angles q1, q2, inputs the torques tau1, "
+        "tau2; it starts at rest in q = 0. Controllers: MIMO ZD (lambda = "
+        f"{ARM_LAMBDA:g} for every joint and derivative: the computed-torque law), "
+        f"MIMO ZGD (eta = {ARM_ETA:g}), one PID per joint (kp = {kp:g}, ki = "
+        f"{ki:g}, kd = {kd:g}) and the MIMO LQR tracker linearized at the origin. "
+        f"({', '.join(controllers)}). Per-joint columns "
+        "max_error[i] are joint i's; max_error and rms_residual are the worst "
+        "joint's, iae and energy_u the sums over the joints, peak_u the largest "
+        "torque; arm_comparison.csv has every metric per joint.",
+        "",
+        "## Scenarios",
+        "",
+        *[f"- `{s.name}` ({s.t_final:g} s): {s.description}" for s in scenarios],
+        "",
+        "## Metrics",
+        "",
+        markdown_table(table[[c for c in _ARM_COLUMNS if c in table.columns]]),
         "",
     ]
     return "\n".join(lines)
