@@ -357,16 +357,31 @@ def test_compare_cli_writes_table_markdown_and_plots(tmp_path, monkeypatch):
         "default_controllers",
         lambda plant_=None: {"ZD": zd.zd_controller(plant, 10)},
     )
+    arm = zd.plants.two_link_arm()
+    monkeypatch.setattr(
+        comparison,
+        "arm_scenarios",
+        lambda quick=False: [Scenario("paths", ("0.2*sin(t)**2", "0"), 0.5)],
+    )
+    monkeypatch.setattr(
+        comparison,
+        "arm_controllers",
+        lambda plant_=None: {"ZD": zd.zd_controller(arm, 5)},
+    )
     status = main(
         ["compare", "--out", str(tmp_path), "--quick", "--backend", "control"]
     )
     assert status == 0
+    arm_table = pd.read_csv(tmp_path / "arm_comparison.csv")
+    assert arm_table.status.tolist() == ["ok"] and "max_error[2]" in arm_table
+    assert (tmp_path / "arm_paths.png").exists()
     table = pd.read_csv(tmp_path / "comparison.csv")
     assert list(table.columns[:2]) == ["controller", "scenario"]
     assert "iae" in table.columns and "ise" in table.columns
     assert len(table) == 2 and set(table.status) == {"ok"}
     md = (tmp_path / "comparison.md").read_text()
     assert "| controller | scenario |" in md
+    assert "# Two-link arm" in md and "| max_error[1] |" in md
     assert (tmp_path / "sine.png").exists() and (tmp_path / "step.png").exists()
     steps = pd.read_csv(tmp_path / "step_info.csv")
     assert list(steps.controller) == ["reference", "ZD"]
