@@ -21,6 +21,7 @@ controllers, scenarios and plant are arguments. The flexible-joint study of
 from __future__ import annotations
 
 import math
+import numbers
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -193,7 +194,8 @@ class Scenario:
         if isinstance(self.disturbance, Sequence):
             object.__setattr__(self, "disturbance", tuple(self.disturbance))
         if not all(
-            isinstance(v, int | float) and math.isfinite(v) for v in self.disturbances
+            isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
+            for v in self.disturbances
         ):
             raise ModelError(
                 f"scenario {self.name}: disturbance must be a finite number or a "
@@ -259,10 +261,11 @@ class Scenario:
             return reference(list(self.path), order)
         if self.step is None:
             return reference(self.path, order)
-        if order > self.step_order:
+        highest = order if isinstance(order, int) else max(order, default=0)
+        if highest > self.step_order:
             raise ReferenceSignalError(
                 f"scenario {self.name}: the smooth step is {self.step_order} times "
-                f"smoothly differentiable at t = 0, the controller reads {order} "
+                f"smoothly differentiable at t = 0, the controller reads {highest} "
                 "derivatives; raise step_order"
             )
         path = smooth_step(self.step, self.step_order, self.step_rate).path
