@@ -189,8 +189,9 @@ def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
         "compare": sub.add_parser(
             "compare",
             help="compare ZD/ZGD/GD/PID/LQR over scenarios",
-            description="Run the flexible-joint comparison study and write "
-            "comparison.csv, comparison.md, step_info.csv and one PNG per scenario.",
+            description="Run the flexible-joint and two-link arm comparison "
+            "studies and write comparison.csv, comparison.md, step_info.csv, "
+            "arm_comparison.csv and one PNG per scenario.",
             **common,
         ),
     }
