@@ -19,7 +19,7 @@ import pytest
 import zdcontrol as zd
 from zdcontrol.exceptions import ArgumentError, ModelError
 from zdcontrol.paper.comparison import arm_controllers, arm_scenarios
-from zdcontrol.study import METRICS, Scenario, compare
+from zdcontrol.study import METRICS, Scenario, compare, overlay_plot
 
 LAM = 5.0
 Q1, Q2 = 0.4, 0.7  # the set point
@@ -172,3 +172,16 @@ def test_bad_scenario_definitions(kwargs, fragment):
     with pytest.raises(ModelError) as info:
         Scenario("bad", t_final=1.0, **kwargs)
     assert fragment in str(info.value)
+
+
+def test_arm_overlay_plot_has_one_column_per_joint(arm_study):
+    _, responses = arm_study
+    fig = overlay_plot(
+        {c: responses[c, "paths"] for c in ("ZD", "PID")},
+        "paths",
+        controls=["tau1", "tau2"],
+    )
+    assert len(fig.axes) == 6
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[:2] == ["output y1", "output y2"]
+    assert labels[4:] == ["command tau1", "command tau2"]
