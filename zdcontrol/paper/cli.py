@@ -84,7 +84,10 @@ def _run_compare(args: argparse.Namespace) -> int:
     print(markdown_table(table))
     print()
     print(markdown_table(steps))
-    print(f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv and PNGs")
+    print(
+        f"\nwrote {out / 'comparison.csv'}, comparison.md, step_info.csv, "
+        "arm_comparison.csv and PNGs"
+    )
     return EXIT_OK
 
 
@@ -186,8 +189,9 @@ def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
         "compare": sub.add_parser(
             "compare",
             help="compare ZD/ZGD/GD/PID/LQR over scenarios",
-            description="Run the flexible-joint comparison study and write "
-            "comparison.csv, comparison.md, step_info.csv and one PNG per scenario.",
+            description="Run the flexible-joint and two-link arm comparison "
+            "studies and write comparison.csv, comparison.md, step_info.csv, "
+            "arm_comparison.csv and one PNG per scenario.",
             **common,
         ),
     }
