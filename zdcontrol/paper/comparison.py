@@ -15,6 +15,7 @@ import os
 from typing import Literal
 
 import control as ct
+import numpy as np
 
 from ..affine import AffineSystem
 from ..controllers import gd_controller, zd_controller, zgd_controller
@@ -186,6 +187,7 @@ def arm_controllers(
     lam: float = ARM_LAMBDA,
     eta: float = ARM_ETA,
     pid: tuple[float, float, float] = ARM_PID,
+    lqr_q: float = 1e6,
 ) -> dict[str, ct.InputOutputSystem]:
     """The four controllers of the two-link arm study, designed on ``plant``.
 
@@ -193,8 +195,12 @@ def arm_controllers(
     ``K_p = lam^2``, ``K_d = 2 lam`` per joint: each joint error obeys
     ``(d/dt + lam)^2 e_i = 0``), MIMO ZGD with gain ``eta``, one PID per
     joint (:func:`~zdcontrol.decentralized_pid`, gains ``pid``) and the
-    MIMO LQR tracker (:func:`~zdcontrol.mimo_lqr_tracker`, its documented
-    defaults, linearized at the origin).
+    MIMO LQR tracker (:func:`~zdcontrol.mimo_lqr_tracker`, linearized at the
+    origin, ``Q = lqr_q I``, ``R = I``). The LQR weight is chosen for the arm:
+    with the tracker's default ``Q = 100 I`` its gains (about 10 N m/rad) are
+    weaker than the change of the gravity torque along the paths (up to
+    about 20 N m), and joint 1 falls past the vertical (max error 3.5 rad);
+    ``Q = 1e6 I`` gives a stiff, still unsaturated baseline.
 
     Parameters
     ----------
@@ -206,6 +212,8 @@ def arm_controllers(
         ZGD gain.
     pid : tuple of float, default (400, 200, 40)
         ``(kp, ki, kd)`` of every joint's PID.
+    lqr_q : float, default 1e6
+        The LQR state weight (times the identity).
 
     Returns
     -------
@@ -223,7 +231,7 @@ def arm_controllers(
         "ZD": zd_controller(plant, lam),
         "ZGD": zgd_controller(plant, lam, eta=eta),
         "PID": decentralized_pid(plant, *pid),
-        "LQR": mimo_lqr_tracker(plant),
+        "LQR": mimo_lqr_tracker(plant, Q=lqr_q * np.eye(plant.nstates)),
     }
 
 
