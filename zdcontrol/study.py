@@ -35,16 +35,23 @@ import sympy as sp
 
 from .affine import AffineSystem
 from .blocks import SymbolicIOSystem
+from .digital import METHODS, extended_observer, sampled, simulate_sampled
 from .exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    DivergenceError,
     ModelError,
     ReferenceSignalError,
+    SimulationError,
+    SingularityError,
 )
+from .outcome import RunOutcome
 from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
 from .solver import Method
-from .validation import override_values
+from .validation import check_choice, check_int, check_real, override_values
 
 __all__ = [
     "DIVERGENCE_BOUND",
@@ -132,6 +139,27 @@ class Scenario:
         Seed of the noise generator.
     description : str, default ""
         One line for the report.
+    sample_time : float, optional
+        Sample period ``T`` (s) of a sampled-data run: the controller is
+        sampled (:func:`~zdcontrol.digital.sampled`) and the loop run by
+        :func:`~zdcontrol.digital.simulate_sampled` instead of a continuous
+        :func:`~zdcontrol.closed_loop`; ``noise_std`` is then added to the
+        measured signals at each sample. None (default): continuous.
+    hold : {"zoh", "euler", "taylor"}, default "zoh"
+        The sampled controller's hold rule (sampled-data runs only).
+    encoder_counts : int, optional
+        Encoder counts per revolution: the measured angles are quantized to
+        ``2 pi / encoder_counts`` (sampled-data runs only).
+    measured : sequence of str, optional
+        The measured plant states, e.g. ``("x1", "x3")`` (sampled-data runs
+        only; default: the states the output depends on with an observer,
+        else every state).
+    observer : bool, default False
+        Estimate the full state from ``measured`` with
+        :func:`~zdcontrol.digital.extended_observer` (sampled-data runs
+        only).
+    delay : {0, 1}, default 0
+        One-sample computation delay (sampled-data runs only).
 
     Raises
     ------
@@ -140,6 +168,12 @@ class Scenario:
         ``step``, an empty sequence of paths, a ``t_final`` that is not > 0,
         a negative ``noise_std``, a ``saturation`` that is not > 0 or a
         disturbance that is not finite.
+    ArgumentError, ArgumentTypeError
+        For a ``sample_time`` that is not finite and > 0, an unknown
+        ``hold``, ``encoder_counts`` that is not an integer >= 1, a
+        ``delay`` other than 0 or 1, or sampled-data options (``hold``,
+        ``encoder_counts``, ``measured``, ``observer``, ``delay``) without a
+        ``sample_time``.
 
     Examples
     --------
@@ -160,6 +194,14 @@ class Scenario:
     (('0.5*sin(t)', '0.3'), (0.0, 2.0))
     >>> arm.reference([2, 0]).output_labels
     ['yd1[0]', 'yd1[1]', 'yd1[2]', 'yd2[0]']
+
+    A sampled-data scenario: 1 kHz, angles from 4096-count encoders, an
+    observer for the velocities:
+
+    >>> enc = Scenario("enc", "sin(t)", sample_time=1e-3, encoder_counts=4096,
+    ...                measured=["x1", "x3"], observer=True)
+    >>> enc.sampled, enc.measured
+    (True, ('x1', 'x3'))
     """
 
     name: str
@@ -176,6 +218,12 @@ class Scenario:
     t_transient: float | None = None
     seed: int = 0
     description: str = ""
+    sample_time: float | None = None
+    hold: Literal["zoh", "euler", "taylor"] = "zoh"
+    encoder_counts: int | None = None
+    measured: Sequence[str] | None = None
+    observer: bool = False
+    delay: int = 0
 
     def __post_init__(self):
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
@@ -208,6 +256,51 @@ class Scenario:
             raise ModelError(f"scenario {self.name}: noise_std must be >= 0")
         if self.saturation is not None and not self.saturation > 0:
             raise ModelError(f"scenario {self.name}: saturation must be > 0")
+        self._check_sampling()
+
+    def _check_sampling(self) -> None:
+        where = f"scenario {self.name}"
+        if self.measured is not None:
+            if isinstance(self.measured, str) or not all(
+                isinstance(m, str) for m in self.measured
+            ):
+                raise ArgumentTypeError(
+                    f"{where}: measured must be a sequence of state names, e.g. "
+                    f"('x1', 'x3'), got {self.measured!r}"
+                )
+            object.__setattr__(self, "measured", tuple(self.measured))
+        if self.sample_time is None:
+            options = {
+                "hold": self.hold != "zoh",
+                "encoder_counts": self.encoder_counts is not None,
+                "measured": self.measured is not None,
+                "observer": bool(self.observer),
+                "delay": self.delay != 0,
+            }
+            given = [k for k, v in options.items() if v]
+            if given:
+                raise ArgumentError(
+                    f"{where}: {', '.join(given)} describe a sampled-data run; "
+                    "give sample_time too (or drop them)"
+                )
+            return
+        check_real(self.sample_time, f"{where}: sample_time", low=0.0, low_open=True)
+        check_choice(self.hold, f"{where}: hold", METHODS)
+        if self.encoder_counts is not None:
+            check_int(self.encoder_counts, f"{where}: encoder_counts", low=1)
+        if check_int(self.delay, f"{where}: delay", low=0) > 1:
+            raise ArgumentError(
+                f"{where}: delay must be 0 or 1 (samples), got {self.delay}"
+            )
+        if not isinstance(self.observer, bool):
+            raise ArgumentTypeError(
+                f"{where}: observer must be True or False, got {self.observer!r}"
+            )
+
+    @property
+    def sampled(self) -> bool:
+        """Whether this is a sampled-data scenario (``sample_time`` given)."""
+        return self.sample_time is not None
 
     @property
     def paths(self) -> tuple:
@@ -352,6 +445,24 @@ def _check_scenario(scenario: Scenario, plant) -> None:
                 "plant with several inputs or outputs takes paths, plant_params "
                 "and disturbance"
             )
+    if scenario.sampled:
+        if p > 1 or m > 1:
+            raise ModelError(
+                f"{where}: a sampled-data scenario (sample_time) runs "
+                "simulate_sampled, which takes a single-input, single-output "
+                "plant; drop sample_time for this plant"
+            )
+        if any(scenario.disturbances):
+            raise ModelError(
+                f"{where}: a sampled-data scenario (sample_time) has no input "
+                "disturbance; drop disturbance or sample_time"
+            )
+        unknown = [s for s in scenario.measured or () if s not in plant.state_names]
+        if unknown:
+            raise ArgumentError(
+                f"{where}: unknown measured state(s) {unknown}; the plant's states "
+                f"are {list(plant.state_names)}"
+            )
     d = scenario.disturbances
     if any(d) and len(d) != m:
         raise ModelError(
@@ -467,6 +578,8 @@ def run_loop(
 
 
 def _run(plant, controller, scenario, samples_per_second, bound, backend, solver):
+    if scenario.sampled:
+        return _run_sampled(plant, controller, scenario, samples_per_second, bound)
     ref = scenario.reference(_reference_order(controller, plant.noutputs))
     actuator = saturation(scenario.saturation) if scenario.saturation else None
     loop = closed_loop(
@@ -490,6 +603,81 @@ def _run(plant, controller, scenario, samples_per_second, bound, backend, solver
         rtol=solver[1],
         atol=solver[2],
     )
+
+
+def _run_sampled(plant, controller, scenario, samples_per_second, bound):
+    """One sampled-data run: a response with an ``outcome``, or a refusal.
+
+    A controller the digital tools refuse (not a symbolic ZD/ZGD/GD-type
+    law, or a law with a state other than ``u``) gives the refusal's
+    message (a string) instead of a response; the zdcontrol errors of the
+    run become its outcome.
+    """
+    n = max(round(scenario.t_final * samples_per_second), 2) + 1
+    timepts = np.linspace(0.0, scenario.t_final, n)
+    dt = scenario.sample_time
+    try:
+        block = sampled(controller, dt, method=scenario.hold)
+    except (ArgumentError, ArgumentTypeError, ModelError) as exc:
+        return str(exc)
+    observer = None
+    if scenario.observer:
+        observer = extended_observer(plant, scenario.measured, dt=dt)
+    try:
+        resp = simulate_sampled(
+            plant,
+            block,
+            scenario.reference(_reference_order(controller)),
+            dt,
+            timepts,
+            delay=scenario.delay,
+            quantization=scenario.encoder_counts,
+            noise=scenario.noise_std or None,
+            seed=scenario.seed,
+            saturation=scenario.saturation,
+            observer=observer,
+            measured=scenario.measured,
+            params=scenario.plant_params,
+        )
+    except SingularityError as exc:
+        return _empty(RunOutcome("singular", _stop(exc, timepts), str(exc), exc))
+    except DivergenceError as exc:
+        return _empty(RunOutcome("diverged", _stop(exc, timepts), str(exc), exc))
+    except SimulationError as exc:
+        return _empty(
+            RunOutcome("solver failure", _stop(exc, timepts), str(exc), exc)
+        )
+    big = np.any(np.abs(resp.outputs) > bound, axis=0)
+    if np.any(big):
+        k = int(np.argmax(big))
+        t = float(resp.time[k])
+        label = resp.output_labels[int(np.argmax(np.abs(resp.outputs[:, k])))]
+        message = (
+            f"{label} left the divergence bound {bound:g} at t = {t:.6g}; the "
+            "sampled loop diverged (reduce sample_time, or check the controller)"
+        )
+        cut = ct.TimeResponseData(
+            resp.time[: k + 1],
+            resp.outputs[:, : k + 1],
+            output_labels=resp.output_labels,
+            issiso=False,
+        )
+        cut.outcome = RunOutcome(
+            "diverged", t, message, DivergenceError(message, t=t, x=resp.states[:, k])
+        )
+        return cut
+    resp.outcome = RunOutcome("ok", float(timepts[-1]))
+    return resp
+
+
+def _stop(exc, timepts) -> float:
+    return float(timepts[0] if exc.t is None else exc.t)
+
+
+def _empty(outcome: RunOutcome) -> ct.TimeResponseData:
+    resp = ct.TimeResponseData(np.zeros(0), np.zeros((1, 0)), issiso=False)
+    resp.outcome = outcome
+    return resp
 
 
 #: Metrics of a multi-output study that add up over the outputs (or inputs);
@@ -589,6 +777,17 @@ def compare(
         ``"singular"`` or ``"solver failure"``) and ``t_end`` the time it
         stopped; the metrics of a run that did not end ``"ok"`` are NaN.
 
+        A sampled-data scenario (:attr:`Scenario.sample_time`) runs
+        :func:`~zdcontrol.digital.simulate_sampled` on the controller
+        sampled by :func:`~zdcontrol.digital.sampled` with the scenario's
+        ``hold`` (the same metric columns; ``u`` is the held command). A
+        controller the digital tools do not sample (a linear PID/LQR block,
+        a law with a state other than ``u`` such as the integral ZD) is not
+        run there: its row has ``status`` ``"refused"`` (not a run outcome),
+        ``t_end`` and metrics NaN, and with ``progress`` the reason is
+        printed. The divergence bound of a sampled run is checked on its
+        recorded outputs (the run is cut at the first sample beyond it).
+
         For a plant with ``p`` outputs or ``m`` inputs beyond one (a
         :mod:`zdcontrol.mimo` loop, errors ``e1 .. ep``), the :data:`METRICS`
         columns summarize the outputs (inputs): ``iae``, ``ise``, ``itae``
@@ -643,6 +842,20 @@ def compare(
                 backend,
                 (method, rtol, atol),
             )
+            if isinstance(resp, str):
+                row = {"controller": cname, "scenario": scenario.name}
+                row.update(status="refused", t_end=math.nan)
+                row.update(dict.fromkeys(columns, math.nan))
+                row["wall_time"] = time.perf_counter() - start
+                rows.append(row)
+                if progress:
+                    print(
+                        f"[{len(rows)}/{total}] {scenario.name} / {cname}: "
+                        f"refused ({resp})",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+                continue
             outcome = resp.outcome
             row = {
                 "controller": cname,
