@@ -45,9 +45,9 @@ from .exceptions import (
     SimulationError,
     SingularityError,
 )
-from .outcome import RunOutcome
 from .loop import closed_loop
 from .metrics import _signal, tracking_metrics
+from .outcome import RunOutcome
 from .reference import reference, signal_index, smooth_step
 from .simulate import simulate
 from .solver import Method
@@ -644,9 +644,7 @@ def _run_sampled(plant, controller, scenario, samples_per_second, bound):
     except DivergenceError as exc:
         return _empty(RunOutcome("diverged", _stop(exc, timepts), str(exc), exc))
     except SimulationError as exc:
-        return _empty(
-            RunOutcome("solver failure", _stop(exc, timepts), str(exc), exc)
-        )
+        return _empty(RunOutcome("solver failure", _stop(exc, timepts), str(exc), exc))
     big = np.any(np.abs(resp.outputs) > bound, axis=0)
     if np.any(big):
         k = int(np.argmax(big))

@@ -11,6 +11,7 @@ tables, the plots and the Markdown report (worded in
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Literal
 
@@ -31,20 +32,31 @@ __all__ = [
     "ARM_ETA",
     "ARM_LAMBDA",
     "ARM_PID",
+    "ENCODER_COUNTS",
     "ETA",
     "LAMBDA",
+    "SAMPLED_CONTROLLERS",
+    "SAMPLE_TIME",
     "arm_controllers",
     "arm_scenarios",
     "default_controllers",
     "default_scenarios",
     "run_arm_comparison",
     "run_comparison",
+    "sampled_scenarios",
 ]
 
 #: ZD design parameter of the default study (every ``lambda_i``).
 LAMBDA = 10.0
 #: ZGD/GD gain of the default study.
 ETA = 1e-5
+
+#: Sample period (s) of the sampled-data scenarios (1 kHz).
+SAMPLE_TIME = 1e-3
+#: Encoder counts per revolution of the ``encoders`` scenario.
+ENCODER_COUNTS = 4096
+#: The controllers run on the sampled-data scenarios.
+SAMPLED_CONTROLLERS = ("ZD", "ZGD")
 
 #: ZD design parameter of the arm study (every ``lambda_i`` of both joints).
 ARM_LAMBDA = 5.0
@@ -178,6 +190,57 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
         ),
         Scenario(
             "saturation", p1, T, saturation=1.5, description="path1, |u| <= 1.5 V"
+        ),
+    ]
+
+
+def sampled_scenarios(base: Scenario) -> list[Scenario]:
+    """The sampled-data variants of a continuous scenario (usually ``path1``).
+
+    ``sampled``: the controller sampled at 1 kHz (:data:`SAMPLE_TIME`) with a
+    zero-order hold, reading the full plant state at the samples;
+    ``encoders``: the same, but only the angles ``x1``, ``x3`` are measured,
+    by encoders of 4096 counts per revolution (:data:`ENCODER_COUNTS`) plus
+    Gaussian noise of 1e-4 rad, and an extended observer
+    (:func:`~zdcontrol.digital.extended_observer`) gives the velocities.
+    Both keep ``base``'s path, horizon and metric window, so their rows
+    compare with ``base``'s continuous, full-state row.
+
+    Parameters
+    ----------
+    base : Scenario
+        A continuous scenario of the flexible joint.
+
+    Returns
+    -------
+    list of Scenario
+
+    Examples
+    --------
+    >>> base = default_scenarios(quick=True)[0]
+    >>> [(s.name, s.sample_time, s.measured) for s in sampled_scenarios(base)]
+    [('sampled', 0.001, None), ('encoders', 0.001, ('x1', 'x3'))]
+    """
+    khz = 1e-3 / SAMPLE_TIME
+    return [
+        dataclasses.replace(
+            base,
+            name="sampled",
+            sample_time=SAMPLE_TIME,
+            description=f"{base.name} at {khz:g} kHz, zero-order hold, full state",
+        ),
+        dataclasses.replace(
+            base,
+            name="encoders",
+            sample_time=SAMPLE_TIME,
+            encoder_counts=ENCODER_COUNTS,
+            measured=("x1", "x3"),
+            observer=True,
+            noise_std=1e-4,
+            description=(
+                f"{base.name} at {khz:g} kHz, zero-order hold, angles x1, x3 only "
+                f"({ENCODER_COUNTS} counts/rev, noise 1e-4 rad), extended observer"
+            ),
         ),
     ]
 
@@ -349,7 +412,9 @@ def run_comparison(
 ):
     """Run the default study and write its files into ``out``.
 
-    Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table),
+    Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table, with
+    the rows of :func:`sampled_scenarios` of ``path1`` for the
+    :data:`SAMPLED_CONTROLLERS` after the continuous ones),
     ``step_info.csv`` (:func:`~zdcontrol.step_table` of the ``step``
     scenario), ``comparison.md`` and one PNG per scenario of the
     flexible-joint study, then the two-link arm study
@@ -403,6 +468,22 @@ def run_comparison(
         responses=responses,
         progress=progress,
     )
+    base = next((s for s in scenarios if s.name == "path1"), None)
+    digital = [] if base is None else sampled_scenarios(base)
+    chosen = {k: controllers[k] for k in SAMPLED_CONTROLLERS if k in controllers}
+    if digital and chosen:
+        extra = compare(
+            chosen,
+            digital,
+            flexible_joint(),
+            samples_per_second=rate,
+            plot_dir=path,
+            progress=progress,
+        )
+        import pandas as pd
+
+        table = pd.concat([table, extra], ignore_index=True)
+        scenarios = [*scenarios, *digital]
     table.to_csv(path / "comparison.csv", index=False)
     step = next(s for s in scenarios if s.name == "step")
     steps = step_table(

@@ -505,8 +505,40 @@ def comparison_report(controllers, scenarios, table, steps, backend: str) -> str
         "",
         markdown_table(steps),
         "",
+        *_sampled_section(scenarios, table),
     ]
     return "\n".join(lines)
+
+
+# The columns of the sampled-data comparison in ``comparison.md``.
+_SAMPLED_COLUMNS = ["controller", "scenario", "status", "max_error", "rms_residual"]
+
+
+def _sampled_section(scenarios, table) -> list[str]:
+    """The sampled-data rows next to the continuous row they vary."""
+    digital = [s for s in scenarios if s.sampled]
+    if not digital:
+        return []
+    names = [s.name for s in digital]
+    # sampled_scenarios() varies path1 (same path, horizon and window).
+    base = "path1" if "path1" in set(table.scenario) else None
+    shown = [base, *names] if base else names
+    controllers = table[table.scenario.isin(names)].controller.unique()
+    rows = table[table.scenario.isin(shown) & table.controller.isin(controllers)]
+    rows = rows.sort_values("controller", kind="stable")
+    return [
+        "## Sampled-data runs",
+        "",
+        "The controllers sampled at the scenario's period with the hold rule "
+        "of zdcontrol.digital.sampled, the plant integrated between the "
+        "samples under the held command (zdcontrol.digital.simulate_sampled), "
+        "next to the continuous, full-state run of the same path"
+        + (f" (`{base}`)" if base else "")
+        + "; max_error and rms_residual after t_final/2.",
+        "",
+        markdown_table(rows[_SAMPLED_COLUMNS]),
+        "",
+    ]
 
 
 # The columns of the arm table shown in ``comparison.md`` (the CSV has all).
