@@ -841,8 +841,12 @@ def compare(
                 (method, rtol, atol),
             )
             if isinstance(resp, str):
-                row = {"controller": cname, "scenario": scenario.name}
-                row.update(status="refused", t_end=math.nan)
+                row: dict[str, object] = {
+                    "controller": cname,
+                    "scenario": scenario.name,
+                    "status": "refused",
+                    "t_end": math.nan,
+                }
                 row.update(dict.fromkeys(columns, math.nan))
                 row["wall_time"] = time.perf_counter() - start
                 rows.append(row)
