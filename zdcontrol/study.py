@@ -2,7 +2,8 @@
 
 :func:`compare` runs every controller on every :class:`Scenario` against a
 nonlinear plant (one :func:`~zdcontrol.closed_loop` and one :func:`run_loop`
-per pair), computes :func:`~zdcontrol.tracking_metrics` and returns a pandas
+per pair; :func:`~zdcontrol.digital.simulate_sampled` for a sampled-data
+scenario), computes :func:`~zdcontrol.tracking_metrics` and returns a pandas
 DataFrame with one row per (controller, scenario). Every run ends with a
 :class:`~zdcontrol.RunOutcome`: ``"ok"``, ``"diverged"`` (a state, output or
 ``u`` left the divergence bound), ``"singular"`` or ``"solver failure"``; a
@@ -151,9 +152,11 @@ class Scenario:
         Encoder counts per revolution: the measured angles are quantized to
         ``2 pi / encoder_counts`` (sampled-data runs only).
     measured : sequence of str, optional
-        The measured plant states, e.g. ``("x1", "x3")`` (sampled-data runs
-        only; default: the states the output depends on with an observer,
-        else every state).
+        The measured plant states, e.g. ``("x1", "x3")``, which the
+        quantization and the noise act on (sampled-data runs only; default:
+        the states the output depends on, ``x1`` and ``x3`` for the flexible
+        joint). Without an observer the controller reads the other states
+        exactly.
     observer : bool, default False
         Estimate the full state from ``measured`` with
         :func:`~zdcontrol.digital.extended_observer` (sampled-data runs
@@ -804,9 +807,10 @@ def compare(
         If a controller cannot be wired to the plant, or a scenario does not
         fit it: a number of paths other than the plant's outputs, of
         disturbance amplitudes other than its inputs, or a smooth step,
-        noise or saturation on a plant with several inputs or outputs.
+        noise or saturation on a plant with several inputs or outputs, a
+        sampled-data scenario on such a plant or with a disturbance.
     ArgumentError
-        For a ``plant_params`` name the plant does not have.
+        For a ``plant_params`` or ``measured`` name the plant does not have.
 
     Examples
     --------
