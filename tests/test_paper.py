@@ -4,6 +4,7 @@ command line, and its separation from the toolbox."""
 
 import ast
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -305,6 +306,16 @@ def test_compare_checks_out_before_running(tmp_path, capsys, monkeypatch):
     assert status == 2
     assert len(err.splitlines()) == 1 and err.startswith("zdcontrol compare: error:")
     assert "cannot write the results to" in err and "--out" in err
+
+
+def test_compare_without_pandas_says_so_before_running(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(paper_cli, "run_comparison", _fail_if_called)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now fails
+    status = main(["compare", "--quick", "--out", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert status == 1
+    assert len(err.splitlines()) == 1 and err.startswith("zdcontrol compare:")
+    assert "need pandas" in err and "zdcontrol[tables]" in err
 
 
 @pytest.mark.parametrize("command", ["reproduce", "compare"])

@@ -18,6 +18,7 @@ __all__ = [
     "DesignError",
     "DivergenceError",
     "ExpressionError",
+    "MissingDependencyError",
     "ModelError",
     "ReferenceSignalError",
     "RelativeDegreeError",
@@ -72,6 +73,19 @@ class ArgumentTypeError(ZDControlError, TypeError):
     ...     zd.zd_controller(zd.plants.flexible_joint(), "55")
     ... except zd.ArgumentTypeError as err:
     ...     print(isinstance(err, TypeError))
+    True
+    """
+
+
+class MissingDependencyError(ZDControlError, ImportError):
+    """An optional dependency that a feature needs is not installed.
+
+    The message names the package and the extra that installs it.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> issubclass(zd.MissingDependencyError, ImportError)
     True
     """
 

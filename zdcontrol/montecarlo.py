@@ -34,7 +34,7 @@ from .engine import (
     param_matrix,
     run_batch,
 )
-from .exceptions import ArgumentError, ArgumentTypeError
+from .exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
 from .simulate import initial_state
 from .validation import check_choice, check_int, check_real, override_values
 
@@ -48,7 +48,7 @@ def _pandas():
     try:
         import pandas as pd
     except ImportError as exc:  # pragma: no cover - pandas is in the test extra
-        raise ArgumentError(
+        raise MissingDependencyError(
             "monte_carlo returns a pandas DataFrame: install pandas "
             "(pip install zdcontrol[tables])"
         ) from exc

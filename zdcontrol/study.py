@@ -41,6 +41,7 @@ from .exceptions import (
     ArgumentError,
     ArgumentTypeError,
     DivergenceError,
+    MissingDependencyError,
     ModelError,
     ReferenceSignalError,
     SimulationError,
@@ -88,7 +89,7 @@ def _pandas():
     try:
         import pandas as pd
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
+        raise MissingDependencyError(
             "comparison tables need pandas; install it with "
             "`pip install 'zdcontrol[tables]'`"
         ) from exc

@@ -77,9 +77,10 @@ def _run_reproduce(args: argparse.Namespace) -> int:
 
 
 def _run_compare(args: argparse.Namespace) -> int:
-    from ..study import markdown_table
+    from ..study import _pandas, markdown_table
 
     out = _checked_out(args.out)
+    _pandas()  # the tables need pandas: say so before anything is simulated
     table, steps = run_comparison(out, args.quick, args.backend, progress=True)
     print(markdown_table(table))
     print()
