@@ -24,7 +24,7 @@ from zdcontrol.symbolic.iosys import Guard
 FJ = flexible_joint()
 NAN, INF = float("nan"), float("inf")
 X1, X2 = sp.symbols("x1 x2", real=True)
-TWO_INPUTS = zd.AffineSystem([X1, X2], [X2, 0], [[1, 0], [0, 1]], X1)
+TWO_OUTPUTS = zd.AffineSystem([X1, X2], [X2, 0], [0, 1], [X1, X2])
 REF = zd.reference("sin(t)", 4)
 ZD = zd.zd_controller(FJ, 10)
 DESIGN = zd.zd_design(FJ, 10)
@@ -81,7 +81,11 @@ CASES = {
         ArgumentTypeError,
         "AffineSystem",
     ),
-    "two inputs": (lambda: zd.zd_design(TWO_INPUTS, 1), DesignError, "input"),
+    "fewer inputs than outputs": (
+        lambda: zd.zd_design(TWO_OUTPUTS, 1),
+        DesignError,
+        "only 1 input(s)",
+    ),
     "order bool": (lambda: zd.zd_design(FJ, 1, order=True), ArgumentTypeError, "order"),
     "order float": (
         lambda: zd.zd_design(FJ, 1, order=5.0),

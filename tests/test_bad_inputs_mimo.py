@@ -83,7 +83,6 @@ CASES = {
         ArgumentTypeError,
         "AffineSystem",
     ),
-    "zd_design on MIMO": (lambda: zd.zd_design(ARM, 5), DesignError, "mimo_design"),
     "too many lambda groups": (
         lambda: zd.zd_controller(ARM, [[1, 2], [1, 2], [1, 2]]),
         DesignError,
@@ -169,10 +168,10 @@ CASES = {
         ModelError,
         "zd.reference([path1, ..., path2], orders)",
     ),
-    "loop with noise": (
-        lambda: zd.closed_loop(ARM, ZD_ARM, REF2, noise=True),
-        ModelError,
-        "noise=",
+    "loop actuator of one input": (
+        lambda: zd.closed_loop(ARM, ZD_ARM, REF2, actuator=ct.ss([], [], [], 1.0)),
+        ArgumentTypeError,
+        "one input and one output per plant input (2",
     ),
     "loop controller missing inputs": (
         lambda: zd.closed_loop(
@@ -268,18 +267,25 @@ PID_CASES = {
         lambda: zd.mimo_lqr_tracker(
             ARM, Q=np.eye(3), xeq=[-1.5707963267948966, 0, 0, 0]
         ),
-        ArgumentError,
+        DesignError,
         "Q must be 4 x 4",
     ),
     "lqr not an equilibrium": (
         lambda: zd.mimo_lqr_tracker(ARM, xeq=[0, 0, 1, 0]),
-        ArgumentError,
+        DesignError,
         "not an equilibrium",
     ),
-    "pid on SISO": (
-        lambda: zd.decentralized_pid(zd.plants.pendulum(), 1, 1, 1),
+    "pid not square": (
+        lambda: zd.decentralized_pid(
+            zd.AffineSystem(["x"], ["-x"], [[1, 2]], "x", inputs=["a", "b"]), 1, 1, 1
+        ),
         DesignError,
         "as many inputs as outputs",
+    ),
+    "pid tuning for two outputs": (
+        lambda: zd.pid_controller(ARM),
+        DesignError,
+        "PID tuning for several outputs",
     ),
     "pid gain count": (
         lambda: zd.decentralized_pid(ARM, [1, 2, 3], 1, 1),

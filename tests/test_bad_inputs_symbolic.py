@@ -21,7 +21,7 @@ from zdcontrol import (
     ZDControlError,
 )
 from zdcontrol.blocks.reference import parse_path
-from zdcontrol.design.lambdas import validate_lambdas
+from zdcontrol.design.lambdas import check_lambdas
 from zdcontrol.model.affine import require_siso
 from zdcontrol.model.cases import classify_decoupling
 from zdcontrol.plants import flexible_joint, pendulum
@@ -230,12 +230,12 @@ CASES = [
     (lambda: is_zero("x - x"), ExpressionError, "string"),
     (lambda: tidy("x"), ExpressionError, "string"),
     (lambda: classify_decoupling("x", [X], {}), ExpressionError, "string"),
-    (lambda: validate_lambdas("55", 2), ArgumentTypeError, "got str '55'"),
-    (lambda: validate_lambdas([1, True], 2), ArgumentTypeError, "got bool"),
-    (lambda: validate_lambdas([1, "2"], 2), ArgumentTypeError, "real number"),
-    (lambda: validate_lambdas(None, 2), ArgumentTypeError, "NoneType"),
-    (lambda: validate_lambdas([1, np.nan], 2), DesignError, "finite and > 0"),
-    (lambda: validate_lambdas(5, None), DesignError, "one lambda per order"),
+    (lambda: check_lambdas("55", 2), ArgumentTypeError, "got str '55'"),
+    (lambda: check_lambdas([1, True], 2), ArgumentTypeError, "got bool"),
+    (lambda: check_lambdas([1, "2"], 2), ArgumentTypeError, "real number"),
+    (lambda: check_lambdas(None, 2), ArgumentTypeError, "NoneType"),
+    (lambda: check_lambdas([1, np.nan], 2), DesignError, "finite and > 0"),
+    (lambda: zd.zd_coefficients(5), DesignError, "one lambda per order"),
     (lambda: zd.zd_coefficients([1, 2, 3], degree=2), DesignError, "got 3 lambda"),
     (lambda: zd.zd_coefficients([]), DesignError, "at least one"),
     (lambda: require_siso(3, "a ZD design"), DesignError, "needs an AffineSystem"),
@@ -261,8 +261,8 @@ def test_catalogue_size():
 def test_numpy_integers_are_accepted():
     assert FJ.lie_f(np.int64(1)) == FJ.lie_f(1)
     assert zd.reference("sin(t)", np.int64(2)).output_labels[-1] == "yd[2]"
-    assert validate_lambdas(np.int64(5), np.int64(2)) == (5.0, 5.0)
-    assert validate_lambdas(np.array([1, 2]), 2) == (1.0, 2.0)
+    assert check_lambdas(np.int64(5), np.int64(2)) == (5.0, 5.0)
+    assert check_lambdas(np.array([1, 2]), 2) == (1.0, 2.0)
     assert zd.smooth_step(np.float64(2.0), order=np.int64(1)).output_labels == [
         "yd[0]",
         "yd[1]",

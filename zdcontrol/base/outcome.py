@@ -154,8 +154,23 @@ def divergence_error(name, label, value, t, x, bound) -> DivergenceError:
     )
 
 
+#: The advice of a guard that does not know its model's Case.
+GENERAL_ADVICE = (
+    "Start away from where it vanishes, loosen the guard (tol=, umax=), or use a "
+    "law that does not divide by it (zgd_controller, regularized_zd_controller)."
+)
+
+
 def singularity_error(
-    block: str, description: str, tol: float, max_ratio: float, t: float, x, value
+    block: str,
+    description: str,
+    tol: float,
+    max_ratio: float,
+    t: float,
+    x,
+    value,
+    *,
+    advice: str = "",
 ) -> SingularityError:
     """The error raised when a guard of a block trips (for every backend).
 
@@ -163,8 +178,9 @@ def singularity_error(
     ----------
     block : str
         Name of the block.
-    description, tol, max_ratio
-        Those of the :class:`Guard` that tripped.
+    description, tol, max_ratio, advice
+        Those of the :class:`~zdcontrol.Guard` that tripped (an empty
+        ``advice`` gives :data:`GENERAL_ADVICE`).
     t : float
         Time.
     x : array_like
@@ -175,6 +191,12 @@ def singularity_error(
     Returns
     -------
     SingularityError
+
+    Examples
+    --------
+    >>> err = singularity_error("zd", "det A", 1e-6, 1e6, 0.5, [0.0, 1.0], 1e-9)
+    >>> str(err).split(";")[0]
+    'zd: det A = 1.000e-09 fell below the tolerance 1e-06 at t = 0.5 (x = [0. 1.])'
     """
     reason = (
         f"fell below the tolerance {tol:g}"
@@ -184,8 +206,7 @@ def singularity_error(
     return SingularityError(
         f"{block}: {description} = {value:.3e} {reason} at t = {t:.6g} "
         f"(x = {np.array2string(np.asarray(x, dtype=float), precision=6)}); the "
-        "control law divides by it. Use a ZGD controller for a system in Case II, "
-        "or start away from the singular set.",
+        f"control law divides by it. {advice or GENERAL_ADVICE}",
         t=t,
         x=x,
         tol=tol,

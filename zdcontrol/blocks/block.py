@@ -1,27 +1,44 @@
 """The controller block: one class for every ZD-type law, built from a design.
 
-:func:`controller_block` turns a design record and a law (an expression in
-the plant states, the reference symbols and the controller's own states) into
-a :class:`ControllerBlock`; ZD, ZGD, GD and the robust family go through it.
+:func:`controller_block` turns a design record and a law into a
+:class:`ControllerBlock`, for any number of outputs and inputs. The law is a
+:class:`~zdcontrol.design.laws.Law` (ZD, ZGD, GD and the robust family are
+built so; it works for symbolic and numeric models), or sympy expressions in
+the plant states, the reference symbols and the controller's own states (a
+user's variant, symbolic models).
+
+The block's inputs are the plant's state names then the reference signals
+(``yd[0] .. yd[r]``; ``yd<i>[k]`` per output for several outputs); its
+outputs are named after the plant's inputs (``u`` when the plant's input is
+``u``), so that ``control.interconnect`` closes the loop by names.
 """
 
 from __future__ import annotations
 
 import numbers
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
+from itertools import pairwise
+from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from ..base.validation import check_mapping, check_real
+from ..design.laws import Law
 from ..design.record import ZDDesign
-from ..exceptions import (
-    ArgumentTypeError,
-    ModelError,
-)
+from ..design.terms import Terms, model_terms
+from ..exceptions import ArgumentTypeError, DesignError, ModelError
+from ..model.algebra import NumericAlgebra, SymbolicAlgebra
+from ..model.structure import divisor_name
 from ..symbolic.iosys import TIME, Guard, SymbolicIOSystem
 from ..symbolic.parsing import check_expression
-from ..symbolic.signals import reference_signal_names
+from .guards import advice, derived_limits, numeric_samples, symbolic_samples
+
+__all__ = ["ControllerBlock", "ControllerDesign", "controller_block"]
+
+#: What a numeric block's expressions hold: a symbol no backend can fuse.
+NUMERIC_LAW = sp.Symbol("numeric_law", real=True)
 
 
 @dataclass(frozen=True)
@@ -37,13 +54,14 @@ class ControllerDesign(ZDDesign):
     ----------
     kind : str
         What the law is (``"zd"``, ``"zgd"``, ``"gd"``, or a variant's name).
-    law : sympy.Expr
-        The control ``u``, in the plant states, the reference symbols and the
-        controller's states.
+    law : sympy.Expr, sympy.ImmutableMatrix or None
+        The control ``u`` in the plant states, the reference symbols and the
+        controller's states: an expression for one input, a column for
+        several; None for a numeric model (the block evaluates ``program``).
     states : tuple of sympy.Symbol
         The controller's own states (empty for a static law).
-    dynamics : tuple of sympy.Expr
-        Their time derivatives.
+    dynamics : tuple of sympy.Expr or None
+        Their time derivatives (None for a numeric model).
     state_names : tuple of str
         Their signal names.
     x0 : tuple of float
@@ -52,6 +70,9 @@ class ControllerDesign(ZDDesign):
         Divisors checked during a simulation.
     settings : dict
         The law's own numbers (``eta``, ``tol``, ``umax`` ...), for display.
+    program : Law or None
+        The law as a function of the design terms (None for a law given as
+        expressions); not compared.
 
     Examples
     --------
@@ -63,27 +84,44 @@ class ControllerDesign(ZDDesign):
     """
 
     kind: str
-    law: sp.Expr
+    law: Any
     states: tuple
-    dynamics: tuple
+    dynamics: Any
     state_names: tuple
     x0: tuple
     guards: tuple
     settings: dict
+    program: Law | None = field(default=None, compare=False)
 
     @property
     def zd(self) -> ZDDesign:
         """The :class:`~zdcontrol.ZDDesign` this law completes."""
         return ZDDesign(**{f.name: getattr(self, f.name) for f in fields(ZDDesign)})
 
+    @property
+    def commands(self) -> tuple:
+        """The law's entries, one per input (symbolic models)."""
+        if self.law is None:
+            return ()
+        return (self.law,) if self.system.ninputs == 1 else tuple(self.law)
+
+
+def _references(design: ZDDesign) -> tuple[list, list]:
+    symbols = [s for o in design.outputs for s in o.reference_symbols]
+    names = [n for o in design.outputs for n in o.reference_names]
+    return symbols, names
+
 
 class ControllerBlock(SymbolicIOSystem):
     """A ZD-type controller block (a :class:`~zdcontrol.SymbolicIOSystem`).
 
     Build it with :func:`controller_block` (or :func:`zd_controller`,
-    :func:`zgd_controller`, :func:`gd_controller`). Its inputs are the plant's
-    state names, then ``yd[0] .. yd[r]``; its output is ``u``; its states are
-    the law's own states. The parameters of the model are baked in.
+    :func:`zgd_controller`, :func:`gd_controller` and the robust family).
+    Its inputs are the plant's state names, then the reference signals; its
+    outputs are named after the plant's inputs; its states are the law's own
+    states. The parameters of the model are baked in. For a numeric model
+    the block evaluates the law (its ``design.program``) with the numeric
+    algebra at every call; the compiled backends cannot fuse it.
 
     Parameters
     ----------
@@ -100,6 +138,8 @@ class ControllerBlock(SymbolicIOSystem):
     x0 : dict
         Default initial state by state name (read by
         :func:`~zdcontrol.initial_state`).
+    kind, law, settings
+        Those of ``design``.
 
     Examples
     --------
@@ -122,44 +162,120 @@ class ControllerBlock(SymbolicIOSystem):
                 f"design must be a ControllerDesign (build the block with "
                 f"controller_block), got {type(design).__name__}"
             )
+        self.design = design
         system = design.system
-        num = design.numeric
+        refs, ref_names = _references(design)
+        if system.symbolic:
+            num = design.numeric
+            dynamics = [num(e) for e in design.dynamics]
+            outputs = [num(e) for e in design.commands]
+            guards = [
+                Guard(
+                    num(g.expr),
+                    g.tol,
+                    g.description,
+                    num(g.numerator),
+                    g.max_ratio,
+                    g.advice,
+                )
+                for g in design.guards
+            ]
+        else:
+            dynamics = [NUMERIC_LAW] * len(design.states)
+            outputs = [NUMERIC_LAW] * system.ninputs
+            guards = list(design.guards)
         super().__init__(
             states=design.states,
-            inputs=[*system.states, *design.reference_symbols],
-            dynamics=[num(e) for e in design.dynamics],
-            outputs=[num(design.law)],
+            inputs=[*system.states, *refs],
+            dynamics=dynamics,
+            outputs=outputs,
             state_names=list(design.state_names) or None,
-            input_names=[
-                *system.state_names,
-                *reference_signal_names(design.degree),
-            ],
-            output_names=["u"],
+            input_names=[*system.state_names, *ref_names],
+            output_names=list(system.inputs),
             name=name,
-            guards=[
-                Guard(num(g.expr), g.tol, g.description, num(g.numerator), g.max_ratio)
-                for g in design.guards
-            ],
+            guards=guards,
             guard_state_slice=slice(0, system.nstates),
         )
-        self.design = design
+
+    def _build_functions(self):
+        if self.design.system.symbolic:
+            super()._build_functions()
+            return
+        evaluate = _numeric_evaluator(self.design)
+        self._out_fun = lambda t, x, u, p: list(evaluate(t, x, u).command)
+        self._upd_fun = (
+            (lambda t, x, u, p: list(evaluate(t, x, u).dynamics))
+            if self.design.states
+            else None
+        )
+        self._guard_fun = (
+            (lambda t, x, u, p: _guard_values(evaluate(t, x, u)))
+            if self.guards
+            else None
+        )
 
     @property
     def x0(self) -> dict:
         """Default initial state, by state name."""
         return dict(zip(self.design.state_names, self.design.x0, strict=True))
 
+    @property
+    def kind(self) -> str:
+        """The law's kind (``design.kind``)."""
+        return self.design.kind
+
+    @property
+    def law(self):
+        """The law's expression(s) (``design.law``)."""
+        return self.design.law
+
+    @property
+    def settings(self) -> dict:
+        """The law's own numbers (``design.settings``)."""
+        return self.design.settings
+
     def __reduce__(self):
         return (_rebuild, (self.design, self.name, dict(self.params)))
 
     def _repr_latex_(self) -> str:
         d = self.design
+        if d.law is None:
+            return rf"$\text{{{d.kind} law of the numeric model {d.system.name}}}$"
         rows = [
             rf"\dot{{{sp.latex(s)}}} &= {sp.latex(e)}"
             for s, e in zip(d.states, d.dynamics, strict=True)
         ]
-        rows.append(rf"u &= {sp.latex(d.law)}")
+        names = [sp.latex(sp.Symbol(n)) for n in d.system.inputs]
+        rows += [
+            rf"{n} &= {sp.latex(e)}" for n, e in zip(names, d.commands, strict=True)
+        ]
         return r"$\begin{aligned}" + r"\\ ".join(rows) + r"\end{aligned}$"
+
+
+def _guard_values(value) -> list:
+    return [v for num in value.numerators for v in (value.divisor, num)]
+
+
+def _numeric_evaluator(design: ControllerDesign):
+    """``(t, x, u) -> LawValue`` of a numeric model's block, last call cached."""
+    system = design.system
+    algebra = system.algebra() or NumericAlgebra()
+    n, degrees = system.nstates, design.degrees
+    sizes = [r + 1 for r in degrees]
+    memo: dict = {}
+
+    def evaluate(t, x, u):
+        key = (float(t), tuple(np.ravel(x)), tuple(np.ravel(u)))
+        if memo.get("key") != key:
+            u = np.asarray(u, dtype=float).ravel()
+            outputs, chains, drift, A = system.design_values(u[:n], degrees)
+            cuts = np.cumsum([n, *sizes])
+            refs = tuple(tuple(u[a:b]) for a, b in pairwise(cuts))
+            terms = Terms(outputs, chains, drift, A, refs, tuple(np.ravel(x)))
+            memo["key"], memo["value"] = key, design.program(design, terms, algebra)
+        return memo["value"]
+
+    return evaluate
 
 
 def _rebuild(design: ControllerDesign, name: str, params: dict) -> ControllerBlock:
@@ -182,6 +298,15 @@ def _expression(value, what: str) -> sp.Expr:
     return check_expression(value, what)
 
 
+def _sequence(values, what: str) -> tuple:
+    if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
+        raise ArgumentTypeError(
+            f"{what} must be a sequence (list or tuple) of sympy objects, got "
+            f"{type(values).__name__}"
+        )
+    return tuple(values)
+
+
 def _symbols(values, what: str) -> tuple:
     values = _sequence(values, what)
     for s in values:
@@ -190,6 +315,57 @@ def _symbols(values, what: str) -> tuple:
                 f"{what} must hold sympy symbols, got {type(s).__name__} {s!r}"
             )
     return values
+
+
+def _commands(law, m: int) -> tuple:
+    """The law's entries: one expression for one input, ``m`` otherwise."""
+    if m == 1:
+        return (_expression(law, "law"),)
+    entries = list(law) if isinstance(law, sp.MatrixBase | list | tuple) else None
+    if entries is None or len(entries) != m:
+        raise ModelError(
+            f"the plant has {m} inputs: give the law as {m} expressions (a list or "
+            f"a column matrix, one per input), got {law!r}"
+        )
+    return tuple(_expression(e, f"law[{j}]") for j, e in enumerate(entries))
+
+
+def _evaluate(base: ZDDesign, program: Law, own: tuple, given: tuple):
+    """Expressions and guards of a :class:`Law` on a symbolic model."""
+    system = base.system
+    terms = model_terms(
+        system,
+        base.degrees,
+        [o.reference_symbols for o in base.outputs],
+        base.decoupling_matrix,
+        own,
+    )
+    value = program(base, terms, SymbolicAlgebra())
+    guards = list(given)
+    limits: dict = {}
+    if program.guard:
+        tol, umax = derived_limits(
+            base, program.tol, program.umax, symbolic_samples(base, value)
+        )
+        what = divisor_name(base.degrees, system.ninputs)
+        text = advice(base)
+        guards += [
+            Guard(value.divisor, tol, what, num, umax, text) for num in value.numerators
+        ]
+        limits = {"tol": tol, "umax": umax}
+    return value.command, value.dynamics, tuple(guards), limits
+
+
+def _numeric_guards(base: ZDDesign, program: Law, own: tuple) -> tuple:
+    system = base.system
+    if not program.guard:
+        return (), {}
+    algebra = system.algebra() or NumericAlgebra()
+    sampler = numeric_samples(base, program, algebra, len(own))
+    tol, umax = derived_limits(base, program.tol, program.umax, sampler)
+    what, text = divisor_name(base.degrees, system.ninputs), advice(base)
+    guard = Guard(NUMERIC_LAW, tol, what, NUMERIC_LAW, umax, text)
+    return (guard,) * system.ninputs, {"tol": tol, "umax": umax}
 
 
 def controller_block(
@@ -207,24 +383,29 @@ def controller_block(
 ) -> ControllerBlock:
     """Build a ZD-type controller block from a design and a law.
 
-    The public extension point: ZD, ZGD and GD are built with it, and so is
-    any variant. The block reads the plant states and ``yd[0] .. yd[r]``
-    (the reference symbols ``design.reference_symbols``), outputs ``u =
-    law`` and integrates its own ``states`` with ``dynamics``.
+    The public extension point: ZD, ZGD, GD and the robust family are built
+    with it, and so is any variant. The block reads the plant states and the
+    reference signals (the symbols ``design.reference_symbols``), outputs
+    ``u = law`` under the plant's input names and integrates its own
+    ``states`` with ``dynamics``.
 
     Parameters
     ----------
     design : ZDDesign
         From :func:`~zdcontrol.zd_design` (use ``order=`` for a law with more
         design parameters than the relative degree).
-    law : sympy.Expr
+    law : sympy.Expr, sequence of sympy.Expr, or Law
         The control ``u`` in ``design.system.states``,
         ``design.reference_symbols``, the model's parameter symbols, time
-        ``t`` and ``states``.
+        ``t`` and ``states``: one expression for one input, one per input
+        otherwise (a symbolic model). Or a
+        :class:`~zdcontrol.design.laws.Law` (any model): the block evaluates
+        it on the design terms, and it gives the dynamics and the guard.
     states : sequence of sympy.Symbol, optional
         The controller's own states (none for a static law).
     dynamics : sequence of sympy.Expr, optional
-        ``d/dt`` of each state, in the same symbols as ``law``.
+        ``d/dt`` of each state, in the same symbols as ``law`` (not with a
+        :class:`~zdcontrol.design.laws.Law`, which gives them).
     x0 : mapping of str to float, optional
         Default initial values by state name (missing states start at 0).
     state_names : sequence of str, optional
@@ -253,7 +434,10 @@ def controller_block(
         If an expression is complex, infinite or not a scalar.
     ModelError
         For symbols the block cannot read, state names that clash with the
-        block's inputs, or a count mismatch of states and dynamics.
+        block's inputs, a count mismatch of states and dynamics or of the
+        law's entries and the plant's inputs.
+    DesignError
+        For a law given as expressions on a numeric model.
 
     See Also
     --------
@@ -296,15 +480,6 @@ def controller_block(
     base = design.zd if isinstance(design, ControllerDesign) else design
     system = base.system
     own = _symbols(states, "states")
-    dyn = tuple(
-        _expression(e, f"dynamics[{i}]")
-        for i, e in enumerate(_sequence(dynamics, "dynamics"))
-    )
-    if len(dyn) != len(own):
-        raise ModelError(
-            f"got {len(own)} state(s) and {len(dyn)} dynamics expression(s); give "
-            "one d/dt expression per state"
-        )
     if len(set(own)) != len(own):
         raise ModelError(f"the states {list(own)} are not distinct")
     names = tuple(str(s) for s in own) if state_names is None else tuple(state_names)
@@ -312,59 +487,79 @@ def controller_block(
         raise ArgumentTypeError(
             f"state_names must be {len(own)} string(s), got {state_names!r}"
         )
-    readable = {*system.states, *base.reference_symbols, *system.params, TIME}
+    refs, _ = _references(base)
+    readable = {*system.states, *refs, *system.params, TIME}
     clash = sorted({str(s) for s in own} & {str(s) for s in readable})
     if clash:
         raise ModelError(
             f"controller state(s) {clash} clash with the plant's states, its "
             "parameters or the reference symbols; rename them"
         )
-    expr = _expression(law, "law")
     if not isinstance(guards, Sequence) or not all(
         isinstance(g, Guard) for g in guards
     ):
         raise ArgumentTypeError("guards must be a sequence of Guard objects")
-    allowed = readable | set(own)
-    checked = [("law", expr), *(("dynamics", e) for e in dyn)]
-    checked += [("a guard", g.expr) for g in guards]
-    checked += [("a guard", g.numerator) for g in guards]
-    for what, e in checked:
-        stray = sorted(map(str, e.free_symbols - allowed))
-        if stray:
-            raise ModelError(
-                f"{what} uses {stray}, which the block cannot read: use the "
-                f"plant states {system.state_names}, the reference symbols "
-                f"{list(base.reference_symbols)}, the model's parameters or the "
-                "block's own states"
-            )
+    extra = {
+        k: check_real(v, f"settings[{k!r}]", allow_inf=True)
+        for k, v in check_mapping(settings, "settings").items()
+    }
+    program = law if isinstance(law, Law) else None
+    if program is not None and _sequence(dynamics, "dynamics"):
+        raise ModelError(
+            "a Law gives the dynamics of its states itself; pass states= only"
+        )
+    if program is not None and not system.symbolic:
+        commands, dyn = None, None
+        checked_guards, limits = _numeric_guards(base, program, own)
+    elif program is not None:
+        commands, dyn, checked_guards, limits = _evaluate(
+            base, program, own, tuple(guards)
+        )
+    elif not system.symbolic:
+        raise DesignError(
+            f"a law written as sympy expressions needs a symbolic model; "
+            f"{system.name} is numeric: pass a Law (zdcontrol.design.laws), as "
+            "zd_controller and the other factories do"
+        )
+    else:
+        commands = _commands(law, system.ninputs)
+        dyn = tuple(
+            _expression(e, f"dynamics[{i}]")
+            for i, e in enumerate(_sequence(dynamics, "dynamics"))
+        )
+        checked_guards, limits = tuple(guards), {}
+    if dyn is not None and len(dyn) != len(own):
+        raise ModelError(
+            f"got {len(own)} state(s) and {len(dyn)} dynamics expression(s); give "
+            "one d/dt expression per state"
+        )
+    if commands is not None and dyn is not None:
+        allowed = readable | set(own)
+        checked = [("law", e) for e in commands]
+        checked += [("dynamics", e) for e in dyn]
+        checked += [("a guard", g.expr) for g in checked_guards]
+        checked += [("a guard", g.numerator) for g in checked_guards]
+        for what, e in checked:
+            stray = sorted(map(str, e.free_symbols - allowed))
+            if stray:
+                raise ModelError(
+                    f"{what} uses {stray}, which the block cannot read: use the "
+                    f"plant states {system.state_names}, the reference symbols "
+                    f"{refs}, the model's parameters or the block's own states"
+                )
     start = check_mapping(x0, "x0", allowed=names)
     record = ControllerDesign(
         **{f.name: getattr(base, f.name) for f in fields(ZDDesign)},
         kind=kind,
-        law=expr,
+        law=None
+        if commands is None
+        else (commands[0] if len(commands) == 1 else sp.ImmutableMatrix(commands)),
         states=own,
-        dynamics=dyn,
+        dynamics=None if dyn is None else tuple(dyn),
         state_names=names,
         x0=tuple(check_real(start.get(n, 0.0), f"x0[{n!r}]") for n in names),
-        guards=tuple(guards),
-        settings={
-            k: check_real(v, f"settings[{k!r}]", allow_inf=True)
-            for k, v in check_mapping(settings, "settings").items()
-        },
+        guards=tuple(checked_guards),
+        settings={**limits, **extra},
+        program=program,
     )
     return ControllerBlock(record, name)
-
-
-def _sequence(values, what: str) -> tuple:
-    if isinstance(values, str | sp.Basic) or not isinstance(values, Sequence):
-        raise ArgumentTypeError(
-            f"{what} must be a sequence (list or tuple) of sympy objects, got "
-            f"{type(values).__name__}"
-        )
-    return tuple(values)
-
-
-def _check_name(name) -> str:
-    if not isinstance(name, str) or not name:
-        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
-    return name

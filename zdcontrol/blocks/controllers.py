@@ -2,13 +2,15 @@
 
 Every controller here is a :class:`ControllerBlock` built by the one public
 constructor :func:`controller_block` from a :class:`~zdcontrol.ZDDesign`
-(what is derived from the model, see :mod:`zdcontrol.design.record`) and a law
-(an expression in the plant states, the reference symbols ``yd0 .. ydr``
-and the controller's own states):
+(what is derived from the model, see :mod:`zdcontrol.design.record`) and a
+:class:`~zdcontrol.design.laws.Law` (see :mod:`zdcontrol.design.laws`), for
+any number of outputs ``p`` and inputs ``m >= p``:
 
-- ZD (eq. 14): ``u = -J / a``, a static law.
-- ZGD (eq. 16): ``du/dt = -eta a (a u + J)``, gradient dynamics on
-  ``|a u + J|^2 / 2``; no division, so it survives ``a = 0``.
+- ZD (eq. 14): ``u = -J / a`` (``-A^{-1} J``), a static law; with an
+  activation of its last error stage or an integral of the error.
+- ZGD (eq. 16): ``du/dt = -eta a (a u + J)`` (``-eta A^T (A u + J)``),
+  gradient dynamics on ``|a u + J|^2 / 2``; no division, so it survives ``a
+  = 0``.
 - GD: the conventional gradient-dynamics controller the paper compares with,
   which uses no time-derivative information of the desired path (see
   :func:`gd_controller`).
@@ -19,25 +21,20 @@ A new ZD variant is written the same way (see the example of
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 
 import numpy as np
 import sympy as sp
 
 from ..base.validation import check_real, check_real_array
+from ..design import activations
 from ..design.activations import ActivationName
-from ..design.record import mimo_design, zd_design
-from ..exceptions import (
-    ArgumentError,
-    DBZWarning,
-    DesignError,
-)
-from ..model.affine import AffineSystem
-from ..model.zero_dynamics import warn_zero_dynamics
-from ..symbolic.iosys import Guard, SymbolicIOSystem
-from .block import ControllerBlock, ControllerDesign, _check_name, controller_block
-from .robust import zd_variant_controller
+from ..design.laws import Law, gradient_law, zd_law
+from ..design.record import ZDDesign, zd_design
+from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
+from ..model.base import is_model
+from .block import ControllerBlock, ControllerDesign, controller_block
+from .guards import warn_dbz
 
 __all__ = [
     "ControllerBlock",
@@ -49,79 +46,256 @@ __all__ = [
     "zgd_controller",
 ]
 
+#: A controller for several outputs is the same block class.
+MIMOControllerBlock = ControllerBlock
+
+
+def check_name(name) -> str:
+    """A block name: a non-empty string.
+
+    Parameters
+    ----------
+    name : object
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ArgumentTypeError
+        Otherwise.
+    """
+    if not isinstance(name, str) or not name:
+        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
+    return name
+
+
+def positive(value, name: str, meaning: str) -> float:
+    """A gain or threshold: finite and > 0 (a :class:`DesignError` otherwise).
+
+    Parameters
+    ----------
+    value : object
+    name : str
+        The argument.
+    meaning : str
+        What it is, for the message.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    DesignError
+        For a value that is not finite and > 0.
+    ArgumentTypeError
+        For a value that is not a real number.
+    """
+    try:
+        return check_real(value, name, low=0, low_open=True)
+    except ArgumentError as exc:
+        raise DesignError(
+            f"{name} must be finite and > 0 ({meaning}), got {value!r}"
+        ) from exc
+
+
+def _limit(value, name: str, allow_inf: bool) -> float | None:
+    if value is None:
+        return None
+    return check_real(value, name, low=0, low_open=True, allow_inf=allow_inf)
+
+
+def initial_commands(u0, m: int) -> list[float]:
+    """The initial command(s): one number, or one per input for ``m > 1``.
+
+    Parameters
+    ----------
+    u0 : float or sequence of float
+    m : int
+        Number of inputs.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    ArgumentError, ArgumentTypeError
+        For a NaN/infinite value, a wrong count or a wrong type.
+    """
+    if m == 1:
+        return [check_real(u0, "u0")]
+    start = check_real_array(u0, "u0").ravel()
+    if start.size == 1:
+        start = np.full(m, float(start[0]))
+    if start.size != m:
+        raise ArgumentError(
+            f"u0 needs one value or {m} (one per input), got {start.size}"
+        )
+    return [float(v) for v in start]
+
+
+def tag(name: str) -> str:
+    """The block name as a part of its private symbol names."""
+    return name.replace("-", "_")
+
+
+def own_symbols(base: str, name: str, count: int) -> list[sp.Symbol]:
+    """``count`` symbols ``<base>_<name>`` (one) or ``<base>_<name>_<j>``.
+
+    Parameters
+    ----------
+    base : str
+        ``"u"``, ``"xi"``, ``"v"``.
+    name : str
+        The block name.
+    count : int
+
+    Returns
+    -------
+    list of sympy.Symbol
+    """
+    if count == 1:
+        return [sp.Symbol(f"{base}_{tag(name)}", real=True)]
+    return [sp.Symbol(f"{base}_{tag(name)}_{j}", real=True) for j in range(count)]
+
+
+def integral_names(p: int) -> list[str]:
+    """Signal names of the error integrals: ``xi``, or ``xi1 .. xip``.
+
+    Parameters
+    ----------
+    p : int
+        Number of outputs.
+
+    Returns
+    -------
+    list of str
+    """
+    return ["xi"] if p == 1 else [f"xi{i + 1}" for i in range(p)]
+
+
+def integral_design(system, lambdas, integral) -> ZDDesign:
+    """The design of a law with (``integral=True``) or without error integrals.
+
+    Parameters
+    ----------
+    system : Model
+    lambdas : float or sequence
+        ``r_i + 1`` per output with ``integral``.
+    integral : bool
+
+    Returns
+    -------
+    ZDDesign
+
+    Raises
+    ------
+    ArgumentTypeError
+        For a non-bool ``integral``.
+    DesignError
+        For a wrong number of lambdas.
+    """
+    if not isinstance(integral, bool | np.bool_):
+        raise ArgumentTypeError(
+            f"integral must be True or False, got {type(integral).__name__} "
+            f"{integral!r}"
+        )
+    if not integral or not is_model(system):
+        return zd_design(system, lambdas)
+    degrees = system.vector_relative_degree().degrees
+    count = None if np.ndim(lambdas) == 0 else len(lambdas)
+    if len(degrees) == 1 and count is not None and count != degrees[0] + 1:
+        r = degrees[0]
+        raise DesignError(
+            f"integral=True needs r + 1 = {r + 1} lambdas (the integral state "
+            f"adds one error pole to the {r} of the relative degree), got {count}"
+        )
+    return zd_design(system, lambdas, order=tuple(r + 1 for r in degrees))
+
 
 def zd_controller(
-    system: AffineSystem,
+    system,
     lambdas,
     name: str = "zd",
-    tol: float = 1e-6,
-    umax: float = 1e6,
+    tol: float | None = None,
+    umax: float | None = None,
     *,
     activation: ActivationName | Callable[[sp.Symbol], sp.Expr] = "linear",
     p: float | None = None,
     integral: bool = False,
 ) -> ControllerBlock:
-    """The ZD tracking controller of order ``r`` (eq. 14) as a static block.
+    """The ZD tracking controller (eq. 14) as a block.
 
     ``u = -J(x, t) / a(x)`` with ``a = L_G L_f^{r-1} h`` and ``J`` from
     eq. (15). Along any trajectory the tracking error then obeys
     ``e^{(r)} + c_1 e^{(r-1)} + ... + c_r e = 0``, whose characteristic roots
-    are ``-lambda_i`` (Theorem 2).
-
-    A model with several inputs or outputs gets the MIMO law ``u = -A(x)^{-1}
-    J`` (``-A^T (A A^T)^{-1} J`` for more inputs than outputs), ``lambdas``
-    one sequence per output, a :class:`~zdcontrol.MIMOControllerBlock` and a
-    guard on ``det A`` (see :mod:`zdcontrol.model.structure`).
+    are ``-lambda_i`` (Theorem 2). A model with several inputs or outputs
+    gets ``u = -A(x)^{-1} J`` (``-A^T (A A^T)^{-1} J`` for more inputs than
+    outputs) and each error ``e_i`` its own polynomial; ``lambdas`` then has
+    one item per output.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model the controller is designed on (its parameter values are
         baked into the block, so the plant may run with other values).
-    lambdas : float or sequence of float
-        One positive value per order (or one number, repeated).
+    lambdas : float or sequence
+        One positive value per order (or one number, repeated); one item per
+        output for several outputs.
     name : str, default "zd"
         Block name.
-    tol : float, default 1e-6
-        The block raises :class:`~zdcontrol.SingularityError` when
-        ``|a(x)| < tol`` during a simulation.
-    umax : float, default 1e6
+    tol : float, optional
+        The block raises :class:`~zdcontrol.SingularityError` when the
+        divisor (``|a(x)|``, ``|det A|``) falls below ``tol`` during a
+        simulation. Default ``1e-6`` times the divisor's median magnitude at
+        the model's sample states (see :mod:`zdcontrol.blocks.guards`).
+    umax : float, optional
         It also raises it when the law would exceed ``umax`` in magnitude:
         near the DBZ set ``|u|`` grows like ``1/|a|`` and a trajectory may
-        approach the set without ever reaching ``tol``.
+        approach the set without ever reaching ``tol``. Default: ``inf`` in
+        Case I (the divisor never vanishes), else ``1e6`` times the median
+        command magnitude at the sample states.
     activation : str or callable, default "linear"
         The last ZD stage ``de_r/dt = -lambda_r phi(e_r)`` with ``phi`` from
-        :mod:`zdcontrol.design.activations` ("linear", "power-sigmoid", "sinh",
-        "sign-bi-power" (finite time)) or a callable building a sympy
-        expression; see :func:`zdcontrol.blocks.robust.zd_variant_controller`.
+        :mod:`zdcontrol.design.activations` ("linear", "power-sigmoid",
+        "sinh", "sign-bi-power" (finite time)) or a callable building a sympy
+        expression.
     p : float, optional
         The activation's shape parameter (sign-bi-power: 0 < p < 1).
     integral : bool, default False
-        Integral-enhanced ZD: the block's state is ``xi = int e`` and the ZD
-        polynomial has order ``r + 1`` (so ``r + 1`` lambdas).
+        Integral-enhanced ZD: the block's state is ``xi = int e`` (one per
+        output) and the ZD polynomial has order ``r + 1`` (so ``r + 1``
+        lambdas).
 
     Returns
     -------
     ControllerBlock
-        Inputs: the plant's state names, then ``yd[0] .. yd[r]``; output
-        ``u``; no states. ``design`` is its :class:`ControllerDesign`
-        (``kind = "zd"``, ``settings = {"tol": ..., "umax": ...}``).
+        Inputs: the plant's state names, then the reference signals
+        ``yd[0] .. yd[r]``; outputs named like the plant's inputs; states
+        ``xi`` with ``integral``. ``design`` is its :class:`ControllerDesign`
+        (``kind = "zd"``, ``"izd"``, ``"zd-<activation>"``...; ``settings``
+        hold ``tol``, ``umax`` and ``p`` when it applies).
 
     Raises
     ------
     ArgumentTypeError
         For lambdas, tol or umax of the wrong type (``"55"``, ``True``).
     DesignError
-        On a wrong number of lambdas, a lambda <= 0, or a multi-input model.
+        On a wrong number of lambdas, a lambda <= 0, or fewer inputs than
+        outputs.
     ArgumentError
-        For a NaN, infinite or non-positive ``tol`` or ``umax``.
+        For a NaN, infinite or non-positive ``tol`` or ``umax``, an unknown
+        activation or a bad ``p``.
     RelativeDegreeError
-        If the output has no relative degree.
+        If an output has no relative degree.
 
     Warns
     -----
     DBZWarning
-        For a Case II system, where ``a(x)`` vanishes on the DBZ set.
+        When the divisor vanishes (Case II) or may vanish (undecided).
 
     See Also
     --------
@@ -143,93 +317,121 @@ def zd_controller(
     >>> zd_controller(flexible_joint(), 10, activation="sign-bi-power").design.kind
     'zd-sign-bi-power'
     """
-    if integral is not False or p is not None or not _is_linear(activation):
-        return zd_variant_controller(
-            system,
-            lambdas,
-            activation=activation,
-            p=p,
-            integral=integral,
-            name=name,
-            tol=tol,
-            umax=umax,
-        )
-    name = _check_name(name)
-    if is_mimo(system):
-        return mimo_zd_controller(system, lambdas, name, tol, umax)
-    tol = check_real(tol, "tol", low=0, low_open=True)
-    umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
-    design = zd_design(system, lambdas)
-    if design.case != 1:
-        rd = system.relative_degree()
-        where = (
-            f"which vanishes on {rd.dbz_set}"
-            if design.case == 2
-            else f"which may vanish (undecided: {rd.statement})"
-        )
-        warnings.warn(
-            f"the ZD law for {system.name} divides by L_G L_f^{design.degree - 1} h "
-            f"= {design.decoupling}, {where} (the DBZ problem); a simulation "
-            "reaching it raises SingularityError. Consider zgd_controller.",
-            DBZWarning,
-            stacklevel=2,
-        )
-    guard = Guard(
-        design.decoupling, tol, f"L_G L_f^{design.degree - 1} h", design.J, umax
+    name = check_name(name)
+    act = activations.activation(activation, p)
+    tol = _limit(tol, "tol", allow_inf=False)
+    umax = _limit(umax, "umax", allow_inf=True)
+    design = integral_design(system, lambdas, integral)
+    warn_dbz(design, "ZD law")
+    p_out = len(design.outputs)
+    states = own_symbols("xi", name, p_out) if integral else []
+    law = Law(
+        zd_law,
+        (("activation", None if act.linear else act), ("integral", bool(integral))),
+        guard=True,
+        tol=tol,
+        umax=umax,
+    )
+    kind = ("izd" if integral else "zd") + ("" if act.linear else "-" + act.name)
+    return controller_block(
+        design,
+        law,
+        states=states,
+        state_names=integral_names(p_out) if integral else None,
+        kind=kind,
+        name=name,
+        settings={} if act.p is None else {"p": act.p},
+    )
+
+
+def gradient_controller(
+    system, lambdas, eta, u0, name: str, kind: str, *, integral: bool = False
+) -> ControllerBlock:
+    """ZGD/GD ``du/dt = -eta A^T (A u + J)`` (with integrals of the error).
+
+    The block behind :func:`zgd_controller`, :func:`gd_controller` and
+    :func:`~zdcontrol.integral_zgd_controller`: one state per input, named
+    like it, and with ``integral`` one integral ``xi`` of the error per
+    output.
+
+    Parameters
+    ----------
+    system : Model
+    lambdas : float or sequence
+    eta : float
+        Gradient gain, > 0.
+    u0 : float or sequence of float
+        Initial command(s).
+    name : str
+        Block name.
+    kind : {"zgd", "gd", "izgd"}
+        The law (GD leaves the path's derivatives out of ``J``).
+    integral : bool, default False
+        Add the integrals of the error.
+
+    Returns
+    -------
+    ControllerBlock
+    """
+    name = check_name(name)
+    eta = positive(eta, "eta", "it is the gradient-dynamics gain")
+    design = integral_design(system, lambdas, integral)
+    m, p_out = design.system.ninputs, len(design.outputs)
+    start = initial_commands(u0, m)
+    names = list(design.system.inputs)
+    xis = own_symbols("xi", name, p_out) if integral else []
+    law = Law(
+        gradient_law, (("eta", eta), ("gd", kind == "gd"), ("integral", integral))
     )
     return controller_block(
         design,
-        -design.J / design.decoupling,
-        guards=[guard],
-        kind="zd",
+        law,
+        states=[*own_symbols("u", name, m), *xis],
+        state_names=[*names, *(integral_names(p_out) if integral else [])],
+        x0=dict(zip(names, start, strict=True)),
+        kind=kind,
         name=name,
-        settings={"tol": tol, "umax": umax},
+        settings={"eta": eta},
     )
 
 
-def _is_linear(activation) -> bool:
-    return isinstance(activation, str) and activation == "linear"
-
-
 def zgd_controller(
-    system: AffineSystem,
+    system,
     lambdas,
     eta: float,
     u0: float = 0.0,
     name: str = "zgd",
 ) -> ControllerBlock:
-    """The ZGD tracking controller (eq. 16) as a block with one state ``u``.
+    """The ZGD tracking controller (eq. 16) as a block with one state per input.
 
     ``du/dt = -eta a(x) (a(x) u + J(x, t))``: gradient dynamics on the energy
     ``|a u + J|^2 / 2`` of the ZD equation (15). It never divides by
     ``a(x)``, so it keeps running through the DBZ set; away from it ``u``
     converges to the ZD law at the rate ``eta a(x)^2``, and the tracking
-    error is bounded as in Theorem 3.
-
-    A model with several inputs or outputs gets ``du/dt = -eta A^T (A u +
-    J)``, ``lambdas`` one sequence per output, one state per input and ``u0``
-    one number or one per input (see :mod:`zdcontrol.model.structure`).
+    error is bounded as in Theorem 3. A model with several inputs or outputs
+    gets ``du/dt = -eta A^T (A u + J)``, ``lambdas`` one item per output and
+    ``u0`` one number or one per input.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model the controller is designed on.
-    lambdas : float or sequence of float
+    lambdas : float or sequence
         ZD design parameters (one per order, or one number repeated).
     eta : float
         Gradient gain, > 0. Large values make the loop stiff: use an
         implicit solver (Radau/BDF).
-    u0 : float, default 0.0
-        Initial control value (the default initial state of the block).
+    u0 : float or sequence of float, default 0.0
+        Initial control value(s) (the default initial state of the block).
     name : str, default "zgd"
         Block name.
 
     Returns
     -------
     ControllerBlock
-        Inputs as :func:`zd_controller`; state ``u``; output ``u``;
-        ``design.dynamics[0]`` is ``du/dt``, ``design.settings`` is
-        ``{"eta": eta}``.
+        Inputs as :func:`zd_controller`; states and outputs named like the
+        plant's inputs; ``design.dynamics`` holds ``du/dt``,
+        ``design.settings`` is ``{"eta": eta}``.
 
     Raises
     ------
@@ -238,7 +440,7 @@ def zgd_controller(
     DesignError
         On invalid lambdas or eta not finite and > 0.
     ArgumentError
-        For a NaN or infinite ``u0``.
+        For a NaN or infinite ``u0``, or a wrong number of them.
 
     See Also
     --------
@@ -252,11 +454,11 @@ def zgd_controller(
     >>> ctrl.state_labels
     ['u']
     """
-    return _gradient_controller(system, lambdas, eta, u0, name, "zgd")
+    return gradient_controller(system, lambdas, eta, u0, name, "zgd")
 
 
 def gd_controller(
-    system: AffineSystem,
+    system,
     lambdas,
     eta: float,
     u0: float = 0.0,
@@ -277,18 +479,19 @@ def gd_controller(
     i.e. the ZGD law with the desired path's derivatives ``yd^{(1)} ..
     yd^{(r)}`` left out. For a constant set point it converges like ZGD; for
     a moving path it lags and its error keeps oscillating around zero, which
-    is the behaviour the paper reports for its GD runs.
+    is the behaviour the paper reports for its GD runs. Several outputs: as
+    :func:`zgd_controller`.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model the controller is designed on.
-    lambdas : float or sequence of float
+    lambdas : float or sequence
         ZD design parameters.
     eta : float
         Gradient gain, > 0.
-    u0 : float, default 0.0
-        Initial control value.
+    u0 : float or sequence of float, default 0.0
+        Initial control value(s).
     name : str, default "gd"
         Block name.
 
@@ -296,7 +499,7 @@ def gd_controller(
     -------
     ControllerBlock
         Same inputs as :func:`zd_controller` (it reads only ``yd[0]`` of the
-        reference); state ``u``; output ``u``.
+        reference); states and outputs named like the plant's inputs.
 
     Raises
     ------
@@ -312,233 +515,4 @@ def gd_controller(
     >>> ctrl.design.kind
     'gd'
     """
-    return _gradient_controller(system, lambdas, eta, u0, name, "gd")
-
-
-def _check_eta(eta) -> float:
-    try:
-        return check_real(eta, "eta", low=0, low_open=True)
-    except ArgumentError as exc:
-        raise DesignError(
-            f"eta must be finite and > 0 (it is the gradient-dynamics gain), got "
-            f"{eta!r}"
-        ) from exc
-
-
-def _gradient_controller(system, lambdas, eta, u0, name, kind) -> ControllerBlock:
-    """``du/dt = -eta a (a u + J)``; for GD, J without the path's derivatives."""
-    name = _check_name(name)
-    eta = _check_eta(eta)
-    if is_mimo(system):
-        return mimo_gradient_controller(system, lambdas, eta, u0, name, kind)
-    u0 = check_real(u0, "u0")
-    design = zd_design(system, lambdas)
-    J = design.J
-    if kind == "gd":
-        J = J.subs({s: 0 for s in design.reference_symbols[1:]})
-    u = sp.Symbol("u_" + name, real=True)
-    a = design.decoupling
-    return controller_block(
-        design,
-        u,
-        states=[u],
-        dynamics=[-eta * a * (a * u + J)],
-        state_names=["u"],
-        x0={"u": u0},
-        kind=kind,
-        name=name,
-        settings={"eta": eta},
-    )
-
-
-class MIMOControllerBlock(SymbolicIOSystem):
-    """A MIMO ZD-type controller block (a :class:`~zdcontrol.SymbolicIOSystem`).
-
-    Inputs: the plant's state names, then the references ``yd<i>[0..r_i]``
-    of every output; outputs: the plant's input names; states: those of the
-    law (one per input for ZGD/GD, named like the inputs).
-
-    Parameters
-    ----------
-    design : MIMODesign
-        The derivation.
-    kind : str
-        ``"zd"``, ``"zgd"`` or ``"gd"``.
-    law : sympy.Matrix
-        ``u`` (``m x 1``).
-    states : sequence of sympy.Symbol
-        The law's own states.
-    dynamics : sequence of sympy.Expr
-        Their derivatives.
-    x0 : dict
-        Default initial state by name.
-    guards : sequence of Guard
-        Divisors checked during a simulation.
-    settings : dict
-        The law's numbers.
-    name : str
-        Block name.
-
-    Attributes
-    ----------
-    design, kind, law, settings, x0
-        As given.
-    """
-
-    def __init__(self, design, kind, law, states, dynamics, x0, guards, settings, name):
-        system = design.system
-        num = design.numeric
-        refs = [s for group in design.reference_symbols for s in group]
-        super().__init__(
-            states=list(states),
-            inputs=[*system.states, *refs],
-            dynamics=[num(e) for e in dynamics],
-            outputs=[num(e) for e in law],
-            state_names=list(system.inputs) if states else None,
-            input_names=[
-                *system.state_names,
-                *(n for group in design.reference_names for n in group),
-            ],
-            output_names=list(system.inputs),
-            name=name,
-            guards=[
-                Guard(num(g.expr), g.tol, g.description, num(g.numerator), g.max_ratio)
-                for g in guards
-            ],
-            guard_state_slice=slice(0, system.nstates),
-        )
-        self.design = design
-        self.kind = kind
-        self.law = law
-        self.settings = dict(settings)
-        self.x0 = dict(x0)
-
-
-def _warn_design(system, design, law_word: str) -> None:
-    if design.case != 1:
-        vrd = system.vector_relative_degree()
-        where = (
-            f"which vanishes on {vrd.singular_set}"
-            if design.case == 2
-            else f"which may vanish (undecided: {vrd.statement})"
-        )
-        what = "det A" if system.ninputs == system.noutputs else "det(A A^T)"
-        warnings.warn(
-            f"the {law_word} law for {system.name} needs the decoupling matrix of "
-            f"full rank; {what} = {vrd.determinant}, {where} (the MIMO DBZ "
-            "problem); a simulation reaching it raises SingularityError. Consider "
-            "zgd_controller.",
-            DBZWarning,
-            stacklevel=4,
-        )
-    warn_zero_dynamics(system, stacklevel=4)
-
-
-def _solve_parts(A: sp.Matrix):
-    """``(adj, det)`` with ``u = -adj J / det`` (square or minimum norm)."""
-    if A.shape[0] == A.shape[1]:
-        return A.adjugate(), A.det()
-    AAT = A * A.T
-    return A.T * AAT.adjugate(), AAT.det()
-
-
-def mimo_zd_controller(system, lambdas, name="zd", tol=1e-6, umax=1e6):
-    """The MIMO ZD law ``u = -A^{-1} J`` (or minimum norm) as a static block.
-
-    Called by :func:`~zdcontrol.zd_controller` for a model with several
-    inputs or outputs; see there. The guard is on ``det A`` (``det(A A^T)``
-    for ``m > p``): a simulation raises :class:`~zdcontrol.SingularityError`
-    when ``|det| < tol`` or a command exceeds ``umax``.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The model.
-    lambdas : float or sequence
-        One sequence per output.
-    name : str, default "zd"
-        Block name.
-    tol : float, default 1e-6
-        Guard tolerance on the determinant.
-    umax : float, default 1e6
-        Largest admissible command magnitude.
-
-    Returns
-    -------
-    MIMOControllerBlock
-    """
-    tol = check_real(tol, "tol", low=0, low_open=True)
-    umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
-    design = mimo_design(system, lambdas)
-    _warn_design(system, design, "ZD")
-    adj, det = _solve_parts(design.decoupling)
-    numerators = -adj * design.J
-    law = numerators / det
-    what = "det A" if system.ninputs == system.noutputs else "det(A A^T)"
-    guards = [Guard(det, tol, what, numerators[j], umax) for j in range(system.ninputs)]
-    return MIMOControllerBlock(
-        design, "zd", law, (), (), {}, guards, {"tol": tol, "umax": umax}, name
-    )
-
-
-def mimo_gradient_controller(system, lambdas, eta, u0, name, kind):
-    """MIMO ZGD ``du/dt = -eta A^T (A u + J)`` (GD: J without yd derivatives).
-
-    Called by :func:`~zdcontrol.zgd_controller` and
-    :func:`~zdcontrol.gd_controller`; see there.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The model.
-    lambdas : float or sequence
-        One sequence per output.
-    eta : float
-        Gradient gain (checked by the caller).
-    u0 : float or sequence of float
-        Initial commands (one number for all inputs, or one per input).
-    name : str
-        Block name.
-    kind : {"zgd", "gd"}
-        The law.
-
-    Returns
-    -------
-    MIMOControllerBlock
-    """
-    m = system.ninputs
-    start = check_real_array(u0, "u0").ravel()
-    if start.size == 1:
-        start = np.full(m, float(start[0]))
-    if start.size != m:
-        raise ArgumentError(
-            f"u0 needs one value or {m} (one per input), got {start.size}"
-        )
-    design = mimo_design(system, lambdas)
-    _warn_design(system, design, kind.upper())
-    J = design.J
-    if kind == "gd":
-        J = J.xreplace({s: 0 for group in design.reference_symbols for s in group[1:]})
-    us = sp.Matrix([sp.Symbol(f"_u_{name}_{j}", real=True) for j in range(m)])
-    A = design.decoupling
-    dyn = -eta * A.T * (A * us + J)
-    x0 = dict(zip(system.inputs, map(float, start), strict=True))
-    return MIMOControllerBlock(
-        design, kind, us, list(us), list(dyn), x0, (), {"eta": eta}, name
-    )
-
-
-def is_mimo(system) -> bool:
-    """Whether a model needs the MIMO path (several inputs or outputs).
-
-    Parameters
-    ----------
-    system : object
-
-    Returns
-    -------
-    bool
-    """
-    return isinstance(system, AffineSystem) and (
-        system.ninputs > 1 or system.noutputs > 1
-    )
+    return gradient_controller(system, lambdas, eta, u0, name, "gd")

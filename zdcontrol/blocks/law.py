@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from ..exceptions import ArgumentTypeError
+from ..exceptions import ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
 from ..symbolic.signals import reference_signal_names, signal_index
-from .controllers import ControllerDesign
+from .block import ControllerDesign
 
 __all__ = ["ControllerLaw", "controller_law", "reference_values"]
 
@@ -114,13 +114,17 @@ def controller_law(controller) -> ControllerLaw:
     ------
     ArgumentTypeError
         If ``controller`` carries no symbolic law and design.
+    DesignError
+        For a controller of several inputs or outputs, or of a numeric
+        model: the digital tools are single-input single-output and symbolic
+        so far (the message says which limit).
 
     Examples
     --------
     >>> import zdcontrol as zd
     >>> law = controller_law(zd.zd_controller(zd.plants.flexible_joint(), 10))
-    >>> law.kind, law.own_state is None, law.tol
-    ('zd', True, 1e-06)
+    >>> law.kind, law.own_state is None, round(law.tol, 6)  # 1e-6 |a|
+    ('zd', True, 0.026833)
     >>> controller_law(42)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -134,6 +138,19 @@ def controller_law(controller) -> ControllerLaw:
             f"got {type(controller).__name__}"
         )
     system = design.system
+    label = f"the digital tools (sampling, C export) for controller {controller.name}"
+    for count, what in ((system.ninputs, "inputs"), (system.noutputs, "outputs")):
+        if count != 1:
+            raise DesignError(
+                f"{label} for several {what}: its model {system.name} has {count} "
+                f"{what}, and sampling and C export are single-input single-output "
+                "so far; simulate the continuous loop with simulate() instead"
+            )
+    if not system.symbolic:
+        raise DesignError(
+            f"{label} of a numeric model: {system.name} has no symbolic law to "
+            "sample or print; the digital tools need an AffineSystem design"
+        )
     if not design.states:
         own, law = None, design.law
     elif len(design.states) == 1 and design.law == design.states[0]:

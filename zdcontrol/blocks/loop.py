@@ -1,5 +1,14 @@
 """The standard tracking loop, built with :func:`control.interconnect`.
 
+One builder for any number of outputs ``p`` and inputs ``m``. Signals are
+wired by name, and named once for every loop:
+
+- one output: ``y``, ``yd``, ``e = y - yd``; several: the plant's output
+  names, ``yd1 .. ydp``, ``e1 .. ep`` (``e_i = y_i - yd_i``);
+- the commands under the plant's input names (``u`` when the plant's input
+  is ``u``): a controller's outputs are named like the plant's inputs;
+- then the plant states.
+
 Sign convention: the loop's tracking error is the paper's ``e = y - yd``
 (output ``e``, and the signal a controller input named ``e`` receives by
 default). python-control's examples write linear controllers for ``e = r -
@@ -9,6 +18,7 @@ y``; pass ``error_sign=-1`` to :func:`closed_loop` for those (see there).
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Literal
 
 import control as ct
@@ -25,19 +35,15 @@ from ..exceptions import (
     ModelError,
     ZDControlError,
 )
-from ..model.affine import AffineSystem
+from ..model.base import is_model
 from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import signal_index
-from .controllers import is_mimo
 
-__all__ = ["closed_loop", "mimo_closed_loop", "plant_block"]
-
-#: Loop outputs besides the plant states; a plant state may not be named so.
-LOOP_SIGNALS = ("y", "yd", "e", "u")
+__all__ = ["LoopSignals", "closed_loop", "loop_signals", "plant_block"]
 
 
 def plant_block(
-    system: AffineSystem,
+    system,
     *,
     outputs: Literal["output", "states"] = "output",
     params: Mapping[str, float] | None = None,
@@ -47,8 +53,8 @@ def plant_block(
 
     Parameters
     ----------
-    system : AffineSystem
-        The model.
+    system : Model
+        The model (an :class:`~zdcontrol.AffineSystem` or a numeric model).
     outputs : {"output", "states"}, default "output"
         ``"output"``: the output ``y`` (its name) then the states, as
         :meth:`AffineSystem.to_iosys`; ``"states"``: exactly the states, in
@@ -66,8 +72,7 @@ def plant_block(
     Raises
     ------
     ArgumentTypeError
-        If ``system`` is not an :class:`AffineSystem` or an argument has the
-        wrong type.
+        If ``system`` is not a model or an argument has the wrong type.
     ArgumentError
         For an unknown ``outputs`` option or parameter name, or a NaN value.
 
@@ -83,7 +88,7 @@ def plant_block(
     >>> loop.nstates
     4
     """
-    if not isinstance(system, AffineSystem):
+    if not is_model(system):
         raise ArgumentTypeError(
             f"system must be an AffineSystem, got {type(system).__name__}"
         )
@@ -97,6 +102,16 @@ def plant_block(
     block = system.to_iosys(params=params, name=name)
     if outputs == "output":
         return block
+    if not isinstance(block, SymbolicIOSystem):
+        return ct.nlsys(
+            block.updfcn,
+            None,
+            states=block.state_labels,
+            inputs=block.input_labels,
+            outputs=block.state_labels,
+            params=block.params,
+            name=block.name,
+        )
     states = SymbolicIOSystem(
         states=block.sym_states,
         inputs=block.sym_inputs,
@@ -114,9 +129,80 @@ def plant_block(
     return states
 
 
-def _plant(plant, params) -> ct.InputOutputSystem:
-    if isinstance(plant, AffineSystem):
-        return plant_block(plant, params=params)
+@dataclass(frozen=True)
+class LoopSignals:
+    """The signal names of a tracking loop around one plant.
+
+    Built by :func:`loop_signals`; each parameter is kept as the attribute
+    of the same name.
+
+    Parameters
+    ----------
+    outputs : tuple of str
+        The plant's output signals (the loop's ``y`` names).
+    loop_outputs : tuple of str
+        Their names as loop outputs (``y``, or the plant's output names).
+    references : tuple of str
+        The loop's reference outputs (``yd``, or ``yd1 .. ydp``).
+    first : tuple of str
+        The reference signals they read (``yd[0]``, or ``yd<i>[0]``).
+    prefixes : tuple of str
+        The reference signal stems (``yd``, or ``yd1 .. ydp``).
+    errors : tuple of str
+        ``e``, or ``e1 .. ep``.
+    inputs : tuple of str
+        The plant's inputs (the controller's outputs, the loop's commands).
+    disturbances : tuple of str
+        ``d``, or ``d[0] .. d[m-1]``.
+    """
+
+    outputs: tuple
+    loop_outputs: tuple
+    references: tuple
+    first: tuple
+    prefixes: tuple
+    errors: tuple
+    inputs: tuple
+    disturbances: tuple
+
+
+def loop_signals(outputs, inputs) -> LoopSignals:
+    """The loop's names for a plant with these outputs and inputs.
+
+    Parameters
+    ----------
+    outputs : sequence of str
+        The plant's output names.
+    inputs : sequence of str
+        The plant's input names.
+
+    Returns
+    -------
+    LoopSignals
+
+    Examples
+    --------
+    >>> loop_signals(["y"], ["u"]).errors, loop_signals(["q1", "q2"], ["a"]).errors
+    (('e',), ('e1', 'e2'))
+    """
+    p, m = len(outputs), len(inputs)
+    prefixes = ("yd",) if p == 1 else tuple(f"yd{i + 1}" for i in range(p))
+    return LoopSignals(
+        outputs=tuple(outputs),
+        loop_outputs=("y",) if p == 1 else tuple(outputs),
+        references=prefixes,
+        first=tuple(f"{s}[0]" for s in prefixes),
+        prefixes=prefixes,
+        errors=("e",) if p == 1 else tuple(f"e{i + 1}" for i in range(p)),
+        inputs=tuple(inputs),
+        disturbances=("d",) if m == 1 else tuple(f"d[{j}]" for j in range(m)),
+    )
+
+
+def _plant(plant, params) -> tuple[ct.InputOutputSystem, LoopSignals]:
+    if is_model(plant):
+        block = plant_block(plant, params=params)
+        return block, loop_signals(plant.output_names, plant.inputs)
     if not isinstance(plant, ct.InputOutputSystem):
         raise ArgumentTypeError(
             f"plant must be an AffineSystem or a python-control system, got "
@@ -127,22 +213,23 @@ def _plant(plant, params) -> ct.InputOutputSystem:
             "params overrides need an AffineSystem plant; for a ready block pass "
             "params to simulate() instead"
         )
-    return plant
+    return plant, loop_signals(plant.output_labels[:1], plant.input_labels)
 
 
-def _check_names(pblock, controller, reference, actuator) -> None:
-    if pblock.ninputs != 1:
-        raise ModelError(
-            f"plant {pblock.name} has {pblock.ninputs} inputs; closed_loop drives "
-            "a single-input plant"
-        )
-    yname = pblock.output_labels[0]
-    clash = sorted({*pblock.state_labels} & {*LOOP_SIGNALS, yname})
+def _orders(labels, prefix: str) -> list[int]:
+    return [k for k in (signal_index(n, prefix) for n in labels) if k is not None]
+
+
+def _check_names(pblock, sig: LoopSignals, controller, reference, actuator) -> None:
+    signals = {*sig.loop_outputs, *sig.references, *sig.errors, *sig.inputs}
+    signals |= {*sig.outputs, "y", "yd", "e"}
+    clash = sorted({*pblock.state_labels} & signals)
     if clash:
         raise ModelError(
             f"plant state(s) {clash} of {pblock.name} clash with the loop signals "
-            f"{[*LOOP_SIGNALS]} and the output {yname!r}: rename the state(s) "
-            "in the model (the loop reports y, yd, e, u and every state by name)"
+            f"{sorted(signals)}: rename the state(s) in the model (the loop reports "
+            "the outputs, the references, the errors, the commands and every state "
+            "by name)"
         )
     if len(set(pblock.output_labels)) != pblock.noutputs:
         raise ModelError(
@@ -153,71 +240,94 @@ def _check_names(pblock, controller, reference, actuator) -> None:
         names.append(actuator.name)
     if len(set(names)) != len(names):
         raise ModelError(f"block names must be distinct, got {names}")
-    if "yd[0]" not in reference.output_labels:
+    missing = [s for s in sig.first if s not in reference.output_labels]
+    if missing and len(sig.first) == 1:
         raise ModelError(f"reference {reference.name} has no output yd[0]")
-    if "u" not in controller.output_labels:
-        raise ModelError(f"controller {controller.name} has no output u")
-    need = _orders(controller.input_labels)
-    have = _orders(reference.output_labels)
-    if need and max(need) > max(have):
+    if missing:
+        p = len(sig.first)
         raise ModelError(
-            f"controller {controller.name} reads yd[{max(need)}] but reference "
-            f"{reference.name} stops at yd[{max(have)}]: build the reference with "
-            f"order {max(need)} (zd.reference(path, {max(need)}))"
+            f"reference {reference.name} has no output(s) {missing}; for {p} "
+            f"outputs build it with zd.reference([path1, ..., path{p}], orders) "
+            "(signals yd<i>[k], i from 1)"
         )
+    absent = [u for u in sig.inputs if u not in controller.output_labels]
+    if absent:
+        raise ModelError(
+            f"controller {controller.name} has no output {absent[0]}: it has "
+            f"outputs {controller.output_labels} but the plant inputs are "
+            f"{list(sig.inputs)}, and every plant input must be a controller "
+            f"output of the same name (missing {absent})"
+        )
+    for prefix in sig.prefixes:
+        need = _orders(controller.input_labels, prefix)
+        have = _orders(reference.output_labels, prefix)
+        if need and max(need) > max(have):
+            raise ModelError(
+                f"controller {controller.name} reads {prefix}[{max(need)}] but "
+                f"reference {reference.name} stops at {prefix}[{max(have)}]: build "
+                f"the reference with order {max(need)} (zd.reference(path, "
+                f"{max(need)}))"
+            )
 
 
-def _orders(labels) -> list[int]:
-    return [k for k in map(signal_index, labels) if k is not None]
-
-
-def _wire(pblock, controller, reference, actuator, disturbance, noise, sign, name):
+def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
+    disturbance, noise = options
     P, C, R = pblock.name, controller.name, reference.name
-    yname = pblock.output_labels[0]
     plant_outputs = set(pblock.output_labels)
     ref_outputs = set(reference.output_labels)
-    y, yd0 = f"{P}.{yname}", f"{R}.yd[0]"
+    ys = [f"{P}.{y}" for y in sig.outputs]
+    yd0 = [f"{R}.{s}" for s in sig.first]
     connections, measured = [], []
-    for sig in controller.input_labels:
-        if sig in plant_outputs:
-            connections.append([f"{C}.{sig}", f"{P}.{sig}"])
-            measured.append(sig)
-        elif sig == "y":
-            connections.append([f"{C}.y", y])
-            measured.append("y")
-        elif sig in ref_outputs:
-            connections.append([f"{C}.{sig}", f"{R}.{sig}"])
-        elif sig == "e":
-            terms = [y, f"-{yd0}"] if sign > 0 else [f"-{y}", yd0]
-            connections.append([f"{C}.e", *terms])
-            measured.append("e")
+    for label in controller.input_labels:
+        if label in plant_outputs:
+            connections.append([f"{C}.{label}", f"{P}.{label}"])
+            measured.append(label)
+        elif label in sig.loop_outputs:
+            i = sig.loop_outputs.index(label)
+            connections.append([f"{C}.{label}", ys[i]])
+            measured.append(label)
+        elif label in ref_outputs:
+            connections.append([f"{C}.{label}", f"{R}.{label}"])
+        elif label in sig.errors:
+            i = sig.errors.index(label)
+            terms = [ys[i], f"-{yd0[i]}"] if sign > 0 else [f"-{ys[i]}", yd0[i]]
+            connections.append([f"{C}.{label}", *terms])
+            measured.append(label)
         else:
             raise ModelError(
-                f"controller input {sig!r} matches no plant output "
+                f"controller input {label!r} matches no plant output "
                 f"{sorted(plant_outputs)}, no reference output "
-                f"{sorted(ref_outputs)}, and is not 'e'"
+                f"{sorted(ref_outputs)}, and is no error {list(sig.errors)}"
             )
-    plant_in = f"{P}.{pblock.input_labels[0]}"
+    drives = [f"{P}.{u}" for u in sig.inputs]
     if actuator is not None:
         A = actuator.name
-        connections += [
-            [f"{A}.{actuator.input_labels[0]}", f"{C}.u"],
-            [plant_in, f"{A}.{actuator.output_labels[0]}"],
-        ]
-        drive = f"{A}.{actuator.input_labels[0]}"
+        for j, u in enumerate(sig.inputs):
+            connections += [
+                [f"{A}.{actuator.input_labels[j]}", f"{C}.{u}"],
+                [drives[j], f"{A}.{actuator.output_labels[j]}"],
+            ]
+        drives = [f"{A}.{label}" for label in actuator.input_labels]
     else:
-        connections.append([plant_in, f"{C}.u"])
-        drive = plant_in
+        connections += [
+            [d, f"{C}.{u}"] for d, u in zip(drives, sig.inputs, strict=True)
+        ]
     inplist, inputs = [], []
     if disturbance:
-        inplist.append([drive])
-        inputs.append("d")
+        inplist += [[d] for d in drives]
+        inputs += list(sig.disturbances)
     if noise:
-        for i, sig in enumerate(measured):
-            inplist.append([f"{C}.{sig}"])
+        for i, label in enumerate(measured):
+            inplist.append([f"{C}.{label}"])
             inputs.append(f"n[{i}]")
-    states = [s for s in pblock.output_labels[1:] if s in pblock.state_labels]
-    outlist = [y, yd0, [y, f"-{yd0}"], f"{C}.u", *(f"{P}.{s}" for s in states)]
+    states = [s for s in pblock.output_labels if s in pblock.state_labels]
+    outlist = [
+        *ys,
+        *yd0,
+        *([y, f"-{r}"] for y, r in zip(ys, yd0, strict=True)),
+        *(f"{C}.{u}" for u in sig.inputs),
+        *(f"{P}.{s}" for s in states),
+    ]
     syslist = [pblock, reference, controller]
     if actuator is not None:
         syslist.append(actuator)
@@ -227,7 +337,13 @@ def _wire(pblock, controller, reference, actuator, disturbance, noise, sign, nam
         inplist=inplist,
         outlist=outlist,
         inputs=inputs or None,
-        outputs=[*LOOP_SIGNALS, *states],
+        outputs=[
+            *sig.loop_outputs,
+            *sig.references,
+            *sig.errors,
+            *sig.inputs,
+            *states,
+        ],
         name=name or f"{C}-loop",
         check_unused=False,
     )
@@ -245,6 +361,36 @@ def _unstable(loop) -> bool | None:
     return bool(np.max(poles.real, initial=-np.inf) > 1e-9)
 
 
+def _check_options(controller, reference, actuator, flags, name, error_sign):
+    for label, value in (("controller", controller), ("reference", reference)):
+        if not isinstance(value, ct.InputOutputSystem):
+            raise ArgumentTypeError(
+                f"{label} must be a python-control system, got {type(value).__name__}"
+            )
+    if actuator is not None and (
+        not isinstance(actuator, ct.InputOutputSystem)
+        or actuator.ninputs != actuator.noutputs
+    ):
+        raise ArgumentTypeError(
+            "actuator must be a python-control system with as many inputs as "
+            "outputs (one per plant input; a single-input single-output block for "
+            "one input)"
+        )
+    for label, value in flags:
+        if not isinstance(value, bool | np.bool_):
+            raise ArgumentTypeError(
+                f"{label} must be True or False, got {type(value).__name__} {value!r}"
+            )
+    if name is not None and not isinstance(name, str):
+        raise ArgumentTypeError(f"name must be a string, got {name!r}")
+    if error_sign is not None and (
+        isinstance(error_sign, bool) or error_sign not in (1, -1)
+    ):
+        raise ArgumentError(
+            f"error_sign must be 1 (e = y - yd) or -1 (e = yd - y), got {error_sign!r}"
+        )
+
+
 def closed_loop(
     plant,
     controller: ct.InputOutputSystem,
@@ -260,41 +406,40 @@ def closed_loop(
     """Build the standard tracking loop reference -> controller -> plant.
 
     Every controller input is wired by name: a plant output (``y`` or a
-    state such as ``x1``), a reference output (``yd[k]``), or ``e``, the
-    tracking error. This covers the ZD/ZGD/GD controllers (which read the
-    states and ``yd[0..r]``) and linear controllers acting on ``e``.
-
-    A model with several inputs or outputs is wired by
-    :func:`zdcontrol.blocks.loop.mimo_closed_loop` with the names of
-    :mod:`zdcontrol.model.structure` (outputs ``y<i>``, ``yd<i>``, ``e<i>``, the plant's
-    input names, the states; ``disturbance`` adds ``d[0..m-1]``; no ``noise``
-    or ``actuator``).
+    state such as ``x1``), a reference output (``yd[k]``, ``yd<i>[k]``), or
+    a tracking error (``e``, ``e<i>``); every plant input is driven by the
+    controller output of the same name. This covers the ZD/ZGD/GD
+    controllers (which read the states and the references) and linear
+    controllers acting on the errors, for any number of outputs and inputs
+    (see the module docstring for the names).
 
     Parameters
     ----------
-    plant : AffineSystem or control.InputOutputSystem
-        The plant; a block must have one input (any name) and its output
-        first, then the states the controller reads. No plant state may be
-        named ``y``, ``yd``, ``e``, ``u`` or like the output.
+    plant : Model or control.InputOutputSystem
+        The plant; a block has its output first, then the states the
+        controller reads. No plant state may be named like a loop signal.
     controller : control.InputOutputSystem
-        A block with output ``u``.
+        A block whose outputs are named like the plant's inputs.
     reference : control.InputOutputSystem
-        A reference generator with outputs ``yd[0] ..``.
+        A reference generator with outputs ``yd[0] ..`` (one path per output:
+        ``yd1[0] ..``, ``yd2[0] ..``).
     name : str, optional
         Name of the loop (default ``"<controller>-loop"``).
     disturbance : bool, default False
-        Add a loop input ``d`` that adds to ``u`` at the plant input.
+        Add loop inputs ``d`` (``d[0] .. d[m-1]``) that add to the commands
+        at the plant inputs.
     noise : bool, default False
         Add loop inputs ``n[0] ..``, one per plant signal the controller
         reads (in the order the controller reads them), each added to that
         measurement.
     actuator : control.InputOutputSystem, optional
-        A single-input single-output block (for example a saturation)
-        inserted between the controller (plus ``d``) and the plant.
+        A block with one input and one output per plant input (for example a
+        saturation) inserted between the controller (plus ``d``) and the
+        plant.
     params : mapping of str to float, optional
-        Plant parameter overrides (for an :class:`AffineSystem` plant); the
-        controller keeps the values of the model it was designed on, so this
-        is how a model-mismatch study is set up.
+        Plant parameter overrides (for a model plant); the controller keeps
+        the values of the model it was designed on, so this is how a
+        model-mismatch study is set up.
     error_sign : {1, -1}, optional
         What a controller input ``e`` receives: ``1`` the paper's ``e = y -
         yd[0]``, ``-1`` python-control's ``e = r - y = yd[0] - y`` (for a
@@ -309,8 +454,9 @@ def closed_loop(
     -------
     control.InterconnectedSystem
         Inputs ``d`` and/or ``n[i]`` if requested; outputs ``y``, ``yd``,
-        ``e`` (``= y - yd``), ``u`` (the controller's command), then the plant
-        states.
+        ``e`` (``= y - yd``), the commands (named like the plant's inputs:
+        ``u``), then the plant states; for several outputs ``y1 ..`` (the
+        output names), ``yd1 ..``, ``e1 ..``, the commands, the states.
 
     Raises
     ------
@@ -319,8 +465,9 @@ def closed_loop(
     ArgumentError
         For unknown or NaN ``params``, or ``params`` with a block plant.
     ModelError
-        If a controller input cannot be matched to a signal, block names
-        clash, or a plant state is named like a loop signal.
+        If a controller input cannot be matched to a signal, a plant input
+        has no controller output, block names clash, or a plant state is
+        named like a loop signal.
     DesignError
         If a linear controller stabilizes the loop only with the other
         ``error_sign`` (see there).
@@ -352,45 +499,20 @@ def closed_loop(
     controller pid stabilizes the linearized loop only with error_sign=-1
     >>> loop = zd.closed_loop(plant, pid, zd.reference("sin(t)", 0), error_sign=-1)
     """
-    for label, value in (("controller", controller), ("reference", reference)):
-        if not isinstance(value, ct.InputOutputSystem):
-            raise ArgumentTypeError(
-                f"{label} must be a python-control system, got {type(value).__name__}"
-            )
-    if actuator is not None and (
-        not isinstance(actuator, ct.InputOutputSystem)
-        or actuator.ninputs != 1
-        or actuator.noutputs != 1
-    ):
+    flags = (("disturbance", disturbance), ("noise", noise))
+    _check_options(controller, reference, actuator, flags, name, error_sign)
+    pblock, sig = _plant(plant, params)
+    if actuator is not None and actuator.ninputs != len(sig.inputs):
         raise ArgumentTypeError(
-            "actuator must be a single-input single-output python-control system"
+            f"actuator must have one input and one output per plant input "
+            f"({len(sig.inputs)}: a single-input single-output block for a "
+            f"single-input plant), got {actuator.ninputs}"
         )
-    for label, value in (("disturbance", disturbance), ("noise", noise)):
-        if not isinstance(value, bool | np.bool_):
-            raise ArgumentTypeError(
-                f"{label} must be True or False, got {type(value).__name__} {value!r}"
-            )
-    if name is not None and not isinstance(name, str):
-        raise ArgumentTypeError(f"name must be a string, got {name!r}")
-    if error_sign is not None and (
-        isinstance(error_sign, bool) or error_sign not in (1, -1)
-    ):
-        raise ArgumentError(
-            f"error_sign must be 1 (e = y - yd) or -1 (e = yd - y), got {error_sign!r}"
-        )
-    if is_mimo(plant):
-        if noise or actuator is not None or error_sign not in (None, 1):
-            raise ModelError(
-                "a loop with several inputs or outputs takes no noise=, actuator= "
-                "or error_sign=-1 (they are single-signal options); add them as "
-                "blocks with control.interconnect"
-            )
-        return mimo_closed_loop(plant, controller, reference, name, disturbance, params)
-    pblock = _plant(plant, params)
-    _check_names(pblock, controller, reference, actuator)
-    args = (pblock, controller, reference, actuator, disturbance, noise)
+    _check_names(pblock, sig, controller, reference, actuator)
+    args = (pblock, sig, controller, reference, actuator, (disturbance, noise))
     loop = _wire(*args, error_sign or 1, name)
-    linear = isinstance(controller, ct.LTI) and "e" in controller.input_labels
+    reads = any(e in controller.input_labels for e in sig.errors)
+    linear = isinstance(controller, ct.LTI) and reads
     if error_sign is None and linear and _unstable(loop):
         if _unstable(_wire(*args, -1, name)) is False:
             raise DesignError(
@@ -400,118 +522,3 @@ def closed_loop(
                 "(or error_sign=1 to keep this sign anyway)"
             )
     return loop
-
-
-# -- loop ---------------------------------------------------------------------------
-
-
-def mimo_closed_loop(
-    plant, controller, reference, name=None, disturbance=False, params=None
-):
-    """The tracking loop for a model with several inputs or outputs.
-
-    Called by :func:`~zdcontrol.closed_loop`; see the naming convention in
-    the module docstring. Controller inputs are wired by name: plant states
-    and outputs, reference signals, and ``e<i>`` (``e`` for one output), the
-    error ``y<i> - yd<i>[0]``. Every plant input must be a controller output.
-
-    Parameters
-    ----------
-    plant : AffineSystem
-        With several inputs or outputs.
-    controller : control.InputOutputSystem
-        Outputs named like the plant's inputs.
-    reference : control.InputOutputSystem
-        From :func:`~zdcontrol.reference` with one path per output.
-    name : str, optional
-        Loop name.
-    disturbance : bool, default False
-        Add loop inputs ``d[0] .. d[m-1]`` added to the plant inputs.
-    params : mapping, optional
-        Plant parameter overrides.
-
-    Returns
-    -------
-    control.InterconnectedSystem
-
-    Raises
-    ------
-    ModelError
-        For a signal that cannot be wired.
-    """
-    from .loop import plant_block
-
-    system = plant
-    pblock = plant_block(system, params=params)
-    P, C, R = pblock.name, controller.name, reference.name
-    if len({P, C, R}) != 3:
-        raise ModelError(f"block names must be distinct, got {[P, C, R]}")
-    p = system.noutputs
-    ynames = list(system.output_names)
-    first = [f"yd{i + 1}[0]" for i in range(p)] if p > 1 else ["yd[0]"]
-    missing = [s for s in first if s not in reference.output_labels]
-    if missing:
-        raise ModelError(
-            f"reference {R} has no output(s) {missing}; for {p} outputs build it "
-            f"with zd.reference([path1, ..., path{p}], orders) (signals "
-            "yd<i>[k], i from 1)"
-            if p > 1
-            else f"reference {R} has no output yd[0]"
-        )
-    enames = [f"e{i + 1}" for i in range(p)] if p > 1 else ["e"]
-    ydnames = [f"yd{i + 1}" for i in range(p)] if p > 1 else ["yd"]
-    loop_signals = {*ynames, *enames, *ydnames, *system.inputs, "y", "e", "yd", "u"}
-    clash = sorted(set(system.state_names) & loop_signals)
-    if clash:
-        raise ModelError(
-            f"plant state(s) {clash} of {system.name} clash with the loop signals "
-            f"{sorted(loop_signals)}; rename the state(s)"
-        )
-    missing_u = [u for u in system.inputs if u not in controller.output_labels]
-    if missing_u:
-        raise ModelError(
-            f"controller {C} has outputs {controller.output_labels} but the plant "
-            f"inputs are {list(system.inputs)}: every plant input must be a "
-            f"controller output of the same name (missing {missing_u})"
-        )
-    plant_out, ref_out = set(pblock.output_labels), set(reference.output_labels)
-    connections = []
-    for sig in controller.input_labels:
-        if sig in plant_out:
-            connections.append([f"{C}.{sig}", f"{P}.{sig}"])
-        elif sig in ref_out:
-            connections.append([f"{C}.{sig}", f"{R}.{sig}"])
-        elif sig in enames:
-            i = enames.index(sig)
-            connections.append([f"{C}.{sig}", f"{P}.{ynames[i]}", f"-{R}.{first[i]}"])
-        else:
-            raise ModelError(
-                f"controller input {sig!r} matches no plant output "
-                f"{sorted(plant_out)}, no reference output {sorted(ref_out)}, and "
-                f"is no error {enames}"
-            )
-    for u in system.inputs:
-        connections.append([f"{P}.{u}", f"{C}.{u}"])
-    inplist, inputs = [], []
-    if disturbance:
-        for j, u in enumerate(system.inputs):
-            inplist.append([f"{P}.{u}"])
-            inputs.append(f"d[{j}]")
-    outlist = [
-        *(f"{P}.{y}" for y in ynames),
-        *(f"{R}.{s}" for s in first),
-        *([f"{P}.{y}", f"-{R}.{s}"] for y, s in zip(ynames, first, strict=True)),
-        *(f"{C}.{u}" for u in system.inputs),
-        *(f"{P}.{s}" for s in system.state_names),
-    ]
-    outputs = [*ynames, *ydnames, *enames, *system.inputs, *system.state_names]
-    return ct.interconnect(
-        [pblock, reference, controller],
-        connections=connections,
-        inplist=inplist,
-        outlist=outlist,
-        inputs=inputs or None,
-        outputs=outputs,
-        name=name or f"{C}-loop",
-        check_unused=False,
-    )

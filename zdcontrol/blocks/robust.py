@@ -1,6 +1,9 @@
-"""The robust ZD family, built from public names with :func:`controller_block`.
+"""The robust ZD family, built with :func:`controller_block` for any ``p x m``.
 
-Every law here starts from the ZD design of :func:`~zdcontrol.zd_design`:
+Every law here starts from the ZD design of :func:`~zdcontrol.zd_design`
+(written here for one output; with several outputs each error ``e_i`` has its
+own polynomial, ``a`` is the decoupling matrix ``A`` and a division by ``a``
+is the solution of ``A u = ...``, see :mod:`zdcontrol.design.laws`):
 ``a(x) u + J(x, t) = 0`` is the ZD error equation ``P(d/dt) e = 0`` with
 ``P(s) = prod (s + lambda_i)`` (eq. 15). The variants change one thing each:
 
@@ -26,7 +29,9 @@ Every law here starts from the ZD design of :func:`~zdcontrol.zd_design`:
   (plain ZD: ``e -> a d / c_r`` for a constant ``d``).
 - **ZG switching** (:func:`zg_controller`): ZD while ``|a| >= delta``, the
   ZGD gradient dynamics ``dv/dt = -eta a (a v + J)`` near the DBZ set, with a
-  C1 blend in between (no switching event, so nothing to chatter).
+  C1 blend in between (no switching event, so nothing to chatter); for
+  several outputs the measure ``a^2 / delta^2`` is ``det(A A^T) /
+  delta^{2p}``.
 - **Regularization** (:func:`regularized_zd_controller`): the damped
   least-squares solution ``u = -a J / (a^2 + epsilon)`` of ``a u + J = 0``,
   finite everywhere.
@@ -37,27 +42,27 @@ integral state with the ZGD gradient dynamics.
 
 from __future__ import annotations
 
-import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-import numpy as np
 import sympy as sp
 
-from ..base.validation import check_real
-from ..design import activations
-from ..design.activations import ActivationName
-from ..design.lambdas import zd_coefficients
+from ..design.laws import Law, regularized_law, zg_law
 from ..design.record import ZDDesign, zd_design
-from ..exceptions import ArgumentError, ArgumentTypeError, DBZWarning, DesignError
-from ..model.affine import AffineSystem
-from ..symbolic.iosys import Guard
+from ..design.terms import error_stages_of
+from ..exceptions import DesignError
 from .block import ControllerBlock, controller_block
+from .controllers import (
+    check_name,
+    gradient_controller,
+    initial_commands,
+    own_symbols,
+    positive,
+)
 
 __all__ = [
     "error_stages",
     "integral_zgd_controller",
     "regularized_zd_controller",
-    "zd_variant_controller",
     "zg_controller",
 ]
 
@@ -76,15 +81,17 @@ def error_stages(design: ZDDesign, integrals: Sequence[sp.Expr] = ()) -> tuple:
     Parameters
     ----------
     design : ZDDesign
-        From :func:`~zdcontrol.zd_design`; its lambdas, in order, are
-        ``lambda_1 .. lambda_n``.
+        From :func:`~zdcontrol.zd_design` on a symbolic model; its lambdas,
+        in order, are ``lambda_1 .. lambda_n``.
     integrals : sequence of sympy.Expr, optional
-        ``xi_1 .. xi_m`` (``m = design.order - design.degree``).
+        ``xi_1 .. xi_m`` (``m = design.order - design.degree``); for several
+        outputs one such sequence per output.
 
     Returns
     -------
     tuple of sympy.Expr
-        ``(e_1, ..., e_n)`` (symbolic parameters).
+        ``(e_1, ..., e_n)`` (symbolic parameters); one such tuple per output
+        for several outputs.
 
     Raises
     ------
@@ -102,220 +109,24 @@ def error_stages(design: ZDDesign, integrals: Sequence[sp.Expr] = ()) -> tuple:
     >>> error_stages(zd.zd_design(di, [2, 3]))
     (x1 - yd0, 2.0*x1 + x2 - 2.0*yd0 - yd1)
     """
-    r, n = design.degree, design.order
-    m = n - r
-    if len(integrals) != m:
-        raise DesignError(
-            f"a design of order {n} on relative degree {r} has {m} integral(s) "
-            f"of the error as its base, got {len(integrals)}"
-        )
+    p = len(design.outputs)
+    groups = [list(integrals)] if p == 1 else [list(g) for g in integrals] or [[]] * p
     system = design.system
-    yd = design.reference_symbols
-    # d^j z / dt^j for j = 0 .. n-1, with z the innermost integral
-    derivs = [*reversed(list(integrals)), *(system.lie_f(j) - yd[j] for j in range(r))]
     stages = []
-    for k in range(1, n + 1):
-        b = (
-            (sp.S.One, *zd_coefficients(design.lambdas[: k - 1]))
-            if k > 1
-            else (sp.S.One,)
-        )
-        stages.append(sp.Add(*(bj * derivs[k - 1 - j] for j, bj in enumerate(b))))
-    return tuple(stages)
-
-
-def _positive(value, name: str, meaning: str) -> float:
-    try:
-        return check_real(value, name, low=0, low_open=True)
-    except ArgumentError as exc:
-        raise DesignError(
-            f"{name} must be finite and > 0 ({meaning}), got {value!r}"
-        ) from exc
-
-
-def _check_name(name) -> str:
-    if not isinstance(name, str) or not name:
-        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
-    return name
-
-
-def _design(system, lambdas, integral: bool) -> ZDDesign:
-    if not isinstance(integral, bool | np.bool_):
-        raise ArgumentTypeError(
-            f"integral must be True or False, got {type(integral).__name__} "
-            f"{integral!r}"
-        )
-    if not integral:
-        return zd_design(system, lambdas)
-    if not isinstance(system, AffineSystem):
-        return zd_design(system, lambdas)  # raises its ArgumentTypeError
-    r = system.relative_degree().degree
-    count = None if np.ndim(lambdas) == 0 else len(lambdas)
-    if count is not None and count != r + 1:
-        raise DesignError(
-            f"integral=True needs r + 1 = {r + 1} lambdas (the integral state "
-            f"adds one error pole to the {r} of the relative degree), got {count}"
-        )
-    return zd_design(system, lambdas, order=r + 1)
-
-
-def _warn_dbz(system: AffineSystem, design: ZDDesign, what: str) -> None:
-    if design.case == 2:
-        rd = system.relative_degree()
-        warnings.warn(
-            f"the {what} for {system.name} divides by L_G L_f^{design.degree - 1} "
-            f"h = {design.decoupling}, which vanishes on {rd.dbz_set} (the DBZ "
-            "problem); a simulation reaching it raises SingularityError. "
-            "Consider zg_controller or regularized_zd_controller.",
-            DBZWarning,
-            stacklevel=4,
-        )
-
-
-def zd_variant_controller(
-    system: AffineSystem,
-    lambdas,
-    *,
-    activation: ActivationName | Callable[[sp.Symbol], sp.Expr] = "linear",
-    p: float | None = None,
-    integral: bool = False,
-    name: str = "zd",
-    tol: float = 1e-6,
-    umax: float = 1e6,
-) -> ControllerBlock:
-    """The ZD law with an activated last stage and/or an integral state.
-
-    What :func:`~zdcontrol.zd_controller` runs when it is given
-    ``activation``, ``p`` or ``integral``. With ``n = r`` (or ``r + 1`` and
-    ``z = xi = int e`` when ``integral``) and the stages of
-    :func:`error_stages`::
-
-        u = -(J + c_{r+1} xi - lambda_n e_n + lambda_n phi(e_n)) / a
-        dxi/dt = e                                  (integral only)
-
-    so that ``de_n/dt = -lambda_n phi(e_n)`` while the stages before it stay
-    linear. The lambdas are used in order: ``lambdas[-1]`` is the activated
-    stage's ``lambda_n``.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The design model.
-    lambdas : float or sequence of float
-        ``r`` values (``r + 1`` with ``integral=True``), or one number.
-    activation : str or callable, default "linear"
-        See :func:`~zdcontrol.design.activations.activation`.
-    p : float, optional
-        The activation's shape parameter.
-    integral : bool, default False
-        Add the integral state ``xi`` (signal name ``xi``, starts at 0).
-    name : str, default "zd"
-        Block name.
-    tol, umax : float
-        The guard on ``a(x)`` and on ``|u|``, as :func:`~zdcontrol.zd_controller`.
-
-    Returns
-    -------
-    ControllerBlock
-        ``design.kind`` is ``"zd"`` or ``"izd"`` (integral), followed by
-        ``"-<activation>"`` for a non-linear activation; ``design.settings``
-        holds ``tol``, ``umax`` and ``p`` when it applies.
-
-    Raises
-    ------
-    ArgumentError
-        For an unknown activation, a bad ``p``, or a NaN/infinite/non-positive
-        ``tol``/``umax``.
-    ArgumentTypeError
-        For arguments of the wrong type (including a non-bool ``integral``).
-    DesignError
-        For wrong lambdas (with ``integral=True`` there must be ``r + 1``).
-
-    Warns
-    -----
-    DBZWarning
-        For a Case II system.
-
-    Examples
-    --------
-    >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> izd = zd.zd_controller(plant, 10, integral=True)
-    >>> izd.state_labels, izd.design.kind, izd.design.order
-    (['xi'], 'izd', 5)
-    >>> ft = zd.zd_controller(plant, 10, activation="sign-bi-power", p=0.5)
-    >>> ft.design.kind, ft.design.settings["p"]
-    ('zd-sign-bi-power', 0.5)
-    """
-    name = _check_name(name)
-    act = activations.activation(activation, p)
-    tol = check_real(tol, "tol", low=0, low_open=True)
-    umax = check_real(umax, "umax", low=0, low_open=True, allow_inf=True)
-    design = _design(system, lambdas, integral)
-    _warn_dbz(system, design, "ZD law")
-    states: list[sp.Symbol] = []
-    if integral:
-        states = [sp.Symbol("xi_" + name.replace("-", "_"), real=True)]
-    extra = design.integral_terms(states) if states else sp.S.Zero
-    numerator = design.J + extra
-    if not act.linear:
-        last = error_stages(design, states)[-1]
-        lam = design.lambdas[-1]
-        numerator = numerator - lam * last + lam * act(last)
-    settings = {"tol": tol, "umax": umax}
-    if act.p is not None:
-        settings["p"] = act.p
-    kind = ("izd" if integral else "zd") + ("" if act.linear else "-" + act.name)
-    guard = Guard(
-        design.decoupling, tol, f"L_G L_f^{design.degree - 1} h", numerator, umax
-    )
-    return controller_block(
-        design,
-        -numerator / design.decoupling,
-        states=states,
-        dynamics=[design.error] if integral else [],
-        state_names=["xi"] if integral else None,
-        guards=[guard],
-        kind=kind,
-        name=name,
-        settings=settings,
-    )
-
-
-def smooth_weight(s: sp.Expr) -> sp.Expr:
-    """The C1 blend ``w(s)`` of :func:`zg_controller`: 0 below 1/4, 1 above 1.
-
-    ``w = 3 tau^2 - 2 tau^3`` with ``tau = (s - 1/4) / (3/4)`` in between, so
-    ``w`` and ``dw/ds`` are continuous.
-
-    Parameters
-    ----------
-    s : sympy.Expr
-        ``a^2 / delta^2``.
-
-    Returns
-    -------
-    sympy.Expr
-        A :class:`sympy.Piecewise` of polynomials.
-
-    Examples
-    --------
-    >>> import sympy as sp
-    >>> s = sp.Symbol("s")
-    >>> quarter, mid = sp.Rational(1, 4), sp.Rational(5, 8)
-    >>> [smooth_weight(s).subs(s, v) for v in (0, quarter, mid, 1, 2)]
-    [0, 0, 1/2, 1, 1]
-    """
-    tau = (s - sp.Rational(1, 4)) * sp.Rational(4, 3)
-    return sp.Piecewise(
-        (sp.S.Zero, s <= sp.Rational(1, 4)),
-        (3 * tau**2 - 2 * tau**3, s < 1),
-        (sp.S.One, True),
-    )
+    for i, (o, group) in enumerate(zip(design.outputs, groups, strict=True)):
+        m = o.order - o.degree
+        if len(group) != m:
+            raise DesignError(
+                f"a design of order {o.order} on relative degree {o.degree} has "
+                f"{m} integral(s) of the error as its base, got {len(group)}"
+            )
+        chain = [system.lie(i, k) for k in range(o.degree)]
+        stages.append(error_stages_of(o, chain, o.reference_symbols, group))
+    return stages[0] if p == 1 else tuple(stages)
 
 
 def zg_controller(
-    system: AffineSystem,
+    system,
     lambdas,
     eta: float,
     delta: float,
@@ -340,28 +151,33 @@ def zg_controller(
     it. While ``|a| >= delta`` the background state ``v`` converges to the
     ZD law at the rate ``eta a^2 >= eta delta^2``, so the hand-over to ZGD
     is bumpless when ``eta delta^2`` is large against the path's rate.
+    Several outputs: ``-J a / (a^2 + ...)`` is ``-A^T (A A^T + (1 - w)
+    delta^2 I)^{-1} J`` and ``a^2 / delta^2`` is ``det(A A^T) / delta^{2p}``
+    (see :func:`~zdcontrol.design.laws.zg_law`).
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The design model.
-    lambdas : float or sequence of float
-        ZD design parameters (``r`` of them, or one number).
+    lambdas : float or sequence
+        ZD design parameters (``r`` of them, or one number; one item per
+        output for several outputs).
     eta : float
         Gradient gain > 0 (stiff when ``eta a^2`` is large: the compiled
         LSODA handles it).
     delta : float
         Threshold on ``|a(x)|`` > 0.
-    u0 : float, default 0.0
-        Initial value of ``v``.
+    u0 : float or sequence of float, default 0.0
+        Initial value of ``v`` (one per input for several inputs).
     name : str, default "zg"
         Block name.
 
     Returns
     -------
     ControllerBlock
-        State ``v`` (signal name ``v``), output ``u``; ``design.kind`` is
-        ``"zg"``, ``design.settings`` is ``{"eta": ..., "delta": ...}``.
+        State ``v`` (``v[0] .. v[m-1]`` for several inputs), outputs named
+        like the plant's inputs; ``design.kind`` is ``"zg"``,
+        ``design.settings`` is ``{"eta": ..., "delta": ...}``.
 
     Raises
     ------
@@ -378,23 +194,19 @@ def zg_controller(
     >>> zg.state_labels, zg.design.kind, zg.design.settings
     (['v'], 'zg', {'eta': 1000.0, 'delta': 0.5})
     """
-    name = _check_name(name)
-    eta = _positive(eta, "eta", "the gradient-dynamics gain")
-    delta = _positive(delta, "delta", "the threshold on |a(x)| below which ZGD acts")
-    u0 = check_real(u0, "u0")
+    name = check_name(name)
+    eta = positive(eta, "eta", "the gradient-dynamics gain")
+    delta = positive(delta, "delta", "the threshold on |a(x)| below which ZGD acts")
     design = zd_design(system, lambdas)
-    a, J = design.decoupling, design.J
-    v = sp.Symbol("v_" + name.replace("-", "_"), real=True)
-    d2 = sp.Float(delta) ** 2
-    w = smooth_weight(a**2 / d2)
-    law = w * (-J * a / (a**2 + (1 - w) * d2)) + (1 - w) * v
+    m = design.system.ninputs
+    start = initial_commands(u0, m)
+    names = ["v"] if m == 1 else [f"v[{j}]" for j in range(m)]
     return controller_block(
         design,
-        law,
-        states=[v],
-        dynamics=[-eta * a * (a * v + J)],
-        state_names=["v"],
-        x0={"v": u0},
+        Law(zg_law, (("eta", eta), ("delta", delta))),
+        states=own_symbols("v", name, m),
+        state_names=names,
+        x0=dict(zip(names, start, strict=True)),
         kind="zg",
         name=name,
         settings={"eta": eta, "delta": delta},
@@ -402,7 +214,7 @@ def zg_controller(
 
 
 def regularized_zd_controller(
-    system: AffineSystem, lambdas, epsilon: float, name: str = "rzd"
+    system, lambdas, epsilon: float, name: str = "rzd"
 ) -> ControllerBlock:
     """The regularized (damped least-squares) ZD law ``u = -a J / (a^2 + epsilon)``.
 
@@ -411,13 +223,14 @@ def regularized_zd_controller(
     set (``u = 0`` where ``a = 0``), and the ZD law up to the factor ``a^2 /
     (a^2 + epsilon)`` away from it. It leaves the residual ``a u + J =
     epsilon J / (a^2 + epsilon)`` in the ZD equation, so the tracking error
-    grows with ``epsilon / a^2``.
+    grows with ``epsilon / a^2``. Several outputs: ``u = -A^T (A A^T +
+    epsilon I)^{-1} J``.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The design model.
-    lambdas : float or sequence of float
+    lambdas : float or sequence
         ZD design parameters.
     epsilon : float
         Damping > 0 (in the units of ``a^2``).
@@ -445,13 +258,11 @@ def regularized_zd_controller(
     >>> rzd.state_labels, rzd.design.kind
     ([], 'rzd')
     """
-    name = _check_name(name)
-    epsilon = _positive(epsilon, "epsilon", "the damping of the least-squares law")
-    design = zd_design(system, lambdas)
-    a, J = design.decoupling, design.J
+    name = check_name(name)
+    epsilon = positive(epsilon, "epsilon", "the damping of the least-squares law")
     return controller_block(
-        design,
-        -a * J / (a**2 + sp.Float(epsilon)),
+        zd_design(system, lambdas),
+        Law(regularized_law, (("epsilon", epsilon),)),
         kind="rzd",
         name=name,
         settings={"epsilon": epsilon},
@@ -459,7 +270,7 @@ def regularized_zd_controller(
 
 
 def integral_zgd_controller(
-    system: AffineSystem,
+    system,
     lambdas,
     eta: float,
     u0: float = 0.0,
@@ -471,25 +282,27 @@ def integral_zgd_controller(
     dynamics of :func:`~zdcontrol.zgd_controller` on the integral-enhanced
     ZD equation, so it needs no division by ``a`` and rejects constant input
     disturbances like ``zd_controller(..., integral=True)`` (when ``u``
-    reaches the ZD solution).
+    reaches the ZD solution). Several outputs: ``du/dt = -eta A^T (A u + J +
+    C xi)`` with one ``xi_i`` per output.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The design model.
-    lambdas : float or sequence of float
-        ``r + 1`` ZD design parameters, or one number.
+    lambdas : float or sequence
+        ``r + 1`` ZD design parameters, or one number (one item per output).
     eta : float
         Gradient gain > 0.
-    u0 : float, default 0.0
-        Initial control value.
+    u0 : float or sequence of float, default 0.0
+        Initial control value(s).
     name : str, default "izgd"
         Block name.
 
     Returns
     -------
     ControllerBlock
-        States ``u`` and ``xi``; output ``u``; ``design.kind`` is ``"izgd"``.
+        States ``u`` (named like the plant's inputs) and ``xi`` (``xi1 ..``
+        for several outputs); ``design.kind`` is ``"izgd"``.
 
     Raises
     ------
@@ -505,22 +318,4 @@ def integral_zgd_controller(
     >>> c.state_labels, c.design.order
     (['u', 'xi'], 5)
     """
-    name = _check_name(name)
-    eta = _positive(eta, "eta", "the gradient-dynamics gain")
-    u0 = check_real(u0, "u0")
-    design = _design(system, lambdas, True)
-    tag = name.replace("-", "_")
-    u, xi = sp.Symbol("u_" + tag, real=True), sp.Symbol("xi_" + tag, real=True)
-    a = design.decoupling
-    residual = a * u + design.J + design.integral_terms([xi])
-    return controller_block(
-        design,
-        u,
-        states=[u, xi],
-        dynamics=[-eta * a * residual, design.error],
-        state_names=["u", "xi"],
-        x0={"u": u0},
-        kind="izgd",
-        name=name,
-        settings={"eta": eta},
-    )
+    return gradient_controller(system, lambdas, eta, u0, name, "izgd", integral=True)

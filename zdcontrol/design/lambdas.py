@@ -1,21 +1,143 @@
-"""The ZD design parameters: lambdas and the coefficients of eq. (5)."""
+"""The ZD design parameters: the lambdas and the coefficients of eq. (5).
+
+One checker (:func:`check_lambdas`) for one output or several, and one
+formula (:func:`zd_coefficients`, exact elementary symmetric polynomials).
+"""
 
 from __future__ import annotations
 
-import math
 import numbers
 from collections.abc import Sequence
-from itertools import combinations
+from fractions import Fraction
 
 import numpy as np
 
 from ..base.validation import check_int
-from ..exceptions import (
-    ArgumentTypeError,
-    DesignError,
-)
+from ..exceptions import ArgumentTypeError, DesignError
 
 __all__ = ["check_lambdas", "zd_coefficients"]
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _scalar(value):
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()]
+    return value
+
+
+def _refuse(lambdas, p: int) -> ArgumentTypeError:
+    what = "a sequence of them" if p == 1 else "one sequence per output"
+    hint = "5 or (5, 5)" if p == 1 else "5 or [(5, 5), (5, 5)]"
+    text = (
+        f"lambdas must be a positive number or {what}, got "
+        f"{type(lambdas).__name__} {lambdas!r}"
+    )
+    if isinstance(lambdas, str | bytes):
+        text += f"; write {hint}, not a string"
+    return ArgumentTypeError(text)
+
+
+def _groups(lambdas, p: int) -> list:
+    """One item per output: a number or a flat sequence."""
+    lambdas = _scalar(lambdas)
+    if _is_real(lambdas):
+        return [lambdas] * p
+    if isinstance(lambdas, str | bytes) or not isinstance(
+        lambdas, Sequence | np.ndarray
+    ):
+        raise _refuse(lambdas, p)
+    if p == 1:
+        return [lambdas]
+    items = list(lambdas)
+    if len(items) != p:
+        raise DesignError(
+            f"got {len(items)} lambda group(s) for {p} outputs: give one sequence "
+            "per output, e.g. [[5.0, 5.0], [5.0, 5.0]] (or one number per output)"
+        )
+    return items
+
+
+def _group(item, count: int, prefix: str, p: int) -> tuple[float, ...]:
+    item = _scalar(item)
+    if _is_real(item):
+        values = [item] * count
+    elif isinstance(item, str | bytes) or not isinstance(item, Sequence | np.ndarray):
+        raise _refuse(item, p)
+    else:
+        values = list(item)
+    for v in values:
+        if not _is_real(v):
+            raise ArgumentTypeError(
+                f"{prefix}every lambda must be a real number, got "
+                f"{type(v).__name__} {v!r} in {item!r}"
+            )
+    if len(values) != count:
+        raise DesignError(
+            f"{prefix}got {len(values)} lambda(s) but the ZD polynomial has order "
+            f"{count}: give exactly {count} lambdas (or one number, repeated)"
+        )
+    lams = tuple(float(v) for v in values)
+    bad = [v for v in lams if not (np.isfinite(v) and v > 0)]
+    if bad:
+        raise DesignError(
+            f"{prefix}every lambda must be finite and > 0 (they are minus the "
+            f"closed-loop error poles); got {bad}"
+        )
+    return lams
+
+
+def check_lambdas(lambdas, orders):
+    """Check ZD design parameters, for one output or one group per output.
+
+    Parameters
+    ----------
+    lambdas : real number or sequence
+        One number for every order of every output; for one output a flat
+        sequence of ``order`` numbers; for ``p`` outputs a sequence of ``p``
+        items, each a number (repeated) or a flat sequence of that output's
+        order. Python and numpy numbers are accepted; strings, bools and
+        complex numbers are not.
+    orders : int or sequence of int
+        The order of the ZD polynomial (one output), or one order per output.
+
+    Returns
+    -------
+    tuple
+        A tuple of floats for an ``int`` order; a tuple of such tuples, one
+        per output, for a sequence of orders.
+
+    Raises
+    ------
+    ArgumentTypeError
+        If ``lambdas`` is not a real number or sequence of them as above.
+    DesignError
+        On a wrong count of groups or lambdas, or a value that is not finite
+        and > 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check_lambdas(np.int64(5), 2)
+    (5.0, 5.0)
+    >>> check_lambdas([3, (4, 5)], (1, 2))
+    ((3.0,), (4.0, 5.0))
+    >>> check_lambdas("55", 2)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentTypeError: lambdas must be ... got str '55'; ...
+    """
+    single = isinstance(orders, int | np.integer)
+    counts = (int(orders),) if single else tuple(int(r) for r in orders)
+    p = len(counts)
+    groups = _groups(lambdas, p)
+    checked = tuple(
+        _group(item, count, "" if p == 1 else f"output {i + 1}: ", p)
+        for i, (item, count) in enumerate(zip(groups, counts, strict=True))
+    )
+    return checked[0] if single else checked
 
 
 def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tuple:
@@ -23,7 +145,9 @@ def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tupl
 
     ``c_k`` is the ``k``-th elementary symmetric polynomial of the
     ``lambda_i``, so that ``z^n + c_1 z^{n-1} + ... + c_n = prod(z + lambda_i)``
-    and the characteristic roots of the error dynamics are ``-lambda_i``.
+    and the characteristic roots of the error dynamics are ``-lambda_i``. The
+    sums of products are exact (rational arithmetic on the floats given),
+    rounded once at the end.
 
     Parameters
     ----------
@@ -31,8 +155,8 @@ def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tupl
         The ZD design parameters, all finite and positive (repeated values
         allowed).
     degree : int, optional
-        The relative degree the design is for; when given, the number of
-        lambdas must equal it.
+        The order the design is for; when given, the number of lambdas must
+        equal it (and one number is repeated that often).
 
     Returns
     -------
@@ -42,185 +166,35 @@ def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tupl
     Raises
     ------
     DesignError
-        If the count does not match ``degree`` or a value is not finite and
-        positive.
+        If the count does not match ``degree``, one number is given without
+        ``degree``, or a value is not finite and positive.
+    ArgumentTypeError
+        For lambdas that are not real numbers.
 
     Examples
     --------
     >>> zd_coefficients([1, 2])
     (3.0, 2.0)
+    >>> zd_coefficients(10, degree=4)
+    (40.0, 600.0, 4000.0, 10000.0)
     """
-    lams = validate_lambdas(lambdas, degree)
-    return tuple(
-        float(sum(math.prod(c) for c in combinations(lams, k)))
-        for k in range(1, len(lams) + 1)
-    )
-
-
-def _real_number(value) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
-
-
-def validate_lambdas(lambdas, degree: int | None = None) -> tuple:
-    """Check ZD design parameters and return them as a tuple of floats.
-
-    Parameters
-    ----------
-    lambdas : float or sequence of float
-        One value per ZD order. A single number is accepted only when
-        ``degree`` is given, and is then repeated ``degree`` times.
-    degree : int, optional
-        The relative degree.
-
-    Returns
-    -------
-    tuple of float
-
-    Raises
-    ------
-    DesignError
-        On a wrong count or a value that is not finite and positive.
-    ArgumentTypeError
-        If ``lambdas`` is not a real number or a sequence of real numbers
-        (strings and booleans are refused).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> validate_lambdas(np.int64(5), degree=2)
-    (5.0, 5.0)
-    """
-    if isinstance(lambdas, np.ndarray) and lambdas.ndim == 0:
-        lambdas = lambdas[()]
-    if _real_number(lambdas):
-        if degree is None:
+    if degree is None:
+        scalar = _scalar(lambdas)
+        if _is_real(scalar):
             raise DesignError("give one lambda per order, as a sequence")
-        lambdas = [lambdas] * check_int(degree, "degree", low=1)
-    if isinstance(lambdas, str) or not isinstance(lambdas, Sequence | np.ndarray):
-        raise ArgumentTypeError(
-            f"lambdas must be a positive number or a sequence of them, got "
-            f"{type(lambdas).__name__} {lambdas!r}"
-        )
-    for value in lambdas:
-        if not _real_number(value):
-            raise ArgumentTypeError(
-                f"every lambda must be a real number, got {type(value).__name__} "
-                f"{value!r}"
-            )
-    lams = tuple(float(v) for v in lambdas)
-    if not lams:
-        raise DesignError("at least one lambda is required")
-    if degree is not None and len(lams) != degree:
-        raise DesignError(
-            f"got {len(lams)} lambda(s) but the relative degree is {degree}: "
-            f"a ZD controller of order {degree} needs exactly {degree} lambdas "
-            "(or one number, repeated)"
-        )
-    bad = [v for v in lams if not (math.isfinite(v) and v > 0)]
-    if bad:
-        raise DesignError(
-            f"every lambda must be finite and > 0 (they are minus the closed-loop "
-            f"error poles); got {bad}"
-        )
-    return lams
-
-
-def check_lambdas(lambdas, count: int) -> tuple[float, ...]:
-    """Check ZD design parameters and return them as a tuple of floats.
-
-    Parameters
-    ----------
-    lambdas : real number or sequence of real numbers
-        One value per order of the ZD polynomial, or one number repeated
-        ``count`` times. Python and numpy numbers are accepted; strings,
-        bools and complex numbers are not.
-    count : int
-        The order of the ZD polynomial (the number of lambdas needed).
-
-    Returns
-    -------
-    tuple of float
-
-    Raises
-    ------
-    ArgumentTypeError
-        If ``lambdas`` is not a real number or a flat sequence of them.
-    DesignError
-        On a wrong count or a value that is not finite and > 0.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> check_lambdas(np.int64(5), 2)
-    (5.0, 5.0)
-    >>> check_lambdas("55", 2)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.ArgumentTypeError: lambdas must be ... got str '55'; ...
-    """
-    if isinstance(lambdas, np.ndarray) and lambdas.ndim == 0:
-        lambdas = lambdas[()]
-    if isinstance(lambdas, str | bytes):
-        raise ArgumentTypeError(
-            f"lambdas must be a positive number or a sequence of them, got "
-            f"{type(lambdas).__name__} {lambdas!r}; write 5 or (5, 5), not a string"
-        )
-    if _is_real(lambdas):
-        values = [lambdas] * count
-    elif isinstance(lambdas, Sequence | np.ndarray):
-        values = list(lambdas)
-    else:
-        raise ArgumentTypeError(
-            f"lambdas must be a positive number or a sequence of them, got "
-            f"{type(lambdas).__name__} {lambdas!r}"
-        )
-    for v in values:
-        if not _is_real(v):
-            raise ArgumentTypeError(
-                f"every lambda must be a real number, got {type(v).__name__} {v!r} "
-                f"in {lambdas!r}"
-            )
-    if len(values) != count:
-        raise DesignError(
-            f"got {len(values)} lambda(s) but the ZD polynomial has order {count}: "
-            f"give exactly {count} lambdas (or one number, repeated)"
-        )
-    lams = tuple(float(v) for v in values)
-    bad = [v for v in lams if not (np.isfinite(v) and v > 0)]
-    if bad:
-        raise DesignError(
-            f"every lambda must be finite and > 0 (they are minus the closed-loop "
-            f"error poles); got {bad}"
-        )
-    return lams
-
-
-def _is_real(value) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
-
-
-def _per_output_lambdas(lambdas, degrees) -> tuple:
-    p = len(degrees)
-    if isinstance(lambdas, numbers.Real) and not isinstance(lambdas, bool):
-        items = [lambdas] * p
-    elif isinstance(lambdas, str | bytes) or not isinstance(
-        lambdas, Sequence | np.ndarray
-    ):
-        raise ArgumentTypeError(
-            f"lambdas must be one sequence per output (or one number for all), got "
-            f"{type(lambdas).__name__} {lambdas!r}"
-        )
-    else:
-        items = list(lambdas)
-    if len(items) != p:
-        raise DesignError(
-            f"got {len(items)} lambda group(s) for {p} outputs with degrees "
-            f"{tuple(degrees)}: give one sequence per output, e.g. "
-            f"{[[5.0] * r for r in degrees]} (or one number per output)"
-        )
-    return tuple(check_lambdas(item, r) for item, r in zip(items, degrees, strict=True))
-
-
-def _elementary(lams) -> tuple:
-    poly = np.poly(-np.asarray(lams, dtype=float))
+        if isinstance(scalar, str | bytes) or not isinstance(
+            scalar, Sequence | np.ndarray
+        ):
+            raise _refuse(scalar, 1)
+        degree = len(scalar)
+        if not degree:
+            raise DesignError("at least one lambda is required")
+    lams = check_lambdas(lambdas, check_int(degree, "degree", low=0))
+    poly = [Fraction(1)]
+    for lam in map(Fraction, lams):
+        poly = [
+            (poly[j] if j < len(poly) else Fraction(0))
+            + (lam * poly[j - 1] if j else Fraction(0))
+            for j in range(len(poly) + 1)
+        ]
     return tuple(float(c) for c in poly[1:])

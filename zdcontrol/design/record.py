@@ -1,62 +1,126 @@
-"""The ZD design record: ``a(x) u + J(x, t) = 0`` derived from a model."""
+"""The ZD design record: ``A(x) u + J(x, t) = 0`` derived from a model.
+
+One record for any number of outputs and inputs (:class:`ZDDesign`, built by
+:func:`zd_design`). It keeps, per output, the degree, the order of the ZD
+polynomial, the lambdas, the coefficients, the reference symbols and names,
+the error and ``J_i`` (:class:`OutputDesign`), and the ``p x m``
+decoupling matrix ``A``. The single-output names (``degree``, ``lambdas``,
+``J``, ...) are the one output's values for ``p = 1`` and the per-output
+tuples (``A`` and ``J`` as matrices) for ``p > 1``, the way python-control
+squeezes a SISO system's results.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from ..base.validation import check_int
-from ..exceptions import (
-    ArgumentTypeError,
-    DesignError,
-)
-from ..model.affine import AffineSystem, require_siso
-from ..model.structure import _lie
-from ..symbolic.signals import (
-    mimo_reference_symbols,
-    reference_names,
-    reference_symbols,
-)
-from .lambdas import _elementary, _per_output_lambdas, check_lambdas, zd_coefficients
+from ..exceptions import ArgumentTypeError, DesignError
+from ..model.base import is_model
+from ..model.structure import VectorRelativeDegree
+from ..model.zero_dynamics import warn_zero_dynamics
+from ..symbolic.signals import reference_names, reference_symbols
+from .lambdas import check_lambdas, zd_coefficients
+from .terms import integral_sum, model_terms, residual
 
-__all__ = ["MIMODesign", "ZDDesign", "mimo_design", "zd_design"]
+__all__ = ["MIMODesign", "OutputDesign", "ZDDesign", "mimo_design", "zd_design"]
+
+
+@dataclass(frozen=True)
+class OutputDesign:
+    """One output's part of a ZD design.
+
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
+    ----------
+    name : str
+        The output signal name.
+    degree : int
+        Its relative degree ``r``.
+    order : int
+        The order ``n >= r`` of its ZD polynomial (``n - r`` integrals of the
+        error complete it).
+    lambdas : tuple of float
+        ``n`` design parameters, minus the error poles.
+    coefficients : tuple of float
+        ``c_1 .. c_n``, the elementary symmetric polynomials of the lambdas.
+    reference_symbols : tuple of sympy.Symbol
+        The symbols of ``yd^{(0)} .. yd^{(r)}`` in the laws.
+    reference_names : tuple of str
+        Their signal names.
+    error : sympy.Expr or None
+        ``h - yd^{(0)}`` (symbolic model; None for a numeric one).
+    J : sympy.Expr or None
+        ``J`` of eq. (15) for this output (see :mod:`zdcontrol.design.terms`).
+    """
+
+    name: str
+    degree: int
+    order: int
+    lambdas: tuple
+    coefficients: tuple
+    reference_symbols: tuple
+    reference_names: tuple
+    error: Any
+    J: Any
+
+
+def _squeeze(values: tuple, matrix: bool = False):
+    if len(values) == 1:
+        return values[0]
+    return sp.ImmutableMatrix(values) if matrix else values
 
 
 @dataclass(frozen=True)
 class ZDDesign:
-    """The symbolic ingredients shared by the ZD-type laws.
+    """The symbolic ingredients shared by the ZD-type laws, for any ``p x m``.
 
-    Build it with :func:`zd_design`. Each parameter is kept as the attribute
-    of the same name.
+    Build it with :func:`zd_design`. The fields are the model, one
+    :class:`OutputDesign` per output, the decoupling matrix and the Case;
+    the other attributes are views of them.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model the controller is designed on.
-    degree : int
-        Relative degree ``r``.
-    lambdas : tuple of float
-        The ZD design parameters, one per order of the ZD polynomial.
-    coefficients : tuple of float
-        ``c_1 .. c_order`` of eq. (5) (elementary symmetric polynomials of
-        the lambdas).
-    decoupling : sympy.Expr
-        ``a(x) = L_G L_f^{r-1} h`` (symbolic parameters).
-    J : sympy.Expr
-        ``J(x, t)`` of eq. (15) (symbolic parameters), in the states and the
-        reference symbols ``yd[0] .. yd[r]``, with ``c_1 .. c_r``.
-    reference_symbols : tuple of sympy.Symbol
-        ``yd[0] .. yd[r]``.
+    outputs : tuple of OutputDesign
+        Per output.
+    decoupling_matrix : sympy.ImmutableMatrix or callable
+        ``A(x)``, ``p x m`` (symbolic parameters; a callable ``x -> array``
+        for a numeric model).
     case : int or None
         1, 2 or None when undecided (see :class:`~zdcontrol.RelativeDegree`).
-    order : int
-        Order of the ZD polynomial, ``len(lambdas) >= degree``. When it is
-        ``r + m``, the coefficients ``c_{r+1} .. c_{r+m}`` multiply the first
-        to ``m``-th time integrals of the error (see :meth:`integral_terms`).
-    error : sympy.Expr
-        The tracking error ``e = h(x) - yd[0]`` (symbolic parameters).
+    structure : VectorRelativeDegree
+        The structure analysis the design rests on.
+
+    Attributes
+    ----------
+    degree, order : int or tuple of int
+        ``r`` and the order of the ZD polynomial; per output for ``p > 1``.
+    degrees, orders : tuple of int
+        Always per output.
+    lambdas, coefficients : tuple
+        The lambdas and ``c_1 .. c_n`` of eq. (5); one tuple per output for
+        ``p > 1``.
+    decoupling : sympy.Expr or sympy.Matrix
+        ``a(x) = L_G L_f^{r-1} h`` for one input and one output, else the
+        matrix ``A(x)``.
+    J : sympy.Expr or sympy.Matrix
+        ``J(x, t)`` of eq. (15) in the states and the reference symbols, with
+        ``c_1 .. c_r``; the column of the ``J_i`` for ``p > 1``.
+    error : sympy.Expr or sympy.Matrix
+        ``e = h(x) - yd[0]``; the column of the ``e_i`` for ``p > 1``.
+    errors : tuple
+        Always per output.
+    reference_symbols, reference_names : tuple
+        ``yd0 .. ydr`` and ``yd[0] .. yd[r]``; per output (``yd<i>_<k>``,
+        ``yd<i>[k]``) for ``p > 1``.
 
     Examples
     --------
@@ -72,33 +136,97 @@ class ZDDesign:
     (yd0, yd1, yd2, yd3, yd4)
     >>> design.error
     x1 + x3 - yd0
+
+    Two outputs: the same names hold one entry per output.
+
+    >>> d = zd.zd_design(zd.plants.two_link_arm(), [[3, 4], [5, 6]])
+    >>> d.degree, d.coefficients, d.decoupling.shape
+    ((2, 2), ((7.0, 12.0), (11.0, 30.0)), (2, 2))
     """
 
-    system: AffineSystem
-    degree: int
-    lambdas: tuple
-    coefficients: tuple
-    decoupling: sp.Expr
-    J: sp.Expr
-    reference_symbols: tuple
+    system: Any
+    outputs: tuple
+    decoupling_matrix: Any
     case: int | None
-    order: int
-    error: sp.Expr
+    structure: VectorRelativeDegree
 
-    def numeric(self, expr) -> sp.Expr:
+    @property
+    def degrees(self) -> tuple:
+        """The relative degrees, per output."""
+        return tuple(o.degree for o in self.outputs)
+
+    @property
+    def orders(self) -> tuple:
+        """The orders of the ZD polynomials, per output."""
+        return tuple(o.order for o in self.outputs)
+
+    @property
+    def degree(self):
+        """``r`` (one output) or the degrees (several)."""
+        return _squeeze(self.degrees)
+
+    @property
+    def order(self):
+        """The order (one output) or the orders (several)."""
+        return _squeeze(self.orders)
+
+    @property
+    def lambdas(self) -> tuple:
+        """The lambdas (one output) or one tuple per output."""
+        return _squeeze(tuple(o.lambdas for o in self.outputs))
+
+    @property
+    def coefficients(self) -> tuple:
+        """``c_1 .. c_n`` (one output) or one tuple per output."""
+        return _squeeze(tuple(o.coefficients for o in self.outputs))
+
+    @property
+    def reference_symbols(self) -> tuple:
+        """``yd0 .. ydr`` (one output) or one tuple per output."""
+        return _squeeze(tuple(o.reference_symbols for o in self.outputs))
+
+    @property
+    def reference_names(self) -> tuple:
+        """``yd[0] .. yd[r]`` (one output) or one tuple per output."""
+        return _squeeze(tuple(o.reference_names for o in self.outputs))
+
+    @property
+    def errors(self) -> tuple:
+        """``h_i - yd_i`` per output."""
+        return tuple(o.error for o in self.outputs)
+
+    @property
+    def error(self):
+        """``h - yd[0]`` (one output) or the column of the errors."""
+        return _squeeze(self.errors, matrix=True)
+
+    @property
+    def J(self):
+        """``J`` (one output) or the column of the ``J_i``."""
+        return _squeeze(tuple(o.J for o in self.outputs), matrix=True)
+
+    @property
+    def decoupling(self):
+        """``a(x)`` for one input and one output, else ``A(x)``."""
+        A = self.decoupling_matrix
+        if self.system.symbolic and A.shape == (1, 1):
+            return A[0, 0]
+        return A
+
+    def numeric(self, expr):
         """Substitute the model's parameter values into an expression.
 
         Parameters
         ----------
-        expr : sympy.Expr
+        expr : sympy.Expr or sympy.Matrix
 
         Returns
         -------
-        sympy.Expr
+        sympy.Expr or sympy.Matrix
         """
         return self.system.numeric(expr)
 
-    def integral_terms(self, integrals: Sequence[sp.Expr]) -> sp.Expr:
+    def integral_terms(self, integrals: Sequence):
         """``c_{r+1} xi_1 + ... + c_{r+m} xi_m`` for a design of order ``r + m``.
 
         The ZD polynomial of order ``r + m`` applied to the ``m``-th integral
@@ -108,16 +236,18 @@ class ZDDesign:
         Parameters
         ----------
         integrals : sequence of sympy.Expr
-            ``xi_1 .. xi_m`` (``m = order - degree`` of them).
+            ``xi_1 .. xi_m`` (``m = order - degree`` of them); for ``p > 1``
+            one such sequence per output.
 
         Returns
         -------
-        sympy.Expr
+        sympy.Expr or sympy.Matrix
+            The sum; the column of the sums for ``p > 1``.
 
         Raises
         ------
         DesignError
-            If the count differs from ``order - degree``.
+            If a count differs from ``order - degree``.
 
         Examples
         --------
@@ -127,38 +257,73 @@ class ZDDesign:
         >>> d.coefficients, d.integral_terms([xi])
         ((3.0, 3.0, 1.0), 1.0*xi)
         """
-        extra = self.order - self.degree
-        if len(integrals) != extra:
+        groups = [integrals] if len(self.outputs) == 1 else list(integrals)
+        if len(groups) != len(self.outputs):
             raise DesignError(
-                f"a design of order {self.order} on relative degree {self.degree} "
-                f"needs {extra} integral(s) of the error, got {len(integrals)}"
+                f"integral_terms needs one sequence of integrals per output "
+                f"({len(self.outputs)}), got {len(groups)}"
             )
-        return sp.Add(
-            *(
-                c * xi
-                for c, xi in zip(
-                    self.coefficients[self.degree :], integrals, strict=True
+        sums = []
+        for o, group in zip(self.outputs, groups, strict=True):
+            extra = o.order - o.degree
+            if len(group) != extra:
+                raise DesignError(
+                    f"a design of order {o.order} on relative degree {o.degree} "
+                    f"needs {extra} integral(s) of the error, got {len(group)}"
                 )
-            )
+            sums.append(sp.S.Zero + integral_sum(o, group))
+        return _squeeze(tuple(sums), matrix=True)
+
+
+def _orders(order, degrees: tuple) -> tuple:
+    if order is None:
+        return degrees
+    if isinstance(order, Sequence | np.ndarray):
+        values = list(order)
+    elif len(degrees) == 1:
+        values = [order]
+    else:
+        raise DesignError(
+            f"order= for several outputs: give one order per output (each at least "
+            f"its relative degree, {list(degrees)}), got {order!r}"
         )
+    if len(values) != len(degrees):
+        raise DesignError(
+            f"got {len(values)} order(s) for {len(degrees)} outputs: give one per "
+            "output"
+        )
+    orders = tuple(check_int(v, "order") for v in values)
+    for n, r in zip(orders, degrees, strict=True):
+        if n < r:
+            raise DesignError(
+                f"order = {n} is below the relative degree {r}: the ZD polynomial "
+                f"needs order >= {r} (order = {r} + m adds m integrals of the error)"
+            )
+    return orders
 
 
-def zd_design(system: AffineSystem, lambdas, *, order: int | None = None) -> ZDDesign:
-    """Derive the ZD ingredients ``a(x)`` and ``J(x, t)`` for a SISO system.
+def zd_design(system, lambdas, *, order=None) -> ZDDesign:
+    """Derive the ZD ingredients ``A(x)`` and ``J(x, t)`` of a model.
+
+    One function for any number of outputs ``p`` and inputs ``m >= p``; with
+    one output and one input, ``A`` is the scalar ``a(x) = L_G L_f^{r-1}
+    h``.
 
     Parameters
     ----------
-    system : AffineSystem
-        A single-input single-output model.
-    lambdas : float or sequence of float
-        ZD design parameters; one per order of the ZD polynomial, or a single
-        number to repeat.
-    order : int, optional
+    system : Model
+        The model (:class:`~zdcontrol.AffineSystem` or a numeric model).
+    lambdas : float or sequence
+        ZD design parameters: one number for every order of every output; for
+        one output one value per order of its ZD polynomial; for ``p``
+        outputs one item per output (a number, repeated, or a sequence).
+    order : int or sequence of int, optional
         Order of the ZD polynomial, at least the relative degree ``r``
-        (default ``r``). A variant that adds ``m`` integrals of the error as
-        controller states (integral-enhanced ZD) asks for ``order = r + m``
-        and ``r + m`` lambdas; ``J`` keeps ``c_1 .. c_r`` and
-        :meth:`ZDDesign.integral_terms` gives the rest.
+        (default ``r``); one per output for ``p > 1``. A variant that adds
+        ``m`` integrals of the error as controller states
+        (integral-enhanced ZD) asks for ``order = r + m`` and ``r + m``
+        lambdas; ``J`` keeps ``c_1 .. c_r`` and :meth:`ZDDesign.integral_terms`
+        gives the rest.
 
     Returns
     -------
@@ -167,12 +332,22 @@ def zd_design(system: AffineSystem, lambdas, *, order: int | None = None) -> ZDD
     Raises
     ------
     ArgumentTypeError
-        If ``lambdas`` or ``order`` has the wrong type (a string, a bool).
+        If ``system`` is not a model, or ``lambdas`` or ``order`` has the
+        wrong type (a string, a bool).
     DesignError
-        If the system has more than one input, the lambdas are invalid or
-        ``order`` is below the relative degree.
+        If the lambdas are invalid, ``order`` is below the relative degree,
+        or the model has fewer inputs than outputs.
     RelativeDegreeError
-        If the system has no relative degree.
+        If an output has no relative degree.
+
+    Warns
+    -----
+    ZeroDynamicsWarning
+        If the zero dynamics at the origin are unstable.
+
+    See Also
+    --------
+    vector_relative_degree : The structure the design rests on.
 
     Examples
     --------
@@ -195,168 +370,53 @@ def zd_design(system: AffineSystem, lambdas, *, order: int | None = None) -> ZDD
     >>> zd_design(flexible_joint(output="nonlinear"), [1, 2, 3], order=3).order
     3
     """
-    if not isinstance(system, AffineSystem):
-        raise ArgumentTypeError(
-            f"system must be an AffineSystem, got {type(system).__name__}"
-        )
-    require_siso(system, "a ZD design")
-    rd = system.relative_degree()
-    if rd.degree < system.nstates:
-        from ..model.zero_dynamics import warn_zero_dynamics
-
-        warn_zero_dynamics(system, stacklevel=3)
-    r = rd.degree
-    n = r if order is None else check_int(order, "order")
-    if n < r:
-        raise DesignError(
-            f"order = {n} is below the relative degree {r}: the ZD polynomial needs "
-            f"order >= {r} (order = {r} + m adds m integrals of the error)"
-        )
-    lams = check_lambdas(lambdas, n)
-    c = zd_coefficients(lams)
-    yd = reference_symbols(r)
-    plant_part = system.lie_f(r) + sum(
-        ck * system.lie_f(r - k) for k, ck in enumerate(c[:r], start=1)
-    )
-    ref_part = yd[r] + sum(ck * yd[r - k] for k, ck in enumerate(c[:r], start=1))
-    return ZDDesign(
-        system=system,
-        degree=r,
-        lambdas=lams,
-        coefficients=c,
-        decoupling=rd.decoupling,
-        J=plant_part - ref_part,
-        reference_symbols=yd,
-        case=rd.case,
-        order=n,
-        error=system.h - yd[0],
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class MIMODesign:
-    """The ZD ingredients for several outputs: ``A(x) u + J(x, t) = 0``.
-
-    Build it with :func:`mimo_design`. Each parameter is kept as the
-    attribute of the same name.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        The model.
-    degrees : tuple of int
-        ``r_i`` per output.
-    lambdas : tuple of tuple of float
-        Per output.
-    coefficients : tuple of tuple of float
-        ``c_i1 .. c_ir_i`` per output.
-    decoupling : sympy.Matrix
-        ``A(x)``, ``p x m``.
-    J : sympy.Matrix
-        ``J(x, t)``, ``p x 1``, in the states and the reference symbols.
-    reference_symbols : tuple of tuple of sympy.Symbol
-        Per output, the symbols of ``yd<i>[0..r_i]``.
-    reference_names : tuple of tuple of str
-        Their signal names.
-    case : int or None
-        Of the decoupling matrix (see :class:`VectorRelativeDegree`).
-    errors : tuple of sympy.Expr
-        ``h_i - yd_i``.
-
-    Examples
-    --------
-    >>> import zdcontrol as zd
-    >>> d = zd.mimo_design(zd.plants.two_link_arm(), [[3, 4], [5, 6]])
-    >>> d.degrees, d.coefficients
-    ((2, 2), ((7.0, 12.0), (11.0, 30.0)))
-    """
-
-    system: AffineSystem
-    degrees: tuple
-    lambdas: tuple
-    coefficients: tuple
-    decoupling: sp.Matrix
-    J: sp.Matrix
-    reference_symbols: tuple
-    reference_names: tuple
-    case: int | None
-    errors: tuple
-
-    def numeric(self, expr):
-        """Substitute the model's parameter values.
-
-        Parameters
-        ----------
-        expr : sympy.Expr or sympy.Matrix
-
-        Returns
-        -------
-        sympy.Expr or sympy.Matrix
-        """
-        values = {p: sp.Float(v) for p, v in self.system.params.items()}
-        return expr.xreplace(values)
-
-
-def mimo_design(system: AffineSystem, lambdas) -> MIMODesign:
-    """Derive ``A(x)`` and ``J(x, t)`` of the MIMO ZD equation.
-
-    Parameters
-    ----------
-    system : AffineSystem
-        ``p`` outputs and ``m >= p`` inputs (one output with several inputs
-        is allowed too).
-    lambdas : float or sequence
-        One sequence per output (``r_i`` positive values, or one number
-        repeated ``r_i`` times); a single number is used for every order of
-        every output.
-
-    Returns
-    -------
-    MIMODesign
-
-    Raises
-    ------
-    ArgumentTypeError
-        If ``lambdas`` has the wrong type.
-    DesignError
-        On a wrong number of lambda groups or lambdas, or ``m < p``.
-    RelativeDegreeError
-        As :func:`vector_relative_degree`.
-
-    Examples
-    --------
-    >>> import zdcontrol as zd
-    >>> d = zd.mimo_design(zd.plants.flexible_joint_arm(), 10)
-    >>> d.lambdas
-    ((10.0, 10.0, 10.0, 10.0), (10.0, 10.0, 10.0, 10.0))
-    """
-    if not isinstance(system, AffineSystem):
+    if not is_model(system):
         raise ArgumentTypeError(
             f"system must be an AffineSystem, got {type(system).__name__}"
         )
     vrd = system.vector_relative_degree()
     degrees = vrd.degrees
-    lams = _per_output_lambdas(lambdas, degrees)
-    coeffs = tuple(_elementary(lam) for lam in lams)
-    syms = mimo_reference_symbols(degrees)
-    if system.noutputs == 1:
-        syms = (tuple(sp.symbols(f"yd0:{degrees[0] + 1}", real=True)),)
-    J = []
-    for i, (r, c, yd) in enumerate(zip(degrees, coeffs, syms, strict=True)):
-        plant = _lie(system, i, r) + sum(
-            ck * _lie(system, i, r - k) for k, ck in enumerate(c, start=1)
+    if sum(degrees) < system.nstates:
+        warn_zero_dynamics(system, stacklevel=3)
+    orders = _orders(order, degrees)
+    lams = check_lambdas(lambdas, orders)
+    symbols = reference_symbols(list(degrees))
+    names = reference_names(list(degrees))
+    partial = [
+        OutputDesign(
+            system.output_names[i],
+            r,
+            n,
+            lam,
+            zd_coefficients(lam),
+            symbols[i],
+            tuple(names[i]),
+            None,
+            None,
         )
-        ref = yd[r] + sum(ck * yd[r - k] for k, ck in enumerate(c, start=1))
-        J.append(plant - ref)
-    return MIMODesign(
+        for i, (r, n, lam) in enumerate(zip(degrees, orders, lams, strict=True))
+    ]
+    if system.symbolic:
+        terms = model_terms(system, degrees, symbols, vrd.decoupling)
+        Js = residual(partial, terms)
+        partial = [
+            replace(o, error=h - yd[0], J=J)
+            for o, h, yd, J in zip(partial, terms.outputs, symbols, Js, strict=True)
+        ]
+        A = sp.ImmutableMatrix(vrd.decoupling)
+    else:
+        A = vrd.decoupling
+    return ZDDesign(
         system=system,
-        degrees=degrees,
-        lambdas=lams,
-        coefficients=coeffs,
-        decoupling=vrd.decoupling,
-        J=sp.Matrix(J),
-        reference_symbols=syms,
-        reference_names=tuple(tuple(n) for n in reference_names(degrees)),
+        outputs=tuple(partial),
+        decoupling_matrix=A,
         case=vrd.case,
-        errors=tuple(h - yd[0] for h, yd in zip(system.outputs_h, syms, strict=True)),
+        structure=vrd,
     )
+
+
+#: The record of a design with several outputs: the same class.
+MIMODesign = ZDDesign
+
+#: Several outputs: the same function.
+mimo_design = zd_design

@@ -2,142 +2,34 @@
 
 from __future__ import annotations
 
-import keyword
-import math
-import numbers
 from collections.abc import Mapping, Sequence
-from functools import cached_property
 
 import numpy as np
 import sympy as sp
 
 from ..base.validation import check_real_array, override_values
-from ..exceptions import ArgumentError, ArgumentTypeError, DesignError, ModelError
+from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
 from ..symbolic.iosys import TIME, SymbolicIOSystem
-from ..symbolic.lie import check_order, lie_derivative, tidy
-from ..symbolic.parsing import RESERVED_NAMES, to_expression
-from .base import Model
-from .structure import RelativeDegree, find_relative_degree, vector_relative_degree
+from ..symbolic.lie import check_order, tidy
+from ..symbolic.parsing import to_expression
+from .base import Model, require_siso
+from .names import (
+    as_sequence,
+    as_symbol,
+    check_distinct,
+    check_output_names,
+    check_params,
+    check_signal_names,
+)
+from .structure import (
+    RelativeDegree,
+    VectorRelativeDegree,
+    relative_degree,
+    vector_relative_degree,
+)
 from .zero_dynamics import zero_dynamics
 
 __all__ = ["AffineSystem", "require_siso"]
-
-_MAX_NAME = 100
-
-
-def _check_name(name: str, what: str) -> str:
-    if len(name) > _MAX_NAME:
-        raise ModelError(
-            f"{what} {name[:40]!r}... is {len(name)} characters long; names have at "
-            f"most {_MAX_NAME}"
-        )
-    if not name.isidentifier() or keyword.iskeyword(name):
-        raise ModelError(
-            f"{what} {name!r} is not a valid name: use a Python identifier such as "
-            "'x1' or 'theta' (no brackets, spaces or operators), so that strings "
-            "can use it and python-control does not read it as an indexed signal"
-        )
-    if name in RESERVED_NAMES:
-        raise ModelError(
-            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E... are "
-            "functions and constants of the expressions); rename it"
-        )
-    if name.startswith("_"):
-        raise ModelError(
-            f"{what} {name!r} starts with '_', which is reserved for zdcontrol's "
-            "internal symbols; rename it"
-        )
-    return name
-
-
-def _as_symbol(item, what: str) -> sp.Symbol:
-    if isinstance(item, sp.Symbol):
-        _check_name(item.name, what)
-        return item
-    if isinstance(item, str):
-        return sp.Symbol(_check_name(item, what), real=True)
-    raise ArgumentTypeError(
-        f"{what} must be a sympy Symbol or a name (str), got "
-        f"{type(item).__name__} {item!r}"
-    )
-
-
-def _sequence(items, what: str) -> list:
-    if isinstance(items, sp.MatrixBase):
-        return list(items)
-    if isinstance(items, np.ndarray):
-        return list(items.ravel().tolist()) if items.ndim <= 1 else list(items)
-    if isinstance(items, str) or not isinstance(items, Sequence):
-        raise ArgumentTypeError(
-            f"{what} must be a list (or tuple), got {type(items).__name__} "
-            f"{str(items)[:80]!r}"
-        )
-    return list(items)
-
-
-def _param_value(name: str, value) -> float:
-    if value is None:
-        raise ModelError(f"parameter {name!r} has no value; give it a numeric default")
-    if isinstance(value, sp.Basic):
-        if value.is_number and value.is_real:
-            value = float(value)
-        else:
-            raise ModelError(
-                f"parameter {name!r} must have a real numeric value, got {value}"
-            )
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise ModelError(
-            f"parameter {name!r} must have a real numeric value, got "
-            f"{type(value).__name__} {value!r}"
-        )
-    number = float(value)
-    if not math.isfinite(number):
-        raise ModelError(f"parameter {name!r} must be finite, got {number}")
-    return number
-
-
-def require_siso(system, purpose: str) -> AffineSystem:
-    """Check that a design gets a single-input :class:`AffineSystem` model.
-
-    Parameters
-    ----------
-    system : object
-        What the caller was given.
-    purpose : str
-        The design, for the messages (for example ``"a ZD design"``).
-
-    Returns
-    -------
-    AffineSystem
-        ``system`` itself.
-
-    Raises
-    ------
-    DesignError
-        If ``system`` is not an :class:`AffineSystem` or has several inputs.
-
-    Examples
-    --------
-    >>> require_siso("plant", "a ZD design")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.DesignError: a ZD design needs an AffineSystem model, got str
-    """
-    if not isinstance(system, AffineSystem):
-        raise DesignError(
-            f"{purpose} needs an AffineSystem model, got {type(system).__name__}"
-        )
-    if system.ninputs != 1:
-        raise DesignError(
-            f"{purpose} is single-input; {system.name} has {system.ninputs} inputs "
-            "(zd_controller, zgd_controller and mimo_design take several)"
-        )
-    if system.noutputs != 1:
-        raise DesignError(
-            f"{purpose} is single-output; {system.name} has {system.noutputs} "
-            "outputs (zd_controller, zgd_controller and mimo_design take several)"
-        )
-    return system
 
 
 class AffineSystem(Model):
@@ -215,11 +107,11 @@ class AffineSystem(Model):
         outputs: Sequence[str] | None = None,
     ):
         self.states = tuple(
-            _as_symbol(s, "a state") for s in _sequence(states, "states")
+            as_symbol(s, "a state") for s in as_sequence(states, "states")
         )
         if not self.states:
             raise ModelError("a system needs at least one state")
-        self.params = self._check_params(params)
+        self.params = check_params(params)
         if name is not None and not isinstance(name, str):
             raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
         self.name = name or "plant"
@@ -227,9 +119,9 @@ class AffineSystem(Model):
             raise ArgumentTypeError(f"output must be a non-empty str, got {output!r}")
         namespace = {str(s): s for s in (*self.states, *self.params)}
         namespace.setdefault("t", TIME)
-        self._check_names()
+        check_distinct(self.states, self.params)
 
-        f = _sequence(f, "f")
+        f = as_sequence(f, "f")
         n = len(self.states)
         if len(f) != n:
             raise ModelError(f"f has {len(f)} entries but there are {n} states")
@@ -241,15 +133,15 @@ class AffineSystem(Model):
         self.h = (
             self.outputs_h[0] if len(self.outputs_h) == 1 else sp.Matrix(self.outputs_h)
         )
-        self.output_names = self._output_names(output, outputs, len(self.outputs_h))
+        self.output_names = check_output_names(output, outputs, len(self.outputs_h))
         self.output_name = self.output_names[0]
         m = self.G.shape[1]
         if inputs is None:
             inputs = ["u"] if m == 1 else [f"u[{j}]" for j in range(m)]
-        self.inputs = tuple(_sequence(inputs, "inputs"))
+        self.inputs = tuple(as_sequence(inputs, "inputs"))
         if len(self.inputs) != m:
             raise ModelError(f"G has {m} column(s) but {len(self.inputs)} input names")
-        self._check_signal_names()
+        check_signal_names(self)
         self._check_symbols()
 
     @classmethod
@@ -306,9 +198,9 @@ class AffineSystem(Model):
         >>> sys.G
         Matrix([[x]])
         """
-        xs = [_as_symbol(s, "a state") for s in _sequence(states, "states")]
-        us = [_as_symbol(u, "an input") for u in _sequence(inputs, "inputs")]
-        pars = cls._check_params(params)
+        xs = [as_symbol(s, "a state") for s in as_sequence(states, "states")]
+        us = [as_symbol(u, "an input") for u in as_sequence(inputs, "inputs")]
+        pars = check_params(params)
         names = [s.name for s in (*xs, *us, *pars)]
         dupes = sorted({x for x in names if names.count(x) > 1})
         if dupes:
@@ -320,7 +212,7 @@ class AffineSystem(Model):
         namespace["t"] = TIME
         rhs = [
             to_expression(Fi, namespace, f"F[{i}]")
-            for i, Fi in enumerate(_sequence(F, "F"))
+            for i, Fi in enumerate(as_sequence(F, "F"))
         ]
         f, G = [], []
         for i, Fi in enumerate(rhs):
@@ -341,24 +233,7 @@ class AffineSystem(Model):
             G.append(row)
         return cls(xs, f, G, h, pars, name, [u.name for u in us], output, outputs)
 
-    # -- validation -------------------------------------------------------
-    @staticmethod
-    def _check_params(params) -> dict:
-        if params is None:
-            return {}
-        if not isinstance(params, Mapping):
-            raise ArgumentTypeError(
-                f"params must be a dict (name -> numeric value), got "
-                f"{type(params).__name__}"
-            )
-        out: dict[sp.Symbol, float] = {}
-        for key, value in params.items():
-            sym = _as_symbol(key, "a parameter name")
-            if sym in out or any(s.name == sym.name for s in out):
-                raise ModelError(f"duplicate parameter name {sym.name!r}")
-            out[sym] = _param_value(sym.name, value)
-        return out
-
+    # -- parsing -------------------------------------------------------
     @staticmethod
     def _parse_h(h, namespace) -> tuple:
         if not isinstance(h, list | tuple):
@@ -372,67 +247,6 @@ class AffineSystem(Model):
             to_expression(hi, namespace, f"the output h[{i}]")
             for i, hi in enumerate(items)
         )
-
-    @staticmethod
-    def _output_names(output, outputs, p) -> tuple:
-        if outputs is None:
-            if p == 1:
-                return (output,)
-            if output != "y":
-                raise ModelError(
-                    f"output={output!r} names one output but h has {p}; pass "
-                    f"outputs=[...] with {p} names"
-                )
-            return tuple(f"y{i + 1}" for i in range(p))
-        names = tuple(_sequence(outputs, "outputs"))
-        if output != "y" and names != (output,):
-            raise ModelError(
-                f"give output= (one output) or outputs= (a list), not both: got "
-                f"output={output!r} and outputs={list(names)}"
-            )
-        if len(names) != p:
-            raise ModelError(f"h has {p} output(s) but {len(names)} output names")
-        for name in names:
-            if not isinstance(name, str) or not name:
-                raise ArgumentTypeError(
-                    f"output names must be non-empty strings, got {name!r}"
-                )
-        if len(set(names)) != len(names):
-            raise ModelError(f"duplicate output names {list(names)}")
-        return names
-
-    def _check_names(self):
-        names = [s.name for s in self.states] + [p.name for p in self.params]
-        dupes = sorted({x for x in names if names.count(x) > 1})
-        if dupes:
-            raise ModelError(
-                f"duplicate name(s) {dupes}: states and parameters need distinct names"
-            )
-
-    def _check_signal_names(self):
-        for name in self.inputs:
-            if not isinstance(name, str) or not name:
-                raise ArgumentTypeError(
-                    f"input names must be non-empty strings, got {name!r}"
-                )
-        if len(set(self.inputs)) != len(self.inputs):
-            raise ModelError(f"duplicate input names {list(self.inputs)}")
-        signals = {name: "an input" for name in self.inputs}
-        for output in self.output_names:
-            signals.setdefault(output, "the output")
-            if output in self.inputs:
-                raise ModelError(
-                    f"the output name {output!r} is also an input name; "
-                    "pass another output= (outputs=) or inputs="
-                )
-        for state in self.state_names:
-            if state in signals:
-                raise ModelError(
-                    f"the state {state!r} has the name of {signals[state]} signal of "
-                    f"{self.name}; the plant block exposes its states as outputs "
-                    "next to the input and the output, so rename the state (or pass "
-                    "another inputs=/output=)"
-                )
 
     @staticmethod
     def _parse_g(g, namespace, n) -> sp.Matrix:
@@ -522,16 +336,6 @@ class AffineSystem(Model):
                 "zgd_controller accept several outputs)"
             )
 
-    @property
-    def state_names(self) -> list[str]:
-        """State names, as used for the block signals."""
-        return [s.name for s in self.states]
-
-    @property
-    def param_values(self) -> dict[str, float]:
-        """Parameter defaults keyed by name."""
-        return {p.name: v for p, v in self.params.items()}
-
     def _namespace(self) -> dict[str, sp.Symbol]:
         names = {s.name: s for s in (*self.states, *self.params)}
         names["t"] = TIME
@@ -562,7 +366,7 @@ class AffineSystem(Model):
         >>> flexible_joint().with_output("x1").relative_degree().degree
         2
         """
-        if isinstance(h, str | sp.Expr | numbers.Number):
+        if isinstance(h, str | sp.Expr | int | float):
             default = self.output_name if self.noutputs == 1 else "y"
             return AffineSystem(
                 self.states,
@@ -676,13 +480,112 @@ class AffineSystem(Model):
             return matrix.xreplace(values)
         return to_expression(expr, self._namespace(), "expr").xreplace(values)
 
-    # -- Lie derivatives ----------------------------------------------------
-    @cached_property
-    def _lie_cache(self) -> list:
-        return [sp.expand(self.h)]
+    # -- design terms (the Model interface) ------------------------------------
+    def output_function(self, i: int) -> sp.Expr:
+        """``h_i``, the ``i``-th output expression (parameters symbolic).
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint(output="nonlinear").output_function(0)
+        x1**2 + x3**2
+        """
+        return self.outputs_h[i]
+
+    def _rational_field(self) -> bool:
+        """Whether ``f`` divides by the states (``M(q)^{-1}`` of an arm)."""
+        if "_rational" not in self.__dict__:
+            self.__dict__["_rational"] = any(
+                isinstance(node, sp.Pow)
+                and node.exp.is_negative
+                and node.base.has(*self.states)
+                for entry in self.f
+                for node in sp.preorder_traversal(entry)
+            )
+        return self.__dict__["_rational"]
+
+    def lie(self, i: int, k: int) -> sp.Expr:
+        """``L_f^k h_i``, eq. (6), exact (parameters symbolic), cached.
+
+        The one Lie chain of the model: every design and analysis reads it.
+        Each step is expanded, except when ``f`` divides by the states (a
+        rational field such as ``M(q)^{-1}``, where expanding would blow the
+        expressions up); then the sum of the chain rule is kept as it is.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+        k : int
+            The order, ``k >= 0``.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import two_link_arm
+        >>> two_link_arm().lie(1, 1)
+        dq2
+        """
+        k = check_order(k)
+        chains = self.__dict__.setdefault("_chains", {})
+        chain = chains.setdefault(i, [sp.expand(self.outputs_h[i])])
+        while len(chain) <= k:
+            last = chain[-1]
+            step = sp.Add(
+                *(
+                    sp.diff(last, x) * fx
+                    for x, fx in zip(self.states, self.f, strict=True)
+                    if fx != 0 and last.has(x)
+                )
+            )
+            chain.append(step if self._rational_field() else sp.expand(step))
+        return chain[k]
+
+    def lie_coupling(self, i: int, k: int) -> sp.Matrix:
+        """``L_G L_f^k h_i``, the ``1 x m`` row of eq. (7), expanded.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+        k : int
+            The order of the inner ``L_f`` derivative.
+
+        Returns
+        -------
+        sympy.Matrix
+            Shape ``(1, m)``.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> pendulum().lie_coupling(0, 1)
+        Matrix([[1/(l**2*m)]])
+        """
+        cache = self.__dict__.setdefault("_couplings", {})
+        if (i, k) not in cache:
+            # only the states that an input drives: the other rows of G are 0
+            active = [j for j in range(self.nstates) if any(self.G.row(j))]
+            expr = self.lie(i, k)
+            grad = sp.Matrix([[sp.diff(expr, self.states[j]) for j in active]])
+            rows = self.G.extract(active, list(range(self.ninputs)))
+            cache[(i, k)] = (grad * rows).applyfunc(sp.expand)
+        return cache[(i, k)]
 
     def lie_f(self, k: int) -> sp.Expr:
-        """``L_f^k h``, eq. (6), exact and expanded (parameters symbolic).
+        """``L_f^k h`` of the one output, eq. (6) (see :meth:`lie`).
 
         Parameters
         ----------
@@ -697,6 +600,8 @@ class AffineSystem(Model):
         ------
         ArgumentTypeError, ArgumentError
             If ``k`` is not an integer ``>= 0``.
+        ModelError
+            For a model with several outputs (use :meth:`lie`).
 
         Examples
         --------
@@ -706,17 +611,10 @@ class AffineSystem(Model):
         """
         k = check_order(k)
         self._require_one_output("lie_f")
-        cache = self._lie_cache
-        while len(cache) <= k:
-            cache.append(lie_derivative(cache[-1], self.f, self.states))
-        return cache[k]
-
-    def _lie_g_raw(self, k: int) -> sp.Matrix:
-        grad = sp.Matrix([self.lie_f(k)]).jacobian(self.states)
-        return (grad * self.G).applyfunc(sp.expand)
+        return self.lie(0, k)
 
     def lie_g(self, k: int):
-        """``L_G L_f^k h``, eq. (7), in a tidy (factored) form.
+        """``L_G L_f^k h`` of the one output, eq. (7), in a tidy (factored) form.
 
         A term that a numeric zero test at seeded random points (of the states
         and the parameters) finds zero is returned as ``0``; the test
@@ -740,17 +638,18 @@ class AffineSystem(Model):
         2*K_g*K_m*(x1 - x3)/(J_h*R_m)
         """
         self._require_one_output("lie_g")
-        row = self._lie_g_raw(check_order(k)).applyfunc(tidy)
+        row = self.lie_coupling(0, check_order(k)).applyfunc(tidy)
         return row[0, 0] if self.ninputs == 1 else row
 
     def relative_degree(self) -> RelativeDegree:
         """The relative degree in the paper's sense, with its Case.
 
-        "Identically zero" is decided with the model's parameter values
-        substituted, by a numeric zero test at seeded random points: a
-        coupling that vanishes at the model's values makes the degree higher.
-        The Case is decided on the decoupling term with the values substituted
-        (see :class:`~zdcontrol.model.structure.RelativeDegree`).
+        The one-output view of :meth:`vector_relative_degree` (see
+        :func:`~zdcontrol.model.structure.relative_degree`). "Identically
+        zero" is decided with the model's parameter values substituted, by a
+        numeric zero test at seeded random points: a coupling that vanishes at
+        the model's values makes the degree higher. The Case is decided on the
+        decoupling term with the values substituted.
 
         Returns
         -------
@@ -760,6 +659,8 @@ class AffineSystem(Model):
 
         Raises
         ------
+        ModelError
+            For a model with several outputs.
         RelativeDegreeError
             If ``L_G L_f^k h`` is zero for every ``k < n`` at the model's
             values: the input never reaches the output.
@@ -771,10 +672,10 @@ class AffineSystem(Model):
         2
         """
         self._require_one_output("relative_degree()")
-        return self._relative_degree
+        return relative_degree(self)
 
-    def vector_relative_degree(self):
-        """The vector relative degree and the decoupling matrix (several outputs).
+    def vector_relative_degree(self) -> VectorRelativeDegree:
+        """The relative degrees and the decoupling matrix (any number of outputs).
 
         See :func:`zdcontrol.model.structure.vector_relative_degree`.
 
@@ -788,10 +689,6 @@ class AffineSystem(Model):
         >>> two_link_arm().vector_relative_degree().degrees
         (2, 2)
         """
-        return self._vector_relative_degree
-
-    @cached_property
-    def _vector_relative_degree(self):
         return vector_relative_degree(self)
 
     def zero_dynamics(self, at=None):
@@ -816,10 +713,6 @@ class AffineSystem(Model):
         0
         """
         return zero_dynamics(self, at)
-
-    @cached_property
-    def _relative_degree(self) -> RelativeDegree:
-        return find_relative_degree(self)
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, AffineSystem):

@@ -19,7 +19,7 @@ from ..exceptions import (
 )
 from ..symbolic.lie import _SEED
 from .base import Model
-from .structure import _degrees_and_decoupling, _lie
+from .structure import vector_relative_degree
 
 __all__ = ["ZeroDynamics", "zero_dynamics"]
 
@@ -140,8 +140,8 @@ def _invariant_zeros(system, degrees, x, u) -> np.ndarray | None:
 
 def _normal_form_eigenvalues(system, degrees, A_dec, x) -> np.ndarray | None:
     p = system.noutputs
-    xi = [_lie(system, i, k) for i in range(p) for k in range(degrees[i])]
-    b = sp.Matrix([_lie(system, i, degrees[i]) for i in range(p)])
+    xi = [system.lie(i, k) for i in range(p) for k in range(degrees[i])]
+    b = sp.Matrix([system.lie(i, degrees[i]) for i in range(p)])
     if system.ninputs == p:
         law = -A_dec.adjugate() * b / A_dec.det()
     else:
@@ -179,7 +179,7 @@ def _normal_form(system, degrees) -> dict | None:
         return None
     x = sp.Matrix(system.states)
     p = system.noutputs
-    xi = [_lie(system, i, k) for i in range(p) for k in range(degrees[i])]
+    xi = [system.lie(i, k) for i in range(p) for k in range(degrees[i])]
     # eta: rows of the left null space of G that complete d xi/dx (tested at
     # a seeded random state), so that (xi, eta) are coordinates
     rng = random.Random(_SEED)
@@ -269,7 +269,8 @@ def zero_dynamics(system: Model, at=None) -> ZeroDynamics:
     x = np.zeros(n) if at is None else check_real_array(at, "at").ravel()
     if x.size != n:
         raise ArgumentError(f"at needs {n} entries (one per state), got {x.size}")
-    degrees, A_dec = _degrees_and_decoupling(system)
+    vrd = vector_relative_degree(system)
+    degrees, A_dec = vrd.degrees, vrd.decoupling
     dimension = n - sum(degrees)
     u = _equilibrium_input(system, x)
     if dimension == 0:
@@ -320,8 +321,7 @@ def warn_zero_dynamics(system: Model, stacklevel: int = 3) -> None:
     stacklevel : int, default 3
         For :func:`warnings.warn`.
     """
-    degrees, _ = _degrees_and_decoupling(system)
-    if sum(degrees) == system.nstates:
+    if sum(vector_relative_degree(system).degrees) == system.nstates:
         return
     try:
         zd_ = zero_dynamics(system)

@@ -17,7 +17,12 @@ import sympy as sp
 
 from ..base.outcome import singularity_error
 from ..base.validation import check_real
-from ..exceptions import ModelError, SimulationError, SingularityError
+from ..exceptions import (
+    ArgumentTypeError,
+    ModelError,
+    SimulationError,
+    SingularityError,
+)
 from . import pickling  # noqa: F401  (registers the loops' pickle reducers)
 from .parsing import check_expression
 
@@ -48,6 +53,11 @@ class Guard:
         What is divided by ``expr``.
     max_ratio : float, default inf
         Largest admissible ``|numerator / expr|``.
+    advice : str, default ""
+        What the singularity message advises when the guard trips (the
+        block knows its model's Case: a Case I divisor never vanishes, a
+        Case II one does on the DBZ set); empty for the general advice of
+        :func:`~zdcontrol.base.outcome.singularity_error`.
     """
 
     expr: sp.Expr
@@ -55,6 +65,7 @@ class Guard:
     description: str
     numerator: sp.Expr = sp.S.Zero
     max_ratio: float = float("inf")
+    advice: str = ""
 
     def __post_init__(self):
         what = f"the guard {self.description!r}"
@@ -64,6 +75,10 @@ class Guard:
         object.__setattr__(self, "tol", check_real(self.tol, "tol", low=0))
         ratio = check_real(self.max_ratio, "max_ratio", low=0, allow_inf=True)
         object.__setattr__(self, "max_ratio", ratio)
+        if not isinstance(self.advice, str):
+            raise ArgumentTypeError(
+                f"advice must be a str, got {type(self.advice).__name__}"
+            )
 
 
 #: The attributes holding lambdified functions (not pickled, rebuilt).
@@ -239,7 +254,14 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
                 continue
             seen = np.asarray(u, dtype=float)[self.guard_slice]
             return singularity_error(
-                self.name, guard.description, guard.tol, guard.max_ratio, t, seen, value
+                self.name,
+                guard.description,
+                guard.tol,
+                guard.max_ratio,
+                t,
+                seen,
+                value,
+                advice=guard.advice,
             )
         return None
 

@@ -6,7 +6,12 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-__all__ = ["mimo_reference_symbols", "reference_signal_names"]
+__all__ = [
+    "reference_names",
+    "reference_signal_names",
+    "reference_symbols",
+    "signal_index",
+]
 
 
 def reference_signal_names(order: int, prefix: str = "yd") -> list[str]:
@@ -26,27 +31,41 @@ def reference_signal_names(order: int, prefix: str = "yd") -> list[str]:
     return [f"{prefix}[{k}]" for k in range(order + 1)]
 
 
-def reference_symbols(order: int) -> tuple[sp.Symbol, ...]:
-    """The sympy symbols ``yd0 .. yd{order}`` that stand for ``yd[0] .. yd[order]``.
+def reference_symbols(orders):
+    """The sympy symbols that stand for the reference signals in a law.
 
-    Control laws are written in these symbols; the block built from a law
-    maps them to the signals of :func:`reference_signal_names`, in order.
+    One output of order ``r``: ``yd0 .. ydr`` for ``yd[0] .. yd[r]``. Several
+    outputs: ``yd<i>_<k>`` for ``yd<i>[k]``, per output (``i`` from 1). The
+    block built from a law maps them to the signals of :func:`reference_names`,
+    in order.
 
     Parameters
     ----------
-    order : int
-        Highest derivative.
+    orders : int or sequence of int
+        The highest derivative (one output), or one per output.
 
     Returns
     -------
-    tuple of sympy.Symbol
+    tuple
+        A tuple of symbols for an ``int``; one tuple per output for a
+        sequence (the one-output names when it has one entry).
 
     Examples
     --------
     >>> reference_symbols(2)
     (yd0, yd1, yd2)
+    >>> reference_symbols([1, 2])
+    ((yd1_0, yd1_1), (yd2_0, yd2_1, yd2_2))
     """
-    return tuple(sp.symbols(f"yd0:{order + 1}", real=True))
+    if isinstance(orders, int):
+        return tuple(sp.symbols(f"yd0:{orders + 1}", real=True))
+    orders = list(orders)
+    if len(orders) == 1:
+        return (reference_symbols(orders[0]),)
+    return tuple(
+        tuple(sp.Symbol(f"yd{i + 1}_{k}", real=True) for k in range(r + 1))
+        for i, r in enumerate(orders)
+    )
 
 
 def signal_index(name: str, prefix: str = "yd") -> int | None:
@@ -76,34 +95,23 @@ def signal_index(name: str, prefix: str = "yd") -> int | None:
     return int(digits) if digits.isdigit() else None
 
 
-# -- MIMO design and controllers --------------------------------------------------
-
-
-def mimo_reference_symbols(orders: Sequence[int]) -> tuple:
-    """The sympy symbols standing for ``yd<i>[k]``: ``yd<i>_<k>``, per output.
+def reference_names(orders: Sequence[int]) -> list[list[str]]:
+    """Signal names ``yd<i>[0..r_i]`` per output (``yd[k]`` for one output).
 
     Parameters
     ----------
     orders : sequence of int
-        ``r_i`` per output.
+        The highest derivative per output.
 
     Returns
     -------
-    tuple of tuple of sympy.Symbol
+    list of list of str
 
     Examples
     --------
-    >>> mimo_reference_symbols([1, 2])
-    ((yd1_0, yd1_1), (yd2_0, yd2_1, yd2_2))
+    >>> reference_names([2]), reference_names([1, 1])
+    ([['yd[0]', 'yd[1]', 'yd[2]']], [['yd1[0]', 'yd1[1]'], ['yd2[0]', 'yd2[1]']])
     """
-    return tuple(
-        tuple(sp.Symbol(f"yd{i + 1}_{k}", real=True) for k in range(r + 1))
-        for i, r in enumerate(orders)
-    )
-
-
-def reference_names(orders: Sequence[int]) -> list[list[str]]:
-    """Signal names ``yd<i>[0..r_i]`` per output (``yd[k]`` for one output)."""
     if len(orders) == 1:
         return [reference_signal_names(orders[0])]
     return [reference_signal_names(r, f"yd{i + 1}") for i, r in enumerate(orders)]
