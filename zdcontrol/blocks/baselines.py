@@ -31,7 +31,7 @@ from ..exceptions import DesignError
 from ..model.base import is_model
 from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import reference_names, reference_symbols
-from .controllers import check_name
+from .block import check_name
 from .linearization import (
     check_bool,
     check_equilibrium,

@@ -35,7 +35,7 @@ from ..symbolic.iosys import TIME, Guard, SymbolicIOSystem
 from ..symbolic.parsing import check_expression
 from .guards import advice, derived_limits, numeric_samples, symbolic_samples
 
-__all__ = ["ControllerBlock", "ControllerDesign", "controller_block"]
+__all__ = ["ControllerBlock", "ControllerDesign", "check_name", "controller_block"]
 
 #: What a numeric block's expressions hold: a symbol no backend can fuse.
 NUMERIC_LAW = sp.Symbol("numeric_law", real=True)
@@ -278,6 +278,31 @@ def _numeric_evaluator(design: ControllerDesign):
     return evaluate
 
 
+def check_name(value, label: str = "name") -> str:
+    """Refuse a block name (or a law's ``kind``) that is not a non-empty string.
+
+    Parameters
+    ----------
+    value : object
+        What was given.
+    label : str, default "name"
+        The argument, for the message.
+
+    Returns
+    -------
+    str
+        ``value`` itself.
+
+    Raises
+    ------
+    ArgumentTypeError
+        For an empty string or another type.
+    """
+    if not isinstance(value, str) or not value:
+        raise ArgumentTypeError(f"{label} must be a non-empty string, got {value!r}")
+    return value
+
+
 def _rebuild(design: ControllerDesign, name: str, params: dict) -> ControllerBlock:
     block = ControllerBlock(design, name)
     block.params = params
@@ -472,11 +497,8 @@ def controller_block(
         raise ArgumentTypeError(
             f"design must be a ZDDesign from zd_design(), got {type(design).__name__}"
         )
-    for label, value in (("kind", kind), ("name", name)):
-        if not isinstance(value, str) or not value:
-            raise ArgumentTypeError(
-                f"{label} must be a non-empty string, got {value!r}"
-            )
+    check_name(kind, "kind")
+    check_name(name)
     base = design.zd if isinstance(design, ControllerDesign) else design
     system = base.system
     own = _symbols(states, "states")

@@ -33,7 +33,8 @@ from ..design.laws import Law, gradient_law, zd_law
 from ..design.record import ZDDesign, zd_design
 from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.base import is_model
-from .block import ControllerBlock, ControllerDesign, controller_block
+from ..model.structure import vector_relative_degree
+from .block import ControllerBlock, ControllerDesign, check_name, controller_block
 from .guards import warn_dbz
 
 __all__ = [
@@ -48,27 +49,6 @@ __all__ = [
 
 #: A controller for several outputs is the same block class.
 MIMOControllerBlock = ControllerBlock
-
-
-def check_name(name) -> str:
-    """A block name: a non-empty string.
-
-    Parameters
-    ----------
-    name : object
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    ArgumentTypeError
-        Otherwise.
-    """
-    if not isinstance(name, str) or not name:
-        raise ArgumentTypeError(f"name must be a non-empty string, got {name!r}")
-    return name
 
 
 def positive(value, name: str, meaning: str) -> float:
@@ -190,6 +170,7 @@ def integral_design(system, lambdas, integral) -> ZDDesign:
     Returns
     -------
     ZDDesign
+        Of order ``r_i + 1`` per output with ``integral``, else ``r_i``.
 
     Raises
     ------
@@ -205,7 +186,7 @@ def integral_design(system, lambdas, integral) -> ZDDesign:
         )
     if not integral or not is_model(system):
         return zd_design(system, lambdas)
-    degrees = system.vector_relative_degree().degrees
+    degrees = vector_relative_degree(system).degrees
     count = None if np.ndim(lambdas) == 0 else len(lambdas)
     if len(degrees) == 1 and count is not None and count != degrees[0] + 1:
         r = degrees[0]

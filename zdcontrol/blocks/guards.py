@@ -106,11 +106,11 @@ def _median(values) -> float:
     return value if value > 0 and math.isfinite(value) else 1.0
 
 
-def _symbolic_samples(design, value) -> list[tuple[float, list[float]]]:
+def _symbolic_samples(design, value, commands: bool) -> list:
     system = design.system
     zero = {s: 0 for group in design.outputs for s in group.reference_symbols}
     zero[TIME] = 0
-    exprs = [value.divisor, *value.numerators]
+    exprs = [value.divisor, *(value.numerators if commands else ())]
     exprs = [design.numeric(sp.sympify(e)).xreplace(zero) for e in exprs]
     stray = set().union(*(e.free_symbols for e in exprs)) - set(system.states)
     exprs = [e.xreplace(dict.fromkeys(stray, 0)) for e in exprs]
@@ -126,7 +126,7 @@ def _symbolic_samples(design, value) -> list[tuple[float, list[float]]]:
     return out
 
 
-def _numeric_samples(design, program, algebra, nstates: int) -> list:
+def _numeric_samples(design, program, algebra, nstates: int, commands: bool) -> list:
     system = design.system
     out = []
     for x in system.sample_states():
@@ -135,7 +135,8 @@ def _numeric_samples(design, program, algebra, nstates: int) -> list:
         terms = Terms(outputs, chains, drift, A, refs, (0.0,) * nstates)
         with np.errstate(all="ignore"):
             value = program(design, terms, algebra)
-        out.append((float(value.divisor), [float(v) for v in value.numerators]))
+        nums = [float(v) for v in value.numerators] if commands else []
+        out.append((float(value.divisor), nums))
     return out
 
 
@@ -149,23 +150,23 @@ def derived_limits(design, tol, umax, samples) -> tuple[float, float]:
     tol, umax : float or None
         Given values (None: derive).
     samples : callable
-        ``() -> [(divisor, [numerators]), ...]`` at the sample states.
+        ``commands -> [(divisor, [numerators]), ...]`` at the sample states
+        (the numerators only when ``commands`` is true).
 
     Returns
     -------
     tuple of float
     """
+    if umax is None and design.case == 1:
+        umax = math.inf
     if tol is not None and umax is not None:
         return tol, umax
-    data = samples()
+    data = samples(umax is None)
     if tol is None:
         tol = TOL_SCALE * _median([d for d, _ in data])
     if umax is None:
-        if design.case == 1:
-            umax = math.inf
-        else:
-            peaks = [max(abs(n / d) for n in nums) for d, nums in data if d and nums]
-            umax = UMAX_SCALE * _median(peaks)
+        peaks = [max(abs(n / d) for n in nums) for d, nums in data if d and nums]
+        umax = UMAX_SCALE * _median(peaks)
     return tol, umax
 
 
@@ -182,7 +183,7 @@ def symbolic_samples(design, value):
     -------
     callable
     """
-    return lambda: _symbolic_samples(design, value)
+    return lambda commands: _symbolic_samples(design, value, commands)
 
 
 def numeric_samples(design, program, algebra, nstates: int):
@@ -200,4 +201,6 @@ def numeric_samples(design, program, algebra, nstates: int):
     -------
     callable
     """
-    return lambda: _numeric_samples(design, program, algebra, nstates)
+    return lambda commands: _numeric_samples(
+        design, program, algebra, nstates, commands
+    )

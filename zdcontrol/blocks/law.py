@@ -14,6 +14,7 @@ import sympy as sp
 
 from ..exceptions import ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
+from ..model.base import require_siso
 from ..symbolic.signals import reference_signal_names, signal_index
 from .block import ControllerDesign
 
@@ -138,18 +139,12 @@ def controller_law(controller) -> ControllerLaw:
             f"got {type(controller).__name__}"
         )
     system = design.system
-    label = f"the digital tools (sampling, C export) for controller {controller.name}"
-    for count, what in ((system.ninputs, "inputs"), (system.noutputs, "outputs")):
-        if count != 1:
-            raise DesignError(
-                f"{label} for several {what}: its model {system.name} has {count} "
-                f"{what}, and sampling and C export are single-input single-output "
-                "so far; simulate the continuous loop with simulate() instead"
-            )
+    require_siso(system, f"sampling and C export of {controller.name}")
     if not system.symbolic:
         raise DesignError(
-            f"{label} of a numeric model: {system.name} has no symbolic law to "
-            "sample or print; the digital tools need an AffineSystem design"
+            f"sampling and C export of {controller.name} for a numeric model: "
+            f"{system.name} has no symbolic law to sample or print; the digital "
+            "tools need an AffineSystem design"
         )
     if not design.states:
         own, law = None, design.law

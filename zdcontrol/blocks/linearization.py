@@ -201,6 +201,10 @@ def linearize(
     DesignError
         If ``system`` is not a model or the point has the wrong size.
 
+    See Also
+    --------
+    operating_point : Where to linearize.
+
     Examples
     --------
     >>> from zdcontrol.plants import flexible_joint

@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 from ..base.validation import check_real, check_real_array
 from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.base import is_model, require_siso
-from .controllers import check_name
+from .block import check_name
 from .linearization import check_outputs, linearize, point, system_jacobians
 from .loop import loop_signals
 
@@ -60,8 +60,10 @@ class PIDDesign:
 
     Examples
     --------
-    >>> from zdcontrol.plants import flexible_joint
-    >>> d = pid_controller(flexible_joint()).design
+    The margins of the tuned PID on the paper's plant:
+
+    >>> import zdcontrol as zd
+    >>> d = zd.pid_controller(zd.plants.flexible_joint()).design
     >>> bool(d.gain_margin >= 2.0 and abs(d.phase_margin - 60) < 0.5)
     True
     """

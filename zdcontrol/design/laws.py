@@ -47,11 +47,9 @@ __all__ = [
 
 @dataclass(frozen=True)
 class LawValue:
-    """What a law gives at one evaluation.
+    """What a law gives at one evaluation (in the algebra it was given).
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
+    Attributes
     ----------
     command : tuple
         ``u``, one entry per input.
@@ -74,7 +72,7 @@ class LawValue:
 class Law:
     """A ZD-type law with its options and the limits of its guard.
 
-    Each parameter is kept as the attribute of the same name.
+    A frozen record: the parameters below are its fields.
 
     Parameters
     ----------

@@ -22,7 +22,7 @@ import sympy as sp
 from ..base.validation import check_int
 from ..exceptions import ArgumentTypeError, DesignError
 from ..model.base import is_model
-from ..model.structure import VectorRelativeDegree
+from ..model.structure import VectorRelativeDegree, vector_relative_degree
 from ..model.zero_dynamics import warn_zero_dynamics
 from ..symbolic.signals import reference_names, reference_symbols
 from .lambdas import check_lambdas, zd_coefficients
@@ -75,6 +75,14 @@ def _squeeze(values: tuple, matrix: bool = False):
     if len(values) == 1:
         return values[0]
     return sp.ImmutableMatrix(values) if matrix else values
+
+
+def _squeezed(field: str, doc: str, matrix: bool = False) -> property:
+    """A view of one field of every output, squeezed for one output."""
+    return property(
+        lambda self: _squeeze(tuple(getattr(o, field) for o in self.outputs), matrix),
+        doc=doc,
+    )
 
 
 @dataclass(frozen=True)
@@ -150,60 +158,34 @@ class ZDDesign:
     case: int | None
     structure: VectorRelativeDegree
 
-    @property
-    def degrees(self) -> tuple:
-        """The relative degrees, per output."""
-        return tuple(o.degree for o in self.outputs)
-
-    @property
-    def orders(self) -> tuple:
-        """The orders of the ZD polynomials, per output."""
-        return tuple(o.order for o in self.outputs)
-
-    @property
-    def degree(self):
-        """``r`` (one output) or the degrees (several)."""
-        return _squeeze(self.degrees)
-
-    @property
-    def order(self):
-        """The order (one output) or the orders (several)."""
-        return _squeeze(self.orders)
-
-    @property
-    def lambdas(self) -> tuple:
-        """The lambdas (one output) or one tuple per output."""
-        return _squeeze(tuple(o.lambdas for o in self.outputs))
-
-    @property
-    def coefficients(self) -> tuple:
-        """``c_1 .. c_n`` (one output) or one tuple per output."""
-        return _squeeze(tuple(o.coefficients for o in self.outputs))
-
-    @property
-    def reference_symbols(self) -> tuple:
-        """``yd0 .. ydr`` (one output) or one tuple per output."""
-        return _squeeze(tuple(o.reference_symbols for o in self.outputs))
-
-    @property
-    def reference_names(self) -> tuple:
-        """``yd[0] .. yd[r]`` (one output) or one tuple per output."""
-        return _squeeze(tuple(o.reference_names for o in self.outputs))
-
-    @property
-    def errors(self) -> tuple:
-        """``h_i - yd_i`` per output."""
-        return tuple(o.error for o in self.outputs)
-
-    @property
-    def error(self):
-        """``h - yd[0]`` (one output) or the column of the errors."""
-        return _squeeze(self.errors, matrix=True)
-
-    @property
-    def J(self):
-        """``J`` (one output) or the column of the ``J_i``."""
-        return _squeeze(tuple(o.J for o in self.outputs), matrix=True)
+    degrees = property(
+        lambda self: tuple(o.degree for o in self.outputs),
+        doc="The relative degrees, per output.",
+    )
+    orders = property(
+        lambda self: tuple(o.order for o in self.outputs),
+        doc="The orders of the ZD polynomials, per output.",
+    )
+    errors = property(
+        lambda self: tuple(o.error for o in self.outputs),
+        doc="``h_i - yd_i`` per output.",
+    )
+    degree = _squeezed("degree", "``r`` (one output) or the degrees (several).")
+    order = _squeezed("order", "The order (one output) or the orders (several).")
+    lambdas = _squeezed("lambdas", "The lambdas (one output) or one tuple per output.")
+    coefficients = _squeezed(
+        "coefficients", "``c_1 .. c_n`` (one output) or one tuple per output."
+    )
+    reference_symbols = _squeezed(
+        "reference_symbols", "``yd0 .. ydr`` (one output) or one tuple per output."
+    )
+    reference_names = _squeezed(
+        "reference_names", "``yd[0] .. yd[r]`` (one output) or one tuple per output."
+    )
+    error = _squeezed(
+        "error", "``h - yd[0]`` (one output) or the column of the errors.", True
+    )
+    J = _squeezed("J", "``J`` (one output) or the column of the ``J_i``.", True)
 
     @property
     def decoupling(self):
@@ -213,18 +195,10 @@ class ZDDesign:
             return A[0, 0]
         return A
 
-    def numeric(self, expr):
-        """Substitute the model's parameter values into an expression.
-
-        Parameters
-        ----------
-        expr : sympy.Expr or sympy.Matrix
-
-        Returns
-        -------
-        sympy.Expr or sympy.Matrix
-        """
-        return self.system.numeric(expr)
+    @property
+    def numeric(self):
+        """The model's ``numeric``: its parameter values put into an expression."""
+        return self.system.numeric
 
     def integral_terms(self, integrals: Sequence):
         """``c_{r+1} xi_1 + ... + c_{r+m} xi_m`` for a design of order ``r + m``.
@@ -374,7 +348,7 @@ def zd_design(system, lambdas, *, order=None) -> ZDDesign:
         raise ArgumentTypeError(
             f"system must be an AffineSystem, got {type(system).__name__}"
         )
-    vrd = system.vector_relative_degree()
+    vrd = vector_relative_degree(system)
     degrees = vrd.degrees
     if sum(degrees) < system.nstates:
         warn_zero_dynamics(system, stacklevel=3)

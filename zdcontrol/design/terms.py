@@ -30,11 +30,9 @@ __all__ = ["Terms", "error_stages_of", "integral_sum", "model_terms", "residual"
 
 @dataclass(frozen=True)
 class Terms:
-    """The values a law reads, in one algebra.
+    """The values a law reads, in one algebra (expressions or numbers).
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
+    Attributes
     ----------
     outputs : tuple
         ``h_i`` per output.

@@ -13,6 +13,13 @@ from ..symbolic.iosys import TIME, SymbolicIOSystem
 from ..symbolic.lie import check_order, tidy
 from ..symbolic.parsing import to_expression
 from .base import Model, require_siso
+from .chain import LieChain
+from .expressions import (
+    affine_split,
+    check_free_symbols,
+    parse_input_matrix,
+    parse_outputs,
+)
 from .names import (
     as_sequence,
     as_symbol,
@@ -128,8 +135,8 @@ class AffineSystem(Model):
         self.f = sp.Matrix(
             [to_expression(fi, namespace, f"f[{i}]") for i, fi in enumerate(f)]
         )
-        self.G = self._parse_g(g, namespace, n)
-        self.outputs_h = self._parse_h(h, namespace)
+        self.G = parse_input_matrix(g, namespace, n)
+        self.outputs_h = parse_outputs(h, namespace)
         self.h = (
             self.outputs_h[0] if len(self.outputs_h) == 1 else sp.Matrix(self.outputs_h)
         )
@@ -142,7 +149,7 @@ class AffineSystem(Model):
         if len(self.inputs) != m:
             raise ModelError(f"G has {m} column(s) but {len(self.inputs)} input names")
         check_signal_names(self)
-        self._check_symbols()
+        check_free_symbols(self)
 
     @classmethod
     def from_dynamics(
@@ -214,103 +221,8 @@ class AffineSystem(Model):
             to_expression(Fi, namespace, f"F[{i}]")
             for i, Fi in enumerate(as_sequence(F, "F"))
         ]
-        f, G = [], []
-        for i, Fi in enumerate(rhs):
-            row = [sp.diff(Fi, u) for u in us]
-            for u, gij in zip(us, row, strict=True):
-                if any(gij.has(v) for v in us):
-                    terms = [
-                        t
-                        for t in sp.Add.make_args(sp.expand(Fi))
-                        if sp.diff(t, u, 2) != 0
-                        or any(sp.diff(t, u).has(v) for v in us)
-                    ]
-                    raise ModelError(
-                        f"F[{i}] = {Fi} is not affine in the input {u}: the term "
-                        f"{terms[0] if terms else Fi} is nonlinear in the inputs"
-                    )
-            f.append(Fi.subs({u: 0 for u in us}))
-            G.append(row)
+        f, G = affine_split(rhs, us)
         return cls(xs, f, G, h, pars, name, [u.name for u in us], output, outputs)
-
-    # -- parsing -------------------------------------------------------
-    @staticmethod
-    def _parse_h(h, namespace) -> tuple:
-        if not isinstance(h, list | tuple):
-            return (to_expression(h, namespace, "the output h"),)
-        items = list(h)
-        if len(items) < 2:
-            # one output is given as an expression, as always (a list of one
-            # is refused, so that a single output has one spelling)
-            return (to_expression(h, namespace, "the output h"),)
-        return tuple(
-            to_expression(hi, namespace, f"the output h[{i}]")
-            for i, hi in enumerate(items)
-        )
-
-    @staticmethod
-    def _parse_g(g, namespace, n) -> sp.Matrix:
-        if isinstance(g, sp.MatrixBase):
-            rows = g.tolist()
-        elif isinstance(g, np.ndarray):
-            rows = g.tolist()
-        elif isinstance(g, str) or not isinstance(g, Sequence):
-            raise ModelError(
-                f"G must be a list of {n} entries (one input) or an {n} x m matrix "
-                f"(m inputs), got {type(g).__name__} {str(g)[:80]!r}"
-            )
-        else:
-            rows = list(g)
-        if not rows:
-            raise ModelError(f"G is empty; give {n} entries (one per state)")
-        nested = [isinstance(r, list | tuple | np.ndarray) for r in rows]
-        if any(nested) and not all(nested):
-            raise ModelError("G mixes scalars and rows; give a list or a matrix")
-        if not all(nested):
-            rows = [[r] for r in rows]
-        rows = [list(r) for r in rows]
-        if len({len(r) for r in rows}) != 1:
-            raise ModelError("the rows of G have different lengths")
-        if len(rows) != n:
-            if len(rows) == 1 and len(rows[0]) == n:
-                rows = [[c] for c in rows[0]]
-            else:
-                raise ModelError(
-                    f"G has {len(rows)} rows but there are {n} states; expected "
-                    f"shape ({n}, m)"
-                )
-        if not rows[0]:
-            raise ModelError("G has no columns; a system needs at least one input")
-        return sp.Matrix(
-            [
-                [to_expression(c, namespace, f"G[{i}, {j}]") for j, c in enumerate(r)]
-                for i, r in enumerate(rows)
-            ]
-        )
-
-    def _check_symbols(self):
-        allowed = set(self.states) | set(self.params)
-        h = sp.Matrix(self.outputs_h)
-        for what, expr in (("f", self.f), ("G", self.G), ("h", h)):
-            stray = sorted(expr.free_symbols - allowed, key=str)
-            if any(s.name == "t" for s in stray):
-                raise ModelError(
-                    f"{what} depends on time t; zdcontrol models are time-invariant"
-                )
-            known = {s.name for s in allowed}
-            twins = [s.name for s in stray if s.name in known]
-            if twins:
-                raise ModelError(
-                    f"{what} uses a symbol {twins[0]} whose assumptions differ from "
-                    f"the state or parameter named {twins[0]!r}; use the same Symbol "
-                    "(or write the expression as a string)"
-                )
-            if stray:
-                names = ", ".join(map(str, stray))
-                raise ModelError(
-                    f"{what} uses {names}, which is neither a state nor a parameter; "
-                    "add it to `params` with a numeric value (or to `states`)"
-                )
 
     # -- basic properties -------------------------------------------------
     @property
@@ -482,16 +394,9 @@ class AffineSystem(Model):
 
     # -- design terms (the Model interface) ------------------------------------
     def output_function(self, i: int) -> sp.Expr:
-        """``h_i``, the ``i``-th output expression (parameters symbolic).
-
-        Parameters
-        ----------
-        i : int
-            The output, from 0.
-
-        Returns
-        -------
-        sympy.Expr
+        """``h_i``, the ``i``-th output expression, counted from 0 (parameters
+        symbolic; see :meth:`Model.output_function
+        <zdcontrol.model.base.Model.output_function>`).
 
         Examples
         --------
@@ -501,25 +406,20 @@ class AffineSystem(Model):
         """
         return self.outputs_h[i]
 
-    def _rational_field(self) -> bool:
-        """Whether ``f`` divides by the states (``M(q)^{-1}`` of an arm)."""
-        if "_rational" not in self.__dict__:
-            self.__dict__["_rational"] = any(
-                isinstance(node, sp.Pow)
-                and node.exp.is_negative
-                and node.base.has(*self.states)
-                for entry in self.f
-                for node in sp.preorder_traversal(entry)
+    @property
+    def _chain(self) -> LieChain:
+        """The model's one Lie chain (made on first use)."""
+        if "_lie_chain" not in self.__dict__:
+            self.__dict__["_lie_chain"] = LieChain(
+                self.states, self.f, self.G, self.outputs_h
             )
-        return self.__dict__["_rational"]
+        return self.__dict__["_lie_chain"]
 
     def lie(self, i: int, k: int) -> sp.Expr:
         """``L_f^k h_i``, eq. (6), exact (parameters symbolic), cached.
 
-        The one Lie chain of the model: every design and analysis reads it.
-        Each step is expanded, except when ``f`` divides by the states (a
-        rational field such as ``M(q)^{-1}``, where expanding would blow the
-        expressions up); then the sum of the chain rule is kept as it is.
+        The one Lie chain of the model (:class:`~zdcontrol.model.chain.LieChain`):
+        every design and analysis reads it.
 
         Parameters
         ----------
@@ -538,20 +438,7 @@ class AffineSystem(Model):
         >>> two_link_arm().lie(1, 1)
         dq2
         """
-        k = check_order(k)
-        chains = self.__dict__.setdefault("_chains", {})
-        chain = chains.setdefault(i, [sp.expand(self.outputs_h[i])])
-        while len(chain) <= k:
-            last = chain[-1]
-            step = sp.Add(
-                *(
-                    sp.diff(last, x) * fx
-                    for x, fx in zip(self.states, self.f, strict=True)
-                    if fx != 0 and last.has(x)
-                )
-            )
-            chain.append(step if self._rational_field() else sp.expand(step))
-        return chain[k]
+        return self._chain.lie(i, check_order(k))
 
     def lie_coupling(self, i: int, k: int) -> sp.Matrix:
         """``L_G L_f^k h_i``, the ``1 x m`` row of eq. (7), expanded.
@@ -574,15 +461,7 @@ class AffineSystem(Model):
         >>> pendulum().lie_coupling(0, 1)
         Matrix([[1/(l**2*m)]])
         """
-        cache = self.__dict__.setdefault("_couplings", {})
-        if (i, k) not in cache:
-            # only the states that an input drives: the other rows of G are 0
-            active = [j for j in range(self.nstates) if any(self.G.row(j))]
-            expr = self.lie(i, k)
-            grad = sp.Matrix([[sp.diff(expr, self.states[j]) for j in active]])
-            rows = self.G.extract(active, list(range(self.ninputs)))
-            cache[(i, k)] = (grad * rows).applyfunc(sp.expand)
-        return cache[(i, k)]
+        return self._chain.coupling(i, check_order(k))
 
     def lie_f(self, k: int) -> sp.Expr:
         """``L_f^k h`` of the one output, eq. (6) (see :meth:`lie`).

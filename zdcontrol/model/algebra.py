@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from sympy.matrices.utilities import dotprodsimp
 
 __all__ = ["Algebra", "NumericAlgebra", "SymbolicAlgebra"]
 
@@ -124,13 +125,24 @@ class SymbolicAlgebra(Algebra):
         return A.T * gram.adjugate() * b, gram.det()
 
     def damped_solve(self, A: sp.Matrix, b: sp.Matrix, eps) -> sp.Matrix:
-        """``A^T adj(A A^T + eps I) b / det(A A^T + eps I)``."""
-        damped = A * A.T + eps * sp.eye(A.shape[0])
-        return A.T * damped.adjugate() * b / damped.det()
+        """``A^T adj(A A^T + eps I) b / det(A A^T + eps I)``.
+
+        The adjugate and the determinant are taken with a symbol in place of
+        ``eps`` (a law's ``eps`` may be a piecewise blend), which is put back
+        after.
+        """
+        e = sp.Dummy("eps")
+        with dotprodsimp(False):
+            damped = A * A.T + e * sp.eye(A.shape[0])
+            solution = A.T * damped.adjugate() * b / damped.det(method="berkowitz")
+        return solution.xreplace({e: eps})
 
     def gram_det(self, A: sp.Matrix) -> sp.Expr:
-        """``det(A A^T)``."""
-        return (A * A.T).det()
+        """``det(A A^T)`` (``det(A)^2`` for a square ``A``)."""
+        with dotprodsimp(False):
+            if self._square(A):
+                return A.det(method="berkowitz") ** 2
+            return (A * A.T).det(method="berkowitz")
 
     def apply(self, build, value) -> sp.Expr:
         """``build(value)`` itself."""

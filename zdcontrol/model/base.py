@@ -175,10 +175,9 @@ class Model:
 
         Parameters
         ----------
-        i : int
-            The output, from 0.
-        k : int
-            The order of the inner ``L_f`` derivative (``k < r_i``).
+        i, k : int
+            The output (from 0) and the order of the inner ``L_f`` derivative
+            (``k < r_i``; the row is zero for ``k < r_i - 1``).
 
         Returns
         -------

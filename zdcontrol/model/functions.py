@@ -22,6 +22,7 @@ import sympy as sp
 
 from ..exceptions import ArgumentTypeError
 from .affine import AffineSystem
+from .base import require_siso
 
 __all__ = ["PlantFunctions", "plant_functions"]
 
@@ -76,7 +77,10 @@ def plant_functions(
     Raises
     ------
     ArgumentTypeError
-        If ``plant`` is not an :class:`~zdcontrol.AffineSystem` with one input.
+        If ``plant`` is not an :class:`~zdcontrol.AffineSystem`.
+    DesignError
+        If it has several inputs (the hybrid simulation holds one input so
+        far; the message says so).
 
     Examples
     --------
@@ -85,11 +89,13 @@ def plant_functions(
     >>> float(fun.rhs(np.zeros(4), 0.0, 1.0)[1])  # Km Kg/(Rm Jh)
     98.3333333333333
     """
-    if not isinstance(plant, AffineSystem) or plant.ninputs != 1:
+    if not isinstance(plant, AffineSystem):
         raise ArgumentTypeError(
             "plant must be a single-input zdcontrol AffineSystem (for example "
             f"zd.plants.flexible_joint()), got {type(plant).__name__}"
         )
+    if plant.ninputs != 1:
+        require_siso(plant, "the held-input plant functions")
     model = plant.with_params(params) if params else plant
     u = sp.Symbol("_u_held", real=True)
     rhs = model.numeric(model.f + model.G[:, 0] * u)

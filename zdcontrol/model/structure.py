@@ -171,6 +171,49 @@ class RelativeDegree(VectorRelativeDegree):
         return self.degree
 
 
+class NumericDecoupling:
+    """``x -> A(x)`` of a numeric model, row ``i`` = ``L_G L_f^{r_i-1} h_i``.
+
+    Parameters
+    ----------
+    system : Model
+        A numeric model.
+    degrees : tuple of int
+        Its relative degrees.
+    """
+
+    def __init__(self, system, degrees):
+        self.system, self.degrees = system, tuple(degrees)
+
+    def __call__(self, x) -> np.ndarray:
+        """``A(x)``, shape ``(p, m)``."""
+        return np.vstack(
+            [
+                np.ravel(self.system.lie_coupling(i, r - 1)(x))
+                for i, r in enumerate(self.degrees)
+            ]
+        )
+
+
+class NumericDeterminant:
+    """``x -> det A(x)`` (``det(A A^T)`` for ``m > p``) of a numeric ``A``.
+
+    Parameters
+    ----------
+    A : callable
+        ``x -> array (p, m)``.
+    """
+
+    def __init__(self, A):
+        self.A = A
+
+    def __call__(self, x) -> float:
+        """The determinant at ``x``."""
+        value = np.atleast_2d(self.A(x))
+        square = value if value.shape[0] == value.shape[1] else value @ value.T
+        return float(np.linalg.det(square))
+
+
 def divisor_name(degrees, ninputs: int) -> str:
     """What the ZD law divides by, in words.
 
@@ -329,16 +372,13 @@ def decoupling_case(system, A) -> tuple[Any, int | None, list | None, str]:
             det, system.states, dict(system.params)
         )
         return det, case, singular, verdict
-
-    def numeric_det(x):
-        value = np.atleast_2d(A(x))
-        square = value if value.shape[0] == value.shape[1] else value @ value.T
-        return float(np.linalg.det(square))
+    numeric_det = NumericDeterminant(A)
 
     known = system.decoupling_case()
     if known is not None:
         case, reason = known
-        return numeric_det, case, None, f"{reason} (stated by the model): Case {case}"
+        label = {1: "I", 2: "II"}.get(case, "undecided")
+        return numeric_det, case, None, f"{reason} (stated by the model): Case {label}"
     samples = [numeric_det(x) for x in system.sample_states()]
     count = len(samples)
     if all(v > 0 for v in samples) or all(v < 0 for v in samples):
@@ -449,10 +489,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
     if system.symbolic:
         A = sp.Matrix.vstack(*(row for _, row in found))
     else:
-        rows = [system.lie_coupling(i, r - 1) for i, r in enumerate(degrees)]
-
-        def A(x, rows=rows):
-            return np.vstack([np.ravel(row(x)) for row in rows])
+        A = NumericDecoupling(system, degrees)
 
     rank = generic_rank(system, A)
     if rank < p:

@@ -14,6 +14,7 @@ from ..base.validation import check_real_array
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
+    DesignError,
     ZDControlError,
     ZeroDynamicsWarning,
 )
@@ -252,7 +253,8 @@ def zero_dynamics(system: Model, at=None) -> ZeroDynamics:
         If ``at`` has the wrong length, is not finite, or is not an
         equilibrium for any constant input.
     RelativeDegreeError, DesignError
-        As :func:`vector_relative_degree`.
+        As :func:`vector_relative_degree`; a DesignError also for a numeric
+        model.
 
     Examples
     --------
@@ -264,6 +266,12 @@ def zero_dynamics(system: Model, at=None) -> ZeroDynamics:
     if not isinstance(system, Model):
         raise ArgumentTypeError(
             f"system must be an AffineSystem, got {type(system).__name__}"
+        )
+    if not system.symbolic:
+        raise DesignError(
+            f"zero_dynamics for a numeric model: {system.name} is numeric and the "
+            "normal form is symbolic so far; analyse its symbolic twin (an "
+            "AffineSystem) instead"
         )
     n = system.nstates
     x = np.zeros(n) if at is None else check_real_array(at, "at").ravel()
@@ -321,6 +329,8 @@ def warn_zero_dynamics(system: Model, stacklevel: int = 3) -> None:
     stacklevel : int, default 3
         For :func:`warnings.warn`.
     """
+    if not system.symbolic:
+        return
     if sum(vector_relative_degree(system).degrees) == system.nstates:
         return
     try:
