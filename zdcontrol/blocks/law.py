@@ -53,6 +53,11 @@ class ControllerLaw:
         divide by it), else None.
     decoupling : sympy.Expr
         ``a(x) = L_G L_f^{r-1} h``, symbolic parameters.
+    umax : float, default inf
+        The guard's largest admissible ``|u|`` (static laws that divide).
+    advice : str, default ""
+        What the guard's singularity message advises, from the model's Case
+        (see :class:`~zdcontrol.symbolic.iosys.Guard`).
 
     Examples
     --------
@@ -73,6 +78,8 @@ class ControllerLaw:
     u0: float
     tol: float | None
     decoupling: sp.Expr
+    umax: float = float("inf")
+    advice: str = ""
 
     @property
     def input_names(self) -> list[str]:
@@ -157,7 +164,7 @@ def controller_law(controller) -> ControllerLaw:
             f"has the states {list(design.states)} and u = {design.law}"
         )
     guards = design.guards
-    tol = float(guards[0].tol) if (own is None and guards) else None
+    guard = guards[0] if (own is None and guards) else None
     return ControllerLaw(
         name=str(controller.name),
         kind=design.kind,
@@ -168,8 +175,10 @@ def controller_law(controller) -> ControllerLaw:
         own_state=own,
         law=law,
         u0=float(design.x0[0]) if design.x0 else 0.0,
-        tol=tol,
+        tol=None if guard is None else float(guard.tol),
         decoupling=design.decoupling,
+        umax=float("inf") if guard is None else float(guard.max_ratio),
+        advice="" if guard is None else guard.advice,
     )
 
 

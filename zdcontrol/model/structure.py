@@ -250,8 +250,10 @@ def coupling_is_zero(system, row) -> bool:
     Symbolic model: every entry is zero at the model's parameter values by
     the numeric zero test of :func:`~zdcontrol.symbolic.lie.is_zero` (an
     entry it cannot evaluate is decided exactly). Numeric model: the
-    callable ``row`` is zero (to 1e-12 relative to ``1 +`` its largest
-    entry seen) at every :meth:`~zdcontrol.model.base.Model.sample_states`.
+    callable ``row`` is at most 1e-12 in magnitude at every
+    :meth:`~zdcontrol.model.base.Model.sample_states` (the structural zeros
+    of a numeric model are exact zeros; a scaled test replaces this one
+    function).
 
     Parameters
     ----------
