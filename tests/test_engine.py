@@ -131,7 +131,7 @@ def test_singular_statuses_match_per_run_path(zd_nonlinear):
     err = res.errors[0]
     assert isinstance(err, zd.SingularityError)
     assert err.t == 0.0 and err.value == 0.0
-    assert "L_G L_f^1 h" in str(err) and "ZGD" in str(err)
+    assert "L_G L_f^1 h" in str(err) and "zgd_controller" in str(err)
     # samples after the stop are NaN, before it finite
     k = np.searchsorted(T, res.t_stop[3])
     assert np.all(np.isfinite(res.outputs[3, :, :k]))
