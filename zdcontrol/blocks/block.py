@@ -32,6 +32,7 @@ from ..exceptions import ArgumentTypeError, DesignError, ModelError
 from ..model.algebra import NumericAlgebra, SymbolicAlgebra
 from ..model.structure import divisor_name
 from ..symbolic.iosys import TIME, Guard, SymbolicIOSystem
+from ..symbolic.names import check_distinct, normal_form
 from ..symbolic.parsing import check_expression
 from .guards import advice, derived_limits, numeric_samples, symbolic_samples
 
@@ -504,6 +505,7 @@ def controller_block(
     own = _symbols(states, "states")
     if len(set(own)) != len(own):
         raise ModelError(f"the states {list(own)} are not distinct")
+    check_distinct([s.name for s in own], "the controller's states")
     names = tuple(str(s) for s in own) if state_names is None else tuple(state_names)
     if len(names) != len(own) or not all(isinstance(n, str) for n in names):
         raise ArgumentTypeError(
@@ -511,7 +513,9 @@ def controller_block(
         )
     refs, _ = _references(base)
     readable = {*system.states, *refs, *system.params, TIME}
-    clash = sorted({str(s) for s in own} & {str(s) for s in readable})
+    clash = sorted(
+        {normal_form(str(s)) for s in own} & {normal_form(str(s)) for s in readable}
+    )
     if clash:
         raise ModelError(
             f"controller state(s) {clash} clash with the plant's states, its "

@@ -28,6 +28,7 @@ from ..design.terms import Terms
 from ..exceptions import DBZWarning
 from ..model.structure import divisor_name
 from ..symbolic.iosys import TIME
+from ..symbolic.names import lambdify
 
 __all__ = ["advice", "derived_limits", "warn_dbz"]
 
@@ -114,7 +115,7 @@ def _symbolic_samples(design, value, commands: bool) -> list:
     exprs = [design.numeric(sp.sympify(e)).xreplace(zero) for e in exprs]
     stray = set().union(*(e.free_symbols for e in exprs)) - set(system.states)
     exprs = [e.xreplace(dict.fromkeys(stray, 0)) for e in exprs]
-    function = sp.lambdify(list(system.states), exprs, modules="numpy")
+    function = lambdify(list(system.states), exprs, "numpy")
     out = []
     for x in system.sample_states():
         with np.errstate(all="ignore"):

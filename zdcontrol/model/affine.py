@@ -11,7 +11,15 @@ from ..base.validation import check_real_array, override_values
 from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
 from ..symbolic.iosys import TIME, SymbolicIOSystem
 from ..symbolic.lie import check_order, tidy
+from ..symbolic.names import check_distinct
 from ..symbolic.parsing import to_expression
+from .arguments import (
+    as_sequence,
+    as_symbol,
+    check_output_names,
+    check_params,
+    check_signal_names,
+)
 from .base import Model, require_siso
 from .chain import LieChain
 from .expressions import (
@@ -19,14 +27,6 @@ from .expressions import (
     check_free_symbols,
     parse_input_matrix,
     parse_outputs,
-)
-from .names import (
-    as_sequence,
-    as_symbol,
-    check_distinct,
-    check_output_names,
-    check_params,
-    check_signal_names,
 )
 from .structure import (
     RelativeDegree,
@@ -126,7 +126,9 @@ class AffineSystem(Model):
             raise ArgumentTypeError(f"output must be a non-empty str, got {output!r}")
         namespace = {str(s): s for s in (*self.states, *self.params)}
         namespace.setdefault("t", TIME)
-        check_distinct(self.states, self.params)
+        check_distinct(
+            [s.name for s in (*self.states, *self.params)], "states and parameters"
+        )
 
         f = as_sequence(f, "f")
         n = len(self.states)
@@ -208,13 +210,9 @@ class AffineSystem(Model):
         xs = [as_symbol(s, "a state") for s in as_sequence(states, "states")]
         us = [as_symbol(u, "an input") for u in as_sequence(inputs, "inputs")]
         pars = check_params(params)
-        names = [s.name for s in (*xs, *us, *pars)]
-        dupes = sorted({x for x in names if names.count(x) > 1})
-        if dupes:
-            raise ModelError(
-                f"duplicate name(s) {dupes}: states, inputs and parameters need "
-                "distinct names"
-            )
+        check_distinct(
+            [s.name for s in (*xs, *us, *pars)], "states, inputs and parameters"
+        )
         namespace = {str(s): s for s in (*xs, *us, *pars)}
         namespace["t"] = TIME
         rhs = [

@@ -25,6 +25,8 @@ import numpy as np
 import sympy as sp
 from sympy.matrices.utilities import dotprodsimp
 
+from ..symbolic.names import lambdify
+
 __all__ = ["Algebra", "NumericAlgebra", "SymbolicAlgebra"]
 
 
@@ -207,5 +209,5 @@ class NumericAlgebra(Algebra):
         cache = self.__dict__.setdefault("_functions", {})
         if build not in cache:
             z = sp.Dummy("z", real=True)
-            cache[build] = sp.lambdify(z, build(z), modules="numpy")
+            cache[build] = lambdify(z, build(z), "numpy")
         return float(cache[build](value))

@@ -20,6 +20,7 @@ import numpy as np
 import sympy as sp
 
 from ..exceptions import ArgumentTypeError
+from ..symbolic.names import lambdify
 from .affine import AffineSystem
 from .base import Model
 from .structure import VectorRelativeDegree, vector_relative_degree
@@ -70,7 +71,7 @@ class LambdifiedModel(Model):
     def _function(self, key: tuple, expr):
         cache = self.__dict__.setdefault("_functions", {})
         if key not in cache:
-            function = sp.lambdify(
+            function = lambdify(
                 list(self.states), self.system.numeric(expr), modules="numpy"
             )
             cache[key] = lambda x: np.asarray(function(*np.ravel(x)), dtype=float)
@@ -156,10 +157,8 @@ class LambdifiedModel(Model):
         x = sp.Matrix(self.states)
         u = sp.Matrix(sp.symbols(f"_in0:{self.ninputs}", real=True))
         values = {p: sp.Float(v) for p, v in model.params.items()}
-        rhs = sp.lambdify(
-            [x, u], list((model.f + model.G * u).xreplace(values)), "numpy"
-        )
-        out = sp.lambdify([x], [*model.outputs_h, *self.states], "numpy")
+        rhs = lambdify([x, u], list((model.f + model.G * u).xreplace(values)), "numpy")
+        out = lambdify([x], [*model.outputs_h, *self.states], "numpy")
 
         def update(t, state, inputs, params):
             return np.array(rhs(state[:n], inputs), dtype=float).ravel()

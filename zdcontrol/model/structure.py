@@ -30,6 +30,7 @@ from ..exceptions import (
     RelativeDegreeError,
 )
 from ..symbolic.lie import _exact_floats, _exact_values, is_zero, tidy
+from ..symbolic.names import lambdify
 from .base import is_model
 from .cases import classify_decoupling
 
@@ -291,9 +292,7 @@ def _numeric_matrix(system, A):
     """``x -> array`` of a symbolic matrix with the parameter values."""
     if not system.symbolic:
         return A
-    function = sp.lambdify(
-        list(system.states), list(system.numeric(A)), modules="numpy"
-    )
+    function = lambdify(list(system.states), list(system.numeric(A)), "numpy")
     shape = A.shape
     return lambda x: np.array(function(*x), dtype=float).reshape(shape)
 

@@ -1,13 +1,13 @@
-"""The naming rules of a model: states, parameters, inputs and outputs.
+"""The checks of a model's arguments: states, parameters, inputs and outputs.
 
 One place for the checks every model runs on its names and values, so that a
 symbolic :class:`~zdcontrol.AffineSystem` and a numeric model refuse the same
-names with the same messages.
+names with the same messages. The rules for one name (identifier, reserved
+words, NFKC clashes) are :mod:`zdcontrol.symbolic.names`'.
 """
 
 from __future__ import annotations
 
-import keyword
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -16,73 +16,15 @@ import numpy as np
 import sympy as sp
 
 from ..exceptions import ArgumentTypeError, ModelError
-from ..symbolic.parsing import RESERVED_NAMES
+from ..symbolic.names import check_distinct, check_name
 
 __all__ = [
     "as_sequence",
     "as_symbol",
-    "check_distinct",
-    "check_name",
     "check_output_names",
     "check_params",
     "check_signal_names",
 ]
-
-#: The longest name a model accepts.
-MAX_NAME = 100
-
-
-def check_name(name: str, what: str) -> str:
-    """Check one state or parameter name and return it.
-
-    Parameters
-    ----------
-    name : str
-        The name.
-    what : str
-        What it names, for the message (``"a state"``).
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    ModelError
-        For a name that is too long, not an identifier, a keyword, reserved
-        (``t``, ``sin``, ``pi``...) or starting with ``_``.
-
-    Examples
-    --------
-    >>> check_name("x1", "a state")
-    'x1'
-    >>> check_name("sin", "a state")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.ModelError: a state 'sin' is reserved ...
-    """
-    if len(name) > MAX_NAME:
-        raise ModelError(
-            f"{what} {name[:40]!r}... is {len(name)} characters long; names have at "
-            f"most {MAX_NAME}"
-        )
-    if not name.isidentifier() or keyword.iskeyword(name):
-        raise ModelError(
-            f"{what} {name!r} is not a valid name: use a Python identifier such as "
-            "'x1' or 'theta' (no brackets, spaces or operators), so that strings "
-            "can use it and python-control does not read it as an indexed signal"
-        )
-    if name in RESERVED_NAMES:
-        raise ModelError(
-            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E... are "
-            "functions and constants of the expressions); rename it"
-        )
-    if name.startswith("_"):
-        raise ModelError(
-            f"{what} {name!r} starts with '_', which is reserved for zdcontrol's "
-            "internal symbols; rename it"
-        )
-    return name
 
 
 def as_symbol(item, what: str) -> sp.Symbol:
@@ -173,9 +115,18 @@ def _param_value(name: str, value) -> float:
             f"parameter {name!r} must have a real numeric value, got "
             f"{type(value).__name__} {value!r}"
         )
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer or fraction beyond double range
+        shown = str(sp.N(sp.Rational(value), 3))
+        number = math.inf
+    else:
+        shown = repr(number)
     if not math.isfinite(number):
-        raise ModelError(f"parameter {name!r} must be finite, got {number}")
+        raise ModelError(
+            f"parameter {name!r} must be finite in double precision (magnitude at "
+            f"most 1.8e308), got {shown}; rescale the units"
+        )
     return number
 
 
@@ -211,11 +162,12 @@ def check_params(params) -> dict[sp.Symbol, float]:
             f"{type(params).__name__}"
         )
     out: dict[sp.Symbol, float] = {}
+    names = []
     for key, value in params.items():
         sym = as_symbol(key, "a parameter name")
-        if sym in out or any(s.name == sym.name for s in out):
-            raise ModelError(f"duplicate parameter name {sym.name!r}")
+        names.append(sym.name)
         out[sym] = _param_value(sym.name, value)
+    check_distinct(names, "parameters")
     return out
 
 
@@ -272,32 +224,6 @@ def check_output_names(output, outputs, p: int) -> tuple[str, ...]:
     if len(set(names)) != len(names):
         raise ModelError(f"duplicate output names {list(names)}")
     return names
-
-
-def check_distinct(states, params) -> None:
-    """Check that states and parameters have distinct names.
-
-    Parameters
-    ----------
-    states, params : iterable of sympy.Symbol
-        The model's states and parameters.
-
-    Raises
-    ------
-    ModelError
-        Naming the duplicates.
-
-    Examples
-    --------
-    >>> import sympy as sp
-    >>> check_distinct([sp.Symbol("x")], [sp.Symbol("k")])
-    """
-    names = [s.name for s in states] + [p.name for p in params]
-    dupes = sorted({x for x in names if names.count(x) > 1})
-    if dupes:
-        raise ModelError(
-            f"duplicate name(s) {dupes}: states and parameters need distinct names"
-        )
 
 
 def check_signal_names(model) -> None:
