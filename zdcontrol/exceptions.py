@@ -303,8 +303,8 @@ class SingularityError(ZDControlError, ArithmeticError):
     >>> try:
     ...     zd.simulate(loop, np.linspace(0, 1, 11))
     ... except zd.SingularityError as err:
-    ...     print(err.t, err.x, err.value, err.tol)
-    0.0 [0. 0. 0. 0.] 0.0 1e-06
+    ...     print(err.t, err.x, err.value, err.tol == ctrl.design.guards[0].tol)
+    0.0 [0. 0. 0. 0.] 0.0 True
     """
 
     def __init__(self, message: str, t: float, x, tol: float, value: float):

@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True)
 class VectorRelativeDegree:
     """The relative degrees of a model and its decoupling matrix.
 
@@ -117,7 +117,7 @@ class VectorRelativeDegree:
         return self.decoupling
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True)
 class RelativeDegree(VectorRelativeDegree):
     """The one-output view of :class:`VectorRelativeDegree`.
 
