@@ -12,11 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from ..exceptions import ArgumentTypeError
+from ..exceptions import ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
+from ..model.base import require_siso
 from ..symbolic.names import lambdify
 from ..symbolic.signals import reference_signal_names, signal_index
-from .controllers import ControllerDesign
+from .block import ControllerDesign
 
 __all__ = ["ControllerLaw", "controller_law", "reference_values"]
 
@@ -53,6 +54,11 @@ class ControllerLaw:
         divide by it), else None.
     decoupling : sympy.Expr
         ``a(x) = L_G L_f^{r-1} h``, symbolic parameters.
+    umax : float, default inf
+        The guard's largest admissible ``|u|`` (static laws that divide).
+    advice : str, default ""
+        What the guard's singularity message advises, from the model's Case
+        (see :class:`~zdcontrol.symbolic.iosys.Guard`).
 
     Examples
     --------
@@ -73,6 +79,8 @@ class ControllerLaw:
     u0: float
     tol: float | None
     decoupling: sp.Expr
+    umax: float = float("inf")
+    advice: str = ""
 
     @property
     def input_names(self) -> list[str]:
@@ -115,13 +123,17 @@ def controller_law(controller) -> ControllerLaw:
     ------
     ArgumentTypeError
         If ``controller`` carries no symbolic law and design.
+    DesignError
+        For a controller of several inputs or outputs, or of a numeric
+        model: the digital tools are single-input single-output and symbolic
+        so far (the message says which limit).
 
     Examples
     --------
     >>> import zdcontrol as zd
     >>> law = controller_law(zd.zd_controller(zd.plants.flexible_joint(), 10))
-    >>> law.kind, law.own_state is None, law.tol
-    ('zd', True, 1e-06)
+    >>> law.kind, law.own_state is None, round(law.tol, 6)  # 1e-6 |a|
+    ('zd', True, 0.026833)
     >>> controller_law(42)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -135,6 +147,13 @@ def controller_law(controller) -> ControllerLaw:
             f"got {type(controller).__name__}"
         )
     system = design.system
+    require_siso(system, f"sampling and C export of {controller.name}")
+    if not system.symbolic:
+        raise DesignError(
+            f"sampling and C export of {controller.name} for a numeric model: "
+            f"{system.name} has no symbolic law to sample or print; the digital "
+            "tools need an AffineSystem design"
+        )
     if not design.states:
         own, law = None, design.law
     elif len(design.states) == 1 and design.law == design.states[0]:
@@ -146,7 +165,7 @@ def controller_law(controller) -> ControllerLaw:
             f"has the states {list(design.states)} and u = {design.law}"
         )
     guards = design.guards
-    tol = float(guards[0].tol) if (own is None and guards) else None
+    guard = guards[0] if (own is None and guards) else None
     return ControllerLaw(
         name=str(controller.name),
         kind=design.kind,
@@ -157,8 +176,10 @@ def controller_law(controller) -> ControllerLaw:
         own_state=own,
         law=law,
         u0=float(design.x0[0]) if design.x0 else 0.0,
-        tol=tol,
+        tol=None if guard is None else float(guard.tol),
         decoupling=design.decoupling,
+        umax=float("inf") if guard is None else float(guard.max_ratio),
+        advice="" if guard is None else guard.advice,
     )
 
 
