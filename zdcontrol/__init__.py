@@ -10,93 +10,109 @@ them with :func:`control.interconnect`; :func:`simulate` runs the loop.
 The namespace holds the toolbox only. The paper's application (Figures 3-8,
 the flexible-joint comparison study and the ``zdcontrol`` command line) is the
 subpackage :mod:`zdcontrol.paper`, built on top of it.
+
+Importing the package is cheap: a public name is imported from its module the
+first time it is used (:pep:`562`), so ``import zdcontrol`` loads neither
+python-control, sympy nor the optional extras until a name needs them.
 """
 
-from . import plants
-from .analysis.animate import Linkage, animate, linkage_of, save_animation
-from .analysis.explore import explore
-from .analysis.metrics import (
-    TrackingMetrics,
-    convergence_time,
-    per_output_metrics,
-    tracking_metrics,
-)
-from .analysis.study import Scenario, compare, overlay_plot, run_loop, step_table
-from .base.outcome import RunOutcome
-from .blocks.baselines import (
-    LQRDesign,
-    PIDDesign,
-    decentralized_pid,
-    flat_reference_map,
-    linearize,
-    lqr_tracker,
-    mimo_lqr_tracker,
-    operating_point,
-    pid_controller,
-)
-from .blocks.controllers import (
-    ControllerBlock,
-    ControllerDesign,
-    MIMOControllerBlock,
-    controller_block,
-    gd_controller,
-    zd_controller,
-    zgd_controller,
-)
-from .blocks.loop import closed_loop, plant_block
-from .blocks.reference import reference, smooth_step
-from .blocks.robust import (
-    error_stages,
-    integral_zgd_controller,
-    regularized_zd_controller,
-    zg_controller,
-)
-from .blocks.saturation import saturation
-from .design.activations import finite_time_bound
-from .design.lambdas import zd_coefficients
-from .design.record import MIMODesign, ZDDesign, mimo_design, zd_design
-from .digital import (
-    SampledController,
-    SampledObserver,
-    export_c,
-    extended_observer,
-    sampled,
-    simulate_sampled,
-)
-from .exceptions import (
-    ArgumentError,
-    ArgumentTypeError,
-    CacheWarning,
-    DBZWarning,
-    DesignError,
-    DivergenceError,
-    ExpressionError,
-    MissingDependencyError,
-    ModelError,
-    OutputError,
-    OutputExistsError,
-    ReferenceSignalError,
-    RelativeDegreeError,
-    SimulationError,
-    SingularityError,
-    UnsafeDirectoryError,
-    ZDControlError,
-    ZeroDynamicsWarning,
-)
-from .model.affine import AffineSystem
-from .model.structure import (
-    RelativeDegree,
-    VectorRelativeDegree,
-    vector_relative_degree,
-)
-from .model.zero_dynamics import ZeroDynamics, zero_dynamics
-from .sim.backends.fused import CompiledLoop, FallbackWarning, compile_loop
-from .sim.many import simulate_many
-from .sim.montecarlo import monte_carlo, uncertain_params
-from .sim.response import RunInfo
-from .sim.simulate import initial_state, simulate
-from .symbolic.iosys import Guard, SymbolicIOSystem
-from .symbolic.lie import lie_derivative
+from __future__ import annotations
+
+import importlib
+from difflib import get_close_matches
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from . import digital as digital
+    from . import paper as paper
+    from . import plants
+    from .analysis.animate import Linkage, animate, linkage_of, save_animation
+    from .analysis.explore import explore
+    from .analysis.metrics import (
+        TrackingMetrics,
+        convergence_time,
+        per_output_metrics,
+        tracking_metrics,
+    )
+    from .analysis.study import Scenario, compare, overlay_plot, run_loop, step_table
+    from .base.outcome import RunOutcome
+    from .blocks.baselines import (
+        LQRDesign,
+        PIDDesign,
+        decentralized_pid,
+        flat_reference_map,
+        linearize,
+        lqr_tracker,
+        mimo_lqr_tracker,
+        operating_point,
+        pid_controller,
+    )
+    from .blocks.controllers import (
+        ControllerBlock,
+        ControllerDesign,
+        MIMOControllerBlock,
+        controller_block,
+        gd_controller,
+        zd_controller,
+        zgd_controller,
+    )
+    from .blocks.loop import closed_loop, plant_block
+    from .blocks.reference import reference, smooth_step
+    from .blocks.robust import (
+        error_stages,
+        integral_zgd_controller,
+        regularized_zd_controller,
+        zg_controller,
+    )
+    from .blocks.saturation import saturation
+    from .design.activations import finite_time_bound
+    from .design.lambdas import zd_coefficients
+    from .design.record import MIMODesign, ZDDesign, mimo_design, zd_design
+    from .digital import (
+        SampledController,
+        SampledObserver,
+        export_c,
+        extended_observer,
+        sampled,
+        simulate_sampled,
+    )
+    from .exceptions import (
+        ArgumentError,
+        ArgumentTypeError,
+        CacheWarning,
+        DBZWarning,
+        DesignError,
+        DivergenceError,
+        ExpressionError,
+        MissingDependencyError,
+        ModelError,
+        OutputError,
+        OutputExistsError,
+        ReferenceSignalError,
+        RelativeDegreeError,
+        SimulationError,
+        SingularityError,
+        UnknownNameError,
+        UnsafeDirectoryError,
+        ZDControlError,
+        ZeroDynamicsWarning,
+    )
+    from .model.affine import AffineSystem
+    from .model.structure import (
+        RelativeDegree,
+        VectorRelativeDegree,
+        vector_relative_degree,
+    )
+    from .model.zero_dynamics import ZeroDynamics, zero_dynamics
+    from .sim.backends.fused import CompiledLoop, FallbackWarning, compile_loop
+    from .sim.many import simulate_many
+    from .sim.montecarlo import monte_carlo, uncertain_params
+    from .sim.response import RunInfo
+    from .sim.simulate import initial_state, simulate
+    from .symbolic.iosys import Guard, SymbolicIOSystem
+    from .symbolic.lie import lie_derivative
+
+__version__ = "0.1.0"
 
 __version__ = "0.1.0"
 
@@ -135,6 +151,7 @@ __all__ = [
     "SingularityError",
     "SymbolicIOSystem",
     "TrackingMetrics",
+    "UnknownNameError",
     "UnsafeDirectoryError",
     "VectorRelativeDegree",
     "ZDControlError",
@@ -191,3 +208,173 @@ __all__ = [
     "zg_controller",
     "zgd_controller",
 ]
+
+# Where each public name lives, relative to this package.
+_MODULES: dict[str, tuple[str, ...]] = {
+    ".analysis.animate": (
+        "Linkage",
+        "animate",
+        "linkage_of",
+        "save_animation",
+    ),
+    ".analysis.explore": ("explore",),
+    ".analysis.metrics": (
+        "TrackingMetrics",
+        "convergence_time",
+        "per_output_metrics",
+        "tracking_metrics",
+    ),
+    ".analysis.study": (
+        "Scenario",
+        "compare",
+        "overlay_plot",
+        "run_loop",
+        "step_table",
+    ),
+    ".base.outcome": ("RunOutcome",),
+    ".blocks.baselines": (
+        "LQRDesign",
+        "PIDDesign",
+        "decentralized_pid",
+        "flat_reference_map",
+        "linearize",
+        "lqr_tracker",
+        "mimo_lqr_tracker",
+        "operating_point",
+        "pid_controller",
+    ),
+    ".blocks.controllers": (
+        "ControllerBlock",
+        "ControllerDesign",
+        "MIMOControllerBlock",
+        "controller_block",
+        "gd_controller",
+        "zd_controller",
+        "zgd_controller",
+    ),
+    ".blocks.loop": (
+        "closed_loop",
+        "plant_block",
+    ),
+    ".blocks.reference": (
+        "reference",
+        "smooth_step",
+    ),
+    ".blocks.robust": (
+        "error_stages",
+        "integral_zgd_controller",
+        "regularized_zd_controller",
+        "zg_controller",
+    ),
+    ".blocks.saturation": ("saturation",),
+    ".design.activations": ("finite_time_bound",),
+    ".design.lambdas": ("zd_coefficients",),
+    ".design.record": (
+        "MIMODesign",
+        "ZDDesign",
+        "mimo_design",
+        "zd_design",
+    ),
+    ".digital": (
+        "SampledController",
+        "SampledObserver",
+        "export_c",
+        "extended_observer",
+        "sampled",
+        "simulate_sampled",
+    ),
+    ".exceptions": (
+        "ArgumentError",
+        "ArgumentTypeError",
+        "CacheWarning",
+        "DBZWarning",
+        "DesignError",
+        "DivergenceError",
+        "ExpressionError",
+        "MissingDependencyError",
+        "ModelError",
+        "OutputError",
+        "OutputExistsError",
+        "ReferenceSignalError",
+        "RelativeDegreeError",
+        "SimulationError",
+        "SingularityError",
+        "UnknownNameError",
+        "UnsafeDirectoryError",
+        "ZDControlError",
+        "ZeroDynamicsWarning",
+    ),
+    ".model.affine": ("AffineSystem",),
+    ".model.structure": (
+        "RelativeDegree",
+        "VectorRelativeDegree",
+        "vector_relative_degree",
+    ),
+    ".model.zero_dynamics": (
+        "ZeroDynamics",
+        "zero_dynamics",
+    ),
+    ".sim.backends.fused": (
+        "CompiledLoop",
+        "FallbackWarning",
+        "compile_loop",
+    ),
+    ".sim.many": ("simulate_many",),
+    ".sim.montecarlo": (
+        "monte_carlo",
+        "uncertain_params",
+    ),
+    ".sim.response": ("RunInfo",),
+    ".sim.simulate": (
+        "initial_state",
+        "simulate",
+    ),
+    ".symbolic.iosys": (
+        "Guard",
+        "SymbolicIOSystem",
+    ),
+    ".symbolic.lie": ("lie_derivative",),
+}
+_HOME = {name: module for module, names in _MODULES.items() for name in names}
+# Subpackages reachable as attributes (``zd.plants``, ``zd.paper``, ``zd.digital``).
+_SUBPACKAGES = ("digital", "paper", "plants")
+
+
+# Hidden from type checkers, which see the names through the imports above and
+# so still report a misspelled ``zd.name``.
+if not TYPE_CHECKING:
+
+    def __getattr__(name: str) -> object:
+        """Import a public name, or a subpackage, the first time it is used."""
+        if name in _HOME:
+            value = getattr(importlib.import_module(_HOME[name], __name__), name)
+        elif name in _SUBPACKAGES:
+            value = importlib.import_module(f".{name}", __name__)
+        else:
+            raise _unknown(name)
+        globals()[name] = value
+        return value
+
+
+def __dir__() -> list[str]:
+    """The public names (``__all__``), the subpackages and the module's own."""
+    return sorted({*globals(), *__all__, *_SUBPACKAGES})
+
+
+def _unknown(name: str) -> AttributeError:
+    """The error for a name zdcontrol does not have, with the close matches."""
+    from .exceptions import UnknownNameError
+
+    # A dunder is a protocol probe (``__wrapped__``, ...), never a misspelling.
+    dunder = name.startswith("__") and name.endswith("__")
+    close = [] if dunder else get_close_matches(name, [*__all__, *_SUBPACKAGES], n=3)
+    if close:
+        *most, last = (repr(c) for c in close)
+        hint = f"did you mean {', '.join(most) + ' or ' if most else ''}{last}?"
+    else:
+        hint = "dir(zdcontrol) lists the public names"
+    return UnknownNameError(
+        f"module {__name__!r} has no attribute {name!r}; {hint}",
+        name=name,
+        obj=None,
+    )

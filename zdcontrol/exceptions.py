@@ -26,6 +26,7 @@ __all__ = [
     "RelativeDegreeError",
     "SimulationError",
     "SingularityError",
+    "UnknownNameError",
     "UnsafeDirectoryError",
     "ZDControlError",
     "ZeroDynamicsWarning",
@@ -90,6 +91,25 @@ class MissingDependencyError(ZDControlError, ImportError):
     >>> import zdcontrol as zd
     >>> issubclass(zd.MissingDependencyError, ImportError)
     True
+    """
+
+
+class UnknownNameError(ZDControlError, AttributeError):
+    """A name that the ``zdcontrol`` namespace does not have.
+
+    The message names the closest public names (a misspelling) or points to
+    ``dir(zdcontrol)``.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> try:
+    ...     zd.zd_controler
+    ... except zd.UnknownNameError as err:
+    ...     print(isinstance(err, AttributeError), err.name)
+    ...     print(str(err).split("; ")[1])
+    True zd_controler
+    did you mean 'zd_controller', 'zgd_controller' or 'zg_controller'?
     """
 
 
