@@ -1,10 +1,28 @@
-"""Shared fixtures: the paper's plant with both outputs."""
+"""Shared fixtures: the paper's plant with both outputs.
+
+Under pytest-xdist every worker gets a numba cache of its own (a
+subdirectory of the user's cache, kept between runs), so that two workers
+never write the same cache file at the same time.
+"""
+
+import os
 
 import numpy as np
 import pytest
 import sympy as sp
 
 from zdcontrol.plants import TABLE1, flexible_joint
+from zdcontrol.sim.loader import cache_dir
+
+
+def _worker_cache() -> None:
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    root = cache_dir() if worker else None
+    if root is not None:
+        os.environ["ZDCONTROL_CACHE_DIR"] = os.path.join(root, f"pytest-{worker}")
+
+
+_worker_cache()
 
 
 @pytest.fixture(scope="session")
