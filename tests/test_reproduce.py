@@ -155,10 +155,11 @@ def test_cli_unwritable_out_dir(tmp_path, capsys):
     assert "--out: cannot write into" in err and "cannot be created" in err
 
 
-def test_console_entry_point_unknown_figure(tmp_path):
+@pytest.mark.parametrize("module", ["zdcontrol.cli", "zdcontrol"])
+def test_console_entry_point_unknown_figure(tmp_path, module):
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.run(
-        [sys.executable, "-m", "zdcontrol.cli", "reproduce", "--figures", "2"],
+        [sys.executable, "-m", module, "reproduce", "--figures", "2"],
         cwd=tmp_path,
         env=env,
         capture_output=True,

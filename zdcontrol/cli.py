@@ -1,4 +1,4 @@
-"""The ``zdcontrol`` console entry point (``python -m zdcontrol.cli``).
+"""The ``zdcontrol`` console entry point (also ``python -m zdcontrol``).
 
 The command line belongs to the paper's application and lives in
 :mod:`zdcontrol.paper.cli`; this module is the entry point only, the one
