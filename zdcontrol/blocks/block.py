@@ -31,6 +31,7 @@ from ..design.terms import Terms, model_terms
 from ..exceptions import ArgumentTypeError, DesignError, ModelError
 from ..model.algebra import NumericAlgebra, SymbolicAlgebra
 from ..model.structure import divisor_name
+from ..model.summary import shorten, summary_text
 from ..symbolic.iosys import TIME, Guard, SymbolicIOSystem
 from ..symbolic.names import check_distinct, normal_form
 from ..symbolic.parsing import check_expression
@@ -42,7 +43,7 @@ __all__ = ["ControllerBlock", "ControllerDesign", "check_name", "controller_bloc
 NUMERIC_LAW = sp.Symbol("numeric_law", real=True)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ControllerDesign(ZDDesign):
     """A :class:`~zdcontrol.ZDDesign` completed by a control law.
 
@@ -105,6 +106,54 @@ class ControllerDesign(ZDDesign):
         if self.law is None:
             return ()
         return (self.law,) if self.system.ninputs == 1 else tuple(self.law)
+
+    def summary_rows(self) -> list[tuple[str, str]]:
+        """What ``print(design)`` shows: the design's rows, then the law's.
+
+        Returns
+        -------
+        list of (str, str)
+            Those of :meth:`ZDDesign.summary_rows
+            <zdcontrol.ZDDesign.summary_rows>`, then the law's kind and
+            settings, its own states, each input's command (shortened: the
+            full expressions are ``law`` and ``dynamics``) and the guards.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> ctrl = zd.zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
+        >>> rows = dict(ctrl.design.summary_rows())
+        >>> rows["law"], rows["settings"], rows["d(u)/dt"][:12]
+        ('zgd', 'eta = 1e-05', '-1.0e-5*K_g*')
+        """
+        rows = super().summary_rows()
+        rows.append(("law", self.kind))
+        if self.settings:
+            rows.append(
+                (
+                    "settings",
+                    ", ".join(f"{k} = {v:.6g}" for k, v in self.settings.items()),
+                )
+            )
+        if self.law is None:
+            rows.append(("commands", "evaluated numerically at every call"))
+            return rows
+        for name, expr in zip(self.state_names, self.dynamics, strict=True):
+            rows.append((f"d({name})/dt", shorten(expr)))
+        for name, expr in zip(self.system.inputs, self.commands, strict=True):
+            rows.append((name, shorten(expr)))
+        for guard in self.guards:
+            limit = f"|{guard.description}| >= {guard.tol:.6g}"
+            if guard.max_ratio != float("inf"):
+                limit += f", |u| <= {guard.max_ratio:.6g}"
+            rows.append(("guard", limit))
+        return list(dict.fromkeys(rows))
+
+    def __repr__(self) -> str:
+        return (
+            f"ControllerDesign(kind={self.kind!r}, system={self.system.name!r}, "
+            f"degrees={self.degrees}, orders={self.orders}, case={self.case})"
+        )
 
 
 def _references(design: ZDDesign) -> tuple[list, list]:
@@ -237,6 +286,19 @@ class ControllerBlock(SymbolicIOSystem):
 
     def __reduce__(self):
         return (_rebuild, (self.design, self.name, dict(self.params)))
+
+    def __str__(self) -> str:
+        title = (
+            f"<ControllerBlock>: {self.name} ({self.design.kind} law for "
+            f"{self.design.system.name})"
+        )
+        rows = [
+            (f"inputs ({self.ninputs})", ", ".join(self.input_labels)),
+            (f"outputs ({self.noutputs})", ", ".join(self.output_labels)),
+            (f"states ({self.nstates})", ", ".join(self.state_labels) or "none"),
+            *self.design.summary_rows(),
+        ]
+        return summary_text(title, rows)
 
     def _repr_latex_(self) -> str:
         d = self.design

@@ -23,6 +23,7 @@ from ..base.validation import check_int
 from ..exceptions import ArgumentTypeError, DesignError
 from ..model.base import is_model
 from ..model.structure import VectorRelativeDegree, vector_relative_degree
+from ..model.summary import html_table, numbers, structure_rows, summary_text
 from ..model.zero_dynamics import warn_zero_dynamics
 from ..symbolic.signals import reference_names, reference_symbols
 from .lambdas import check_lambdas, zd_coefficients
@@ -199,6 +200,47 @@ class ZDDesign:
     def numeric(self):
         """The model's ``numeric``: its parameter values put into an expression."""
         return self.system.numeric
+
+    def summary_rows(self) -> list[tuple[str, str]]:
+        """What ``print(design)`` shows, as (label, value) rows.
+
+        Returns
+        -------
+        list of (str, str)
+            The model, the degrees and orders, the lambdas and coefficients
+            of the ZD polynomial, then the structure analysis' rows.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> rows = dict(zd.zd_design(zd.plants.flexible_joint(), 10).summary_rows())
+        >>> rows["lambdas"], rows["coefficients"]
+        ('10, 10, 10, 10', '40, 600, 4000, 10000')
+        """
+        system = self.system
+        rows = [
+            (
+                "model",
+                f"{system.name} ({system.nstates} states, {system.ninputs} "
+                f"input(s), {system.noutputs} output(s))",
+            ),
+            ("orders", ", ".join(str(o) for o in self.orders)),
+            ("lambdas", numbers(self.lambdas)),
+            ("coefficients", numbers(self.coefficients)),
+        ]
+        return rows + structure_rows(self.structure)
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(system={self.system.name!r}, "
+            f"degrees={self.degrees}, orders={self.orders}, case={self.case})"
+        )
+
+    def __str__(self) -> str:
+        return summary_text(repr(self), self.summary_rows())
+
+    def _repr_html_(self) -> str:
+        return html_table(repr(self), self.summary_rows())
 
     def integral_terms(self, integrals: Sequence):
         """``c_{r+1} xi_1 + ... + c_{r+m} xi_m`` for a design of order ``r + m``.

@@ -33,6 +33,7 @@ from ..symbolic.lie import _exact_floats, _exact_values, is_zero, tidy
 from ..symbolic.names import lambdify
 from .base import is_model
 from .cases import classify_decoupling
+from .summary import html_table, structure_rows, summary_text
 
 __all__ = [
     "RelativeDegree",
@@ -115,6 +116,17 @@ class VectorRelativeDegree:
     def decoupling_matrix(self) -> Any:
         """The ``p x m`` decoupling matrix (also for the one-output view)."""
         return self.decoupling
+
+    def __str__(self) -> str:
+        return summary_text(self._title(), structure_rows(self))
+
+    def _repr_html_(self) -> str:
+        return html_table(self._title(), structure_rows(self))
+
+    def _title(self) -> str:
+        case = {1: "Case I", 2: "Case II", None: "Case undecided"}[self.case]
+        degrees = ", ".join(str(d) for d in self.degrees)
+        return f"{type(self).__name__} ({degrees}; {case})"
 
 
 @dataclass(frozen=True)
