@@ -22,6 +22,7 @@ __all__ = [
     "ModelError",
     "OutputError",
     "OutputExistsError",
+    "PathRangeWarning",
     "ReferenceSignalError",
     "RelativeDegreeError",
     "SimulationError",
@@ -319,7 +320,7 @@ class SingularityError(ZDControlError, ArithmeticError):
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore", zd.DBZWarning)
     ...     ctrl = zd.zd_controller(plant, 5.0)
-    >>> loop = zd.closed_loop(plant, ctrl, zd.reference("sin(t)", 2))
+    >>> loop = zd.closed_loop(plant, ctrl, zd.reference("0.5 + 0.25*sin(t)", 2))
     >>> try:
     ...     zd.simulate(loop, np.linspace(0, 1, 11))
     ... except zd.SingularityError as err:
@@ -350,6 +351,27 @@ class DBZWarning(UserWarning):
     ...     ctrl = zd.zd_controller(plant, 5.0)
     >>> [w.category.__name__ for w in caught]
     ['DBZWarning']
+    """
+
+
+class PathRangeWarning(UserWarning):
+    """A reference path leaves the range of the output it is for.
+
+    Raised by :func:`~zdcontrol.closed_loop` when the output ``h(x)`` is
+    provably never below (or above) a value the path takes, as
+    ``y2 = x1^2 + x3^2 >= 0`` against ``0.5 sin(t)``: no state gives that
+    value, so the loop cannot track the path there.
+
+    Examples
+    --------
+    >>> import warnings, zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint(output="nonlinear")
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     ctrl = zd.zgd_controller(plant, [5, 5], eta=1e3)
+    ...     loop = zd.closed_loop(plant, ctrl, zd.reference("0.5*sin(t)", 2))
+    >>> [w.category.__name__ for w in caught]
+    ['PathRangeWarning']
     """
 
 

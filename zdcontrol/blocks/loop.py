@@ -38,6 +38,7 @@ from ..exceptions import (
 from ..model.base import is_model
 from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import signal_index
+from .ranges import check_path_range
 
 __all__ = ["LoopSignals", "closed_loop", "loop_signals", "plant_block"]
 
@@ -472,6 +473,13 @@ def closed_loop(
         If a linear controller stabilizes the loop only with the other
         ``error_sign`` (see there).
 
+    Warns
+    -----
+    PathRangeWarning
+        If a reference path leaves the range of its output on the whole
+        state space (see :func:`~zdcontrol.blocks.ranges.output_bounds`), as
+        ``0.5 sin(t)`` for ``y2 = x1^2 + x3^2 >= 0``.
+
     See Also
     --------
     plant_block : The plant alone as a python-control block.
@@ -509,6 +517,8 @@ def closed_loop(
             f"single-input plant), got {actuator.ninputs}"
         )
     _check_names(pblock, sig, controller, reference, actuator)
+    if is_model(plant):
+        check_path_range(plant, reference)
     args = (pblock, sig, controller, reference, actuator, (disturbance, noise))
     loop = _wire(*args, error_sign or 1, name)
     reads = any(e in controller.input_labels for e in sig.errors)

@@ -19,7 +19,6 @@ import numpy as np
 
 from ..analysis.study import run_loop
 from ..base.outcome import RunOutcome
-from ..blocks.loop import closed_loop
 from ..exceptions import DBZWarning, SingularityError
 from ..sim.options import Method
 from .scenarios import ControllerSpec, FigureScenario, feasible_variant
@@ -291,7 +290,7 @@ def figure6_runs(scenario: FigureScenario, quick: bool) -> dict:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DBZWarning)
         ctrl = spec.build(system)
-    loop = closed_loop(system, ctrl, scenario.reference(ctrl.design.degree))
+    loop = scenario.closed_loop(system, ctrl)
     run = run_controller(scenario, spec, loop=loop, label="ZD")
     rng = np.random.default_rng(FIGURE6_SEED)
     others = []

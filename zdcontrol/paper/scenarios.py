@@ -11,9 +11,11 @@ runs them.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
+import control as ct
 import numpy as np
 
 from ..blocks.controllers import (
@@ -24,7 +26,7 @@ from ..blocks.controllers import (
 )
 from ..blocks.loop import closed_loop
 from ..blocks.reference import reference
-from ..exceptions import DesignError
+from ..exceptions import DesignError, PathRangeWarning
 from ..model.affine import AffineSystem
 from ..plants import flexible_joint
 from ..sim.options import Method
@@ -270,7 +272,30 @@ class FigureScenario:
         """
         system = system or self.plant()
         ctrl = spec.build(system)
-        return closed_loop(system, ctrl, self.reference(ctrl.design.degree))
+        return self.closed_loop(system, ctrl)
+
+    def closed_loop(self, system, ctrl) -> ct.InterconnectedSystem:
+        """The loop of ``ctrl`` on ``system`` with this scenario's path.
+
+        The paper's y2 paths leave the range ``y2 >= 0`` of the nonlinear
+        output (Figures 6-8): the report measures and states where (the
+        feasibility entries), so :class:`~zdcontrol.PathRangeWarning` is not
+        repeated here.
+
+        Parameters
+        ----------
+        system : AffineSystem
+            The plant model.
+        ctrl : ControllerBlock
+            The controller.
+
+        Returns
+        -------
+        control.InterconnectedSystem
+        """
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", PathRangeWarning)
+            return closed_loop(system, ctrl, self.reference(ctrl.design.degree))
 
     def timepts(self, horizon: float | None = None) -> np.ndarray:
         """Output sample times ``0, dt, ..., horizon``.
