@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Sequence
-from typing import NoReturn
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple, NoReturn
 
 from ..base.files import OutputDirectory
 from ..exceptions import ArgumentError, ZDControlError
@@ -95,94 +95,98 @@ def _run_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _add_force(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="replace files in --out that zdcontrol did not write (by default "
+class _Command(NamedTuple):
+    """One sub-command: its ``--help`` texts, its arguments and its runner."""
+
+    help: str
+    description: str
+    arguments: tuple[tuple[str, dict[str, Any]], ...]
+    run: Callable[[argparse.Namespace], int]
+
+
+#: ``--force``, which every sub-command takes.
+_FORCE = (
+    "--force",
+    {
+        "action": "store_true",
+        "help": "replace files in --out that zdcontrol did not write (by default "
         "only its own files, listed in --out's .zdcontrol-manifest.json, are "
         "replaced)",
-    )
+    },
+)
 
-
-def add_reproduce_arguments(parser: argparse.ArgumentParser) -> None:
-    """Set up the ``zdcontrol reproduce`` sub-command.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The sub-command's parser.
-
-    Returns
-    -------
-    None
-        The arguments and the ``run`` default are added to ``parser``.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> parser = argparse.ArgumentParser(prog="zdcontrol reproduce")
-    >>> add_reproduce_arguments(parser)
-    >>> args = parser.parse_args(["--quick", "--figures", "3,4"])
-    >>> args.out, args.figures, args.quick, args.force, callable(args.run)
-    ('zdcontrol-results', '3,4', True, False, True)
-    """
-    parser.add_argument(
-        "--out",
-        default="zdcontrol-results",
-        help="output directory (default: ./zdcontrol-results)",
-    )
-    parser.add_argument(
-        "--figures",
-        default=None,
-        help="comma-separated figures to make, from 3-8 (default: all)",
-    )
-    parser.add_argument(
-        "--quick",
-        action="store_true",
-        help="shorter horizons and fewer runs (a quick check, as in the tests)",
-    )
-    _add_force(parser)
-    parser.set_defaults(run=_run_reproduce)
-
-
-def add_compare_arguments(parser: argparse.ArgumentParser) -> None:
-    """Set up the ``zdcontrol compare`` sub-command.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The sub-command's parser.
-
-    Returns
-    -------
-    None
-        The arguments and the ``run`` default are added to ``parser``.
-
-    Examples
-    --------
-    >>> import argparse
-    >>> parser = argparse.ArgumentParser(prog="zdcontrol compare")
-    >>> add_compare_arguments(parser)
-    >>> args = parser.parse_args(["--out", "results", "--quick"])
-    >>> args.out, args.quick, args.backend, args.force, callable(args.run)
-    ('results', True, 'auto', False, True)
-    """
-    parser.add_argument("--out", required=True, help="output directory")
-    parser.add_argument(
-        "--quick", action="store_true", help="6 s horizons, 50 samples/s"
-    )
-    parser.add_argument(
-        "--backend",
-        default="auto",
-        choices=BACKENDS,
-        help="simulation backend (default: %(default)s)",
-    )
-    _add_force(parser)
-    parser.set_defaults(run=_run_compare)
+#: The sub-commands, in ``--help`` order.
+_COMMANDS = {
+    "reproduce": _Command(
+        help="reproduce the paper's Figures 3-8",
+        description="Run the paper's Figures 3-8 and write the PNGs, "
+        "results.json and report.md.",
+        arguments=(
+            (
+                "--out",
+                {
+                    "default": "zdcontrol-results",
+                    "help": "output directory (default: ./zdcontrol-results)",
+                },
+            ),
+            (
+                "--figures",
+                {
+                    "default": None,
+                    "help": "comma-separated figures to make, from 3-8 (default: all)",
+                },
+            ),
+            (
+                "--quick",
+                {
+                    "action": "store_true",
+                    "help": "shorter horizons and fewer runs (a quick check, "
+                    "as in the tests)",
+                },
+            ),
+            _FORCE,
+        ),
+        run=_run_reproduce,
+    ),
+    "compare": _Command(
+        help="compare ZD/ZGD/GD/PID/LQR over scenarios",
+        description="Run the flexible-joint and two-link arm comparison "
+        "studies and write comparison.csv, comparison.md, step_info.csv, "
+        "arm_comparison.csv and one PNG per scenario.",
+        arguments=(
+            ("--out", {"required": True, "help": "output directory"}),
+            (
+                "--quick",
+                {"action": "store_true", "help": "6 s horizons, 50 samples/s"},
+            ),
+            (
+                "--backend",
+                {
+                    "default": "auto",
+                    "choices": BACKENDS,
+                    "help": "simulation backend (default: %(default)s)",
+                },
+            ),
+            _FORCE,
+        ),
+        run=_run_compare,
+    ),
+}
 
 
 def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
+    """The ``zdcontrol`` parser and its sub-commands' parsers, by name.
+
+    Examples
+    --------
+    >>> parser, commands = _parsers()
+    >>> args = parser.parse_args(["reproduce", "--quick", "--figures", "3,4"])
+    >>> args.out, args.figures, args.quick, args.force, args.run is _run_reproduce
+    ('zdcontrol-results', '3,4', True, False, True)
+    >>> args = parser.parse_args(["compare", "--out", "results", "--quick"])
+    >>> args.out, args.quick, args.backend, args.force, args.run is _run_compare
+    ('results', True, 'auto', False, True)
+    """
     common: dict = {
         "epilog": EXIT_CODES,
         "formatter_class": argparse.RawDescriptionHelpFormatter,
@@ -194,25 +198,14 @@ def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
         **common,
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    commands = {
-        "reproduce": sub.add_parser(
-            "reproduce",
-            help="reproduce the paper's Figures 3-8",
-            description="Run the paper's Figures 3-8 and write the PNGs, "
-            "results.json and report.md.",
-            **common,
-        ),
-        "compare": sub.add_parser(
-            "compare",
-            help="compare ZD/ZGD/GD/PID/LQR over scenarios",
-            description="Run the flexible-joint and two-link arm comparison "
-            "studies and write comparison.csv, comparison.md, step_info.csv, "
-            "arm_comparison.csv and one PNG per scenario.",
-            **common,
-        ),
-    }
-    add_reproduce_arguments(commands["reproduce"])
-    add_compare_arguments(commands["compare"])
+    commands = {}
+    for name, command in _COMMANDS.items():
+        commands[name] = sub.add_parser(
+            name, help=command.help, description=command.description, **common
+        )
+        for flag, options in command.arguments:
+            commands[name].add_argument(flag, **options)
+        commands[name].set_defaults(run=command.run)
     return parser, commands
 
 
