@@ -315,6 +315,7 @@ def settling_time(e0: float, lam: float, p: float) -> float:
     Returns
     -------
     float
+        ``t_f``, in the time unit of ``1 / lambda``; 0 for ``e0 = 0``.
 
     Raises
     ------
@@ -347,21 +348,19 @@ def finite_time_bound(e0: float, lam: float, p: float) -> float:
 
     Parameters
     ----------
-    e0 : float
-        ``e_n(0)``.
-    lam : float
-        ``lambda_n`` > 0.
-    p : float
-        Exponent in (0, 1).
+    e0, lam, p : float
+        ``e_n(0)``, ``lambda_n`` and the exponent, checked as by
+        :func:`settling_time`.
 
     Returns
     -------
     float
+        The bound, never below ``settling_time(e0, lam, p)``.
 
     Raises
     ------
     ArgumentError, ArgumentTypeError
-        For values out of range or of the wrong type.
+        As :func:`settling_time`.
 
     Examples
     --------
