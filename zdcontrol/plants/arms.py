@@ -84,8 +84,23 @@ def _inverse(M: sp.Matrix) -> sp.Matrix:
     return M.adjugate() / det
 
 
-def _values(defaults, params, what):
-    return override_values(defaults, params, f"the parameters of {what}")
+def _arm(defaults, params, what, gravity: str):
+    """The symbols, angles, rates, rigid ``M, C, g`` and parameter values of an arm."""
+    values = override_values(defaults, params, f"the parameters of {what}")
+    s = _symbols()
+    q = sp.symbols("q1 q2", real=True)
+    dq = sp.symbols("dq1 dq2", real=True)
+    M, C, gv = _rigid(s, q, dq, gravity)
+    used = {s[k]: v for k, v in values.items()}
+    return s, q, dq, M, C, gv, used
+
+
+def _rigid_arm(params, what, gravity: str):
+    """A rigid arm's angles, rates, ``f = [dq, ddq(tau = 0)]``, ``M^-1`` and values."""
+    _, q, dq, M, C, gv, used = _arm(ARM, params, what, gravity)
+    Minv = _inverse(M)
+    f = [*dq, *(-Minv * (C * sp.Matrix(dq) + gv))]
+    return q, dq, f, Minv, used
 
 
 def two_link_arm(
@@ -107,6 +122,7 @@ def two_link_arm(
     Returns
     -------
     AffineSystem
+        The arm, its parameters' values in ``params``.
 
     Raises
     ------
@@ -119,24 +135,10 @@ def two_link_arm(
     >>> arm.vector_relative_degree().degrees, arm.inputs
     ((2, 2), ('tau1', 'tau2'))
     """
-    values = _values(ARM, params, "two_link_arm")
-    s = _symbols()
-    q = sp.symbols("q1 q2", real=True)
-    dq = sp.symbols("dq1 dq2", real=True)
-    M, C, gv = _rigid(s, q, dq, "horizontal")
-    Minv = _inverse(M)
-    acc = -Minv * (C * sp.Matrix(dq) + gv)
-    f = [*dq, *acc]
+    q, dq, f, Minv, used = _rigid_arm(params, "two_link_arm", "horizontal")
     G = sp.zeros(2, 2).col_join(Minv)
-    used = {s[k]: v for k, v in values.items()}
     return AffineSystem(
-        [*q, *dq],
-        f,
-        G,
-        list(q),
-        params=used,
-        name=name,
-        inputs=["tau1", "tau2"],
+        [*q, *dq], f, G, list(q), params=used, name=name, inputs=["tau1", "tau2"]
     )
 
 
@@ -166,6 +168,7 @@ def flexible_joint_arm(
     Returns
     -------
     AffineSystem
+        The eight-state arm, its parameters' values in ``params``.
 
     Raises
     ------
@@ -184,13 +187,11 @@ def flexible_joint_arm(
             f"flexible_joint_arm provides links=2 only, got links={links}; build "
             "other arms with AffineSystem from your own M, C, g"
         )
-    values = _values({**ARM, **FLEX}, params, "flexible_joint_arm")
-    s = _symbols()
-    q = sp.symbols("q1 q2", real=True)
-    dq = sp.symbols("dq1 dq2", real=True)
+    s, q, dq, M, C, gv, used = _arm(
+        {**ARM, **FLEX}, params, "flexible_joint_arm", "horizontal"
+    )
     th = sp.symbols("th1 th2", real=True)
     dth = sp.symbols("dth1 dth2", real=True)
-    M, C, gv = _rigid(s, q, dq, "horizontal")
     K = sp.diag(s["k1"], s["k2"])
     Jm = sp.diag(s["J1"], s["J2"])
     spring = K * (sp.Matrix(q) - sp.Matrix(th))
@@ -198,7 +199,6 @@ def flexible_joint_arm(
     motor = Jm.inv() * spring
     f = [*dq, *acc, *dth, *motor]
     G = sp.zeros(6, 2).col_join(Jm.inv())
-    used = {s[k]: v for k, v in values.items()}
     return AffineSystem(
         [*q, *dq, *th, *dth],
         f,
@@ -226,18 +226,19 @@ def pendubot(
     Parameters
     ----------
     params : mapping of str to float, optional
-        Overrides of :data:`ARM`.
+        Overrides of :data:`ARM`, as for :func:`two_link_arm`.
     name : str, default "pendubot"
         System name.
 
     Returns
     -------
     AffineSystem
+        The single-input arm, output ``y``.
 
     Raises
     ------
     ArgumentError, ArgumentTypeError
-        For an unknown parameter name or a bad value.
+        As :func:`two_link_arm`.
 
     Examples
     --------
@@ -245,16 +246,8 @@ def pendubot(
     >>> zd_.dimension, zd_.minimum_phase
     (2, False)
     """
-    values = _values(ARM, params, "pendubot")
-    s = _symbols()
-    q = sp.symbols("q1 q2", real=True)
-    dq = sp.symbols("dq1 dq2", real=True)
-    M, C, gv = _rigid(s, q, dq, "upright")
-    Minv = _inverse(M)
-    acc = -Minv * (C * sp.Matrix(dq) + gv)
-    f = [*dq, *acc]
+    q, dq, f, Minv, used = _rigid_arm(params, "pendubot", "upright")
     G = sp.zeros(2, 1).col_join(Minv[:, 0])
-    used = {s[k]: v for k, v in values.items()}
     return AffineSystem(
         [*q, *dq], f, G, q[0], params=used, name=name, inputs=["tau"], output="y"
     )
