@@ -508,7 +508,7 @@ def save_animation(
     Returns
     -------
     pathlib.Path
-        The file written.
+        The movie's file, named as ``path``.
 
     Raises
     ------

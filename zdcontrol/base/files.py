@@ -409,7 +409,7 @@ class OutputDirectory:
         Returns
         -------
         pathlib.Path
-            The file written.
+            ``self.path / name``, written and recorded in the manifest.
 
         Raises
         ------
@@ -452,14 +452,14 @@ class OutputDirectory:
         Parameters
         ----------
         name : str
-            A plain file name.
+            As :meth:`write_bytes`.
         text : str
-            The content.
+            The content, encoded as UTF-8.
 
         Returns
         -------
         pathlib.Path
-            The file written.
+            As :meth:`write_bytes`.
 
         Raises
         ------
@@ -487,7 +487,7 @@ class OutputDirectory:
         Returns
         -------
         pathlib.Path
-            The file written.
+            ``self.path / name``, holding the rendered figure.
 
         Raises
         ------

@@ -475,7 +475,7 @@ def save(
     Returns
     -------
     pathlib.Path
-        The file written.
+        ``out / name``.
 
     Raises
     ------
