@@ -43,6 +43,13 @@ def _name(scenario) -> str:
     return scenario.key.replace("figure", "Figure ")
 
 
+def _titled(fig: Figure, scenario, detail: str = "") -> Figure:
+    """``fig``, titled by the scenario's figure, title and ``detail`` (if any)."""
+    title = f"{_name(scenario)}: {_math(scenario.title)}"
+    fig.suptitle(f"{title} ({detail})" if detail else title)
+    return fig
+
+
 def _math(text: str) -> str:
     """The scenarios' plain names in mathtext: ``y1d,s1`` is y_{1d,s1}.
 
@@ -90,6 +97,24 @@ def _shade(ax, feasibility, label=True):
         )
 
 
+def _nonlinear_output_and_input(a, b, run, sc, tt, yd, law: str, ylim=None) -> None:
+    """Panels (a) ``y2`` against the desired path and (b) the input, of one run."""
+    a.plot(
+        run.time, run.signals["y"], label=f"$y_2 = x_1^2 + x_3^2$ ({law})", **_ACTUAL
+    )
+    a.plot(tt, yd, label=f"desired {_math(sc.path_name)}", **_DESIRED)
+    _stop_marker(a, run)
+    if ylim is not None:
+        a.set_ylim(*ylim)
+    _panel(a, "a", "actual $y_2$ and desired path", "$y_2$ (rad$^2$)")
+    a.legend(fontsize=8)
+    b.plot(run.time, run.signals["u"], label=f"$u$ ({law})", **_ACTUAL)
+    _stop_marker(b, run)
+    _symlog(b)
+    _panel(b, "b", "control input (symlog scale)", "$u$ (V)")
+    b.legend(fontsize=8)
+
+
 def _stop_marker(ax, run):
     if not run.outcome.ok:
         ax.axvline(
@@ -112,6 +137,7 @@ def figure_linear(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        ZD in panels (a)-(d) and GD in (e)-(f); the title gives lambda.
 
     Examples
     --------
@@ -162,10 +188,7 @@ def figure_linear(data: dict) -> Figure:
     d.axvline(sc.t_transient, color="0.5", ls="--", lw=1, label="end of transient")
     _panel(d, "d", "log of the residual $|e|$", r"$\log_{10}|e|$ ($e$ in rad)")
     d.legend(fontsize=8)
-    fig.suptitle(
-        f"{_name(sc)}: {_math(sc.title)} ($\\lambda$ = {sc.controllers[0].lambdas:g})"
-    )
-    return fig
+    return _titled(fig, sc, f"$\\lambda$ = {sc.controllers[0].lambdas:g}")
 
 
 def figure_convergence(data: dict) -> Figure:
@@ -179,6 +202,7 @@ def figure_convergence(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Trajectories in (a), (b) and convergence times in (c), (d).
 
     Examples
     --------
@@ -270,8 +294,7 @@ def figure_convergence(data: dict) -> Figure:
     )
     d.set_ylabel("convergence time (s)")
     d.grid(True, alpha=0.3)
-    fig.suptitle(f"{_name(sc)}: {_math(sc.title)}")
-    return fig
+    return _titled(fig, sc)
 
 
 def figure_zd_failure(data: dict) -> Figure:
@@ -285,6 +308,7 @@ def figure_zd_failure(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Output, input and distance to the DBZ set, side by side.
 
     Examples
     --------
@@ -319,16 +343,7 @@ def figure_zd_failure(data: dict) -> Figure:
             ]
         },
     )
-    a.plot(run.time, run.signals["y"], label="$y_2 = x_1^2 + x_3^2$ (ZD)", **_ACTUAL)
-    a.plot(tt, yd, label=f"desired {_math(sc.path_name)}", **_DESIRED)
-    _stop_marker(a, run)
-    _panel(a, "a", "actual $y_2$ and desired path", "$y_2$ (rad$^2$)")
-    a.legend(fontsize=8)
-    b.plot(run.time, run.signals["u"], label="$u$ (ZD)", **_ACTUAL)
-    _stop_marker(b, run)
-    _symlog(b)
-    _panel(b, "b", "control input (symlog scale)", "$u$ (V)")
-    b.legend(fontsize=8)
+    _nonlinear_output_and_input(a, b, run, sc, tt, yd, "ZD")
     diff = np.maximum(np.abs(run.signals["x1"] - run.signals["x3"]), _FLOOR)
     c.semilogy(
         run.time, diff, label="$|x_1 - x_3|$ ($a(x)$ is proportional to it)", **_ACTUAL
@@ -341,8 +356,7 @@ def figure_zd_failure(data: dict) -> Figure:
         "$|x_1 - x_3|$ (rad)",
     )
     c.legend(fontsize=8)
-    fig.suptitle(f"{_name(sc)}: {_math(sc.title)}")
-    return fig
+    return _titled(fig, sc)
 
 
 def figure_zgd(data: dict) -> Figure:
@@ -357,6 +371,7 @@ def figure_zgd(data: dict) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
+        Six panels on a 2 x 3 grid, titled by the scenario, lambda and eta.
 
     Examples
     --------
@@ -388,17 +403,8 @@ def figure_zgd(data: dict) -> Figure:
     a, b, c, d, e, f = axes.ravel()
     for ax in (a, c, d):
         _shade(ax, feas, label=ax is a)
-    a.plot(run.time, run.signals["y"], label="$y_2 = x_1^2 + x_3^2$ (ZGD)", **_ACTUAL)
-    a.plot(tt, yd, label=f"desired {_math(sc.path_name)}", **_DESIRED)
-    _stop_marker(a, run)
-    a.set_ylim(min(-1.1, yd.min() - 0.1), max(1.6, yd.max() + 0.3))
-    _panel(a, "a", "actual $y_2$ and desired path", "$y_2$ (rad$^2$)")
-    a.legend(fontsize=8)
-    b.plot(run.time, run.signals["u"], label="$u$ (ZGD)", **_ACTUAL)
-    _stop_marker(b, run)
-    _symlog(b)
-    _panel(b, "b", "control input (symlog scale)", "$u$ (V)")
-    b.legend(fontsize=8)
+    ylim = (min(-1.1, yd.min() - 0.1), max(1.6, yd.max() + 0.3))
+    _nonlinear_output_and_input(a, b, run, sc, tt, yd, "ZGD", ylim)
     c.plot(run.time, run.signals["e"], label="$e = y_2 - y_{2d}$", **_ACTUAL)
     c.plot(
         tt,
@@ -436,11 +442,9 @@ def figure_zgd(data: dict) -> Figure:
     _panel(f, "f", "NOT IN THE PAPER: $|e|$ against Theorem 3", r"$\log_{10}|e|$")
     f.legend(fontsize=8)
     eta = sc.controllers[0].eta
-    fig.suptitle(
-        f"{_name(sc)}: {_math(sc.title)} ($\\lambda$ = {sc.controllers[0].lambdas:g}, "
-        f"$\\eta$ = {eta:g})"
+    return _titled(
+        fig, sc, f"$\\lambda$ = {sc.controllers[0].lambdas:g}, $\\eta$ = {eta:g}"
     )
-    return fig
 
 
 #: Figure key -> function making it.
