@@ -141,6 +141,7 @@ def default_scenarios(quick: bool = False) -> list[Scenario]:
     Returns
     -------
     list of Scenario
+        The seven flexible-joint scenarios, in the order above.
 
     Examples
     --------
@@ -310,11 +311,12 @@ def arm_scenarios(quick: bool = False) -> list[Scenario]:
     Parameters
     ----------
     quick : bool, default False
-        Horizons of 6 s instead of 20 s.
+        As :func:`default_scenarios`.
 
     Returns
     -------
     list of Scenario
+        The four arm scenarios, in the order above.
 
     Examples
     --------
@@ -398,17 +400,8 @@ def run_arm_comparison(
 
     Parameters
     ----------
-    out : path or OutputDirectory
-        Output directory (created if needed; see
-        :class:`~zdcontrol.base.files.OutputDirectory`).
-    quick : bool, default False
-        6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
-    backend : {"auto", "compiled", "control"}, default "auto"
-        Simulation backend.
-    progress : bool, default False
-        Print one line per run to standard error.
-    overwrite : bool, default False
-        Replace files in ``out`` that zdcontrol did not write.
+    out, quick, backend, progress, overwrite
+        As for :func:`run_comparison`, which calls this function with its own.
 
     Returns
     -------
@@ -419,13 +412,8 @@ def run_arm_comparison(
 
     Raises
     ------
-    OutputError
-        If ``out`` cannot be created or written (the message names it).
-    OutputExistsError
-        If a file zdcontrol did not write is in the way (checked before the
-        runs), without ``overwrite``.
-    UnsafeDirectoryError
-        If others can write into ``out``.
+    OutputError, OutputExistsError, UnsafeDirectoryError
+        As :func:`run_comparison` (the files are checked before the runs).
     """
     scenarios = arm_scenarios(quick=quick)
     names = ["arm_comparison.csv", *_plots(scenarios, "arm_")]
@@ -470,7 +458,8 @@ def run_comparison(
     Parameters
     ----------
     out : path or OutputDirectory
-        Output directory (created if needed).
+        Output directory (created if needed; see
+        :class:`~zdcontrol.base.files.OutputDirectory`).
     quick : bool, default False
         6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
     backend : {"auto", "compiled", "control"}, default "auto"
