@@ -465,14 +465,8 @@ def gd_controller(
 
     Parameters
     ----------
-    system : Model
-        The model the controller is designed on.
-    lambdas : float or sequence
-        ZD design parameters.
-    eta : float
-        Gradient gain, > 0.
-    u0 : float or sequence of float, default 0.0
-        Initial control value(s).
+    system, lambdas, eta, u0
+        As for :func:`zgd_controller`.
     name : str, default "gd"
         Block name.
 
@@ -484,10 +478,8 @@ def gd_controller(
 
     Raises
     ------
-    ArgumentTypeError
-        For lambdas, eta or u0 of the wrong type.
-    DesignError
-        On invalid lambdas or eta not finite and > 0.
+    ArgumentTypeError, DesignError, ArgumentError
+        As :func:`zgd_controller`.
 
     Examples
     --------
