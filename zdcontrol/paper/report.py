@@ -492,14 +492,7 @@ def comparison_report(controllers, scenarios, table, steps, backend: str) -> str
         "",
         *design_notes(controllers),
         "",
-        "## Scenarios",
-        "",
-        *[f"- `{s.name}` ({s.t_final:g} s): {s.description}" for s in scenarios],
-        "",
-        "## Metrics",
-        "",
-        markdown_table(table.drop(columns=["wall_time"])),
-        "",
+        *_scenarios_and_metrics(scenarios, table.drop(columns=["wall_time"])),
         f"## Step response ({step.step:g} rad smooth step)",
         "",
         markdown_table(steps),
@@ -507,6 +500,20 @@ def comparison_report(controllers, scenarios, table, steps, backend: str) -> str
         *_sampled_section(scenarios, table),
     ]
     return "\n".join(lines)
+
+
+def _scenarios_and_metrics(scenarios, table) -> list[str]:
+    """The ``Scenarios`` list and the ``Metrics`` table of a study's section."""
+    return [
+        "## Scenarios",
+        "",
+        *[f"- `{s.name}` ({s.t_final:g} s): {s.description}" for s in scenarios],
+        "",
+        "## Metrics",
+        "",
+        markdown_table(table),
+        "",
+    ]
 
 
 # The columns of the sampled-data comparison in ``comparison.md``.
@@ -586,13 +593,8 @@ def arm_report(controllers, scenarios, table) -> str:
         "joint's, iae and energy_u the sums over the joints, peak_u the largest "
         "torque; arm_comparison.csv has every metric per joint.",
         "",
-        "## Scenarios",
-        "",
-        *[f"- `{s.name}` ({s.t_final:g} s): {s.description}" for s in scenarios],
-        "",
-        "## Metrics",
-        "",
-        markdown_table(table[[c for c in _ARM_COLUMNS if c in table.columns]]),
-        "",
+        *_scenarios_and_metrics(
+            scenarios, table[[c for c in _ARM_COLUMNS if c in table.columns]]
+        ),
     ]
     return "\n".join(lines)
