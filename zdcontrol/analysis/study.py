@@ -828,42 +828,30 @@ def compare(
                 backend,
                 (method, rtol, atol),
             )
-            if isinstance(resp, str):
-                row: dict[str, object] = {
-                    "controller": cname,
-                    "scenario": scenario.name,
-                    "status": "refused",
-                    "t_end": math.nan,
-                }
-                row.update(dict.fromkeys(columns, math.nan))
-                row["wall_time"] = time.perf_counter() - start
-                rows.append(row)
-                if progress:
-                    print(
-                        f"[{len(rows)}/{total}] {scenario.name} / {cname}: "
-                        f"refused ({resp})",
-                        file=sys.stderr,
-                        flush=True,
-                    )
-                continue
-            outcome = resp.outcome
-            row = {
+            refused = isinstance(resp, str)
+            status, t_end = (
+                ("refused", math.nan)
+                if refused
+                else (resp.outcome.status, resp.outcome.t_stop)
+            )
+            row: dict[str, object] = {
                 "controller": cname,
                 "scenario": scenario.name,
-                "status": outcome.status,
-                "t_end": outcome.t_stop,
+                "status": status,
+                "t_end": t_end,
             }
             row.update(dict.fromkeys(columns, math.nan))
-            if outcome.ok:
+            if not refused and resp.outcome.ok:
                 row.update(_metrics(resp, scenario, tol, plant))
-            if outcome.status in ("ok", "diverged") and resp.time.size:
+            if status in ("ok", "diverged") and resp.time.size:
                 store[cname, scenario.name] = resp
             row["wall_time"] = time.perf_counter() - start
             rows.append(row)
             if progress:
+                detail = resp if refused else f"{row['wall_time']:.2f} s"
                 print(
                     f"[{len(rows)}/{total}] {scenario.name} / {cname}: "
-                    f"{row['status']} ({row['wall_time']:.2f} s)",
+                    f"{status} ({detail})",
                     file=sys.stderr,
                     flush=True,
                 )
