@@ -400,13 +400,24 @@ _ZGD_REASONS = {
 }
 
 
-def _linear(key, title, path_name, claim) -> FigureScenario:
+def _figure(key, title, output, path_name, **kw) -> FigureScenario:
+    """A figure's scenario on one of the paper's paths (:data:`PATHS`)."""
     return FigureScenario(
         key=key,
         title=title,
-        output="linear",
+        output=output,
         path_name=path_name,
         path=PATHS[path_name],
+        **kw,
+    )
+
+
+def _linear(key, title, path_name, claim) -> FigureScenario:
+    return _figure(
+        key,
+        title,
+        "linear",
+        path_name,
         controllers=(ControllerSpec("zd", 10.0), ControllerSpec("gd", 10.0, 1e-5)),
         claim=claim,
         reasons=_LINEAR_REASONS,
@@ -417,12 +428,11 @@ def _nonlinear(key, title, path_name, controllers, claim, **kw) -> FigureScenari
     reasons = dict(_NONLINEAR_REASONS)
     if any(c.kind == "zgd" for c in controllers):
         reasons |= _ZGD_REASONS
-    return FigureScenario(
-        key=key,
-        title=title,
-        output="nonlinear",
-        path_name=path_name,
-        path=PATHS[path_name],
+    return _figure(
+        key,
+        title,
+        "nonlinear",
+        path_name,
         controllers=controllers,
         x0={"x1": 0.5},
         solver=SolverSettings(rtol=1e-8, atol=1e-10),
