@@ -39,12 +39,17 @@ class ZDControlError(Exception):
 
     Examples
     --------
+    One ``except`` catches every kind of error zdcontrol raises:
+
     >>> import zdcontrol as zd
-    >>> try:
-    ...     zd.zd_controller(zd.plants.flexible_joint(), -1.0)
-    ... except zd.ZDControlError as err:
-    ...     print(type(err).__name__)
+    >>> plant = zd.plants.flexible_joint()
+    >>> for lambdas in (-1.0, "55"):
+    ...     try:
+    ...         zd.zd_controller(plant, lambdas)
+    ...     except zd.ZDControlError as err:
+    ...         print(type(err).__name__)
     DesignError
+    ArgumentTypeError
     """
 
 
@@ -63,8 +68,8 @@ class ArgumentError(ZDControlError, ValueError):
     >>> try:
     ...     zd.simulate(loop, np.linspace(0, 1, 11), rtol=float("nan"))
     ... except zd.ArgumentError as err:
-    ...     print(isinstance(err, ValueError))
-    True
+    ...     print(isinstance(err, ValueError), err)
+    True rtol must be a finite real number, got nan
     """
 
 
@@ -77,8 +82,8 @@ class ArgumentTypeError(ZDControlError, TypeError):
     >>> try:
     ...     zd.zd_controller(zd.plants.flexible_joint(), "55")
     ... except zd.ArgumentTypeError as err:
-    ...     print(isinstance(err, TypeError))
-    True
+    ...     print(isinstance(err, TypeError), str(err).split("; ")[1])
+    True write 5 or (5, 5), not a string
     """
 
 
@@ -144,9 +149,15 @@ class OutputExistsError(OutputError, FileExistsError):
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> issubclass(zd.OutputExistsError, FileExistsError)
-    True
+    >>> import os, tempfile, zdcontrol as zd
+    >>> from zdcontrol.base.files import OutputDirectory
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     open(os.path.join(out, "notes.txt"), "w").close()  # not zdcontrol's
+    ...     try:
+    ...         OutputDirectory(out).write_text("notes.txt", "new")
+    ...     except zd.OutputExistsError as err:
+    ...         print(isinstance(err, FileExistsError), str(err).split("; ")[1])
+    True move it away, or pass overwrite=True to replace it
     """
 
 
@@ -159,9 +170,18 @@ class UnsafeDirectoryError(OutputError, PermissionError):
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> issubclass(zd.UnsafeDirectoryError, PermissionError)
-    True
+    A directory of mode 777 (not sticky):
+
+    >>> import os, tempfile, zdcontrol as zd
+    >>> from zdcontrol.digital import export_c
+    >>> ctrl = zd.zd_controller(zd.plants.flexible_joint(), 10)
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     os.chmod(out, 0o777)
+    ...     try:
+    ...         export_c(ctrl, out)
+    ...     except PermissionError as err:
+    ...         print(type(err).__name__, str(err).split(": ")[1].split(" (")[0])
+    UnsafeDirectoryError it is writable by others
     """
 
 
@@ -193,8 +213,8 @@ class ExpressionError(ModelError):
     >>> try:
     ...     zd.reference("__import__('os').system('echo hi')", 2)
     ... except zd.ExpressionError as err:
-    ...     print(isinstance(err, ValueError))
-    True
+    ...     print(isinstance(err, ValueError), str(err).split(": ")[1].split(" (")[0])
+    True an attribute access cannot be called
     """
 
 
@@ -235,12 +255,17 @@ class ReferenceSignalError(ZDControlError, ValueError):
 
     Examples
     --------
+    The message names the symbols and the fix:
+
     >>> import zdcontrol as zd
     >>> try:
     ...     zd.reference("k*sin(t)", 4)
     ... except zd.ReferenceSignalError as err:
-    ...     print(str(err).split(";")[0])
-    the path k*sin(t) has free symbols ['k']
+    ...     problem, fix = str(err).split("; ")
+    >>> problem
+    "the path k*sin(t) has free symbols ['k']"
+    >>> fix
+    'a reference may depend on t only (substitute numbers for the other symbols)'
     """
 
 
@@ -344,13 +369,18 @@ class DBZWarning(UserWarning):
 
     Examples
     --------
+    Turned into an error, it stops the design and says where the law divides
+    by zero:
+
     >>> import warnings, zdcontrol as zd
     >>> plant = zd.plants.flexible_joint(output="nonlinear")
-    >>> with warnings.catch_warnings(record=True) as caught:
-    ...     warnings.simplefilter("always")
-    ...     ctrl = zd.zd_controller(plant, 5.0)
-    >>> [w.category.__name__ for w in caught]
-    ['DBZWarning']
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", zd.DBZWarning)
+    ...     try:
+    ...         zd.zd_controller(plant, 5.0)
+    ...     except zd.DBZWarning as warning:
+    ...         print(str(warning).split(", which ")[1].split(";")[0])
+    vanishes on [Eq(x1, x3)] (the DBZ set)
     """
 
 
