@@ -394,14 +394,21 @@ class PathRangeWarning(UserWarning):
 
     Examples
     --------
+    The message gives the first time the path is out of range, and the fix:
+
     >>> import warnings, zdcontrol as zd
     >>> plant = zd.plants.flexible_joint(output="nonlinear")
-    >>> with warnings.catch_warnings(record=True) as caught:
-    ...     warnings.simplefilter("always")
-    ...     ctrl = zd.zgd_controller(plant, [5, 5], eta=1e3)
-    ...     loop = zd.closed_loop(plant, ctrl, zd.reference("0.5*sin(t)", 2))
-    >>> [w.category.__name__ for w in caught]
-    ['PathRangeWarning']
+    >>> ctrl = zd.zgd_controller(plant, [5, 5], eta=1e3)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", zd.PathRangeWarning)
+    ...     try:
+    ...         zd.closed_loop(plant, ctrl, zd.reference("0.5*sin(t)", 2))
+    ...     except zd.PathRangeWarning as warning:
+    ...         message = str(warning)
+    >>> message.split(" (value")[0].split(" is ")[1]
+    'below 0 at t = 3.145 s'
+    >>> message.split(". ")[-1]
+    "Shift or scale the path into the output's range."
     """
 
 
