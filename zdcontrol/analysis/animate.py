@@ -395,6 +395,7 @@ def animate(
     """
     from matplotlib.animation import FuncAnimation
     from matplotlib.figure import Figure
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
     from matplotlib.patches import Circle
 
     signals = _signals(resp)
@@ -419,7 +420,7 @@ def animate(
     hub = linkage.hub_angle(signals)
     reach = float(sum(linkage.lengths))
 
-    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    fig = Figure(figsize=figsize, dpi=dpi)
     grid = fig.add_gridspec(max(len(traces), 1), 2, width_ratios=(1, 1.3))
     arm_ax = fig.add_subplot(grid[:, 0])
     arm_ax.set(xlim=(-1.15 * reach, 1.15 * reach), ylim=(-1.15 * reach, 1.15 * reach))
@@ -460,7 +461,12 @@ def animate(
             ax.set_xlabel("$t$ (s)")
         cursors.append(ax.axvline(time[0], color="k", lw=0.8))
     note = _stop_note(resp)
-    title = fig.suptitle("")
+    # Lay the figure out once, around the longest title, and keep that
+    # layout for every frame: re-running the constrained layout at each frame
+    # costs more than drawing it.
+    title = fig.suptitle(f"$t$ = {time[-1]:.2f} s{note}")
+    ConstrainedLayoutEngine().execute(fig)
+    title.set_text("")
 
     def draw(index):
         i = int(index)
