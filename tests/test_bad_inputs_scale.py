@@ -7,8 +7,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-
-import zdcontrol as zd
 from zdcontrol.sim.backends.batch import param_matrix, run_batch
 from zdcontrol.sim.backends.distributed import (
     run_on_client,
@@ -16,6 +14,8 @@ from zdcontrol.sim.backends.distributed import (
     simulate_runs,
 )
 from zdcontrol.sim.kernels.batch import batch_kernel
+
+import zdcontrol as zd
 
 pytest.importorskip("numba")
 

@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 import zdcontrol as zd
-from zdcontrol.sim.backends import fused as zc
+from zdcontrol.sim import cache, compiled
 from zdcontrol.sim.simulate import BACKENDS
 
 # Both backends integrate the same ODE with rtol=1e-8, atol=1e-10 (the
@@ -75,7 +75,7 @@ def test_figure3_numba_matches_control(fig3):
     ref = zd.simulate(fig3, T, backend="control", rtol=1e-9, atol=1e-11)
     new = zd.simulate(fig3, T, backend="numba", rtol=1e-9, atol=1e-11)
     assert new.info.backend == "numba"
-    assert zc.compile_loop(fig3, backend="numba").backend == "numba"
+    assert zd.compile_loop(fig3, backend="numba").backend == "numba"
     np.testing.assert_allclose(new.outputs, ref.outputs, rtol=1e-6, atol=1e-7)
 
 
@@ -311,45 +311,51 @@ def test_finite_time_blow_up_is_a_simulation_error(method):
 
 
 def test_jacobian_matches_finite_differences(fig3, rng):
-    compiled = zd.compile_loop(fig3, backend="python")
-    fn = compiled._functions()
-    p = compiled.param_vector()
+    loop = zd.compile_loop(fig3, backend="python")
+    fn = loop.functions()
+    p = loop.param_vector()
     T, U = np.array([0.0, 1.0]), np.zeros((0, 2))
-    st = compiled._status(np.inf)
-    x = rng.uniform(-0.5, 0.5, compiled.nstates)
-    J = fn["jac"](0.7, x, p, T, U, st)
+    n = loop.nstates
+    x = rng.uniform(-0.5, 0.5, n)
+    J = np.empty((n, n))
+    assert fn["jac"](0.7, x, p, T, U, J) == 0
     h = 1e-6
-    for j in range(compiled.nstates):
-        dx = np.zeros(compiled.nstates)
+
+    def rhs(z):
+        out = np.empty(n)
+        assert fn["rhs"](0.7, z, p, T, U, out) == 0
+        return out
+
+    for j in range(n):
+        dx = np.zeros(n)
         dx[j] = h
-        fd = fn["rhs"](0.7, x + dx, p, T, U, st) - fn["rhs"](0.7, x - dx, p, T, U, st)
+        fd = rhs(x + dx) - rhs(x - dx)
         np.testing.assert_allclose(J[:, j], fd / (2 * h), rtol=1e-5, atol=1e-4)
 
 
 def test_without_numba_uses_python_code(fig3, monkeypatch):
-    monkeypatch.setattr(zc, "numba_available", lambda: False)
-    compiled = zc.CompiledLoop(fig3)
-    assert compiled.backend == "python"
+    monkeypatch.setattr(compiled, "numba_available", lambda: False)
+    loop = compiled.CompiledLoop(fig3)
+    assert loop.backend == "python"
     with pytest.raises(zd.ArgumentError, match="needs numba"):
-        zc.CompiledLoop(fig3, backend="numba")
+        compiled.CompiledLoop(fig3, backend="numba")
     T = np.linspace(0, 1, 11)
-    resp = compiled.simulate(T, np.zeros(4))
-    np.testing.assert_allclose(
-        resp.outputs, zd.simulate(fig3, T).outputs, rtol=1e-12, atol=1e-12
-    )
+    resp = loop.simulate(T, np.zeros(4))
+    # the same numbers as numba's, to the last bit
+    np.testing.assert_array_equal(resp.outputs, zd.simulate(fig3, T).outputs)
 
 
 def test_cache_pickle_and_timings(fig3):
     T = np.linspace(0, 1, 11)
-    zc._CACHE.pop(fig3, None)
+    cache._CACHE.clear()
     first = zd.simulate(fig3, T, backend="python")
     second = zd.simulate(fig3, T, backend="python")
     assert first.info.compile_time > 0 and second.info.compile_time == 0.0
     assert second.info.integration_time > 0
-    compiled = zd.compile_loop(fig3, backend="python")
-    assert compiled is zd.compile_loop(fig3, backend="python")
-    assert compiled.compile_time == compiled.fuse_time + compiled.build_time
-    clone = pickle.loads(pickle.dumps(compiled))
+    loop = zd.compile_loop(fig3, backend="python")
+    assert loop is zd.compile_loop(fig3, backend="python")
+    assert loop.compile_time == loop.fuse_time + loop.build_time
+    clone = pickle.loads(pickle.dumps(loop))
     np.testing.assert_array_equal(
         clone.simulate(T, np.zeros(4)).outputs, second.outputs
     )

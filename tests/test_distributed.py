@@ -1,4 +1,8 @@
-"""Sweeps on a dask LocalCluster (2 worker processes): identical to serial."""
+"""Sweeps on a dask LocalCluster (2 worker processes): identical to serial.
+
+The expected values are the serial runs of the same calls (every executor
+must give their arrays to the last bit).
+"""
 
 import os
 
@@ -7,9 +11,10 @@ import pandas as pd
 import pytest
 
 import zdcontrol as zd
-from zdcontrol.sim.backends.batch import run_batch
-from zdcontrol.sim.backends.distributed import run_on_client, simulate_runs
-from zdcontrol.sim.kernels.batch import batch_kernel
+from zdcontrol.sim.backends.base import Backend
+from zdcontrol.sim.engine import run_batch
+from zdcontrol.sim.execute import chunk_of, execute
+from zdcontrol.sim.plan import make_plan
 
 pytest.importorskip("numba")
 distributed = pytest.importorskip("distributed")
@@ -27,7 +32,8 @@ def fig4():
 
 @pytest.fixture(scope="module")
 def client(fig4):
-    batch_kernel(fig4).functions()  # compiled here once; workers load the cache
+    # compiled here once: the workers load numba's disk cache
+    zd.simulate(fig4, T[:3], backend="numba", method="auto")
     with (
         distributed.LocalCluster(
             n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
@@ -61,48 +67,60 @@ def test_monte_carlo_on_client_equals_serial(fig4, client):
         np.testing.assert_array_equal(a.states, b.states)
 
 
-def test_simulate_on_client_equals_serial_with_progress(fig4, client):
-    kernel = batch_kernel(fig4)
+def test_run_batch_on_client_equals_serial_with_progress(fig4, client):
     X0 = np.random.default_rng(12).uniform(-1, 1, (15, 4))
-    done = []
-    runs = simulate_runs(
-        fig4, T, X0, executor=client, chunksize=4, progress=done.append
-    )
-    ref = run_batch(kernel, T, X0, kernel.compiled.param_vector())
-    assert sorted(done) == [3, 4, 4, 4]
-    for i, resp in enumerate(runs):
-        assert resp.outcome.status == "ok"
-        np.testing.assert_array_equal(resp.states, ref.states[i])
-        np.testing.assert_array_equal(resp.outputs, ref.outputs[i])
+    on_client = run_batch(fig4, T, X0, executor=client, chunksize=4)
+    serial = run_batch(fig4, T, X0)
+    assert on_client.status == serial.status == ["ok"] * 15
+    np.testing.assert_array_equal(on_client.states, serial.states)
+    np.testing.assert_array_equal(on_client.outputs, serial.outputs)
 
 
-def test_kernel_goes_to_each_worker_once(fig4, client):
-    # every task sees its worker's one copy of the kernel (same process, same
+class _Where(Backend):
+    """A backend that reports where it ran (the worker and its copy)."""
+
+    name = "where"
+    output_labels = ()
+
+    def run(self, chunk):
+        return (os.getpid(), id(self))
+
+
+def test_backend_goes_to_each_worker_once(fig4, client):
+    # every task sees its worker's one copy of the backend (same process, same
     # object), not a copy shipped with the task
-    kernel = batch_kernel(fig4)
-    chunks = [(np.zeros((1, 4)), np.zeros((1, 9)), ()) for _ in range(12)]
-    where = run_on_client(
-        client,
-        kernel,
-        lambda k, T, X0, P, U, options: (os.getpid(), id(k)),
-        T,
-        np.zeros((0, T.size)),
-        {},
-        chunks,
-    )
+    plan = make_plan(fig4, T, initial_states=np.zeros((12, 4)), many=True)
+    parts = [chunk_of(plan, i, i + 1) for i in range(12)]
+    where = execute(_Where(), parts, client)
     assert len(where) == 12
     assert len(set(where)) == len({pid for pid, _ in where}) <= 2
 
 
-def test_simulate_many_on_a_client_matches_simulate(fig4, client):
-    """The public entry point: a dask Client as the executor."""
+@pytest.mark.parametrize("backend", ["numba", "python"])
+def test_simulate_many_on_a_client_equals_serial(fig4, client, backend):
+    """The public entry point: a dask Client as the executor, every backend."""
     starts = [{"x1": 0.1 * k} for k in range(6)]
-    runs = zd.simulate_many(
-        fig4, T, initial_states=starts, executor=client, chunksize=2, progress=False
-    )
+    kw = {"initial_states": starts, "backend": backend, "progress": False}
+    runs = zd.simulate_many(fig4, T, executor=client, chunksize=2, **kw)
+    serial = zd.simulate_many(fig4, T, **kw)
     assert [r.outcome.status for r in runs] == ["ok"] * 6
-    for start, resp in zip(starts, runs, strict=True):
-        alone = zd.simulate(fig4, T, initial_state=start, backend="control")
-        np.testing.assert_allclose(resp.states, alone.states, atol=1e-5)
-    with pytest.raises(zd.ArgumentError, match="batch engine"):
-        zd.simulate_many(fig4, T, initial_states=starts, executor=client, method="RK45")
+    assert {r.info.backend for r in runs} == {backend}
+    for a, b in zip(runs, serial, strict=True):
+        np.testing.assert_array_equal(a.states, b.states)
+    # the scipy methods go to the cluster too, and give simulate's numbers
+    [rk] = zd.simulate_many(fig4, T, [starts[1]], executor=client, method="RK45")
+    alone = zd.simulate(fig4, T, initial_state=starts[1], method="RK45")
+    np.testing.assert_array_equal(rk.outputs, alone.outputs)
+
+
+def test_zero_runs_and_a_closed_client_are_refused(fig4):
+    with distributed.Client(
+        distributed.LocalCluster(
+            n_workers=1, processes=False, threads_per_worker=1, dashboard_address=":0"
+        )
+    ) as c:
+        with pytest.raises(zd.ArgumentError, match="initial_states is empty"):
+            zd.simulate_many(fig4, T, [], executor=c, combine=True)
+        c.close()
+        with pytest.raises(zd.ArgumentError, match="Client is closed"):
+            zd.simulate_many(fig4, T, [None], executor=c)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import zdcontrol as zd
-from zdcontrol.sim.backends import fused
+from zdcontrol.sim import cache, compiled
 
 BACKENDS = ["control", "python", "numba"]
 
@@ -210,20 +210,19 @@ def test_plot_without_inputs(fig3, backend):
 
 def test_auto_chooses_python_then_numba(tmp_path, monkeypatch):
     pytest.importorskip("numba")
-    from zdcontrol.sim.backends import fused as zc
-
     # an empty disk cache: numba's code for this loop is not known yet
     monkeypatch.setenv("ZDCONTROL_CACHE_DIR", str(tmp_path))
     loop = scalar_loop("-3*x", "auto-choice")
     T = np.linspace(0, 1, 11)
-    runs = [zd.simulate(loop, T, X0=[1.0]) for _ in range(zc.AUTO_NUMBA_RUNS)]
+    runs = [zd.simulate(loop, T, X0=[1.0]) for _ in range(cache.AUTO_NUMBA_RUNS)]
     assert runs[0].info.backend == "python"
     assert runs[-1].info.backend == "numba"
     assert zd.simulate(loop, T, X0=[1.0]).info.backend == "numba"
-    for resp in runs:  # the same numbers either way: x = exp(-3 t)
-        np.testing.assert_allclose(resp.states.reshape(-1), np.exp(-3 * T), rtol=1e-6)
+    np.testing.assert_allclose(runs[0].states.reshape(-1), np.exp(-3 * T), rtol=1e-6)
+    for resp in runs:  # the same numbers either way, to the last bit
+        np.testing.assert_array_equal(resp.states, runs[0].states)
 
 
 def test_compiled_alias(fig3):
     resp = zd.simulate(fig3, np.linspace(0, 0.5, 6), backend="compiled")
-    assert resp.info.backend == ("numba" if fused.numba_available() else "python")
+    assert resp.info.backend == ("numba" if compiled.numba_available() else "python")

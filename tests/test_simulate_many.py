@@ -1,4 +1,9 @@
-"""simulate_many: many runs of one compiled loop, serial or over processes."""
+"""simulate_many: many runs of one loop; the executor never changes the numbers.
+
+Expected values: zd.simulate run by run (method="LSODA" is the same
+integrator on both entry points, so the arrays are equal to the last bit),
+and the serial run of the same call (every executor gives its arrays).
+"""
 
 import sys
 import warnings
@@ -37,6 +42,7 @@ def test_three_processes_equal_serial_runs(loop, starts):
             executor=pool,
             progress=False,
             backend="python",
+            method="LSODA",
             chunksize=1,
         )
     assert len(runs) == len(starts)
@@ -48,9 +54,17 @@ def test_three_processes_equal_serial_runs(loop, starts):
 
 def test_int_executor_and_numba(loop, starts):
     pytest.importorskip("numba")
-    serial = zd.simulate_many(loop, T, X0s=starts[:3], progress=False, backend="numba")
+    serial = zd.simulate_many(
+        loop, T, X0s=starts[:3], progress=False, backend="numba", method="LSODA"
+    )
     pooled = zd.simulate_many(
-        loop, T, X0s=starts[:3], executor=2, progress=False, backend="numba"
+        loop,
+        T,
+        X0s=starts[:3],
+        executor=2,
+        progress=False,
+        backend="numba",
+        method="LSODA",
     )
     assert {r.info.backend for r in serial + pooled} == {"numba"}
     for a, b in zip(serial, pooled, strict=True):
@@ -62,7 +76,13 @@ def test_int_executor_and_numba(loop, starts):
 def test_parameter_sets_and_combined_response(loop):
     params = [{"K_s": 1.4}, {"K_s": 1.61}, {"K_s": 1.8}]
     combined = zd.simulate_many(
-        loop, T, params=params, combine=True, progress=False, backend="python"
+        loop,
+        T,
+        params=params,
+        combine=True,
+        progress=False,
+        backend="python",
+        method="LSODA",
     )
     assert isinstance(combined, ct.TimeResponseData)
     assert combined.ntraces == 3
@@ -160,3 +180,71 @@ def test_edge_arguments(loop):
         zd.simulate_many(loop, T, {"x1": 0.1}, progress=False)
     with pytest.raises(zd.ArgumentError, match="not both"):
         zd.simulate_many(loop, T, [None], X0s=[None], progress=False)
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_the_executor_never_changes_the_numbers(loop, starts, backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    from concurrent.futures import ThreadPoolExecutor
+
+    def runs(executor):
+        return zd.simulate_many(
+            loop,
+            T,
+            X0s=starts,
+            params=[{"K_s": 1.4 + 0.05 * i} for i in range(len(starts))],
+            executor=executor,
+            chunksize=2,
+            backend=backend,
+            progress=False,
+        )
+
+    serial = runs(None)
+    assert {r.info.method for r in serial} == {"adams"}  # the batch engine
+    with ThreadPoolExecutor(2) as threads, ProcessPoolExecutor(2) as processes:
+        others = [runs(2), runs(threads), runs(processes)]
+    for other in others:
+        for a, b in zip(serial, other, strict=True):
+            np.testing.assert_array_equal(a.states, b.states)
+            np.testing.assert_array_equal(a.outputs, b.outputs)
+            assert a.outcome == b.outcome and a.info.method == b.info.method
+
+
+def test_python_and_numba_kernels_agree_to_the_last_bit(loop, starts):
+    pytest.importorskip("numba")
+    for method in ("adams", "dopri5"):
+        a, b = (
+            zd.simulate_many(
+                loop, T, X0s=starts[:2], method=method, backend=backend, progress=False
+            )
+            for backend in ("python", "numba")
+        )
+        for ra, rb in zip(a, b, strict=True):
+            np.testing.assert_array_equal(ra.outputs, rb.outputs)
+
+
+def test_lsoda_runs_equal_simulate_to_the_last_bit(loop, starts):
+    runs = zd.simulate_many(loop, T, starts, method="LSODA", progress=False)
+    for run, x0 in zip(runs, starts, strict=True):
+        one = zd.simulate(loop, T, X0=x0)
+        np.testing.assert_array_equal(run.outputs, one.outputs)
+        assert run.info.method == one.info.method == "LSODA"
+
+
+def test_changed_parameters_are_seen_by_every_entry_point(fj_linear):
+    # a loop of its own, mutated after its first runs: the caches are keyed by
+    # content, so every entry point then runs the new value
+    ctrl = zd.zd_controller(fj_linear, 10)
+    mine = zd.closed_loop(fj_linear, ctrl, zd.reference("pi*sin(t)/4 + pi/4", 4))
+    x0 = {"x1": 0.2}
+    before = zd.simulate(mine, T, X0=x0, method="dopri5")
+    zd.simulate_many(mine, T, [x0], method="dopri5", progress=False)
+    zd.monte_carlo(mine, T, [x0], method="dopri5")
+    mine.params["K_s"] = 5.0
+    after = zd.simulate(mine, T, X0=x0, method="dopri5")
+    assert not np.allclose(before.outputs, after.outputs)
+    [many] = zd.simulate_many(mine, T, [x0], method="dopri5", progress=False)
+    np.testing.assert_array_equal(many.outputs, after.outputs)
+    df = zd.monte_carlo(mine, T, [x0], method="dopri5", keep=1)
+    np.testing.assert_array_equal(df.attrs["trajectories"][0].outputs, after.outputs)

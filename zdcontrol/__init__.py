@@ -83,7 +83,9 @@ from .model.structure import (
     vector_relative_degree,
 )
 from .model.zero_dynamics import ZeroDynamics, zero_dynamics
-from .sim.backends.fused import CompiledLoop, FallbackWarning, compile_loop
+from .sim.backends.choice import FallbackWarning
+from .sim.cache import compile_loop
+from .sim.compiled import CompiledLoop
 from .sim.many import simulate_many
 from .sim.montecarlo import monte_carlo, uncertain_params
 from .sim.response import RunInfo

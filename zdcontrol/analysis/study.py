@@ -34,7 +34,6 @@ import control as ct
 import numpy as np
 import sympy as sp
 
-from ..base.outcome import RunOutcome
 from ..base.validation import check_choice, check_int, check_real, override_values
 from ..blocks.loop import closed_loop
 from ..blocks.observers import extended_observer
@@ -44,12 +43,9 @@ from ..blocks.saturation import saturation
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
-    DivergenceError,
     MissingDependencyError,
     ModelError,
     ReferenceSignalError,
-    SimulationError,
-    SingularityError,
 )
 from ..model.affine import AffineSystem
 from ..sim.hybrid import simulate_sampled
@@ -578,8 +574,10 @@ def _run_sampled(plant, controller, scenario, samples_per_second, bound):
 
     A controller the digital tools refuse (not a symbolic ZD/ZGD/GD-type
     law, or a law with a state other than ``u``) gives the refusal's
-    message (a string) instead of a response; the zdcontrol errors of the
-    run become its outcome.
+    message (a string) instead of a response; the run itself goes through
+    :func:`~zdcontrol.simulate_sampled` with the study's divergence bound
+    and ``on_failure="return"``, as :func:`run_loop` does for the continuous
+    loops.
     """
     n = max(round(scenario.t_final * samples_per_second), 2) + 1
     timepts = np.linspace(0.0, scenario.t_final, n)
@@ -591,59 +589,23 @@ def _run_sampled(plant, controller, scenario, samples_per_second, bound):
     observer = None
     if scenario.observer:
         observer = extended_observer(plant, scenario.measured, dt=dt)
-    try:
-        resp = simulate_sampled(
-            plant,
-            block,
-            scenario.reference(_reference_order(controller)),
-            dt,
-            timepts,
-            delay=scenario.delay,
-            quantization=scenario.encoder_counts,
-            noise=scenario.noise_std or None,
-            seed=scenario.seed,
-            saturation=scenario.saturation,
-            observer=observer,
-            measured=scenario.measured,
-            params=scenario.plant_params,
-        )
-    except SingularityError as exc:
-        return _empty(RunOutcome("singular", _stop(exc, timepts), str(exc), exc))
-    except DivergenceError as exc:
-        return _empty(RunOutcome("diverged", _stop(exc, timepts), str(exc), exc))
-    except SimulationError as exc:
-        return _empty(RunOutcome("solver failure", _stop(exc, timepts), str(exc), exc))
-    big = np.any(np.abs(resp.outputs) > bound, axis=0)
-    if np.any(big):
-        k = int(np.argmax(big))
-        t = float(resp.time[k])
-        label = resp.output_labels[int(np.argmax(np.abs(resp.outputs[:, k])))]
-        message = (
-            f"{label} left the divergence bound {bound:g} at t = {t:.6g}; the "
-            "sampled loop diverged (reduce sample_time, or check the controller)"
-        )
-        cut = ct.TimeResponseData(
-            resp.time[: k + 1],
-            resp.outputs[:, : k + 1],
-            output_labels=resp.output_labels,
-            issiso=False,
-        )
-        cut.outcome = RunOutcome(
-            "diverged", t, message, DivergenceError(message, t=t, x=resp.states[:, k])
-        )
-        return cut
-    resp.outcome = RunOutcome("ok", float(timepts[-1]))
-    return resp
-
-
-def _stop(exc, timepts) -> float:
-    return float(timepts[0] if exc.t is None else exc.t)
-
-
-def _empty(outcome: RunOutcome) -> ct.TimeResponseData:
-    resp = ct.TimeResponseData(np.zeros(0), np.zeros((1, 0)), issiso=False)
-    resp.outcome = outcome
-    return resp
+    return simulate_sampled(
+        plant,
+        block,
+        scenario.reference(_reference_order(controller)),
+        dt,
+        timepts,
+        delay=scenario.delay,
+        quantization=scenario.encoder_counts,
+        noise=scenario.noise_std or None,
+        seed=scenario.seed,
+        saturation=scenario.saturation,
+        observer=observer,
+        measured=scenario.measured,
+        params=scenario.plant_params,
+        divergence_bound=bound,
+        on_failure="return",
+    )
 
 
 #: Metrics of a multi-output study that add up over the outputs (or inputs);

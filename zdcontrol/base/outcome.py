@@ -1,11 +1,15 @@
-"""How a run ends: :class:`RunOutcome`, and the errors that end a run.
+"""How a run ends: :class:`RunOutcome`, the status codes, and the errors that end a run.
 
-Every backend builds its singularity, divergence and non-finite errors
-here, so that one error kind has one wording.
+Every backend reports the end of a run with one of the codes of
+:class:`Code` (the generated right-hand sides, the batch kernels and the
+scipy driver use the same table, the way diffrax keeps one ``RESULTS``
+table), and builds its singularity, divergence, non-finite and solver
+errors here, so that one error kind has one wording.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 from typing import Literal
 
@@ -13,24 +17,83 @@ import numpy as np
 
 from ..exceptions import (
     DivergenceError,
+    SimulationError,
     SingularityError,
 )
 
-__all__ = ["STATUSES", "RunOutcome", "RunStatus"]
+__all__ = [
+    "STATUSES",
+    "Code",
+    "RunOutcome",
+    "RunStatus",
+    "divergence_error",
+    "format_state",
+    "guard_holds",
+    "nonfinite_error",
+    "singularity_error",
+    "solver_error",
+    "status_of",
+]
 
 RunStatus = Literal["ok", "diverged", "singular", "solver failure"]
 
 
-"""The four ways a run ends.
-
-``"ok"``: the solver reached the last sample. ``"diverged"``: a state, output
-or input left the divergence bound. ``"singular"``: a controller's law divided
-by (almost) zero. ``"solver failure"``: the integrator stopped (step size too
-small, non-finite right-hand side, ...).
-"""
-
-
+#: The four ways a run ends.
+#:
+#: ``"ok"``: the solver reached the last sample. ``"diverged"``: a state,
+#: output or input left the divergence bound. ``"singular"``: a controller's
+#: law divided by (almost) zero. ``"solver failure"``: the integrator
+#: stopped (step size too small, non-finite right-hand side, step limit).
 STATUSES: tuple[str, ...] = ("ok", "diverged", "singular", "solver failure")
+
+
+class Code(enum.IntEnum):
+    """The status codes of a run, shared by every backend and kernel.
+
+    ``OK``: the last sample was reached. ``DIVERGED``: a state (at a solver
+    step) or an output (at a sample) left the divergence bound.
+    ``SINGULAR``: a controller's guard tripped. ``NONFINITE``: a derivative,
+    an output or a guard's value was not finite. ``STEP_FAILURE``: the step
+    size fell below the round-off level of the time (or scipy's solver
+    failed). ``STEP_CAP``: the step limit was reached. ``STIFF``: an explicit
+    batch kernel found the run stiff (with ``method="auto"`` the run then
+    goes to LSODA; it never ends a run).
+
+    Examples
+    --------
+    >>> int(Code.SINGULAR), status_of(Code.STEP_CAP)
+    (2, 'solver failure')
+    """
+
+    OK = 0
+    DIVERGED = 1
+    SINGULAR = 2
+    NONFINITE = 3
+    STEP_FAILURE = 4
+    STEP_CAP = 5
+    STIFF = 6
+
+
+def status_of(code: int) -> RunStatus:
+    """The :data:`STATUSES` entry of a code of :class:`Code`.
+
+    Parameters
+    ----------
+    code : int
+        A :class:`Code`.
+
+    Returns
+    -------
+    str
+        ``"ok"``, ``"diverged"``, ``"singular"`` or ``"solver failure"``.
+    """
+    if code == Code.OK:
+        return "ok"
+    if code == Code.DIVERGED:
+        return "diverged"
+    if code == Code.SINGULAR:
+        return "singular"
+    return "solver failure"
 
 
 @dataclass(frozen=True)
@@ -88,8 +151,6 @@ class RunOutcome:
         >>> RunOutcome.from_error(DivergenceError("|x1| > 1e3", t=2.5)).status
         'diverged'
         """
-        from ..exceptions import DivergenceError, SingularityError
-
         status: RunStatus
         if isinstance(error, SingularityError):
             status = "singular"
@@ -117,6 +178,11 @@ def format_state(x) -> str:
     Returns
     -------
     str
+
+    Examples
+    --------
+    >>> format_state([1.0, 0.5]), format_state(None)
+    ('[1.  0.5]', 'unknown')
     """
     if x is None:
         return "unknown"
@@ -144,11 +210,102 @@ def divergence_error(name, label, value, t, x, bound) -> DivergenceError:
     Returns
     -------
     DivergenceError
+
+    Examples
+    --------
+    >>> err = divergence_error("loop", "x1", 120.0, 4.6, [120.0], 100.0)
+    >>> str(err).split(";")[0]
+    'loop: |x1| = 120 exceeded the divergence bound 100 at t = 4.6 (x = [120.])'
     """
     return DivergenceError(
         f"{name}: |{label}| = {abs(value):.4g} exceeded the divergence bound "
         f"{bound:g} at t = {t:.6g} (x = {format_state(x)}); the loop diverges: "
         "check the gains and the initial state, or raise divergence_bound",
+        t=t,
+        x=x,
+    )
+
+
+def nonfinite_error(
+    name: str, what: str, t: float, x, cause: str = ""
+) -> SimulationError:
+    """The error of a run whose derivative, output or guard value is not finite.
+
+    Parameters
+    ----------
+    name : str
+        The loop's name.
+    what : str
+        What is not finite ("state derivative", "output y"...).
+    t : float
+        The time.
+    x : array_like
+        The loop state then.
+    cause : str, default ""
+        What made it non-finite, when known (the sentence replaces the
+        generic advice).
+
+    Returns
+    -------
+    SimulationError
+
+    Examples
+    --------
+    >>> err = nonfinite_error("loop", "state derivative", 1.0, [0.0])
+    >>> str(err).split(";")[0]
+    'loop: non-finite state derivative at t = 1 (x = [0.])'
+    """
+    advice = cause or (
+        "the loop left the region where its model is defined or blew up: check "
+        "the initial state, the gains and the reference"
+    )
+    return SimulationError(
+        f"{name}: non-finite {what} at t = {t:.6g} (x = {format_state(x)}); {advice}",
+        t=t,
+        x=x,
+    )
+
+
+def solver_error(
+    name: str, reason: str, t: float, t_end: float, x, method: str, advice: str = ""
+) -> SimulationError:
+    """The error of a run the integrator could not continue.
+
+    Parameters
+    ----------
+    name : str
+        The loop's name.
+    reason : str
+        What the integrator reported.
+    t, t_end : float
+        Where it stopped, and the last sample time.
+    x : array_like
+        The state there.
+    method : str
+        The integration method in use (the advice never suggests it).
+    advice : str, default ""
+        A sentence replacing the generic advice.
+
+    Returns
+    -------
+    SimulationError
+
+    Examples
+    --------
+    >>> err = solver_error("loop", "step size underflow", 0.5, 1.0, [2.0], "RK45")
+    >>> "method='LSODA'" in str(err), "method='RK45'" in str(err)
+    (True, False)
+    """
+    if not advice:
+        others = [m for m in ("LSODA", "Radau") if m != method]
+        suggestion = " or ".join(f"method={m!r}" for m in others)
+        advice = (
+            f"the loop may be stiff (try {suggestion}, or looser rtol/atol) or "
+            "leave its valid region (check the gains and the initial state)"
+        )
+    return SimulationError(
+        f"{name}: {reason} (method={method!r}; the solver stopped at t = {t:.6g} of "
+        f"{t_end:.6g} with x = {format_state(x)}); {advice}",
         t=t,
         x=x,
     )
@@ -175,6 +332,12 @@ def singularity_error(
     Returns
     -------
     SingularityError
+
+    Examples
+    --------
+    >>> err = singularity_error("zd", "a(x)", 1e-6, math.inf, 0.5, [0.0], 0.0)
+    >>> err.t, err.value
+    (0.5, 0.0)
     """
     reason = (
         f"fell below the tolerance {tol:g}"
@@ -191,3 +354,31 @@ def singularity_error(
         tol=tol,
         value=value,
     )
+
+
+def guard_holds(value: float, numerator: float, tol: float, max_ratio: float) -> bool:
+    """Whether a guard's divisor is safe: ``|value| >= tol`` and the ratio bounded.
+
+    The one statement of a guard's condition; the generated code prints the
+    same comparison.
+
+    Parameters
+    ----------
+    value, numerator : float
+        The divisor and what is divided by it.
+    tol, max_ratio : float
+        The guard's tolerance and largest admissible ``|numerator / value|``.
+
+    Returns
+    -------
+    bool
+        False also for a NaN value.
+
+    Examples
+    --------
+    >>> guard_holds(0.5, 1.0, 1e-6, math.inf), guard_holds(1e-9, 1.0, 1e-6, math.inf)
+    (True, False)
+    >>> guard_holds(1e-3, 10.0, 1e-6, 1e3)
+    False
+    """
+    return abs(value) >= tol and abs(numerator) <= max_ratio * abs(value)

@@ -49,7 +49,7 @@ from ..exceptions import ArgumentError, ArgumentTypeError
 from ..model.affine import AffineSystem
 from ..model.functions import PlantFunctions, plant_functions
 
-__all__ = ["SampledObserver", "extended_observer"]
+__all__ = ["ContinuousObserver", "SampledObserver", "extended_observer"]
 
 
 def _measured(plant: AffineSystem, measured) -> list[str]:
@@ -194,6 +194,79 @@ class SampledObserver(ct.NonlinearIOSystem):
     def _output(self, t, x, inputs, params=None):
         return self.correct(x, inputs[: len(self.measured)])
 
+    def __reduce__(self):
+        # the model's compiled functions do not pickle; the model does
+        return (
+            _sampled_observer,
+            (self.plant, self.measured, self.gain, self.dt, self.substeps, self.name),
+        )
+
+
+def _sampled_observer(plant, measured, gain, dt, substeps, name) -> SampledObserver:
+    return SampledObserver(
+        plant, measured, gain, dt, substeps, plant_functions(plant), name
+    )
+
+
+class ContinuousObserver(ct.NonlinearIOSystem):
+    """The continuous constant-gain extended Kalman observer (picklable).
+
+    Build it with :func:`extended_observer` without ``dt``: ``dx_hat/dt =
+    f(x_hat) + G(x_hat) u + L (y_m - C x_hat)``, outputs ``xhat[i]``.
+
+    Parameters
+    ----------
+    plant : AffineSystem
+        The model.
+    measured : list of str
+        The measured states.
+    gain : numpy.ndarray
+        The correction gain ``L`` (n x p).
+    name : str
+        Block name.
+    functions : PlantFunctions, optional
+        The model's fused right-hand side (default: built from ``plant``).
+
+    Attributes
+    ----------
+    plant, measured, gain
+        As given.
+    """
+
+    def __init__(
+        self,
+        plant: AffineSystem,
+        measured: list,
+        gain,
+        name: str,
+        functions: PlantFunctions | None = None,
+    ):
+        self.plant = plant
+        self.measured = measured
+        self.gain = np.asarray(gain, dtype=float)
+        self._fun = (functions or plant_functions(plant)).rhs
+        self._idx = [plant.state_names.index(m) for m in measured]
+        n = plant.nstates
+        super().__init__(
+            self._update,
+            self._output,
+            inputs=[*measured, "u"],
+            outputs=[f"xhat[{i}]" for i in range(n)],
+            states=[f"xhat[{i}]" for i in range(n)],
+            name=name,
+        )
+
+    def _update(self, t, x, inputs, params=None):
+        p = len(self._idx)
+        correction = self.gain @ (inputs[:p] - x[self._idx])
+        return self._fun(x, t, float(inputs[p])) + correction
+
+    def _output(self, t, x, inputs, params=None):
+        return x
+
+    def __reduce__(self):
+        return (type(self), (self.plant, self.measured, self.gain, self.name))
+
 
 def extended_observer(
     plant: AffineSystem,
@@ -235,10 +308,10 @@ def extended_observer(
 
     Returns
     -------
-    control.NonlinearIOSystem or SampledObserver
+    ContinuousObserver or SampledObserver
         Inputs: the measured signals, then ``u``; outputs (and states)
-        ``xhat[0] ..``. The continuous block has the attributes
-        ``measured`` and ``gain`` too.
+        ``xhat[0] ..``; attributes ``plant``, ``measured`` and ``gain``. Both
+        pickle.
 
     Raises
     ------
@@ -280,23 +353,9 @@ def extended_observer(
     Q = qn**2 * np.eye(G.shape[1])
     R = rn**2 * np.eye(len(names))
     if dt is None:
-        L = np.asarray(ct.lqe(A, G, C, Q, R)[0])
-        fun = functions.rhs
-
-        def update(t, x, inputs, params=None):
-            p = len(idx)
-            return fun(x, t, float(inputs[p])) + L @ (inputs[:p] - x[idx])
-
-        block = ct.NonlinearIOSystem(
-            update,
-            lambda t, x, inputs, params=None: x,
-            inputs=[*names, "u"],
-            outputs=[f"xhat[{i}]" for i in range(n)],
-            states=[f"xhat[{i}]" for i in range(n)],
-            name=name,
+        return ContinuousObserver(
+            plant, names, ct.lqe(A, G, C, Q, R)[0], name, functions
         )
-        block.measured, block.gain, block.plant = names, L, plant
-        return block
     period = check_real(dt, "dt", low=0.0, low_open=True)
     Ad = scipy.linalg.expm(A * period)
     # white noise of intensity Q over a period: covariance ~ Gd (Q / T) Gd^T

@@ -87,14 +87,17 @@ Euler ``u_{k+1} = u_k + T du/dt``, stable only for ``|alpha| T < 2``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Literal
 
 import control as ct
 import numpy as np
 import sympy as sp
 
+from ..base.outcome import guard_holds, nonfinite_error, singularity_error
 from ..base.validation import check_choice, check_real
-from ..exceptions import ArgumentError, ArgumentTypeError, SingularityError
+from ..exceptions import ArgumentError, ArgumentTypeError
+from ..symbolic.iosys import TIME, Guard
 from .law import ControllerLaw, controller_law
 
 __all__ = ["METHODS", "SampledController", "hold_expressions", "sampled"]
@@ -187,6 +190,12 @@ class SampledController(ct.NonlinearIOSystem):
         The rule (see :mod:`zdcontrol.blocks.sampled`).
     name : str
         Block name.
+    guards : sequence of Guard, optional
+        The continuous block's guards (numeric, in its inputs), checked at
+        every sample with the same condition as in the continuous loop
+        (``|divisor| >= tol`` and ``|numerator / divisor| <= max_ratio``:
+        ``umax`` for a ZD law); default: the law's tolerance on its
+        decoupling term.
 
     Attributes
     ----------
@@ -210,7 +219,14 @@ class SampledController(ct.NonlinearIOSystem):
         Default initial state.
     """
 
-    def __init__(self, law: ControllerLaw, dt: float, method: str, name: str):
+    def __init__(
+        self,
+        law: ControllerLaw,
+        dt: float,
+        method: str,
+        name: str,
+        guards: Sequence[Guard] | None = None,
+    ):
         self.law = law
         self.method = method
         self.period = dt
@@ -224,6 +240,8 @@ class SampledController(ct.NonlinearIOSystem):
         inputs = [*law.states, *law.references]
         vec = sp.IndexedBase("_v", shape=(len(inputs),))
         sub = {sym: vec[i] for i, sym in enumerate(inputs)}
+        self.guards = self._guards(law, guards)
+        self._guardfun = self._guard_function(vec, sub)
         if self.dynamic:
             g = law.law
             self.expressions = {"g": g, "alpha": sp.diff(g, law.own_state)}
@@ -252,7 +270,6 @@ class SampledController(ct.NonlinearIOSystem):
                 law.numeric(pieces.get(k, zero)).xreplace(sub)
                 for k in ("u", "D1_0", "D1_1", "D2")
             ]
-            num.append(law.numeric(law.decoupling).xreplace(sub))
             self._hold = sp.lambdify(
                 (vec, psi1, psi2, w), num, modules="math", cse=True
             )
@@ -274,6 +291,52 @@ class SampledController(ct.NonlinearIOSystem):
             name=name,
         )
 
+    @staticmethod
+    def _guards(law: ControllerLaw, guards) -> tuple:
+        if guards is not None:
+            return tuple(guards)
+        if law.tol is None:
+            return ()
+        description = f"L_G L_f^{law.degree - 1} h"
+        return (Guard(law.numeric(law.decoupling), law.tol, description),)
+
+    def _guard_function(self, vec, sub):
+        if not self.guards:
+            return None
+        z = sp.Symbol("_z", real=True)
+        sub = dict(sub)
+        if self.law.own_state is not None:
+            sub[self.law.own_state] = z
+        exprs = [e.xreplace(sub) for g in self.guards for e in (g.expr, g.numerator)]
+        return sp.lambdify((TIME, vec, z), exprs, modules="math", cse=True)
+
+    def __reduce__(self):
+        # the lambdified functions do not pickle; the law they come from does
+        return (
+            type(self),
+            (self.law, self.period, self.method, self.name, self.guards),
+        )
+
+    def _check_guards(self, t: float, v: np.ndarray, z: float) -> None:
+        """Raise the guard that trips at this sample (``umax`` included)."""
+        if self._guardfun is None:
+            return
+        nx = len(self.law.states)
+        try:
+            values = self._guardfun(t, v, z)
+        except (ArithmeticError, ValueError):
+            values = [math.nan] * (2 * len(self.guards))
+        for i, g in enumerate(self.guards):
+            value, num = float(values[2 * i]), float(values[2 * i + 1])
+            if not (math.isfinite(value) and math.isfinite(num)):
+                raise nonfinite_error(
+                    self.name, f"guard value {g.description}", t, v[:nx]
+                )
+            if not guard_holds(value, num, g.tol, g.max_ratio):
+                raise singularity_error(
+                    self.name, g.description, g.tol, g.max_ratio, t, v[:nx], value
+                )
+
     def initial_vector(self) -> np.ndarray:
         """The default initial state as an array (see :attr:`x0`).
 
@@ -285,20 +348,6 @@ class SampledController(ct.NonlinearIOSystem):
         if self.dynamic:
             x[0] = self.law.u0
         return x
-
-    def _singular(self, t, v, a):
-        nx = len(self.law.states)
-        x = np.asarray(v[:nx], dtype=float)
-        return SingularityError(
-            f"{self.name}: L_G L_f^{self.law.degree - 1} h = {a:.3e} fell below "
-            f"the tolerance {self.law.tol:g} at the sample t = {t:.6g} (x = "
-            f"{np.array2string(x, precision=6)}); the ZD law divides by it. Use a "
-            "ZGD controller, or start away from the singular set.",
-            t=t,
-            x=x,
-            tol=self.law.tol,
-            value=a,
-        )
 
     def step(self, t: float, state, inputs) -> tuple[float, np.ndarray]:
         """One sample: the value to hold and the next state.
@@ -321,13 +370,17 @@ class SampledController(ct.NonlinearIOSystem):
         Raises
         ------
         SingularityError
-            If a ZD law's divisor is below its tolerance at the sample.
+            If a guard of the law trips at the sample (its divisor below the
+            tolerance, or the command beyond ``umax``).
+        SimulationError
+            If a guard's value is not finite there.
         """
         state = np.array(state, dtype=float)
         v = np.asarray(inputs, dtype=float)
         T = self.period
         if self.dynamic:
             z = float(state[0])
+            self._check_guards(t, v, z)
             g, alpha = self._gfun(v, z)
             rate = (
                 _phi1(alpha * T)
@@ -346,10 +399,8 @@ class SampledController(ct.NonlinearIOSystem):
             psi2 = (ydr - 2.0 * state[0] + state[1]) / T**2
         elif method == "taylor" and count == 1:
             psi1 = (ydr - state[0]) / T
-        ustar, d10, d11, _, a = self._hold(v, psi1, psi2, 0.0)
-        tol = self.law.tol
-        if tol is not None and not abs(a) >= tol:
-            raise self._singular(t, v, a)
+        self._check_guards(t, v, 0.0)
+        ustar, d10, d11, _ = self._hold(v, psi1, psi2, 0.0)
         if method == "zoh":
             return float(ustar), state
         if method == "euler":
@@ -444,4 +495,4 @@ def sampled(
     rule = check_choice(method, "method", METHODS)
     if name is not None and not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a string, got {type(name).__name__}")
-    return SampledController(law, period, rule, name or law.name)
+    return SampledController(law, period, rule, name or law.name, controller.guards)

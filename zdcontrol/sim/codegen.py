@@ -1,22 +1,36 @@
-"""Python source for a fused loop (common subexpressions, guards, Jacobian).
+"""Python source for a fused loop: one dialect of status-returning functions.
 
-:func:`generate` prints a :class:`~zdcontrol.sim.fusion.Form` as a module of four
-functions that numba compiles or Python runs as they are:
+:func:`generate` prints a :class:`~zdcontrol.sim.fusion.Form` as a module of
+five functions, which numba compiles or Python runs as they are, and which
+every integrator of zdcontrol calls (the scipy drivers through
+:mod:`zdcontrol.sim.kernels.interface`, the batch kernels directly):
 
-- ``rhs(t, x, p, T, U, st)``: ``dx/dt``; ``p`` the parameter vector, ``T``
-  and ``U`` the sample times and the inputs there (interpolated linearly);
-- ``jac(t, x, p, T, U, st)``: its analytic Jacobian ``dF/dx``;
-- ``outputs(ts, X, p, T, U, Y, G)``: the outputs ``Y`` and the guard values
-  ``G`` at the samples ``ts`` of the states ``X``;
-- ``seen(t, x, p, T, U)``: the plant state each guard's block sees.
+- ``rhs(t, x, p, T, U, out) -> int``: writes ``dx/dt`` into ``out``; ``p``
+  is the parameter vector, ``T`` and ``U`` the sample times and the inputs
+  there (interpolated linearly);
+- ``jac(t, x, p, T, U, out) -> int``: writes the analytic Jacobian
+  ``dF/dx`` into the ``(n, n)`` array ``out``;
+- ``outputs(t, x, p, T, U, y) -> int``: writes the loop's outputs;
+- ``guards(t, x, p, T, U, g) -> int``: writes each guard's divisor and
+  numerator (``g[2 i]``, ``g[2 i + 1]``) and checks them as ``rhs`` does;
+- ``seen(t, x, p, T, U, s) -> int``: writes the plant state each guard's
+  block sees (for error messages).
 
-``st`` is the status array ``[code, t, value, bound, x...]`` through which
-``rhs`` reports: at every evaluation it stores ``t`` and ``x``; when a guard
-trips it sets ``code`` to the guard's index + 1 and ``value`` to its divisor;
-``code = -1`` is a non-finite derivative; ``code = -2`` a state beyond
-``bound`` in magnitude. It then raises ``ValueError``, which stops the
-solver. No user text (names, descriptions) reaches the source: symbols are
-fresh (``_x0``, ``_p0`` ...) and numbers are printed by sympy.
+They return 0, or :data:`RHS_NONFINITE` for a value that is not finite, or
+``g + 1`` when the guard ``g`` trips; ``rhs`` checks the guards before
+anything divides by their divisors (a guard whose own value is not finite
+is :data:`RHS_NONFINITE`, not a trip). They never raise on purpose: numba
+evaluates with IEEE semantics (``error_model="numpy"``), and plain Python's
+exceptions from the arithmetic (a negative ``math.sqrt``, ``1/0.0``) are
+turned into :data:`RHS_NONFINITE` by the one wrapper that calls them
+(:func:`zdcontrol.sim.loader.load`).
+
+The printed arithmetic is the same for Python and numba to the last bit: a
+power with an integer exponent is printed as a product (``x*x*x``), other
+powers as ``math.pow``, so that neither Python's ``**`` (which calls
+``pow``) nor numba's (which multiplies) decides the rounding. No user text
+(names, descriptions) reaches the source: symbols are fresh (``_x0``,
+``_p0`` ...) and numbers are printed by sympy.
 """
 
 from __future__ import annotations
@@ -24,21 +38,50 @@ from __future__ import annotations
 import math
 
 import sympy as sp
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 from .fusion import Form
 
-__all__ = ["INTERP_SOURCE", "STATUS_FIELDS", "generate"]
+__all__ = ["INTERP_SOURCE", "RHS_NONFINITE", "Printer", "generate"]
 
-#: Number of leading entries of the status array before the state copy.
-STATUS_FIELDS = 4
+#: The code of a non-finite value (a guard trip is ``guard index + 1``).
+RHS_NONFINITE = -1
+
+
+#: Integer powers up to this exponent are printed as products.
+_PRODUCT_POWERS = 8
 
 
 class Printer(PythonCodePrinter):
-    """Python printer with round-trip float literals (17 digits)."""
+    """Python printer with round-trip floats and exactly reproducible powers.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> printer = Printer({"fully_qualified_modules": True, "strict": True})
+    >>> printer.doprint(x**3), printer.doprint(x**-2), printer.doprint(x**1.5)
+    ('(x*x*x)', '(1.0/(x*x))', 'math.pow(x, 1.5)')
+    >>> printer.doprint(sp.sqrt(x + 1))
+    'math.sqrt(x + 1)'
+    """
 
     def _print_Float(self, expr):
         return repr(float(expr))
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.base, expr.exp
+        if exp in (sp.S.Half, -sp.S.Half):
+            return super()._print_Pow(expr, rational)
+        if exp.is_Integer and 1 < abs(int(exp)) <= _PRODUCT_POWERS:
+            factor = self.parenthesize(base, PRECEDENCE["Mul"], strict=True)
+            product = "*".join([factor] * abs(int(exp)))
+            return f"({product})" if exp > 0 else f"(1.0/({product}))"
+        if exp == -1:
+            factor = self.parenthesize(base, PRECEDENCE["Mul"], strict=True)
+            return f"(1.0/{factor})"
+        power = sp.Float(exp) if exp.is_Integer else exp
+        return f"math.pow({self._print(base)}, {self._print(power)})"
 
 
 #: Source of ``_interp``, the linear interpolation of the loop inputs ``U`` at
@@ -55,8 +98,8 @@ INTERP_SOURCE = """def _interp(t, T, row):
 """
 
 
-_HEADER = (
-    '''"""Generated by zdcontrol.codegen; do not edit."""
+_HEADER = '''"""Generated by zdcontrol.sim.codegen; do not edit."""
+# {stamp}
 
 import math
 
@@ -64,8 +107,6 @@ import numpy as np
 
 
 '''
-    + INTERP_SOURCE
-)
 
 
 def unpack_lines(
@@ -106,10 +147,6 @@ def unpack_lines(
 def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
     """Common subexpressions of ``exprs`` as assignments, and the reduced exprs.
 
-    With ``first`` > 0, the subexpressions the first ``first`` expressions
-    need come before the others (``lines[:split]``), so that guards can be
-    checked before anything divides by their divisor.
-
     Parameters
     ----------
     printer : sympy.printing.pycode.PythonCodePrinter
@@ -119,7 +156,9 @@ def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
     indent : str, default four spaces
         Indentation of the lines.
     first : int, default 0
-        How many leading expressions to serve first.
+        How many leading expressions to serve first: the subexpressions they
+        need come before the others (``lines[:split]``), so that guards can
+        be checked before anything divides by their divisor.
 
     Returns
     -------
@@ -129,9 +168,6 @@ def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
     split : int
         How many of ``lines`` the first ``first`` expressions need.
     """
-    # With ``first`` > 0, the common subexpressions the first ``first``
-    # expressions need come before the others (``lines[:split]``), so the
-    # guards can be checked before anything divides by their divisor.
     repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
     need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
     for s, e in reversed(repl):
@@ -143,7 +179,27 @@ def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
     return lines, [printer.doprint(e) for e in red], len(early)
 
 
-def generate(form: Form, param_syms: list) -> str:
+def _finite_check(array: str, size: str) -> list[str]:
+    return [
+        f"    for i in range({size}):",
+        f"        if not math.isfinite({array}[i]):",
+        f"            return {RHS_NONFINITE}",
+    ]
+
+
+def _guard_check(value: str, numerator: str, gi: int, guard) -> list[str]:
+    """The guard's condition (that of :func:`zdcontrol.base.outcome.guard_holds`)."""
+    ratio = "math.inf" if math.isinf(guard.max_ratio) else repr(guard.max_ratio)
+    return [
+        f"    if not (math.isfinite({value}) and math.isfinite({numerator})):",
+        f"        return {RHS_NONFINITE}",
+        f"    if not (abs({value}) >= {guard.tol!r} and "
+        f"abs({numerator}) <= {ratio} * abs({value})):",
+        f"        return {gi + 1}",
+    ]
+
+
+def generate(form: Form, param_syms: list, stamp: str = "") -> str:
     """Python source of a fused loop's functions.
 
     Parameters
@@ -152,97 +208,90 @@ def generate(form: Form, param_syms: list) -> str:
         The fused loop.
     param_syms : list of sympy.Symbol
         The parameter symbols, in the order of the parameter vector.
+    stamp : str, default ""
+        A line written into the module's header comment (the loader puts
+        the digest of the integrators there, so that a new version of them
+        gets new cache entries).
 
     Returns
     -------
     str
-        A module defining ``rhs``, ``jac``, ``outputs`` and ``seen`` (see
-        the module docstring for their signatures and the status array).
+        A module defining ``_interp``, ``rhs``, ``jac``, ``outputs``,
+        ``guards`` and ``seen`` (see the module docstring).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> from zdcontrol.sim.fusion import Symbols, form_of
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> syms = Symbols()
+    >>> source = generate(form_of(loop, syms), list(syms.params.values()))
+    >>> [line for line in source.splitlines() if line.startswith("def ")]
+    ... # doctest: +NORMALIZE_WHITESPACE
+    ['def _interp(t, T, row):', 'def rhs(t, x, p, T, U, out):',
+     'def jac(t, x, p, T, U, out):', 'def outputs(t, x, p, T, U, y):',
+     'def guards(t, x, p, T, U, g):', 'def seen(t, x, p, T, U, s):']
     """
     printer = Printer({"fully_qualified_modules": True, "strict": True})
     n = len(form.states)
 
-    def unpack(x_item, exprs, indent="    "):
-        return unpack_lines(form, param_syms, exprs, x_item, indent)
-
-    def body(exprs, indent="    ", first=0):
-        return cse_lines(printer, exprs, indent, first)
+    def unpack(exprs):
+        return unpack_lines(form, param_syms, exprs)
 
     guard_exprs = [e for g in form.guards for e in (g.expr, g.numerator)]
-    src = [_HEADER]
+    src = [_HEADER.format(stamp=stamp or "zdcontrol loop") + INTERP_SOURCE]
 
-    # right-hand side with the guards
+    # right-hand side, the guards first
     exprs = [*guard_exprs, *form.dynamics]
-    lines, red, split = body(exprs, first=len(guard_exprs))
-    src += ["", "def rhs(t, x, p, T, U, st):", "    st[1] = t"]
-    src += [
-        "    st[4:] = x",
-        "    if st[3] < math.inf:",
-        f"        for i in range({n}):",
-        "            if abs(x[i]) > st[3]:",
-        "                st[0] = -2",
-        "                raise ValueError('zdcontrol: bound')",
-    ]
-    src += unpack(lambda i: f"x[{i}]", exprs) + lines[:split]
+    lines, red, split = cse_lines(printer, exprs, first=len(guard_exprs))
+    src += ["", "", "def rhs(t, x, p, T, U, out):"]
+    src += unpack(exprs) + lines[:split]
     for gi, g in enumerate(form.guards):
-        ratio = "math.inf" if math.isinf(g.max_ratio) else repr(g.max_ratio)
-        src += [
-            f"    _gv = {red[2 * gi]}",
-            f"    _gn = {red[2 * gi + 1]}",
-            f"    if not (abs(_gv) >= {g.tol!r} and abs(_gn) <= {ratio} * abs(_gv)):",
-            f"        st[0] = {gi + 1}",
-            "        st[2] = _gv",
-            "        raise ValueError('zdcontrol: guard')",
-        ]
+        src += [f"    _gv = {red[2 * gi]}", f"    _gn = {red[2 * gi + 1]}"]
+        src += _guard_check("_gv", "_gn", gi, g)
     src += lines[split:]
-    src.append(f"    out = np.empty({n})")
     src += [f"    out[{i}] = {e}" for i, e in enumerate(red[len(guard_exprs) :])]
-    src += [
-        f"    for i in range({n}):",
-        "        if not math.isfinite(out[i]):",
-        "            st[0] = -1",
-        "            raise ValueError('zdcontrol: non-finite')",
-        "    return out",
-    ]
+    src += [*_finite_check("out", str(n)), "    return 0"]
 
-    # Jacobian
-    # A non-smooth right-hand side (sign, Abs, Heaviside: finite-time ZD
-    # activations, saturations) differentiates into DiracDelta terms, which
-    # no code printer knows. They vanish away from the switching surface (a
-    # set of measure zero, which the solver's Newton iterations never need),
-    # so the Jacobian keeps the derivative of each smooth piece.
+    # Jacobian. A non-smooth right-hand side (sign, Abs, Heaviside: finite-time
+    # activations, saturations) differentiates into DiracDelta terms, which no
+    # code printer knows. They vanish away from the switching surface (a set
+    # of measure zero, which the solver's Newton iterations never need), so
+    # the Jacobian keeps the derivative of each smooth piece.
     jac = [
         sp.diff(f, x).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
         for f in form.dynamics
         for x in form.states
     ]
-    lines, red, _ = body(jac)
-    src += ["", "", "def jac(t, x, p, T, U, st):"]
-    src += unpack(lambda i: f"x[{i}]", jac) + lines
-    src.append(f"    out = np.empty(({n}, {n}))")
+    lines, red, _ = cse_lines(printer, jac)
+    src += ["", "", "def jac(t, x, p, T, U, out):"]
+    src += unpack(jac) + lines
     src += [f"    out[{k // n}, {k % n}] = {e}" for k, e in enumerate(red)]
-    src.append("    return out")
-
-    # outputs and guard values at the sample times
-    exprs = [*form.outputs, *guard_exprs]
-    lines, red, _ = body(exprs, "        ")
     src += [
-        "",
-        "",
-        "def outputs(ts, X, p, T, U, Y, G):",
-        "    for k in range(ts.shape[0]):",
+        f"    for i in range({n}):",
+        f"        for j in range({n}):",
+        "            if not math.isfinite(out[i, j]):",
+        f"                return {RHS_NONFINITE}",
+        "    return 0",
     ]
-    src.append("        t = ts[k]")
-    src += unpack(lambda i: f"X[{i}, k]", exprs, "        ") + lines
-    no = len(form.outputs)
-    src += [f"        Y[{i}, k] = {e}" for i, e in enumerate(red[:no])]
-    src += [f"        G[{i}, k] = {e}" for i, e in enumerate(red[no:])]
-    src.append("    return 0")
 
-    # what each guard's block saw as the plant state (for error messages)
+    # outputs, guard values and what each guard's block sees, at one point
     seen = [e for g in form.guards for e in g.seen]
-    lines, red, _ = body(seen)
-    src += ["", "", "def seen(t, x, p, T, U):"]
-    src += unpack(lambda i: f"x[{i}]", seen) + lines
-    src.append(f"    return [{', '.join(red)}]")
+    for fname, arg, exprs in (
+        ("outputs", "y", list(form.outputs)),
+        ("guards", "g", guard_exprs),
+        ("seen", "s", seen),
+    ):
+        lines, red, _ = cse_lines(printer, exprs)
+        src += ["", "", f"def {fname}(t, x, p, T, U, {arg}):"]
+        src += unpack(exprs) + lines
+        src += [f"    {arg}[{i}] = {e}" for i, e in enumerate(red)]
+        if fname == "outputs":
+            src += _finite_check("y", str(len(exprs)))
+        if fname == "guards":
+            for gi, g in enumerate(form.guards):
+                src += _guard_check(f"g[{2 * gi}]", f"g[{2 * gi + 1}]", gi, g)
+        src.append("    return 0")
     return "\n".join(src) + "\n"

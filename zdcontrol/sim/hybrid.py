@@ -2,18 +2,23 @@
 
 One :func:`control.interconnect` cannot mix a continuous plant with a
 discrete-time controller (python-control requires one ``dt``), so
-:func:`simulate_sampled` runs the hybrid loop itself. At each sample
-``t_k = t_0 + k T``:
+:func:`simulate_sampled` runs the hybrid loop itself, through the one run
+path: its arguments go through the run plan of every entry point
+(:mod:`zdcontrol.sim.plan`), the plant is the fused backend's
+(:class:`~zdcontrol.CompiledLoop` of ``plant.to_iosys()``, cached by
+content) and its response is built by the one builder
+(:mod:`zdcontrol.sim.response`), with ``outcome`` and ``info``. At each
+sample ``t_k = t_0 + k T``:
 
 1. the measured states are read (quantized to encoder counts, plus seeded
    Gaussian noise, when asked) and, with an observer, turned into an
    estimate of the full state;
 2. the sampled controller's step gives the value to hold (see
-   :func:`~zdcontrol.digital.sampled`), applied at once or, with
-   ``delay=1``, one sample later (a computation delay);
+   :func:`~zdcontrol.digital.sampled`; its guards, ``umax`` included, are
+   checked at the sample), applied at once or, with ``delay=1``, one sample
+   later (a computation delay);
 3. the plant is integrated over ``[t_k, t_k + T]`` under the held (and
-   saturated) input with :func:`scipy.integrate.odeint` on one fused
-   right-hand side (:func:`~zdcontrol.model.functions.plant_functions`),
+   saturated) input with LSODA (:func:`zdcontrol.sim.fused_run.run_scipy`),
    recording the requested output times on the way.
 """
 
@@ -26,53 +31,39 @@ from typing import Literal
 
 import control as ct
 import numpy as np
-from scipy.integrate import odeint
 
-from ..base.validation import check_choice, check_int, check_real, check_real_array
+from ..base.outcome import RunOutcome, divergence_error
+from ..base.validation import check_choice, check_int, check_real
 from ..blocks.law import reference_values
 from ..blocks.observers import SampledObserver, _measured
 from ..blocks.sampled import METHODS, SampledController, sampled
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
-    DivergenceError,
-    SimulationError,
+    ModelError,
+    SingularityError,
 )
 from ..model.affine import AffineSystem
-from ..model.functions import plant_functions
+from .cache import compiled_for
+from .fused_run import run_scipy
+from .plan import make_plan
+from .response import RunInfo, deliver, response
+from .signature import LoopSignature
 
 __all__ = ["simulate_sampled"]
 
 
 def _plant_x0(plant: AffineSystem, initial_state, controller) -> tuple:
-    """Plant state vector and controller-state override from ``initial_state``."""
-    n = plant.nstates
-    x0 = np.zeros(n)
-    u0 = None
-    if initial_state is None:
-        return x0, u0
-    if isinstance(initial_state, Mapping):
-        for key, value in initial_state.items():
-            number = check_real(value, f"initial_state[{key!r}]")
-            if key in plant.state_names:
-                x0[plant.state_names.index(key)] = number
-            elif key == "u" and "u" in controller.state_labels:
-                u0 = number
-            else:
-                known = plant.state_names + (
-                    ["u"] if "u" in controller.state_labels else []
-                )
-                raise ArgumentError(
-                    f"unknown state {key!r} in initial_state; known: {known}"
-                )
-        return x0, u0
-    x = check_real_array(initial_state, "initial_state", ndim=1)
-    if x.size != n:
+    """The plant's initial state (names or a vector) and the controller's ``u``."""
+    if not isinstance(initial_state, Mapping) or "u" not in initial_state:
+        return initial_state, None
+    if "u" not in controller.state_labels:
         raise ArgumentError(
-            f"initial_state has {x.size} entries but {plant.name} has {n} states "
-            f"{plant.state_names}; pass a dict to set the controller's u too"
+            f"unknown state 'u' in initial_state; known: {plant.state_names} "
+            f"(controller {controller.name} has no state u)"
         )
-    return x, u0
+    rest = {k: v for k, v in initial_state.items() if k != "u"}
+    return rest, check_real(initial_state["u"], "initial_state['u']")
 
 
 def _controller(controller, dt: float, method) -> SampledController:
@@ -140,6 +131,9 @@ def simulate_sampled(
     params: Mapping[str, float] | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    backend: Literal["auto", "python", "numba", "compiled"] = "auto",
+    divergence_bound: float | None = None,
+    on_failure: Literal["raise", "return"] = "raise",
 ) -> ct.TimeResponseData:
     """Simulate a continuous plant under a sampled controller and a ZOH.
 
@@ -187,7 +181,17 @@ def simulate_sampled(
     params : mapping of str to float, optional
         Plant parameter overrides (the controller keeps its model's).
     rtol, atol : float
-        Tolerances of :func:`scipy.integrate.odeint` over each interval.
+        Tolerances of LSODA over each interval.
+    backend : {"auto", "python", "numba", "compiled"}, default "auto"
+        How the plant's fused right-hand side is evaluated (as
+        :func:`~zdcontrol.simulate`; the same numbers either way).
+    divergence_bound : float, optional
+        Stop the run as diverged when a plant state (at a solver step), the
+        command ``u`` (at a sample) or an output (at an output time) exceeds
+        it in magnitude.
+    on_failure : {"raise", "return"}, default "raise"
+        On a failed run, raise its error, or return the response truncated
+        to the output times before the failure, with ``resp.outcome``.
 
     Returns
     -------
@@ -196,19 +200,22 @@ def simulate_sampled(
         after the delay, before the saturation) and the plant states, as
         :func:`~zdcontrol.closed_loop` and :func:`~zdcontrol.simulate` name
         them; with an observer also ``xhat[i]`` (the estimate held since the
-        last sample). Attributes ``dt``, ``method``, ``samples`` and
-        ``cost_per_sample`` (wall seconds per sample).
+        last sample). ``resp.outcome`` and ``resp.info`` as
+        :func:`~zdcontrol.simulate`; attributes ``dt``, ``method``,
+        ``samples`` and ``cost_per_sample`` (wall seconds per sample).
 
     Raises
     ------
     ArgumentTypeError, ArgumentError
         For arguments of the wrong type or value (see the bad-input tests).
     SingularityError
-        If the ZD law's divisor is below its tolerance at a sample.
+        With ``on_failure="raise"``, if a guard of the law trips at a sample
+        (its divisor below the tolerance, or the command beyond ``umax``).
     DivergenceError
-        If the plant state becomes non-finite.
+        With ``on_failure="raise"``, if a signal leaves the divergence bound.
     SimulationError
-        If the integrator fails over an interval.
+        With ``on_failure="raise"``, if the plant's model is not finite or
+        the integrator fails over an interval.
 
     See Also
     --------
@@ -242,9 +249,6 @@ def simulate_sampled(
             f"controller {ctrl.name} reads the states {ctrl.law.system.state_names}, "
             f"not those of {plant.name} {plant.state_names}"
         )
-    T = check_real_array(timepts, "timepts", ndim=1)
-    if T.size < 2 or np.any(np.diff(T) <= 0):
-        raise ArgumentError("timepts must be an increasing array of >= 2 times")
     delay = check_int(delay, "delay", low=0)
     if delay not in (0, 1):
         raise ArgumentError(f"delay must be 0 or 1 (samples), got {delay}")
@@ -265,11 +269,32 @@ def simulate_sampled(
         raise ArgumentError(
             f"measured {list(measured)} differs from the observer's {names}"
         )
-    rtol = check_real(rtol, "rtol", low=0.0, low_open=True)
-    atol = check_real(atol, "atol", low=0.0, low_open=True)
-
-    fun = plant_functions(plant, params)
-    x, u0 = _plant_x0(plant, initial_state, ctrl)
+    block = plant.to_iosys()
+    x_given, u0 = _plant_x0(plant, initial_state, ctrl)
+    plan = make_plan(
+        block,
+        timepts,
+        initial_state=x_given,
+        params=params,
+        backend=backend,
+        method="LSODA",
+        rtol=rtol,
+        atol=atol,
+        divergence_bound=divergence_bound,
+        on_failure=on_failure,
+    )
+    if plan.backend == "control":
+        raise ArgumentError(
+            "simulate_sampled integrates the plant's fused model: use backend="
+            "'auto', 'python', 'numba' or 'compiled'"
+        )
+    compiled, reason, spent = compiled_for(block, plan.backend)
+    if compiled is None:
+        raise ModelError(f"cannot fuse the plant {plant.name}: {reason}")
+    T, options = plan.timepts, plan.options
+    x = plan.initial_states[0].copy()
+    p = compiled.param_vector(compiled.known_params(plan.params[0]))
+    fn = compiled.functions()
     zc = ctrl.initial_vector()
     if u0 is not None:
         zc[0] = u0
@@ -282,14 +307,18 @@ def simulate_sampled(
     yd_out = reference_values(reference, ["yd[0]"], T)[0]
     rng = np.random.default_rng(seed)
     bounds = np.searchsorted(T, tk - 1e-9 * period, side="left")
+    bound = options.divergence_bound
 
     nx = plant.nstates
-    X = np.empty((nx, T.size))
-    U = np.empty(T.size)
-    XH = np.empty((nx, T.size)) if obs is not None else None
+    X = np.full((nx, T.size), np.nan)
+    Yp = np.full((1, T.size), np.nan)
+    U = np.full(T.size, np.nan)
+    XH = np.full((nx, T.size), np.nan) if obs is not None else None
     pending = 0.0
     prior = None
+    outcome = RunOutcome("ok", tf)
     start = time.perf_counter()
+    done = 0
     for k in range(nsamp):
         m = x[idx]
         if qstep is not None:
@@ -302,73 +331,96 @@ def simulate_sampled(
         else:
             xc = x.copy()
             xc[idx] = m
-        command, zc = ctrl.step(float(tk[k]), zc, np.concatenate([xc, R[:, k]]))
+        try:
+            command, zc = ctrl.step(float(tk[k]), zc, np.concatenate([xc, R[:, k]]))
+        except SingularityError as exc:
+            outcome = RunOutcome.from_error(exc)
+            break
         if delay:
             held, pending = pending, command
         else:
             held = command
-        if obs is not None:
-            prior = obs.predict(xc, min(max(held, -umax), umax))
+        if not abs(held) <= bound:
+            error = divergence_error(
+                f"{ctrl.name}-sampled-loop", "u", held, float(tk[k]), x, bound
+            )
+            outcome = RunOutcome.from_error(error)
+            break
         applied = min(max(held, -umax), umax)
+        if obs is not None:
+            prior = obs.predict(xc, applied)
         lo, hi = bounds[k], (bounds[k + 1] if k + 1 < nsamp else T.size)
         inside = T[lo:hi]
         eps = 1e-9 * period
         at_start = inside - tk[k] <= eps
         at_end = tk[k + 1] - inside <= eps
-        inner = inside[~at_start & ~at_end]
-        grid = np.concatenate([[tk[k]], inner, [tk[k + 1]]])
-        sol, info = odeint(
-            fun.rhs,
-            x,
-            grid,
-            args=(applied,),
-            Dfun=fun.jacobian,
-            rtol=rtol,
-            atol=atol,
-            full_output=True,
-        )
-        if info["message"] != "Integration successful.":
-            raise SimulationError(
-                f"the integrator failed between the samples t = {tk[k]:.6g} and "
-                f"{tk[k + 1]:.6g} ({info['message']}); reduce dt or loosen "
-                "rtol/atol",
-                t=float(tk[k]),
-                x=x,
-            )
-        at = np.empty((inside.size, nx))
+        inner = ~at_start & ~at_end
+        grid = np.concatenate([[tk[k]], inside[inner], [tk[k + 1]]])
+        hold = np.full((1, grid.size), applied)
+        single = run_scipy(fn, compiled.meta, grid, x, p, hold, options)
+        at = np.full((inside.size, nx), np.nan)
         at[at_start] = x
-        at[at_end & ~at_start] = sol[-1]
-        at[~at_start & ~at_end] = sol[1:-1]
+        at[at_end & ~at_start] = single.X[:, -1]
+        at[inner] = single.X[:, 1:-1].T
         X[:, lo:hi] = at.T
+        Yp[:, lo:hi] = _plant_output(single, at_start, at_end, inner, inside.size)
         U[lo:hi] = held
         if XH is not None:
             XH[:, lo:hi] = xc[:, None]
-        x = sol[-1]
-        if not np.all(np.isfinite(x)):
-            raise DivergenceError(
-                f"the plant state is not finite at t = {tk[k + 1]:.6g}; the loop "
-                "diverged (reduce dt, or check the controller and saturation)",
-                t=float(tk[k + 1]),
-                x=x,
-            )
-    cost = (time.perf_counter() - start) / nsamp
-    y = np.array([fun.output(X[:, j]) for j in range(T.size)])
+        done = k + 1
+        if not single.outcome.ok:
+            outcome = single.outcome
+            break
+        x = single.X[:, -1]
+    cost = (time.perf_counter() - start) / max(1, done)
+    y = Yp[0]
     outputs = [y, yd_out, y - yd_out, U, *X]
     labels = ["y", "yd", "e", "u", *plant.state_names]
     if XH is not None:
         outputs += list(XH)
         labels += [f"xhat[{i}]" for i in range(nx)]
-    resp = ct.TimeResponseData(
-        T,
-        np.array(outputs),
-        states=X,
-        output_labels=labels,
-        state_labels=plant.state_names,
+    Y = np.array(outputs)
+    sig = LoopSignature(
+        name=f"{ctrl.name}-sampled-loop",
+        state_labels=tuple(plant.state_names),
+        input_labels=(),
+        output_labels=tuple(labels),
         issiso=False,
-        sysname=f"{ctrl.name}-sampled-loop",
+        defaults=tuple(float(v) for v in plan.initial_states[0]),
+        short={},
+        params=plan.signature.params,
+        param_values=plan.signature.param_values,
     )
+    outcome = _output_bound(sig, T, X, Y, bound, outcome)
+    info = RunInfo(compiled.backend, spent, time.perf_counter() - start, "LSODA")
+    resp = response(sig, T, X, Y, np.zeros((0, T.size)), outcome, info, plan.params[0])
     resp.dt = period
     resp.method = ctrl.method
     resp.samples = nsamp
     resp.cost_per_sample = cost
-    return resp
+    return deliver([resp], plan.on_failure)[0]
+
+
+def _plant_output(single, at_start, at_end, inner, size):
+    """The plant's output ``y`` at the output times inside one hold interval."""
+    y = np.full((1, size), np.nan)
+    y[:, at_start] = single.Y[:1, :1]
+    y[:, at_end & ~at_start] = single.Y[:1, -1:]
+    y[:, inner] = single.Y[:1, 1:-1]
+    return y
+
+
+def _output_bound(sig, T, X, Y, bound, outcome) -> RunOutcome:
+    """An output beyond the bound at an output time before the stop, if any."""
+    if not math.isfinite(bound):
+        return outcome
+    before = T < outcome.t_stop if not outcome.ok else np.ones(T.size, bool)
+    over = np.any(np.abs(np.nan_to_num(Y, nan=0.0)) > bound, axis=0) & before
+    if not np.any(over):
+        return outcome
+    k = int(np.argmax(over))
+    i = int(np.argmax(np.abs(np.nan_to_num(Y[:, k], nan=0.0))))
+    error = divergence_error(
+        sig.name, sig.output_labels[i], float(Y[i, k]), float(T[k]), X[:, k], bound
+    )
+    return RunOutcome.from_error(error)

@@ -1,51 +1,64 @@
-r"""Loading generated code: in memory, or through a verified per-user disk cache.
+r"""Loading a loop's generated module: in memory, or through a verified per-user cache.
 
-Plain Python code (the ``"python"`` backend) is compiled in memory and never
-touches the disk. numba code (the ``"numba"`` backend) is compiled with
-``cache=True``, which needs the source in a file: numba keeps the machine
-code next to it and a later process loads it in a fraction of a second.
+:func:`load` executes the generated source of a loop
+(:mod:`zdcontrol.sim.codegen`) as a module, binds the integrators to it
+(:func:`zdcontrol.sim.kernels.interface.bind`) and, for the ``"numba"``
+backend, compiles its functions with numba (lazily, at their first call).
+Plain Python code (the ``"python"`` backend) never touches the disk.
 
-The cache directory is per user: ``$ZDCONTROL_CACHE_DIR`` when set, else the
-platform's user cache directory (``$XDG_CACHE_HOME/zdcontrol`` or
-``~/.cache/zdcontrol`` on Linux, ``~/Library/Caches/zdcontrol`` on macOS,
-``%LOCALAPPDATA%\zdcontrol`` on Windows). It is created with mode 0700, and
-refused (with one :class:`~zdcontrol.CacheWarning`, the code is then
-compiled in memory) when it is owned by another user, writable by group or
-others, or cannot be written. There is no shared fallback.
+numba keeps machine code in a file cache next to a module's source, so the
+source of a numba module is written to the cache directory, which is per
+user: ``$ZDCONTROL_CACHE_DIR`` when set, else the platform's user cache
+directory (``$XDG_CACHE_HOME/zdcontrol`` or ``~/.cache/zdcontrol`` on Linux,
+``~/Library/Caches/zdcontrol`` on macOS, ``%LOCALAPPDATA%\zdcontrol`` on
+Windows). It is created with mode 0700, and refused (with one
+:class:`~zdcontrol.CacheWarning`, the code is then compiled in memory) when
+it is owned by another user, writable by group or others, or cannot be
+written. There is no shared fallback: numba's own cache of zdcontrol's
+functions is kept in that directory's ``__pycache__`` (checked the same
+way) whatever ``NUMBA_CACHE_DIR`` says, and compiled in memory when it
+cannot be.
 
 The file on disk is never what runs: the module is executed from the source
 generated in this process (the file only tells numba where to keep its
 cache), and the file is rewritten when its content differs from that source
 (a truncated, empty, tampered or foreign entry, or a directory in its
-place).
+place). numba's cache entries are read by numba; an entry that fails to
+load (damaged) is removed and the function compiled again, with one
+:class:`~zdcontrol.CacheWarning`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import glob
 import hashlib
 import os
 import shutil
 import stat
 import sys
+import threading
 import types
 import warnings
+from collections.abc import Callable
 
 from ..exceptions import CacheWarning
+from .kernels import interface
 
-__all__ = ["FUNCTIONS", "cache_dir", "load", "numba_cached"]
+__all__ = ["cache_dir", "load", "numba_cached"]
 
-#: The functions a generated module defines.
-FUNCTIONS = ("rhs", "jac", "outputs", "seen")
-
-
-#: The numba-compiled ones.
-_JITTED = ("rhs", "jac", "outputs")
+#: The generated functions compiled by numba (``seen`` serves error messages
+#: from Python only).
+_JITTED = ("_interp", "rhs", "jac", "outputs", "guards")
 
 
 _LOADED: dict[tuple, dict] = {}
 
 
 _WARNED: set[str] = set()
+
+
+_LOCK = threading.RLock()
 
 
 def _default_root() -> str:
@@ -80,6 +93,15 @@ def _unsafe(path: str) -> str | None:
     return None
 
 
+def _private_dir(path: str) -> str | None:
+    """Create ``path`` (mode 0700) if needed; why it is unsafe, or None."""
+    try:
+        os.makedirs(path, mode=0o700, exist_ok=True)
+        return _unsafe(path)
+    except OSError as exc:
+        return f"cannot be created ({exc.strerror or exc})"
+
+
 def cache_dir() -> str | None:
     """The per-user cache directory for numba code, or None (in memory).
 
@@ -100,11 +122,7 @@ def cache_dir() -> str | None:
     >>> del os.environ["ZDCONTROL_CACHE_DIR"]
     """
     root = os.environ.get("ZDCONTROL_CACHE_DIR") or _default_root()
-    try:
-        os.makedirs(root, mode=0o700, exist_ok=True)
-        reason = _unsafe(root)
-    except OSError as exc:
-        reason = f"cannot be created ({exc.strerror or exc})"
+    reason = _private_dir(root)
     if reason is None:
         return root
     _warn_once(
@@ -128,8 +146,8 @@ def _write_verified(path: str, source: str) -> bool:
                 with open(path, "rb") as fh:
                     if fh.read() == data:
                         return True
-        tmp = f"{path}.{os.getpid()}.tmp"
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        tmp = f"{path}.{os.getpid()}.{threading.get_ident()}.tmp"
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, path)
@@ -142,88 +160,146 @@ def _write_verified(path: str, source: str) -> bool:
     return True
 
 
-def _namespace(source: str, modname: str, disk: bool) -> tuple[dict, str | None]:
-    """Execute the freshly generated ``source`` (never a file's content).
+def _numba_cache(directory: str) -> bool:
+    """Whether numba may keep machine code in ``directory/__pycache__``."""
+    pycache = os.path.join(directory, "__pycache__")
+    reason = _private_dir(pycache)
+    if reason is None:
+        return True
+    _warn_once(
+        f"numba's cache directory {pycache!r} {reason}; compiling in memory "
+        "(numba then recompiles in every process). Remove it, or set "
+        "ZDCONTROL_CACHE_DIR to a directory of your own (mode 0700)."
+    )
+    return False
 
-    With ``disk``, the source is also written (verified) to the cache
-    directory, so that numba can keep machine code beside it; the module's
-    global ``_ZD_CACHE`` says whether that worked (the path, else None).
+
+@contextlib.contextmanager
+def _in_tree_cache(numba):
+    """numba's cache locator chooses the module's own ``__pycache__``.
+
+    ``NUMBA_CACHE_DIR`` (and a custom locator list) would send zdcontrol's
+    machine code, and the index files numba unpickles, to a directory that
+    is not verified; while the dispatchers are made they are set aside.
     """
+    config = numba.core.config
+    saved = {k: getattr(config, k, "") for k in ("CACHE_DIR", "CACHE_LOCATOR_CLASSES")}
+    try:
+        for key in saved:
+            setattr(config, key, "")
+        yield
+    finally:
+        for key, value in saved.items():
+            setattr(config, key, value)
+
+
+def _jit(numba, cache: bool, directory: str | None) -> Callable:
+    """The decorator of zdcontrol's numba functions (cached in ``directory``)."""
+    options = {"nogil": True, "error_model": "numpy"}
+
+    def jit(fn):
+        if not cache:
+            return numba.njit(**options)(fn)
+        with _in_tree_cache(numba):
+            dispatcher = numba.njit(cache=True, **options)(fn)
+        where = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None)
+        inside = isinstance(where, str) and os.path.dirname(where) == directory
+        return dispatcher if inside else numba.njit(**options)(fn)
+
+    return jit
+
+
+def _namespace(source: str, modname: str, jit: bool) -> dict:
+    """Execute the freshly generated ``source`` (never a file's content)."""
     path = None
-    directory = cache_dir() if disk else None
+    directory = cache_dir() if jit else None
     if directory is not None:
         candidate = os.path.join(directory, modname + ".py")
         if _write_verified(candidate, source):
             path = candidate
     module = types.ModuleType(modname)
-    module.__dict__["_ZD_CACHE"] = path is not None
     if path is not None:
         module.__file__ = path
         sys.modules[modname] = module
-    code = compile(source, path or f"<zdcontrol {modname}>", "exec")
-    exec(code, vars(module))  # the source generated in this process, not a file
-    return vars(module), path
+    filename = path or f"<zdcontrol {modname}>"
+    code = compile(source, filename, "exec")
+    namespace = vars(module)
+    exec(code, namespace)  # the source generated in this process, not a file
+    decorator = None
+    if jit:
+        import numba
+
+        cache = path is not None and directory is not None and _numba_cache(directory)
+        decorator = _jit(numba, cache, directory)
+        for name in _JITTED:
+            namespace[name] = decorator(namespace[name])
+    interface.bind(namespace, decorator, filename)
+    namespace["_ZD_CACHED"] = decorator is not None and path is not None
+    return namespace
 
 
-def load_generated(source: str, prefix: str) -> dict:
-    """The namespace of generated source that compiles itself with numba.
-
-    For generated modules whose functions carry their own numba decorators
-    (the batch engine's kernels): the module's global ``_ZD_CACHE`` is True
-    when the verified file in the per-user cache lets numba cache machine
-    code, and the decorators should pass it as ``cache=``.
+def module_name(source: str) -> str:
+    """The module name of a generated source (from its digest).
 
     Parameters
     ----------
     source : str
         The generated source.
-    prefix : str
-        Module name prefix (the source's digest is appended).
 
     Returns
     -------
-    dict
-        The module's namespace; the same dict for the same source.
+    str
     """
-    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
-    key = (digest, prefix)
-    if key not in _LOADED:
-        _LOADED[key] = _namespace(source, f"{prefix}_{digest}", True)[0]
-    return _LOADED[key]
+    return "_zdcontrol_loop_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
 
 
 def load(source: str, jit: bool) -> dict:
-    """The functions of a generated module, compiled with numba or not.
+    """The namespace of a loop's generated module, its integrators bound.
 
     Parameters
     ----------
     source : str
         The generated source (:func:`zdcontrol.sim.codegen.generate`).
     jit : bool
-        Compile ``rhs``, ``jac`` and ``outputs`` with numba.
+        Compile with numba (at the first call of each function).
 
     Returns
     -------
     dict
-        Function name to function (see :data:`FUNCTIONS`); the same dict for
-        the same source in one process.
+        The module's namespace: the generated functions (``rhs``, ``jac``,
+        ``outputs``, ``guards``, ``seen``) and the integrators
+        (``ode_rhs``, ``ode_jac``, ``sample_all``, ``run_adams``...); the same
+        dict for the same source in one process.
     """
-    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
-    key = (digest, jit)
-    if key in _LOADED:
+    key = (module_name(source), jit)
+    with _LOCK:
+        if key not in _LOADED:
+            _LOADED[key] = _namespace(source, key[0], jit)
         return _LOADED[key]
-    namespace, path = _namespace(source, f"_zdcontrol_loop_{digest}", jit)
-    funcs = {k: namespace[k] for k in FUNCTIONS}
-    if jit:
-        import numba
 
-        jit_ = numba.njit(cache=path is not None, error_model="numpy")
-        namespace["_interp"] = jit_(namespace["_interp"])
-        for k in _JITTED:
-            funcs[k] = jit_(funcs[k])
-            namespace[k] = funcs[k]
-    _LOADED[key] = funcs
-    return funcs
+
+def forget(source: str) -> None:
+    """Drop a module and numba's cache entries for it (a damaged entry).
+
+    The next :func:`load` builds it again, and numba compiles it afresh.
+
+    Parameters
+    ----------
+    source : str
+        The generated source.
+    """
+    name = module_name(source)
+    with _LOCK:
+        _LOADED.pop((name, True), None)
+        sys.modules.pop(name, None)
+        root = os.environ.get("ZDCONTROL_CACHE_DIR") or _default_root()
+        for entry in glob.glob(os.path.join(root, "__pycache__", name + ".*")):
+            with contextlib.suppress(OSError):
+                os.remove(entry)
+    _warn_once(
+        f"a numba cache entry of {name} in {root!r} could not be loaded (damaged); "
+        "it was removed and the code compiled again"
+    )
 
 
 def numba_cached(source: str) -> bool:
@@ -241,14 +317,14 @@ def numba_cached(source: str) -> bool:
         index files for it exist in :func:`cache_dir` (checked without
         warnings; any doubt gives False).
     """
-    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
-    if (digest, True) in _LOADED:
+    name = module_name(source)
+    namespace = _LOADED.get((name, True))
+    if namespace is not None and namespace["ode_rhs"].signatures:
         return True
     root = os.environ.get("ZDCONTROL_CACHE_DIR") or _default_root()
-    pycache = os.path.join(root, "__pycache__")
     try:
-        names = os.listdir(pycache)
+        names = os.listdir(os.path.join(root, "__pycache__"))
     except OSError:
         return False
-    prefix = f"_zdcontrol_loop_{digest}.rhs"
+    prefix = f"{name}.ode_rhs"
     return any(n.startswith(prefix) and n.endswith(".nbi") for n in names)

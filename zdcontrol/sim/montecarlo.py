@@ -1,16 +1,17 @@
 """Monte Carlo runs of one loop, summarized: :func:`monte_carlo`.
 
 A Monte Carlo study (parameter uncertainty, random initial states) needs
-10⁴–10⁶ runs and a table, not 10⁶ trajectories. :func:`monte_carlo` runs them
-through the batch engine (:mod:`zdcontrol.sim.backends.batch`) in chunks and keeps, per
-run, one row of a pandas DataFrame: the sampled parameters and initial state,
-the status and stop time, and the tracking metrics (IAE, ISE, ``max |e|``
-after the transient, peak ``|u|``, convergence time). Only one chunk of
-samples (of the error and the control, not of every signal) is in memory at
-a time, so the peak memory is bounded by ``chunksize``, not by the number of
-runs. Failed runs (diverged, singular, solver failure) are rows with their
-status and time and NaN metrics, never lost runs; ``keep=k`` keeps the first
-``k`` trajectories in ``df.attrs["trajectories"]``.
+10⁴–10⁶ runs and a table, not 10⁶ trajectories. :func:`monte_carlo` plans the
+runs like every entry point (:mod:`zdcontrol.sim.plan`), runs them in chunks
+(the batch kernels by default, :mod:`zdcontrol.sim.execute` wherever the
+executor says) and keeps, per run, one row of a pandas DataFrame: the
+sampled parameters and initial state, the status and stop time, and the
+tracking metrics (IAE, ISE, ``max |e|`` after the transient, peak ``|u|``,
+convergence time). Each chunk is summarized where it ran, and only its
+error and control are kept, so the peak memory is bounded by ``chunksize``,
+not by the number of runs. Failed runs (diverged, singular, solver failure)
+are rows with their status and time and NaN metrics, never lost runs;
+``keep=k`` keeps the first ``k`` trajectories in ``df.attrs["trajectories"]``.
 
 :func:`uncertain_params` samples parameters uniformly within ``±spread`` of
 their nominal values, seeded.
@@ -19,18 +20,23 @@ their nominal values, seeded.
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Mapping, Sequence
-from concurrent.futures import Executor
+from functools import partial
 
 import control as ct
 import numpy as np
 
-from ..base.validation import check_choice, check_int, check_real, override_values
+from ..base.validation import check_int, check_real, override_values
 from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
-from .backends.batch import EngineMethod, _check_runs, param_matrix, run_batch
-from .kernels.batch import BatchKernel, batch_kernel
-from .many import Progress
-from .simulate import initial_state
+from .backends.choice import choose
+from .engine import output_rows
+from .execute import Progress, chunk_of, execute
+from .options import MAX_STEPS, Method
+from .plan import alias, make_plan
+from .response import Runs, responses
+from .signature import signature_of, state_index
+from .simulate import Backend
 
 __all__ = ["METRICS", "monte_carlo", "summarize", "uncertain_params"]
 
@@ -102,7 +108,8 @@ def uncertain_params(
     n = check_int(n, "n", low=1)
     spread = check_real(spread, "spread", low=0.0, high=1.0, high_open=True)
     seed = check_int(seed, "seed", low=0)
-    defaults = batch_kernel(loop).compiled.param_defaults
+    sig = signature_of(loop)
+    defaults = {k: float(v) for k, v in sig.param_values.items()}
     if names is None:
         names = list(defaults)
     elif isinstance(names, str) or not isinstance(names, Sequence):
@@ -119,121 +126,12 @@ def uncertain_params(
     return pd.DataFrame({k: nominal[k] * factors[:, j] for j, k in enumerate(names)})
 
 
-def _state_matrix(loop, kernel: BatchKernel, initial_states, nruns: int):
-    """``(nruns, nstates)`` initial states and their column names."""
-    labels = kernel.state_labels
-    base = initial_state(loop)
-    if initial_states is None:
-        return np.tile(base, (nruns, 1)), []
-    pd = _pandas()
-    if isinstance(initial_states, pd.DataFrame):
-        X0 = np.tile(base, (len(initial_states), 1))
-        names = []
-        for col in initial_states.columns:
-            index = _state_index(loop, col, base)
-            X0[:, index] = _finite_column(initial_states[col], col)
-            names.append(labels[index])
-        return X0, names
-    if isinstance(initial_states, np.ndarray) and initial_states.ndim == 2:
-        if initial_states.shape[1] != len(labels):
-            raise ArgumentError(
-                f"initial_states has {initial_states.shape[1]} columns but the loop "
-                f"has {len(labels)} states {labels}"
-            )
-        return _finite_rows(initial_states, "initial_states"), list(labels)
-    if isinstance(initial_states, str) or not isinstance(initial_states, Sequence):
-        raise ArgumentTypeError(
-            "initial_states must be a list (one dict or vector per run), an "
-            f"(nruns, {len(labels)}) array or a DataFrame, got "
-            f"{type(initial_states).__name__}"
-        )
-    rows = [initial_state(loop, x0) for x0 in initial_states]
-    X0 = _finite_rows(
-        np.array(rows, dtype=float).reshape(-1, len(labels)), "initial_states"
-    )
-    return X0, list(labels)
-
-
-def _state_index(loop, name, base) -> int:
-    """The index of a state name (full or short, as initial_state takes)."""
-    if not isinstance(name, str):
-        raise ArgumentTypeError(f"state names must be strings, got {name!r}")
-    shifted = initial_state(loop, {name: 2.0 * float(np.max(np.abs(base))) + 1.0})
-    return int(np.flatnonzero(shifted != base)[0])
-
-
-def _finite_column(values, name) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        row = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise ArgumentError(
-            f"column {name!r} has a NaN or infinite value (run {row}); give finite "
-            "values"
-        )
-    return arr
-
-
-def _finite_rows(arr, what) -> np.ndarray:
-    arr = np.asarray(arr, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        row = int(np.argwhere(~np.isfinite(arr))[0][0])
-        raise ArgumentError(
-            f"{what} has a NaN or infinite value (run {row}); give finite values"
-        )
-    return np.ascontiguousarray(arr)
-
-
-def _param_matrix(loop, kernel: BatchKernel, params, nruns: int):
-    """``(nruns, nparams)`` parameter vectors and the sampled names."""
-    pd = _pandas()
-    if isinstance(params, pd.DataFrame):
-        defaults = kernel.compiled.param_defaults
-        override_values(
-            defaults,
-            dict.fromkeys(params.columns, 1.0),
-            f"the parameters of {loop.name}",
-        )
-        P = np.tile(np.array(list(defaults.values()), dtype=float), (len(params), 1))
-        for col in params.columns:
-            P[:, kernel.param_names.index(col)] = _finite_column(params[col], col)
-        return P, list(params.columns)
-    if params is None or isinstance(params, Mapping):
-        return param_matrix(kernel, params, nruns), []
-    P = param_matrix(kernel, params, nruns)
-    names = sorted(
-        {str(k) for p in params for k in (p or {})}, key=kernel.param_names.index
-    )
-    return P, names
-
-
-def _run_count(initial_states, params) -> int:
-    counts = []
-    for what, value in (("initial_states", initial_states), ("params", params)):
-        if value is None or isinstance(value, Mapping):
-            continue
-        if isinstance(value, str) or not hasattr(value, "__len__"):
-            raise ArgumentTypeError(
-                f"{what} must be a sequence with one entry per run, got "
-                f"{type(value).__name__}"
-            )
-        counts.append((what, len(value)))
-    if len(counts) == 2 and counts[0][1] != counts[1][1]:
-        raise ArgumentError(
-            f"initial_states has {counts[0][1]} runs but params has {counts[1][1]}; "
-            "give one entry per run in both"
-        )
-    n = counts[0][1] if counts else 1
-    if n == 0:
-        raise ArgumentError("no runs: initial_states/params are empty")
-    return n
-
-
 def summarize(result, t_transient: float, tol: float) -> dict:
-    """Per-run metrics of a :class:`~zdcontrol.sim.backends.batch.BatchResult` chunk.
+    """Per-run metrics of a chunk of runs (:class:`~zdcontrol.sim.response.Runs`).
 
     Parameters
     ----------
-    result : BatchResult
+    result : zdcontrol.sim.response.Runs
         Its stored outputs must start with the error and the control.
     t_transient : float
         Start of the window of ``max_error``.
@@ -276,41 +174,13 @@ def summarize(result, t_transient: float, tol: float) -> dict:
     return out
 
 
-def _chunk(kernel, T, X0, P, U, options, t_transient, tol, signals, full):
-    """Worker: one chunk of runs -> its summary (and trajectories if ``full``)."""
-    result = run_batch(
-        kernel,
-        T,
-        X0,
-        P,
-        U,
-        store_states=full,
-        outputs=None if full else list(signals),
-        **options,
-    )
+def _summary(runs: Runs, chunk, *, t_transient, tol, rows, sig):
+    """Worker: a chunk's summary, and its trajectories when it keeps them all."""
     kept = None
-    if full:
-        kept = _trajectories(kernel, result)
-        rows = [kernel.output_labels.index(s) for s in signals]
-        result.outputs = result.outputs[:, rows, :]
-    return summarize(result, t_transient, tol), kept
-
-
-def _trajectories(kernel, result) -> list:
-    out = []
-    for i in range(len(result.status)):
-        finite = np.all(np.isfinite(result.outputs[i]), axis=0)
-        m = int(np.argmin(finite)) if not finite.all() else finite.size
-        m = max(m, 1)
-        resp = kernel.compiled.response(
-            result.timepts[:m],
-            result.states[i][:, :m],
-            result.outputs[i][:, :m],
-            result.inputs[:, :m],
-        )
-        resp.outcome = result.outcome(i)
-        out.append(resp)
-    return out
+    if chunk.outputs is None:
+        kept = responses(sig, runs, chunk.params)
+        runs.outputs = runs.outputs[:, rows, :]
+    return summarize(runs, t_transient, tol), kept
 
 
 def monte_carlo(
@@ -322,10 +192,14 @@ def monte_carlo(
     executor=None,
     keep: int = 0,
     inputs=0,
-    method: EngineMethod = "auto",
+    X0s=None,
+    backend: Backend = "auto",
+    method: Method = "auto",
     rtol: float = 1e-8,
     atol: float = 1e-10,
+    solver_kwargs: Mapping[str, float] | None = None,
     divergence_bound: float | None = None,
+    max_steps: int = MAX_STEPS,
     t_transient: float | None = None,
     tol: float = 1e-3,
     error: str = "e",
@@ -423,98 +297,92 @@ def monte_carlo(
     True
     """
     pd = _pandas()
-    from .backends import distributed
-
     keep = check_int(keep, "keep", low=0)
     chunksize = check_int(chunksize, "chunksize", low=1)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
-    progress = bool(progress)
-    is_client = distributed.is_client(executor)
-    if executor is not None and not is_client and not isinstance(executor, Executor):
-        raise ArgumentTypeError(
-            "executor must be None, a concurrent.futures.Executor or a "
-            f"dask.distributed.Client, got {type(executor).__name__}"
-        )
-    if threads is not None and executor is not None:
-        raise ArgumentError(
-            "threads applies to the in-process runs (executor=None); the "
-            "executor's tasks run with one thread each"
-        )
-    kernel = batch_kernel(loop)
-    for name in (error, control):
-        if name not in kernel.output_labels:
-            raise ArgumentError(
-                f"unknown output {name!r}; the loop's outputs are "
-                f"{kernel.output_labels} (set error=/control= to the names)"
-            )
-    nruns = _run_count(initial_states, params)
-    X0, state_cols = _state_matrix(loop, kernel, initial_states, nruns)
-    P, param_cols = _param_matrix(loop, kernel, params, nruns)
-    nruns = max(X0.shape[0], P.shape[0])
-    if X0.shape[0] != nruns:
-        X0 = np.tile(X0[:1], (nruns, 1))
-    if P.shape[0] != nruns:
-        P = np.tile(P[:1], (nruns, 1))
-    # run_batch checks these too; checking here reports them before any chunk
-    T, X0, P, U = _check_runs(kernel, timepts, X0, P, inputs)
+    states = alias("initial_states", initial_states, X0s=X0s)
+    plan = make_plan(
+        loop,
+        timepts,
+        inputs=inputs,
+        initial_states=states,
+        params=params,
+        many=True,
+        backend=backend,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        solver_kwargs=solver_kwargs,
+        divergence_bound=divergence_bound,
+        max_steps=max_steps,
+        executor=executor,
+        chunksize=chunksize,
+    )
+    sig, T = plan.signature, plan.timepts
+    rows = output_rows(sig.output_labels, [error, control])
     if t_transient is None:
         t_transient = 0.5 * (T[0] + T[-1])
     t_transient = check_real(t_transient, "t_transient", low=T[0], high=T[-1])
-    options = {
-        "method": method,
-        "rtol": rtol,
-        "atol": atol,
-        "divergence_bound": divergence_bound,
-    }
-    check_choice(method, "method", ("auto", "dopri5", "LSODA"))
-    signals = (error, control)
+    if threads is not None:
+        threads = check_int(threads, "threads", low=1)
+        if plan.executor is not None:
+            raise ArgumentError(
+                "threads applies to the runs in this process (executor=None); an "
+                "executor's tasks run with one thread each"
+            )
+    chosen, plan, _ = choose(plan, loop)
+    nruns = plan.nruns
     bounds = [0, min(keep, nruns)] if keep else [0]
     bounds += [*range(bounds[-1] + chunksize, nruns, chunksize), nruns]
-    spans = [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
-    tasks = [(X0[a:b], P[a:b], (t_transient, tol, signals, a < keep)) for a, b in spans]
-    bar = Progress(nruns, progress, "monte_carlo")
+    parts = [
+        chunk_of(plan, a, b, None if a < keep else rows, a < keep)
+        for a, b in itertools.pairwise(bounds)
+        if b > a
+    ]
+    post = partial(_summary, t_transient=t_transient, tol=tol, rows=rows, sig=sig)
+    bar = Progress(nruns, bool(progress), "monte_carlo")
     try:
-        if is_client:
-            parts = distributed.run_on_client(
-                executor,
-                kernel,
-                _chunk,
-                T,
-                U,
-                {**options, "threads": 1},
-                tasks,
-                bar.update,
-            )
-        elif executor is not None:
-            futures = [
-                executor.submit(
-                    _chunk, kernel, T, x, p, U, {**options, "threads": 1}, *rest
-                )
-                for x, p, rest in tasks
-            ]
-            parts = []
-            for (x, _, _), fut in zip(tasks, futures, strict=True):
-                parts.append(fut.result())
-                bar.update(len(x))
-        else:
-            parts = []
-            for x, p, rest in tasks:
-                parts.append(
-                    _chunk(kernel, T, x, p, U, {**options, "threads": threads}, *rest)
-                )
-                bar.update(len(x))
+        results = execute(
+            chosen,
+            parts,
+            plan.executor,
+            post=post,
+            threads=threads if threads is not None else (os.cpu_count() or 1),
+            progress=bar,
+        )
     finally:
         bar.close()
 
     columns: dict = {"run": np.arange(nruns)}
-    for name in param_cols:
-        columns[name] = P[:, kernel.param_names.index(name)]
-    for name in state_cols:
-        columns[f"{name}(0)"] = X0[:, kernel.state_labels.index(name)]
+    for name in _param_columns(sig, params, plan):
+        columns[name] = np.array(
+            [p.get(name, sig.param_values[name]) for p in plan.params]
+        )
+    for i in _state_columns(sig, states):
+        columns[f"{sig.state_labels[i]}(0)"] = plan.initial_states[:, i]
     for key in ("status", "t_stop", "method", "message", *METRICS):
-        columns[key] = np.concatenate([part[0][key] for part in parts])
+        columns[key] = np.concatenate([part[0][key] for part in results])
     df = pd.DataFrame(columns)
-    df.attrs["trajectories"] = [r for part in parts if part[1] for r in part[1]]
+    df.attrs["trajectories"] = [r for part in results if part[1] for r in part[1]]
     df.attrs["t_transient"] = float(t_transient)
     df.attrs["tol"] = float(tol)
     return df
+
+
+def _param_columns(sig, params, plan) -> list:
+    """The sampled parameters: a DataFrame's columns, or the names set per run."""
+    if params is None or isinstance(params, Mapping):
+        return []
+    if hasattr(params, "columns"):
+        return [str(c) for c in params.columns]
+    names = {k for p in plan.params for k in p}
+    return [k for k in sig.params if k in names]
+
+
+def _state_columns(sig, states) -> list:
+    """The initial-state columns: a DataFrame's states, or every state."""
+    if states is None:
+        return []
+    if hasattr(states, "columns"):
+        return [state_index(sig, c) for c in states.columns]
+    return list(range(sig.nstates))

@@ -1,10 +1,21 @@
 """Solver options and sample times, checked once for every backend.
 
 :class:`SolverOptions` holds what decides how a loop is integrated (method,
-tolerances, the extra solver options and the divergence bound);
-:func:`solver_options` builds it from the keywords of
-:func:`~zdcontrol.simulate` and :func:`~zdcontrol.simulate_many`, so that
-every backend refuses the same bad values with the same message.
+tolerances, the step options, the divergence bound and the step limit);
+:func:`solver_options` builds it from the keywords of every entry point, so
+that every backend refuses the same bad values with the same message.
+
+The methods (:data:`METHODS`) mean the same on every entry point:
+
+- scipy's: ``"LSODA"`` (ODEPACK; on the fused backends through
+  :func:`scipy.integrate.odeint`), ``"RK45"``, ``"RK23"``, ``"DOP853"``,
+  ``"Radau"``, ``"BDF"``;
+- the batch kernels of the fused backends (:mod:`zdcontrol.sim.kernels`):
+  ``"adams"`` (the variable-order Adams methods of LSODE) and ``"dopri5"``
+  (Dormand–Prince 5(4));
+- ``"auto"``: ``"adams"``, and ``"LSODA"`` for the runs Adams finds stiff or
+  that reach its step limit; ``"LSODA"`` for a loop that runs on
+  python-control (which cannot run the kernels).
 """
 
 from __future__ import annotations
@@ -15,27 +26,51 @@ from typing import Literal
 
 import numpy as np
 
-from ..base.validation import check_choice, check_mapping, check_real, check_real_array
+from ..base.validation import (
+    check_choice,
+    check_int,
+    check_mapping,
+    check_real,
+    check_real_array,
+)
 from ..exceptions import ArgumentError, ArgumentTypeError
 
 __all__ = [
+    "KERNEL_METHODS",
     "METHODS",
+    "SCIPY_METHODS",
     "SOLVER_KWARGS",
     "Method",
     "SolverOptions",
     "check_timepts",
+    "has_bool",
+    "real_array",
     "solver_options",
 ]
 
-Method = Literal["LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF"]
+Method = Literal[
+    "LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF", "adams", "dopri5", "auto"
+]
 
 
-#: The integration methods (those of :func:`scipy.integrate.solve_ivp`).
-METHODS: tuple[str, ...] = ("LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF")
+#: scipy's integration methods (those of :func:`scipy.integrate.solve_ivp`).
+SCIPY_METHODS: tuple[str, ...] = ("LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF")
+
+
+#: The batch kernels' methods.
+KERNEL_METHODS: tuple[str, ...] = ("adams", "dopri5")
+
+
+#: Every method (see the module docstring).
+METHODS: tuple[str, ...] = (*SCIPY_METHODS, *KERNEL_METHODS, "auto")
 
 
 #: The accepted ``solver_kwargs`` keys (step-size controls of every method).
 SOLVER_KWARGS: tuple[str, ...] = ("first_step", "max_step", "min_step")
+
+
+#: The default step limit of one run.
+MAX_STEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -49,10 +84,14 @@ class SolverOptions:
     rtol, atol : float
         Positive finite tolerances.
     solver_kwargs : dict
-        Step-size options (:data:`SOLVER_KWARGS`).
+        Step-size options (:data:`SOLVER_KWARGS`), honoured by every method:
+        ``min_step`` stops a run whose solver needs a smaller step (as
+        ODEPACK's LSODA does), on every integrator.
     divergence_bound : float
         A run stops as diverged when a state or output exceeds it in
         magnitude (``inf``: never).
+    max_steps : int
+        The most steps of one run (ODEPACK's LSODA: of one sample interval).
     """
 
     method: str = "LSODA"
@@ -60,6 +99,7 @@ class SolverOptions:
     atol: float = 1e-10
     solver_kwargs: dict = field(default_factory=dict)
     divergence_bound: float = math.inf
+    max_steps: int = MAX_STEPS
 
 
 def solver_options(
@@ -68,8 +108,9 @@ def solver_options(
     atol=1e-10,
     solver_kwargs=None,
     divergence_bound=None,
+    max_steps=MAX_STEPS,
 ) -> SolverOptions:
-    """Check the solver keywords of :func:`~zdcontrol.simulate`.
+    """Check the solver keywords of the entry points.
 
     Parameters
     ----------
@@ -81,6 +122,8 @@ def solver_options(
         ``first_step``, ``max_step`` (may be inf), ``min_step``: positive.
     divergence_bound : float, optional
         Positive (None: no bound).
+    max_steps : int, default 100000
+        The step limit, >= 1.
 
     Returns
     -------
@@ -113,12 +156,88 @@ def solver_options(
             low_open=True,
             allow_inf=key == "max_step",
         )
+    if extra.get("min_step", 0.0) > extra.get("max_step", math.inf):
+        raise ArgumentError(
+            f"solver_kwargs['min_step'] = {extra['min_step']:g} exceeds "
+            f"solver_kwargs['max_step'] = {extra['max_step']:g}; give min_step <= "
+            "max_step"
+        )
     bound = (
         math.inf
         if divergence_bound is None
         else check_real(divergence_bound, "divergence_bound", low=0.0, low_open=True)
     )
-    return SolverOptions(method, rtol, atol, extra, bound)
+    max_steps = check_int(max_steps, "max_steps", low=1)
+    return SolverOptions(method, rtol, atol, extra, bound, max_steps)
+
+
+def real_array(value, name: str, *, ndim: int | None = None) -> np.ndarray:
+    """A finite float array from real numbers (bools, strings, complex refused).
+
+    Parameters
+    ----------
+    value : array_like
+        The numbers.
+    name : str
+        The argument's name, for the message.
+    ndim : int, optional
+        The required number of dimensions.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ArgumentTypeError
+        For booleans, strings, complex numbers or objects.
+    ArgumentError
+        For a wrong dimension or a NaN/inf entry.
+
+    Examples
+    --------
+    >>> real_array([True, False], "timepts")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentTypeError: timepts must be real numbers, not ...
+    """
+    if has_bool(value):
+        raise ArgumentTypeError(
+            f"{name} must be real numbers, not booleans (True/False would be read "
+            "as 1/0); give floats"
+        )
+    return check_real_array(value, name, ndim=ndim)
+
+
+def has_bool(value) -> bool:
+    """Whether ``value`` is, or holds, a boolean (Python's, numpy's, pandas').
+
+    Parameters
+    ----------
+    value : object
+        A number, a sequence or an array.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> has_bool([0.0, True]), has_bool(np.zeros(3)), has_bool(np.array([True]))
+    (True, False, True)
+    """
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, list | tuple):
+        return any(has_bool(v) for v in value)
+    dtype = getattr(value, "dtype", None)
+    if dtype is None:
+        return False
+    if dtype.kind == "b" or str(dtype) == "boolean":
+        return True
+    if dtype.kind == "O":
+        return any(isinstance(v, bool | np.bool_) for v in np.ravel(np.asarray(value)))
+    return False
 
 
 def check_timepts(timepts) -> np.ndarray:
@@ -136,7 +255,7 @@ def check_timepts(timepts) -> np.ndarray:
     Raises
     ------
     ArgumentTypeError
-        If ``timepts`` is not an array of real numbers.
+        If ``timepts`` is not an array of real numbers (booleans included).
     ArgumentError
         If it is not 1-D, has fewer than 2 entries, a NaN/inf entry, or is not
         strictly increasing.
@@ -155,7 +274,7 @@ def check_timepts(timepts) -> np.ndarray:
             "timepts must be an array of increasing times, e.g. "
             f"np.linspace(0, 10, 1001), got {type(timepts).__name__}"
         )
-    T = check_real_array(timepts, "timepts", ndim=1)
+    T = real_array(timepts, "timepts", ndim=1)
     if T.size < 2:
         raise ArgumentError(
             f"timepts must hold at least 2 times, got {T.size}; pass e.g. "

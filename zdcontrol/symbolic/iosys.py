@@ -15,7 +15,7 @@ import control as ct
 import numpy as np
 import sympy as sp
 
-from ..base.outcome import singularity_error
+from ..base.outcome import guard_holds, singularity_error
 from ..base.validation import check_real
 from ..exceptions import ModelError, SimulationError, SingularityError
 from . import pickling  # noqa: F401  (registers the loops' pickle reducers)
@@ -223,6 +223,21 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         self.__dict__.update(state)
         self._build_functions()
 
+    def __copy__(self):
+        # A copy for one run (the python-control backend evaluates a private
+        # copy of the loop per run): the expressions and lambdified functions
+        # are shared, the per-run state is not: the parameter dictionaries,
+        # the pending singularity, and python-control's update/output
+        # functions, bound to the copy.
+        clone = object.__new__(type(self))
+        clone.__dict__.update(self.__dict__)
+        clone.params = dict(self.params)
+        clone._current_params = dict(getattr(self, "_current_params", self.params))
+        clone.singularity = None
+        clone.updfcn = clone._update if self.sym_states else clone._no_update
+        clone.outfcn = clone._output
+        return clone
+
     def _pvec(self, params):
         if not params:
             return self._pdefaults
@@ -235,7 +250,7 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         values = self._guard_fun(t, x, u, p)
         for i, guard in enumerate(self.guards):
             value, num = values[2 * i], values[2 * i + 1]
-            if abs(value) >= guard.tol and abs(num) <= guard.max_ratio * abs(value):
+            if guard_holds(value, num, guard.tol, guard.max_ratio):
                 continue
             seen = np.asarray(u, dtype=float)[self.guard_slice]
             return singularity_error(

@@ -1,226 +1,317 @@
-"""The python-control backend: :func:`control.input_output_response`."""
+"""The python-control backend: the blocks' own update and output functions.
+
+:class:`ControlBackend` integrates a loop with python-control's evaluation
+of the interconnection (``_rhs`` and ``_out``, what
+:func:`control.input_output_response` integrates, with its linear
+interpolation of the inputs), stepped by the one scipy driver
+(:mod:`zdcontrol.sim.driver`): the same steps and samples as
+``input_output_response``, and what a run of zdcontrol adds (a stop keeps the
+samples before it; the divergence bound is an event; a step limit).
+
+Each run evaluates a private copy of the loop (:func:`private_copy`): the
+blocks' parameters (python-control keeps them on the system while it
+integrates) and a guarded block's pending singularity belong to the run,
+so runs in several threads never share them.
+"""
 
 from __future__ import annotations
 
+import copy
 import math
+import time
 import warnings
 
 import control as ct
 import numpy as np
 
-from ...base.outcome import RunOutcome, divergence_error, format_state
-from ...exceptions import (
-    SimulationError,
-    SingularityError,
+from ...base.outcome import (
+    Code,
+    RunOutcome,
+    divergence_error,
+    nonfinite_error,
+    solver_error,
 )
+from ...exceptions import SimulationError, SingularityError
+from ..driver import Stop, integrate
 from ..options import SolverOptions
+from ..response import Runs
+from ..signature import LoopSignature, signature_of
+from .base import Backend, Chunk
 
-# -- the python-control backend --------------------------------------------------
-
-
-class _Tracker:
-    """Solver events: the last accepted (t, x), and the divergence crossing."""
-
-    def __init__(self, bound: float):
-        self.bound = bound
-        self.t: float | None = None
-        self.x: np.ndarray | None = None
-        self.crossed: tuple | None = None
-
-    def events(self) -> list:
-        def last(t, x):
-            self.t, self.x = float(t), np.array(x)
-            return 1.0
-
-        def diverged(t, x):
-            values = np.abs(x)
-            gap = self.bound - float(np.max(values))
-            if gap <= 0 and (self.crossed is None or t <= self.crossed[0]):
-                self.crossed = (float(t), np.array(x), int(np.argmax(values)))
-            return gap
-
-        diverged.terminal = True  # type: ignore[attr-defined]
-        return [last, diverged] if math.isfinite(self.bound) and self.bound else [last]
+__all__ = ["ControlBackend", "private_copy", "run_control"]
 
 
-def _control_once(loop, T, x0, U, params, options: SolverOptions):
-    """One python-control run: (response or None, error or None)."""
-    guarded = [s for s in _subsystems(loop) if hasattr(s, "singularity")]
-    for block in guarded:
-        block.singularity = None
-    tracker = _Tracker(options.divergence_bound if loop.nstates else math.inf)
-    kwargs = {"rtol": options.rtol, "atol": options.atol, **options.solver_kwargs}
-    if options.method != "LSODA":
-        kwargs.pop("min_step", None)
-    if loop.nstates:
-        kwargs["events"] = tracker.events()
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            resp = ct.input_output_response(
-                loop,
-                T,
-                U if loop.ninputs else 0,
-                x0,
-                params=dict(params),
-                t_eval=T,
-                solve_ivp_method=options.method,
-                solve_ivp_kwargs=kwargs,
-                ignore_errors=True,
-            )
-    except SingularityError as exc:
-        return None, exc
-    except SimulationError as exc:
-        pending = _pending(guarded)
-        if pending is not None:
-            return None, pending
-        x = exc.x if exc.x is not None else tracker.x
-        return None, type(exc)(
-            f"{exc} (x = {format_state(x)}); the loop left the region where its model "
-            "is defined or blew up: check the initial state, the gains and the "
-            "reference",
-            t=exc.t,
-            x=x,
-        )
-    pending = _pending(guarded)
-    if pending is not None:
-        return None, pending
-    if tracker.crossed is not None:
-        t, x, k = tracker.crossed
-        earlier = _after(loop, resp, options.divergence_bound)
-        if earlier is not None and earlier.t < t:
-            return resp, earlier
-        return resp, divergence_error(
-            loop.name, loop.state_labels[k], x[k], t, x, tracker.bound
-        )
-    if not resp.success:
-        t = T[0] if tracker.t is None else tracker.t
-        x = x0 if tracker.x is None else tracker.x
-        return resp, SimulationError(
-            f"{resp.message} (simulating {loop.name}; the solver stopped at t = "
-            f"{t:.6g} of {T[-1]:.6g} with x = {format_state(x)}). The loop may be "
-            "stiff (try method='LSODA' or 'Radau', or looser rtol/atol) or leave its "
-            "valid region (check the gains and the initial state).",
-            t=t,
-            x=x,
-        )
-    return resp, _after(loop, resp, options.divergence_bound)
+def private_copy(sys_: ct.InputOutputSystem) -> ct.InputOutputSystem:
+    """A copy of a system whose per-run state is its own.
+
+    The blocks are shallow copies (their expressions and compiled functions
+    are shared, they never change during a run) with their own parameter
+    dictionaries and, for a :class:`~zdcontrol.SymbolicIOSystem`, their own
+    pending singularity (its ``__copy__`` binds its functions to the copy).
+
+    Parameters
+    ----------
+    sys_ : control.InputOutputSystem
+
+    Returns
+    -------
+    control.InputOutputSystem
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> run, plant_block = private_copy(loop), loop.syslist[0]
+    >>> run.syslist[0] is plant_block, run.syslist[0].params == plant_block.params
+    (False, True)
+    """
+    clone = copy.copy(sys_)
+    for attr in ("params", "_current_params"):
+        if isinstance(getattr(sys_, attr, None), dict):
+            setattr(clone, attr, dict(getattr(sys_, attr)))
+    if isinstance(sys_, ct.InterconnectedSystem):
+        clone.syslist = [private_copy(s) for s in sys_.syslist]
+    return clone
 
 
-def _after(loop, resp, bound):
-    """A non-finite sample or an output beyond the bound, as an error or None."""
-    X = np.asarray(resp.states).reshape(loop.nstates, -1)
-    Y = np.asarray(resp.outputs).reshape(loop.noutputs, -1)
-    values = np.vstack([np.abs(X), np.abs(Y)])
-    bad = ~np.all(np.isfinite(values), axis=0)
-    if np.any(bad):
-        k = int(np.argmax(bad))
-        return SimulationError(
-            f"{loop.name}: non-finite state or output at t = {resp.time[k]:.6g} "
-            f"(x = {format_state(X[:, k])}); check the model's domain (sqrt, log, "
-            "division) along the run",
-            t=float(resp.time[k]),
-            x=X[:, k],
-        )
-    if math.isfinite(bound):
-        over = np.any(values > bound, axis=0)
-        if np.any(over):
-            k = int(np.argmax(over))
-            i = int(np.argmax(values[:, k]))
-            label = [*loop.state_labels, *loop.output_labels][i]
-            return divergence_error(
-                loop.name, label, values[i, k], float(resp.time[k]), X[:, k], bound
-            )
-    return None
-
-
-def _pending(blocks):
-    found = None
-    for block in blocks:
-        pending, block.singularity = block.singularity, None
-        if pending is not None and found is None:
-            found = pending
+def _blocks(sys_) -> list:
+    found = []
+    for sub in getattr(sys_, "syslist", [sys_]):
+        if sub is not sys_ and hasattr(sub, "syslist"):
+            found += _blocks(sub)
+        else:
+            found.append(sub)
     return found
 
 
-def _truncated(loop, resp, T, x0, U, params, options, error):
-    """The samples strictly before a failure (at least the first one)."""
-    t_stop = T[0] if error.t is None else error.t
-    if resp is not None and resp.time.size and resp.time[-1] < t_stop:
-        return resp, error
-    for _ in range(3):
-        kept = T[T < t_stop]
-        if kept.size < 2:
-            break
-        again, failure = _control_once(
-            loop, kept, x0, U[:, : kept.size], params, options
-        )
-        if failure is None:
-            return again, error
-        if failure.t is None or failure.t >= t_stop:
-            break
-        error, t_stop = failure, failure.t
-    return _first_sample(loop, T, x0, U, params), error
+def _pending(blocks) -> SingularityError | None:
+    """The earliest pending singularity of the run's guarded blocks."""
+    found = [b.singularity for b in blocks if getattr(b, "singularity", None)]
+    return min(found, key=lambda e: e.t) if found else None
 
 
-def _first_sample(loop, T, x0, U, params):
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        try:
-            y = np.asarray(
-                loop.output(T[0], x0, U[:, 0] if loop.ninputs else [], params=params),
-                dtype=float,
-            )
-        except (ArithmeticError, ValueError, SimulationError, SingularityError):
-            y = np.full(loop.noutputs, np.nan)
-    for block in _subsystems(loop):
-        if hasattr(block, "singularity"):
-            block.singularity = None
-    return ct.TimeResponseData(
-        T[:1],
-        y.reshape(-1, 1),
-        x0.reshape(-1, 1) if loop.nstates else None,
-        U[:, :1],
-        params=dict(params),
-        issiso=loop.issiso(),
-        output_labels=loop.output_labels,
-        input_labels=loop.input_labels,
-        state_labels=loop.state_labels or None,
-        sysname=loop.name,
-        transpose=False,
-        return_x=False,
-        squeeze=None,
+def _evaluation_error(sig: LoopSignature, exc: Exception, t: float, x) -> Exception:
+    """The run's error for an exception raised by evaluating the blocks."""
+    if isinstance(exc, SingularityError):
+        return exc
+    if isinstance(exc, SimulationError):
+        return nonfinite_error(sig.name, "state derivative or output", t, x)
+    error = SimulationError(
+        f"{sig.name}: evaluating the loop's blocks raised {type(exc).__name__}: "
+        f"{exc} at t = {t:.6g}; check the blocks' update and output functions",
+        t=t,
+        x=x,
     )
+    error.__cause__ = exc
+    return error
 
 
 def run_control(
-    loop, T: np.ndarray, x0: np.ndarray, U: np.ndarray, params: dict, options
-) -> tuple[ct.TimeResponseData, RunOutcome]:
-    """Run the python-control backend on checked arguments.
+    loop: ct.InputOutputSystem,
+    sig: LoopSignature,
+    T: np.ndarray,
+    x0: np.ndarray,
+    U: np.ndarray,
+    params: dict,
+    options: SolverOptions,
+):
+    """One run of a loop through python-control's evaluation.
 
     Parameters
     ----------
     loop : control.InputOutputSystem
-        The loop.
+        The loop (a private copy is made).
+    sig : LoopSignature
+        Its names.
     T, x0, U : numpy.ndarray
-        Checked times, initial state and inputs (:func:`input_array`).
+        Checked sample times, initial state and inputs.
     params : dict
         Checked parameter overrides.
-    options : zdcontrol.sim.options.SolverOptions
-        Checked solver options.
+    options : SolverOptions
+        A scipy method, tolerances, step options, bound and step limit.
 
     Returns
     -------
-    response, outcome
-        The response (truncated to the samples before a failure) and how the
-        run ended; failures are not raised.
+    X, Y : numpy.ndarray
+        ``(n, N)``, ``(ny, N)``: the samples (NaN where not reached).
+    outcome : RunOutcome
+    steps : int
     """
-    resp, error = _control_once(loop, T, x0, U, params, options)
+    run = private_copy(loop)
+    blocks = _blocks(run)
+    n, N = x0.size, T.size
+    bound = options.divergence_bound
+    Y = np.full((len(sig.output_labels), N), np.nan)
+    error: Exception | None = None
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        run._update_params(dict(params))
+
+        def ufun(t):
+            # python-control's interpolation of the inputs (input_output_response)
+            idx = np.clip(np.searchsorted(T, t, side="left"), 1, len(T) - 1)
+            dt = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
+            return U[..., idx - 1] * (1.0 - dt) + U[..., idx] * dt
+
+        def fun(t, x):
+            try:
+                return run._rhs(t, x, ufun(t))
+            except Exception as exc:
+                at = getattr(exc, "t", None)
+                raise Stop(
+                    Code.SINGULAR
+                    if isinstance(exc, SingularityError)
+                    else Code.NONFINITE,
+                    t if at is None else at,
+                    x,
+                    error=_evaluation_error(sig, exc, t, x),
+                ) from exc
+
+        try:
+            run._out(T[0], x0, U[:, 0] if U.shape[0] else np.zeros(0))
+        except Exception as exc:
+            error = _evaluation_error(sig, exc, float(T[0]), x0)
+        if error is None:
+            res = integrate(
+                fun,
+                None,
+                T,
+                x0,
+                options.method,
+                options.rtol,
+                options.atol,
+                dict(options.solver_kwargs),
+                bound if n else math.inf,
+                options.max_steps,
+            )
+            X, reached, steps = res.X, res.reached, res.steps
+            error = res.error or _driver_error(sig, res, T, options)
+        else:
+            X, reached, steps = np.full((n, N), np.nan), 1, 0
+            X[:, 0] = x0
+        error = _earliest(error, _pending(blocks))
+        for block in blocks:
+            if getattr(block, "singularity", None) is not None:
+                block.singularity = None
+        error = _samples(run, sig, T, X, Y, U, reached, bound, error, blocks)
     if error is None:
-        return resp, RunOutcome("ok", float(T[-1]))
-    resp, error = _truncated(loop, resp, T, x0, U, params, options, error)
-    return resp, RunOutcome.from_error(error)
+        return X, Y, RunOutcome("ok", float(T[-1])), steps
+    return X, Y, RunOutcome.from_error(error), steps
 
 
-def _subsystems(loop):
-    return getattr(loop, "syslist", [loop])
+def _driver_error(sig, res, T, options) -> Exception | None:
+    if res.code == Code.OK:
+        return None
+    if res.code == Code.DIVERGED:
+        label = sig.state_labels[res.detail]
+        return divergence_error(
+            sig.name,
+            label,
+            float(res.x_stop[res.detail]),
+            res.t_stop,
+            res.x_stop,
+            options.divergence_bound,
+        )
+    if res.code == Code.NONFINITE:
+        return nonfinite_error(sig.name, "state", res.t_stop, res.x_stop)
+    reason = res.message or f"the step limit ({options.max_steps} steps) was reached"
+    return solver_error(
+        sig.name, reason, res.t_stop, float(T[-1]), res.x_stop, options.method
+    )
+
+
+def _samples(run, sig, T, X, Y, U, reached, bound, error, blocks):
+    """The outputs at the samples before the stop; an earlier failure there."""
+    t_stop = math.inf if error is None or error.t is None else error.t
+    for k in range(reached):
+        if T[k] >= t_stop and k > 0:
+            break
+        u = U[:, k] if U.shape[0] else np.zeros(0)
+        try:
+            y = np.asarray(run._out(T[k], X[:, k], u), dtype=float)
+        except Exception as exc:
+            return _earliest(error, _evaluation_error(sig, exc, float(T[k]), X[:, k]))
+        Y[:, k] = y
+        values = np.concatenate([np.abs(X[:, k]), np.abs(y)])
+        if not np.all(np.isfinite(values)):
+            what = nonfinite_error(sig.name, "state or output", float(T[k]), X[:, k])
+            return _earliest(error, what)
+        if math.isfinite(bound) and np.any(values > bound):
+            i = int(np.argmax(values))
+            label = [*sig.state_labels, *sig.output_labels][i]
+            over = divergence_error(
+                sig.name, label, values[i], float(T[k]), X[:, k], bound
+            )
+            return _earliest(error, over)
+    return _earliest(error, _pending(blocks))
+
+
+def _earliest(a, b):
+    if a is None or (b is not None and b.t is not None and b.t < a.t):
+        return b
+    return a
+
+
+class ControlBackend(Backend):
+    """Runs through python-control's evaluation of the loop's blocks.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem
+        The loop (blocks pickle, so the backend goes to worker processes).
+    """
+
+    name = "control"
+
+    def __init__(self, loop: ct.InputOutputSystem):
+        self.loop = loop
+        self.signature = signature_of(loop)
+        self.output_labels = list(self.signature.output_labels)
+
+    def run(self, chunk: Chunk) -> Runs:
+        """Integrate the runs of a chunk (see :class:`~.base.Backend`).
+
+        Parameters
+        ----------
+        chunk : Chunk
+
+        Returns
+        -------
+        Runs
+        """
+        sig, T = self.signature, chunk.timepts
+        sel = self.selected(chunk)
+        n, N = sig.nstates, T.size
+        X = np.empty((chunk.size, n, N if chunk.store_states else 0))
+        Y = np.empty((chunk.size, sel.size, N))
+        outcomes = []
+        steps = np.zeros(chunk.size, dtype=np.int64)
+        start = time.perf_counter()
+        for i in range(chunk.size):
+            Xi, Yi, outcome, steps[i] = run_control(
+                self.loop,
+                sig,
+                T,
+                chunk.initial_states[i],
+                chunk.inputs,
+                chunk.params[i],
+                chunk.options,
+            )
+            if chunk.store_states:
+                X[i] = Xi
+            Y[i] = Yi[sel]
+            outcomes.append(outcome)
+        return Runs(
+            T,
+            X,
+            Y,
+            [sig.output_labels[j] for j in sel],
+            outcomes,
+            [chunk.options.method] * chunk.size,
+            steps,
+            chunk.inputs,
+            self.name,
+            time.perf_counter() - start,
+        )

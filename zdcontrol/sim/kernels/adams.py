@@ -1,6 +1,6 @@
 """Variable-order Adams integrator of the batch engine, for one run.
 
-:func:`integrate_run` integrates ``dx/dt = rhs(t, x)`` with the Adams–Moulton
+:func:`adams_run` integrates ``dx/dt = rhs(t, x)`` with the Adams–Moulton
 methods of orders 1 to 12 in Nordsieck form, corrected by functional
 iteration, with the step-size and order selection of Hindmarsh's LSODE
 (``STODE``/``CFODE``; A. C. Hindmarsh, "ODEPACK, a systematized collection of
@@ -8,29 +8,32 @@ ODE solvers", 1983) — the non-stiff half of LSODA. It samples at the output
 times by evaluating the Nordsieck polynomial (LSODE's ``INTDY``) and never
 steps past the last sample. On a smooth non-stiff loop at tight tolerances it
 needs several times fewer right-hand-side evaluations than an explicit
-Runge–Kutta pair; on a stiff one its steps stay small, and the run ends as
-:data:`~zdcontrol.sim.kernels.dopri.STIFF` after ``max_steps`` so that the
-engine hands it to LSODA.
+Runge–Kutta pair; on a stiff one its corrector keeps failing to converge, and
+the run ends as ``STIFF`` so that ``method="auto"`` hands it to LSODA. The
+first step, the samples and the divergence bound are those of
+:mod:`zdcontrol.sim.kernels.common`.
 
-The arguments, the status codes and the generated-function conventions are
-those of :func:`zdcontrol.sim.kernels.dopri.integrate_run`.
+The arguments and returns are those of
+:func:`zdcontrol.sim.kernels.dopri.dopri_run`.
 
 Examples
 --------
 ``dx/dt = -x`` from 1 against ``exp(-t)``:
 
 >>> import numpy as np
+>>> from zdcontrol.sim.kernels.interface import bind_python
 >>> def rhs(t, x, p, T, U, out):
 ...     out[0] = -x[0]
 ...     return 0
 >>> def outputs(t, x, p, T, U, y):
 ...     y[0] = x[0]
 ...     return 0
+>>> kernel = bind_python(rhs, outputs)
 >>> ts = np.linspace(0.0, 2.0, 5)
 >>> X, Y, fail = np.zeros((1, 5)), np.zeros((1, 5)), np.zeros(1)
->>> code, t_stop, detail, steps = integrate_run(
-...     rhs, outputs, ts, np.array([1.0]), np.zeros(0), ts, np.zeros((0, 5)),
-...     1e-10, 1e-12, np.inf, 10_000, True, 1, np.array([0]), X, Y, fail)
+>>> code, t_stop, detail, steps = kernel["adams_run"](
+...     ts, np.array([1.0]), np.zeros(0), ts, np.zeros((0, 5)), 1e-10, 1e-12,
+...     np.inf, 10_000, 0.0, 0.0, np.inf, True, 1, 0, np.array([0]), X, Y, fail)
 >>> int(code), float(t_stop)
 (0, 2.0)
 >>> bool(np.allclose(Y[0], np.exp(-ts), rtol=1e-8))
@@ -39,44 +42,38 @@ True
 
 from __future__ import annotations
 
-import inspect
 import math
-import sys
 
 import numpy as np
 
-from .dopri import (
-    DIVERGED,
-    NONFINITE,
+from .common import (
+    NORDSIECK,
     OK,
+    STEP_CAP,
+    STEP_FAILURE,
     STIFF,
-    UNDERFLOW,
-    _exceeds,
-    _failed,
-    _njit,
-    _out_of_bound,
+    advance,
+    call_rhs,
+    halt,
+    initial_step,
+    rhs_code,
+    start,
+    wrms,
 )
 
-__all__ = ["MAXORD", "integrate_run", "kernel_source"]
-
-_KERNEL_START = "# -- kernel source starts here --"
+__all__ = ["KERNEL_FUNCTIONS", "MAXORD", "adams_run"]
 
 
-# -- kernel source starts here --
 #: Highest Adams order.
 MAXORD = 12
 
-
-# Corrector convergence failures within _STIFF_WINDOW steps after which a run
+# Corrector convergence failures within STIFF_WINDOW steps after which a run
 # counts as stiff (a non-stiff run has a few now and then).
-_STIFF_NCF = 25
+STIFF_NCF = 25
+STIFF_WINDOW = 100
 
 
-_STIFF_WINDOW = 100
-
-
-@_njit(error_model="numpy")
-def _coefficients():
+def adams_coefficients():
     """LSODE's CFODE for the Adams methods: ``el[nq, :nq+1]`` and ``tesco[nq]``."""
     el = np.zeros((MAXORD + 1, MAXORD + 2))
     tesco = np.zeros((MAXORD + 2, 3))
@@ -119,16 +116,8 @@ def _coefficients():
     return el, tesco
 
 
-@_njit(error_model="numpy")
-def _wrms(v, w) -> float:
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += (v[i] / w[i]) ** 2
-    return math.sqrt(s / v.shape[0])
-
-
-@_njit(error_model="numpy")
-def _rescale(yh, nq, rh):
+def nordsieck_rescale(yh, nq, rh):
+    """Scale the Nordsieck array to the step ``rh * h``."""
     r = 1.0
     for j in range(1, nq + 1):
         r *= rh
@@ -136,8 +125,7 @@ def _rescale(yh, nq, rh):
             yh[j, i] *= r
 
 
-@_njit(error_model="numpy")
-def _predict(yh, nq, sign):
+def nordsieck_predict(yh, nq, sign):
     """Multiply by the Pascal matrix (``sign`` 1) or undo it (``sign`` -1)."""
     n = yh.shape[1]
     for k in range(1, nq + 1):
@@ -146,40 +134,23 @@ def _predict(yh, nq, sign):
                 yh[j, i] += sign * yh[j + 1, i]
 
 
-def integrate_run(
-    rhs,
-    outputs,
-    ts,
-    x0,
-    p,
-    T,
-    U,
-    rtol,
-    atol,
-    bound,
-    max_steps,
-    store_x,
-    nout,
-    sel,
-    X,
-    Y,
-    fail_x,
-):
+def step_ratio(norm, exponent, scale):
+    """LSODE's ``1 / (scale * norm^(1/exponent) + scale * 1e-6)``."""
+    return 1.0 / (scale * math.pow(norm, 1.0 / exponent) + scale * 1e-6)
+
+
+def adams_run(
+    ts, x0, p, T, U, rtol, atol, bound, max_steps, h0, hmin, hmax, store_x, nout,
+    ng, sel, X, Y, fail_x,
+):  # fmt: skip
     """Integrate one run with variable-order Adams and sample it at ``ts``.
 
-    Parameters and returns as :func:`zdcontrol.sim.kernels.dopri.integrate_run`
+    Parameters and returns as :func:`zdcontrol.sim.kernels.dopri.dopri_run`
     (``steps`` counts the steps tried).
     """
-    el_all, tesco = _coefficients()
+    el_all, tesco = adams_coefficients()
     n = x0.shape[0]
     N = ts.shape[0]
-    nsel = sel.shape[0]
-    for j in range(N):
-        for i in range(nsel):
-            Y[i, j] = np.nan
-        if store_x:
-            for i in range(n):
-                X[i, j] = np.nan
     yh = np.zeros((MAXORD + 1, n))
     acor = np.zeros(n)
     acnew = np.zeros(n)
@@ -187,47 +158,24 @@ def integrate_run(
     ewt = np.empty(n)
     xs = np.empty(n)
     y = np.empty(nout)
+    g = np.empty(ng)
     t = ts[0]
     t_end = ts[N - 1]
-    for i in range(n):
-        yh[0, i] = x0[i]
-        fail_x[i] = x0[i]
-    code = rhs(t, x0, p, T, U, savf)
-    if code != 0:
-        return _failed(code, t, 0)
-    outputs(t, x0, p, T, U, y)
-    if store_x:
-        for i in range(n):
-            X[i, 0] = x0[i]
-    for i in range(nsel):
-        Y[i, 0] = y[sel[i]]
-    bad = _exceeds(x0, bound)
-    if bad >= 0:
-        return DIVERGED, t, bad, 0
-    bad = _exceeds(y, bound)
-    if bad >= 0:
-        return _out_of_bound(y[bad], t, n + bad, 0)
-
-    # initial step: local error of order 1, h^2/2 |x''| ~ tolerance
-    for i in range(n):
-        ewt[i] = rtol * abs(x0[i]) + atol
-    span = t_end - t
-    d0 = _wrms(savf, ewt)
-    h = min(span, 0.5 / max(d0, 1e-300)) * 1e-3 if d0 > 0.0 else 1e-6 * span
-    for i in range(n):
-        xs[i] = x0[i] + h * savf[i]
-    code = rhs(t + h, xs, p, T, U, acnew)
+    code, detail = start(ts, x0, p, T, U, bound, store_x, sel, X, Y, savf, y, g, fail_x)
+    if code != OK:
+        return code, t, detail, 0
+    code, h = initial_step(2, t, x0, savf, t_end - t, rtol, atol, xs, acnew, p, T, U)
+    if h0 > 0.0:
+        code, h = 0, min(h0, t_end - t)
     if code != 0:
         for i in range(n):
             fail_x[i] = xs[i]
-        return _failed(code, t + h, 0)
+        c, d = rhs_code(code)
+        return c, t, d, 0
     for i in range(n):
-        acnew[i] = (acnew[i] - savf[i]) / h
-    d2 = _wrms(acnew, ewt)
-    h = min(span, math.sqrt(2.0 / d2) if d2 > 0.0 else 1e-3 * span)
-    h = max(h, 1e-12 * span)
-    for i in range(n):
+        yh[0, i] = x0[i]
         yh[1, i] = h * savf[i]
+        ewt[i] = rtol * abs(x0[i]) + atol
 
     nq = 1
     ialth = 2
@@ -238,21 +186,25 @@ def integrate_run(
     ncf_window = 0
     window = 0
     steps = 0
-    hu = h
     nxt = 1
     while nxt < N:
         if steps >= max_steps:
-            return STIFF, t, -1, steps
+            return halt(STEP_CAP, t, -1, steps, yh[0], fail_x)
         if h <= abs(t) * 4.4e-16 * 4.0:
-            return UNDERFLOW, t, -1, steps
+            return halt(STEP_FAILURE, t, 0, steps, yh[0], fail_x)
+        if h > hmax:
+            nordsieck_rescale(yh, nq, hmax / h)
+            h = hmax
         last = t + h * (1.0 + 1e-12) >= t_end
         if last:
-            _rescale(yh, nq, (t_end - t) / h)
+            nordsieck_rescale(yh, nq, (t_end - t) / h)
             h = t_end - t
+        elif h < hmin:
+            return halt(STEP_FAILURE, t, 1, steps, yh[0], fail_x)
         steps += 1
         l = nq + 1  # noqa: E741 - LSODE's name
         t_new = t_end if last else t + h
-        _predict(yh, nq, 1.0)
+        nordsieck_predict(yh, nq, 1.0)
         # functional iteration on the corrector
         for i in range(n):
             acor[i] = 0.0
@@ -261,15 +213,16 @@ def integrate_run(
         delp = 0.0
         converged = False
         while True:
-            code = rhs(t_new, xs, p, T, U, savf)
+            code = call_rhs(t_new, xs, p, T, U, savf)
             if code != 0:
                 for i in range(n):
                     fail_x[i] = xs[i]
-                return _failed(code, t_new, steps)
+                c, d = rhs_code(code)
+                return c, t_new, d, steps
             for i in range(n):
                 acnew[i] = h * savf[i] - yh[1, i]
                 savf[i] = acnew[i] - acor[i]
-            dl = _wrms(savf, ewt)
+            dl = wrms(savf, ewt)
             for i in range(n):
                 acor[i] = acnew[i]
                 xs[i] = yh[0, i] + el_all[nq, 0] * acor[i]
@@ -284,59 +237,59 @@ def integrate_run(
                 break
             delp = dl
         if not converged:
-            _predict(yh, nq, -1.0)
+            nordsieck_predict(yh, nq, -1.0)
             ncf += 1
-            if steps - window > _STIFF_WINDOW:
+            if steps - window > STIFF_WINDOW:
                 window, ncf_window = steps, 0
             ncf_window += 1
-            if ncf_window == _STIFF_NCF:
+            if ncf_window == STIFF_NCF:
                 # the corrector keeps diverging: h |lambda| ~ 1 on every step
                 # tried, the step is bounded by stability, a stiff stretch
-                return STIFF, t, -1, steps
+                return halt(STIFF, t, -1, steps, yh[0], fail_x)
             if ncf == 10:
-                return UNDERFLOW, t, -1, steps
+                return halt(STEP_FAILURE, t, 0, steps, yh[0], fail_x)
             rmax = 2.0
-            _rescale(yh, nq, 0.25)
+            nordsieck_rescale(yh, nq, 0.25)
             h *= 0.25
             ialth = l
             continue
         ncf = 0
-        dsm = _wrms(acor, ewt) / tesco[nq, 1]
+        dsm = wrms(acor, ewt) / tesco[nq, 1]
         if not math.isfinite(dsm):
             for i in range(n):
                 fail_x[i] = xs[i]
-            return NONFINITE, t_new, -1, steps
+            return halt(STEP_FAILURE, t_new, 0, steps, yh[0], fail_x)
         if dsm > 1.0:
             # error test failed: retract, and retry smaller (lower order later)
-            _predict(yh, nq, -1.0)
+            nordsieck_predict(yh, nq, -1.0)
             nfail += 1
             rmax = 2.0
             if nfail >= 10:
-                return UNDERFLOW, t, -1, steps
+                return halt(STEP_FAILURE, t, 0, steps, yh[0], fail_x)
             if nfail >= 3:
                 rh = 0.1
                 if nq > 1:
                     nq = 1
-                code = rhs(t, yh[0], p, T, U, savf)
+                code = call_rhs(t, yh[0], p, T, U, savf)
                 if code != 0:
                     for i in range(n):
                         fail_x[i] = yh[0, i]
-                    return _failed(code, t, steps)
+                    c, d = rhs_code(code)
+                    return c, t, d, steps
                 h *= rh
                 for i in range(n):
                     yh[1, i] = h * savf[i]
                 ialth = 5
                 continue
-            rh = 1.0 / (1.2 * dsm ** (1.0 / l) + 1.2e-6)
+            rh = step_ratio(dsm, l, 1.2)
             if nq > 1:
-                ddn = _wrms(yh[nq], ewt) / tesco[nq, 0]
-                rhdn = 1.0 / (1.3 * ddn ** (1.0 / nq) + 1.3e-6)
+                rhdn = step_ratio(wrms(yh[nq], ewt) / tesco[nq, 0], nq, 1.3)
                 if rhdn > rh:
                     rh = rhdn
                     nq -= 1
             rh = min(rh, 0.9) if nfail == 1 else min(rh, 0.2)
             rh = max(rh, 1e-3)
-            _rescale(yh, nq, rh)
+            nordsieck_rescale(yh, nq, rh)
             h *= rh
             ialth = nq + 1
             continue
@@ -346,37 +299,15 @@ def integrate_run(
         for j in range(l):
             for i in range(n):
                 yh[j, i] += el_all[nq, j] * acor[i]
-        hu = h
+        code, t_stop, detail, nxt = advance(
+            NORDSIECK, yh, nq, t_new, h, t, t_new, yh[0], ts, nxt, p, T, U, bound,
+            store_x, sel, X, Y, y, g, xs, fail_x,
+        )  # fmt: skip
+        if code != OK:
+            return code, t_stop, detail, steps
         t = t_new
         for i in range(n):
             ewt[i] = rtol * abs(yh[0, i]) + atol
-        while nxt < N and ts[nxt] <= t:
-            s = (ts[nxt] - t) / hu
-            for i in range(n):
-                v = yh[nq, i]
-                for j in range(nq - 1, -1, -1):
-                    v = yh[j, i] + s * v
-                xs[i] = v
-            if ts[nxt] == t:
-                for i in range(n):
-                    xs[i] = yh[0, i]
-            outputs(ts[nxt], xs, p, T, U, y)
-            bad = _exceeds(y, bound)
-            if bad >= 0:
-                for i in range(n):
-                    fail_x[i] = xs[i]
-                return _out_of_bound(y[bad], ts[nxt], n + bad, steps)
-            if store_x:
-                for i in range(n):
-                    X[i, nxt] = xs[i]
-            for i in range(nsel):
-                Y[i, nxt] = y[sel[i]]
-            nxt += 1
-        bad = _exceeds(yh[0], bound)
-        if bad >= 0:
-            for i in range(n):
-                fail_x[i] = yh[0, i]
-            return DIVERGED, t, bad, steps
 
         ialth -= 1
         if ialth == 0:
@@ -385,13 +316,11 @@ def integrate_run(
             if l <= MAXORD:
                 for i in range(n):
                     savf[i] = acor[i] - yh[MAXORD, i]
-                dup = _wrms(savf, ewt) / tesco[nq, 2]
-                rhup = 1.0 / (1.4 * dup ** (1.0 / (l + 1)) + 1.4e-6)
-            rhsm = 1.0 / (1.2 * dsm ** (1.0 / l) + 1.2e-6)
+                rhup = step_ratio(wrms(savf, ewt) / tesco[nq, 2], l + 1, 1.4)
+            rhsm = step_ratio(dsm, l, 1.2)
             rhdn = 0.0
             if nq > 1:
-                ddn = _wrms(yh[nq], ewt) / tesco[nq, 0]
-                rhdn = 1.0 / (1.3 * ddn ** (1.0 / nq) + 1.3e-6)
+                rhdn = step_ratio(wrms(yh[nq], ewt) / tesco[nq, 0], nq, 1.3)
             newq = nq
             rh = rhsm
             if rhsm < rhup and rhup > rhdn:
@@ -409,7 +338,7 @@ def integrate_run(
                     for i in range(n):
                         yh[l, i] = acor[i] * r
                 nq = newq
-                _rescale(yh, nq, rh)
+                nordsieck_rescale(yh, nq, rh)
                 h *= rh
                 rmax = 10.0
                 ialth = nq + 1
@@ -419,29 +348,11 @@ def integrate_run(
     return OK, t_end, -1, steps
 
 
-def kernel_source() -> str:
-    """This integrator as source for a generated module (see dopri's).
-
-    It follows :func:`zdcontrol.sim.kernels.dopri.kernel_source` in the module, whose
-    status codes and helpers it uses; its entry point is ``adams_run``.
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> src = kernel_source()
-    >>> src.count("def adams_run("), "@numba.njit" in src
-    (1, True)
-    """
-    text = inspect.getsource(sys.modules[__name__])
-    text = text[text.index(_KERNEL_START) : text.index("\n\ndef kernel_source")]
-    text = text.replace("@_njit(", "@numba.njit(cache=True, ")
-    return (
-        text.replace(
-            "def integrate_run(\n    rhs,\n    outputs,\n",
-            '@numba.njit(cache=True, error_model="numpy")\ndef adams_run(\n',
-        )
-        + "\n"
-    )
+#: The functions of this module that are bound into a loop's module.
+KERNEL_FUNCTIONS = (
+    adams_coefficients,
+    nordsieck_rescale,
+    nordsieck_predict,
+    step_ratio,
+    adams_run,
+)

@@ -1,0 +1,182 @@
+"""The outcome of a fused run from its status code (one description per code).
+
+The fused backends (the scipy driver, ODEPACK's LSODA and the batch kernels)
+end a run with a code of :class:`~zdcontrol.base.outcome.Code`, a time, a
+state and a detail; :func:`describe` turns them into the
+:class:`~zdcontrol.RunOutcome` and the library's error, with the wording of
+:mod:`zdcontrol.base.outcome` and the loop's names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..base.outcome import (
+    Code,
+    RunOutcome,
+    divergence_error,
+    nonfinite_error,
+    singularity_error,
+    solver_error,
+)
+
+__all__ = ["GuardInfo", "LoopMeta", "Stopped", "describe"]
+
+
+@dataclass(frozen=True)
+class GuardInfo:
+    """A guard of a fused loop, for its error message."""
+
+    block: str
+    description: str
+    tol: float
+    max_ratio: float
+    nseen: int
+
+
+@dataclass(frozen=True)
+class LoopMeta:
+    """What error messages need of a fused loop: names and guards."""
+
+    name: str
+    state_labels: tuple
+    output_labels: tuple
+    guards: tuple
+
+
+@dataclass(frozen=True)
+class Stopped:
+    """Where and why a fused run stopped (before it is described).
+
+    ``final``: ODEPACK gave up (no continuation can do better).
+    """
+
+    code: int
+    t: float
+    x: np.ndarray
+    detail: int = -1
+    message: str = ""
+    final: bool = False
+
+
+def _seen(meta: LoopMeta, ns, gi, t, x, p, T, U):
+    """The guard's value and the plant state its block sees, at (t, x)."""
+    values = np.zeros(2 * len(meta.guards))
+    seen = np.zeros(sum(g.nseen for g in meta.guards))
+    with np.errstate(all="ignore"):
+        try:
+            ns["guards"](t, x, p, T, U, values)
+            ns["seen"](t, x, p, T, U, seen)
+        except (ArithmeticError, ValueError):
+            values[:] = np.nan
+    start = sum(g.nseen for g in meta.guards[:gi])
+    return float(values[2 * gi]), seen[start : start + meta.guards[gi].nseen]
+
+
+def _output(ns, j, t, x, p, T, U, ny) -> float:
+    y = np.full(ny, np.nan)
+    with np.errstate(all="ignore"):
+        try:
+            ns["outputs"](t, x, p, T, U, y)
+        except (ArithmeticError, ValueError):
+            pass
+    return float(y[j])
+
+
+def describe(
+    meta: LoopMeta,
+    ns: dict,
+    stop: Stopped,
+    p: np.ndarray,
+    T: np.ndarray,
+    U: np.ndarray,
+    bound: float,
+    method: str,
+    max_steps: int,
+) -> RunOutcome:
+    """The outcome of a fused run that stopped.
+
+    Parameters
+    ----------
+    meta : LoopMeta
+        The loop's names and guards.
+    ns : dict
+        Its loaded module (for the guard values and the state a guard's
+        block sees).
+    stop : Stopped
+        The code, time, state and detail.
+    p, T, U : numpy.ndarray
+        The run's parameter vector, sample times and inputs.
+    bound : float
+        The divergence bound.
+    method : str
+        The integrator in use.
+    max_steps : int
+        The step limit.
+
+    Returns
+    -------
+    RunOutcome
+    """
+    code, t, x, detail = stop.code, stop.t, stop.x, stop.detail
+    n = len(meta.state_labels)
+    error: Exception
+    if code == Code.OK:
+        return RunOutcome("ok", t)
+    if code == Code.SINGULAR:
+        g = meta.guards[detail]
+        value, seen = _seen(meta, ns, detail, t, x, p, T, U)
+        error = singularity_error(
+            g.block, g.description, g.tol, g.max_ratio, t, seen, value
+        )
+    elif code == Code.DIVERGED:
+        if detail < n:
+            label, value = meta.state_labels[detail], float(x[detail])
+        else:
+            j = detail - n
+            label = meta.output_labels[j]
+            value = _output(ns, j, t, x, p, T, U, len(meta.output_labels))
+        error = divergence_error(meta.name, label, value, t, x, bound)
+    elif code == Code.NONFINITE:
+        what = "state derivative or output"
+        if 0 <= detail < n and not np.isfinite(x[detail]):
+            what = f"state {meta.state_labels[detail]}"
+        error = nonfinite_error(meta.name, what, t, x)
+    elif code == Code.STEP_CAP:
+        error = solver_error(
+            meta.name,
+            f"the step limit ({max_steps} steps) was reached",
+            t,
+            float(T[-1]),
+            x,
+            method,
+            advice=(
+                "the horizon is long for the loop's time scale (shorten timepts, "
+                "or raise max_steps)"
+                + (
+                    ""
+                    if method in ("LSODA", "Radau", "BDF")
+                    else ", or the loop is stiff (method='LSODA')"
+                )
+            ),
+        )
+    elif code == Code.STIFF:
+        error = solver_error(
+            meta.name,
+            f"{method} gave up: the loop is stiff here",
+            t,
+            float(T[-1]),
+            x,
+            method,
+            advice="use method='auto' (LSODA for the stiff runs) or 'LSODA'",
+        )
+    else:
+        reason = stop.message or (
+            "the solver needed a step below min_step"
+            if detail == 1
+            else "the step size fell below the round-off level of the time"
+        )
+        error = solver_error(meta.name, reason, t, float(T[-1]), x, method)
+    return RunOutcome.from_error(error)

@@ -1,0 +1,335 @@
+"""Integrating a fused loop: LSODA through ODEPACK, the scipy driver, the batch kernels.
+
+A fused loop is its generated module (:func:`zdcontrol.sim.loader.load`):
+the loop's functions in one dialect and the integrators bound to them. Its
+runs are integrated here, and end with a code that
+:func:`zdcontrol.sim.failures.describe` turns into the run's outcome:
+
+- ``method="LSODA"``: ODEPACK's LSODA through :func:`scipy.integrate.odeint`
+  (output times ``T``, the analytic Jacobian; the same LSODA as
+  ``solve_ivp(method="LSODA")`` without its per-step Python loop). ODEPACK
+  has no events and cannot be stopped: the callbacks record the first stop
+  (a guard, a non-finite value, a state beyond the bound) and return NaN
+  from then on, so the samples before it are the run's; the run then
+  continues from its last sample before the stop through the scipy driver
+  (scipy's LSODA, the same tolerances), which locates the bound's crossing
+  or meets the stop again and gives the samples up to it — one run, nothing
+  integrated twice;
+- the other scipy methods: the scipy driver (:mod:`zdcontrol.sim.driver`);
+- ``"adams"``, ``"dopri5"``: the batch kernels, many runs in one call;
+  ``"auto"``: Adams, and LSODA (as above) for the runs it finds stiff or
+  that reach its step limit.
+
+At every sample the outputs and the guards are evaluated and checked (a
+guard that trips is singular, a non-finite value a solver failure, an
+output beyond the bound a divergence).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.integrate import odeint
+
+from ..base.outcome import Code, RunOutcome
+from .driver import Stop, integrate
+from .failures import LoopMeta, Stopped, describe
+from .kernels.common import ST_BOUND, ST_CODE, ST_DETAIL, ST_T, ST_X
+from .kernels.runs import RUNNERS
+from .options import SolverOptions
+
+__all__ = ["Single", "run_kernels", "run_scipy", "step_limits"]
+
+
+#: Keywords of ``solve_ivp`` and their ``odeint`` equivalent for LSODA.
+_ODEINT_KEYWORDS = {"max_step": "hmax", "min_step": "hmin", "first_step": "h0"}
+
+
+@dataclass
+class Single:
+    """One run's samples and end: ``X`` ``(n, N)``, ``Y`` ``(ny, N)`` (NaN beyond)."""
+
+    X: np.ndarray
+    Y: np.ndarray
+    outcome: RunOutcome
+    method: str
+    steps: int
+
+
+def step_limits(options: SolverOptions) -> tuple[float, float, float]:
+    """``(first_step, min_step, max_step)`` for the kernels (0, 0, inf: none)."""
+    kw = options.solver_kwargs
+    return (
+        float(kw.get("first_step", 0.0)),
+        float(kw.get("min_step", 0.0)),
+        float(kw.get("max_step", math.inf)),
+    )
+
+
+def _status(n: int, bound: float) -> np.ndarray:
+    st = np.zeros(ST_X + n)
+    st[ST_BOUND] = bound
+    return st
+
+
+def _driver_functions(ns, T, p, U, n):
+    """The loop's right-hand side and Jacobian as the scipy driver's callbacks."""
+    call_rhs, rhs_code, ode_jac = ns["call_rhs"], ns["rhs_code"], ns["ode_jac"]
+    st = _status(n, math.inf)
+
+    def fun(t, x):
+        out = np.empty(n)
+        code = call_rhs(t, x, p, T, U, out)
+        if code != 0:
+            c, d = rhs_code(code)
+            raise Stop(c, t, x, d)
+        return out
+
+    def jac(t, x):
+        return ode_jac(t, x, p, T, U, st)
+
+    return fun, jac
+
+
+def _odeint(ns, T, x0, p, U, options: SolverOptions):
+    """ODEPACK's LSODA: the samples, how many are valid, and the stop (or None)."""
+    n, N = x0.size, T.size
+    st = _status(n, options.divergence_bound)
+    extra = {_ODEINT_KEYWORDS[k]: v for k, v in options.solver_kwargs.items()}
+    if math.isinf(extra.get("hmax", 0.0)):
+        extra.pop("hmax")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        X, info = odeint(
+            ns["ode_rhs"],
+            x0,
+            T,
+            args=(p, T, U, st),
+            Dfun=ns["ode_jac"],
+            tfirst=True,
+            rtol=options.rtol,
+            atol=options.atol,
+            full_output=True,
+            mxstep=options.max_steps,
+            tcrit=T[-1:],
+            **extra,
+        )
+    X = np.ascontiguousarray(X.T)
+    tcur, nst = np.asarray(info["tcur"], float), np.asarray(info["nst"], np.int64)
+    stopped = st[ST_CODE] != 0
+    # a sample is valid when ODEPACK reached its time (to the round-off of
+    # the time: at tcrit it may stop a few ulps short), before any stop, and
+    # it is finite
+    slack = 1000.0 * np.finfo(float).eps * np.maximum(np.abs(T[1:]), 1.0)
+    valid = 1
+    while valid < N:
+        reached = tcur[valid - 1] >= T[valid] - slack[valid - 1]
+        before = not stopped or tcur[valid - 1] < st[ST_T]
+        if not (reached and before and np.all(np.isfinite(X[:, valid]))):
+            break
+        valid += 1
+    failed_row = X[:, valid].copy() if valid < N else None
+    X[:, valid:] = np.nan
+    if stopped:
+        x = st[ST_X:].copy()
+        return X, valid, Stopped(int(st[ST_CODE]), st[ST_T], x, int(st[ST_DETAIL]))
+    if valid == N:
+        return X, valid, None
+    # ODEPACK gave up in the interval after the last valid sample: at the step
+    # limit (max_steps steps in that interval), or for another reason
+    # (the row of that interval holds the state where it gave up)
+    k = valid - 1
+    done = int(nst[k]) - (int(nst[k - 1]) if k else 0)
+    t, x = float(T[k]), X[:, k].copy()
+    reached = float(tcur[k])
+    if failed_row is not None and np.all(np.isfinite(failed_row)):
+        if math.isfinite(reached) and T[k] <= reached <= T[-1]:
+            t, x = reached, failed_row
+    code = Code.STEP_CAP if done >= options.max_steps else Code.STEP_FAILURE
+    message = "" if code == Code.STEP_CAP else f"LSODA: {info['message']}"
+    return X, valid, Stopped(int(code), t, x, -1, message, final=True)
+
+
+def _samples(ns, ng, T, X, Y, p, U, bound, start, stop):
+    """Check and write the outputs of samples ``start..stop-1``: a stop or None."""
+    if stop <= start:
+        return None
+    g = np.empty(ng)
+    k, code, detail = ns["sample_all"](
+        T[start:stop],
+        X[:, start:stop],
+        p,
+        T,
+        U,
+        bound,
+        Y[:, start:stop],
+        g,
+        stop - start,
+    )
+    if code == Code.OK:
+        return None
+    k += start
+    return Stopped(int(code), float(T[k]), X[:, k].copy(), int(detail))
+
+
+def run_scipy(
+    ns: dict,
+    meta: LoopMeta,
+    T: np.ndarray,
+    x0: np.ndarray,
+    p: np.ndarray,
+    U: np.ndarray,
+    options: SolverOptions,
+) -> Single:
+    """One run with a scipy method (LSODA through ODEPACK, others the driver).
+
+    Parameters
+    ----------
+    ns : dict
+        The loop's loaded module.
+    meta : LoopMeta
+        Its names and guards.
+    T, x0, p, U : numpy.ndarray
+        Checked sample times, initial state, parameter vector and inputs.
+    options : SolverOptions
+        The method (one of scipy's), tolerances, step options, bound and step
+        limit.
+
+    Returns
+    -------
+    Single
+        The samples (NaN where not reached) and the outcome.
+    """
+    n, N = x0.size, T.size
+    ng = 2 * len(meta.guards)
+    bound = options.divergence_bound
+    Y = np.full((len(meta.output_labels), N), np.nan)
+    steps = 0
+    with np.errstate(all="ignore"):
+        if options.method == "LSODA":
+            X, valid, stop = _odeint(ns, T, x0, p, U, options)
+        else:
+            X, valid, stop = np.full((n, N), np.nan), 1, None
+            X[:, 0] = x0
+        failed = _samples(ns, ng, T, X, Y, p, U, bound, 0, valid)
+        driven = options.method != "LSODA" or (stop is not None and not stop.final)
+        if failed is None and driven:
+            # the driver runs the method, or continues LSODA after its stop
+            first = valid - 1
+            fun, jac = _driver_functions(ns, T, p, U, n)
+            res = integrate(
+                fun,
+                jac,
+                T[first:],
+                X[:, first].copy(),
+                options.method,
+                options.rtol,
+                options.atol,
+                dict(options.solver_kwargs),
+                bound,
+                options.max_steps,
+            )
+            steps = res.steps
+            reached = first + res.reached
+            X[:, first + 1 : reached] = res.X[:, 1 : res.reached]
+            X[:, reached:] = np.nan
+            stop = None
+            if res.code != Code.OK:
+                stop = Stopped(
+                    res.code, res.t_stop, res.x_stop, res.detail, res.message
+                )
+            failed = _samples(ns, ng, T, X, Y, p, U, bound, first + 1, reached)
+        if failed is not None:
+            stop = failed
+    if stop is None:
+        return Single(X, Y, RunOutcome("ok", float(T[-1])), options.method, steps)
+    outcome = describe(
+        meta, ns, stop, p, T, U, bound, options.method, options.max_steps
+    )
+    return Single(X, Y, outcome, options.method, steps)
+
+
+def run_kernels(
+    ns: dict,
+    meta: LoopMeta,
+    method: str,
+    T: np.ndarray,
+    X0: np.ndarray,
+    P: np.ndarray,
+    U: np.ndarray,
+    options: SolverOptions,
+    sel: np.ndarray,
+    store_states: bool,
+):
+    """Many runs with the batch kernels (``"adams"``, ``"dopri5"``, ``"auto"``).
+
+    Parameters
+    ----------
+    ns : dict
+        The loop's loaded module.
+    meta : LoopMeta
+        Its names and guards.
+    method : {"adams", "dopri5", "auto"}
+        The integrator; ``"auto"``: Adams, and LSODA for the runs it finds
+        stiff or that reach the step limit.
+    T : numpy.ndarray
+        Sample times.
+    X0, P : numpy.ndarray
+        ``(nruns, n)`` initial states and ``(nruns, nparams)`` parameters.
+    U : numpy.ndarray
+        Inputs.
+    options : SolverOptions
+        Tolerances, bound and step limit (``method`` is ignored).
+    sel : numpy.ndarray of int
+        The outputs to keep.
+    store_states : bool
+        Keep the sampled states.
+
+    Returns
+    -------
+    X, Y : numpy.ndarray
+        ``(nruns, n, N or 0)`` and ``(nruns, len(sel), N)``, NaN after a stop.
+    outcomes : list of RunOutcome
+    methods : list of str
+        The integrator of each run.
+    steps : numpy.ndarray
+    """
+    nruns, n, N = X0.shape[0], X0.shape[1], T.size
+    X = np.empty((nruns, n, N if store_states else 0))
+    Y = np.empty((nruns, sel.size, N))
+    codes = np.zeros(nruns, dtype=np.int64)
+    t_stop = np.zeros(nruns)
+    detail = np.full(nruns, -1, dtype=np.int64)
+    steps = np.zeros(nruns, dtype=np.int64)
+    fail_x = np.zeros((nruns, n))
+    integrator = "adams" if method == "auto" else method
+    bound = float(options.divergence_bound)
+    with np.errstate(all="ignore"):
+        ns[RUNNERS[integrator]](
+            T, X0, P, T, U, float(options.rtol),
+            float(options.atol), bound, int(options.max_steps), *step_limits(options),
+            bool(store_states),
+            len(meta.output_labels), 2 * len(meta.guards), sel, X, Y, codes, t_stop,
+            detail, steps, fail_x,
+        )  # fmt: skip
+    outcomes: list = []
+    methods = [integrator] * nruns
+    lsoda = replace(options, method="LSODA")
+    for i in range(nruns):
+        code = int(codes[i])
+        if method == "auto" and code in (Code.STIFF, Code.STEP_CAP):
+            single = run_scipy(ns, meta, T, X0[i], P[i], U, lsoda)
+            if store_states:
+                X[i] = single.X
+            Y[i] = single.Y[sel]
+            outcomes.append(single.outcome)
+            methods[i] = "LSODA"
+            continue
+        stop = Stopped(code, float(t_stop[i]), fail_x[i].copy(), int(detail[i]))
+        outcomes.append(
+            describe(meta, ns, stop, P[i], T, U, bound, integrator, options.max_steps)
+        )
+    return X, Y, outcomes, methods, steps
