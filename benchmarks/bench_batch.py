@@ -5,11 +5,12 @@ pi sin(t)/4 + pi/4, 10 s sampled every 10 ms, rtol 1e-8 atol 1e-10; 1000
 initial states uniform in [-1, 1]^4 (seed 4), as ``bench_sweep.py``. Runs
 per second, in one process, one after the other:
 
-- the batch engine (``zdcontrol.sim.backends.batch.run_batch``, in numba, parallel over
-  the runs) on 1 and 2 threads, states and every output sampled, with its
-  default integrator (variable-order Adams, ``method="auto"``) and with
+- the batch engine (``zdcontrol.sim.engine.run_batch``, the numba kernels,
+  chunks of runs on 1 and 2 threads), states and every output sampled, with
+  its default integrator (variable-order Adams, ``method="auto"``) and with
   Dormand–Prince 5(4) (``method="dopri5"``);
-- today's ``simulate_many``, serial (per-run LSODA through odeint);
+- ``simulate_many`` with ``method="LSODA"``, serial (per-run LSODA through
+  odeint);
 - CasADi's ``integrator("cvodes", ...).map`` over the same initial states,
   serial and with 2 threads, same tolerances and output grid; its right-hand
   side is the hand-typed Figure-4 loop of ``_reference.py`` in CasADi SX
@@ -31,8 +32,7 @@ import numpy as np
 from _reference import AL, BE, B, C, K
 
 import zdcontrol as zd
-from zdcontrol.sim.backends.batch import run_batch
-from zdcontrol.sim.kernels.batch import batch_kernel
+from zdcontrol.sim.engine import run_batch
 
 T = np.linspace(0, 10, 1001)
 RTOL, ATOL = 1e-8, 1e-10
@@ -105,27 +105,30 @@ def main():
     )
     X0 = np.random.default_rng(4).uniform(-1, 1, (n, 4))
     start = time.perf_counter()
-    kernel = batch_kernel(loop)
-    p = kernel.compiled.param_vector()
-    run_batch(kernel, T, X0[:2], p)  # compile (or load numba's cache)
+    kw = {"backend": "numba", "rtol": RTOL, "atol": ATOL}
+    run_batch(loop, T, X0[:2], **kw)  # compile (or load numba's cache)
     print(f"Figure 4 sweep: {n} initial states, 10 s, {T.size} samples, rtol {RTOL}")
     print(f"kernel build + first call: {time.perf_counter() - start:.2f} s")
 
     rows = []
     engine = {}
+    chunk = max(1, n // 8)
     for method in ("adams", "dopri5"):
-        run_batch(kernel, T, X0[:2], p, method=method)  # compile / load
+        run_batch(loop, T, X0[:2], method=method, **kw)  # compile / load
         for threads in (1, 2):
             res, best, med = timed(
                 lambda m=method, th=threads: run_batch(
-                    kernel, T, X0, p, threads=th, method=m
+                    loop, T, X0, threads=th, chunksize=chunk, method=m, **kw
                 ),
                 rep,
             )
             engine[method, threads] = res
             rows.append((f"engine ({method}) {threads} thread(s)", best, med))
     many, best, med = timed(
-        lambda: zd.simulate_many(loop, T, X0s=X0, progress=False), rep
+        lambda: zd.simulate_many(
+            loop, T, X0s=X0, method="LSODA", progress=False, **kw
+        ),
+        rep,
     )
     rows.append(("simulate_many serial (LSODA per run)", best, med))
     casadi = {}

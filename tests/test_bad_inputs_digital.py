@@ -168,7 +168,7 @@ CASES = [
         ArgumentError,
         "unknown state 'x9'",
     ),
-    ("initial-length", run(initial_state=[0.0, 0.0]), ArgumentError, "has 2 entries"),
+    ("initial-length", run(initial_state=[0.0, 0.0]), ArgumentError, "has shape (2,)"),
     ("measured-unknown", run(measured=["x9"]), ArgumentError, "measured must name"),
     # extended_observer
     (

@@ -1,23 +1,17 @@
-"""Bad inputs of the batch engine, monte_carlo and the dask adapter.
+"""Bad inputs of the engine (run_batch), monte_carlo and uncertain_params.
 
-Each case is (callable, ZDControlError subclass, message fragment).
+Each case is (callable, ZDControlError subclass, message fragment); the run
+arguments go through the one run plan, so they get the messages of
+``zd.simulate`` (tests/test_bad_inputs_simulate.py, test_entry_points.py).
 """
 
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from zdcontrol.sim.backends.batch import param_matrix, run_batch
-from zdcontrol.sim.backends.distributed import (
-    run_on_client,
-    simulate_on_client,
-    simulate_runs,
-)
-from zdcontrol.sim.kernels.batch import batch_kernel
 
 import zdcontrol as zd
-
-pytest.importorskip("numba")
+from zdcontrol.sim.engine import run_batch
 
 PLANT = zd.plants.flexible_joint()
 LOOP = zd.closed_loop(
@@ -27,28 +21,18 @@ T = np.linspace(0, 1, 11)
 X0 = np.zeros((2, 4))
 
 
-def kernel():
-    return batch_kernel(LOOP)
-
-
 def run(**kw):
-    args = {"timepts": T, "x0s": X0, "pvecs": kernel().compiled.param_vector()}
-    args.update(kw)
-    return lambda: run_batch(kernel(), **args)
+    args = {"timepts": T, "initial_states": X0, "backend": "python", **kw}
+    return lambda: run_batch(LOOP, **args)
 
 
 def mc(**kw):
-    return lambda: zd.monte_carlo(LOOP, T, **kw)
+    return lambda: zd.monte_carlo(LOOP, T, backend="python", **kw)
 
 
 CASES = [
-    # the batch engine
-    (
-        lambda: run_batch("kernel", T, X0, np.zeros(9)),
-        zd.ArgumentTypeError,
-        "BatchKernel",
-    ),
-    (lambda: batch_kernel("loop"), zd.ArgumentTypeError, "python-control system"),
+    # the engine
+    (lambda: run_batch("loop", T, X0), zd.ArgumentTypeError, "python-control system"),
     (run(method="RK99"), zd.ArgumentError, "method"),
     (run(rtol=0.0), zd.ArgumentError, "rtol"),
     (run(atol=float("nan")), zd.ArgumentError, "atol"),
@@ -56,58 +40,35 @@ CASES = [
     (run(max_steps=0), zd.ArgumentError, "max_steps"),
     (run(max_steps=2.5), zd.ArgumentTypeError, "max_steps"),
     (run(threads=0), zd.ArgumentError, "threads"),
-    (run(threads=10_000), zd.ArgumentError, "NUMBA_NUM_THREADS"),
+    (run(threads=2, executor=2), zd.ArgumentError, "threads applies"),
     (run(timepts=[0.0, 1.0, 0.5]), zd.ArgumentError, "increasing"),
-    (run(timepts=[0.0]), zd.ArgumentError, ">= 2"),
-    (run(x0s=np.zeros((2, 3))), zd.ArgumentError, "(nruns, 4)"),
-    (run(x0s=[[np.nan, 0, 0, 0]]), zd.ArgumentError, "NaN"),
-    (run(pvecs=np.zeros((3, 9))), zd.ArgumentError, "one per run"),
-    (run(pvecs=np.full(9, np.inf)), zd.ArgumentError, "NaN or infinite"),
+    (run(timepts=[0.0]), zd.ArgumentError, "at least 2"),
+    (run(initial_states=np.zeros((2, 3))), zd.ArgumentError, "has shape (3,)"),
+    (run(initial_states=[[np.nan, 0, 0, 0]]), zd.ArgumentError, "NaN"),
+    (run(params=[{}, {}, {}]), zd.ArgumentError, "params has 3"),
+    (run(params=[{"K_s": np.inf}, {}]), zd.ArgumentError, "K_s"),
     (run(outputs=["q"]), zd.ArgumentError, "unknown output 'q'"),
     (run(outputs="e"), zd.ArgumentTypeError, "list of output names"),
-    (
-        lambda: param_matrix(kernel(), {"K_q": 1.0}, 2),
-        zd.ArgumentError,
-        "unknown name 'K_q'",
-    ),
-    (lambda: param_matrix(kernel(), {"K_s": float("nan")}, 2), zd.ArgumentError, "K_s"),
-    (lambda: param_matrix(kernel(), [{}], 2), zd.ArgumentError, "one per run"),
-    (lambda: param_matrix(kernel(), 3.0, 2), zd.ArgumentTypeError, "list of dicts"),
-    (
-        lambda: run_batch(kernel(), T, X0, kernel().compiled.param_vector()).responses(
-            kernel(), on_failure="ignore"
-        ),
-        zd.ArgumentError,
-        "on_failure",
-    ),
-    (
-        lambda: run_batch(
-            kernel(), T, X0, kernel().compiled.param_vector(), outputs=["e"]
-        ).responses(kernel()),
-        zd.ArgumentError,
-        "store_states=True",
-    ),
-    (
-        lambda: simulate_runs(LOOP, T, X0, executor=4),
-        zd.ArgumentTypeError,
-        "dask.distributed.Client",
-    ),
+    (run(store_states=1), zd.ArgumentTypeError, "store_states"),
+    (run(params={"K_q": 1.0}), zd.ArgumentError, "unknown parameter 'K_q'"),
+    (run(params=3.0), zd.ArgumentTypeError, "list of dicts"),
+    (run(executor="4"), zd.ArgumentTypeError, "executor must be"),
     # monte_carlo
     (mc(keep=-1), zd.ArgumentError, "keep"),
     (mc(keep=1.5), zd.ArgumentTypeError, "keep"),
     (mc(chunksize=0), zd.ArgumentError, "chunksize"),
     (mc(chunksize="big"), zd.ArgumentTypeError, "chunksize"),
-    (mc(executor="cluster"), zd.ArgumentTypeError, "executor must be None"),
+    (mc(executor="cluster"), zd.ArgumentTypeError, "executor must be"),
     (mc(executor=ThreadPoolExecutor(1), threads=2), zd.ArgumentError, "threads"),
     (mc(params={"K_s": float("nan")}), zd.ArgumentError, "K_s"),
-    (mc(params={"Ks": 1.0}), zd.ArgumentError, "unknown name 'Ks'"),
+    (mc(params={"Ks": 1.0}), zd.ArgumentError, "unknown parameter 'Ks'"),
     (
         mc(params=[{}, {}], initial_states=[None] * 3),
         zd.ArgumentError,
-        "one entry per run",
+        "one of each per run",
     ),
-    (mc(params=[]), zd.ArgumentError, "no runs"),
-    (mc(params=5), zd.ArgumentTypeError, "one entry per run"),
+    (mc(params=[]), zd.ArgumentError, "params is empty"),
+    (mc(params=5), zd.ArgumentTypeError, "one per run"),
     (mc(initial_states=np.zeros((2, 5))), zd.ArgumentError, "4 states"),
     (mc(initial_states=[{"x9": 1.0}]), zd.ArgumentError, "unknown state 'x9'"),
     (mc(initial_states=np.full((2, 4), np.nan)), zd.ArgumentError, "NaN"),
@@ -127,17 +88,6 @@ CASES = [
         lambda: zd.uncertain_params(LOOP, 5, names="K_s"),
         zd.ArgumentTypeError,
         "list of parameter names",
-    ),
-    # the dask adapter
-    (
-        lambda: run_on_client(object(), kernel(), None, T, None, {}, []),
-        zd.ArgumentTypeError,
-        "dask.distributed.Client",
-    ),
-    (
-        lambda: simulate_on_client(None, kernel(), T, X0, np.zeros(9)),
-        zd.ArgumentTypeError,
-        "dask.distributed.Client",
     ),
 ]
 

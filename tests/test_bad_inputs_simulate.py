@@ -15,7 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import zdcontrol as zd
-from zdcontrol.sim.backends import fused as zc
+from zdcontrol.sim import cache
+from zdcontrol.sim import compiled as compiled_module
 
 BACKENDS = ["control", "python", "numba"]
 T = np.linspace(0, 0.2, 5)
@@ -86,7 +87,7 @@ CASES = [
     ("complex timepts", sim(timepts=[0, 1j]), AT, "timepts must be an array"),
     # simulate: initial state
     ("unknown state name", sim(X0={"x9": 1.0}), A, "unknown state 'x9'"),
-    ("wrong state length", sim(X0=[0, 0, 0]), A, "has 3 entries"),
+    ("wrong state length", sim(X0=[0, 0, 0]), A, "has shape (3,)"),
     ("nan initial state", sim(X0=[0, NAN, 0, 0]), A, "initial state has 1 NaN"),
     ("nan initial value", sim(X0={"x1": NAN}), A, "initial state of 'x1'"),
     ("inf initial state", sim(X0=[INF, 0, 0, 0]), A, "initial state has 1 NaN"),
@@ -123,7 +124,7 @@ CASES = [
     ("many: executor 0", many(executor=0), A, "executor must be >= 1"),
     ("many: executor bool", many(executor=True), AT, "executor must be"),
     ("many: nan rtol", many(rtol=NAN), A, "rtol must be a finite real number"),
-    ("many: bad state", many(initial_states=[[0] * 3]), A, "has 3 entries"),
+    ("many: bad state", many(initial_states=[[0] * 3]), A, "has shape (3,)"),
     ("many: bad params", many(params=[{"K_x": 1}]), A, "unknown parameter 'K_x'"),
     ("many: states a string", many(initial_states="x1"), AT, "one entry per run"),
     ("many: on_failure", many(on_failure=False), AT, "on_failure must be"),
@@ -227,8 +228,9 @@ def test_other_entry_points(loop, call, error, fragment):
 
 
 def test_numba_backend_without_numba(loop, monkeypatch):
-    monkeypatch.setattr(zc, "numba_available", lambda: False)
-    monkeypatch.setattr(zc, "_CACHE", type(zc._CACHE)())
+    monkeypatch.setattr(compiled_module, "numba_available", lambda: False)
+    monkeypatch.setattr(cache, "numba_available", lambda: False)
+    monkeypatch.setattr(cache, "_CACHE", type(cache._CACHE)())
     with pytest.raises(zd.ArgumentError, match="needs numba"):
         zd.simulate(loop, T, backend="numba")
 

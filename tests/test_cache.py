@@ -15,7 +15,6 @@ import sympy as sp
 
 import zdcontrol as zd
 from zdcontrol.sim import loader
-from zdcontrol.sim.backends import fused as zc
 
 numba = pytest.importorskip("numba")
 
@@ -98,22 +97,36 @@ def test_dir_of_another_user_is_refused(cache, monkeypatch):
 
 
 # A generated module in miniature: the loader checks and loads it like a
-# loop's (numba compiles its functions only when they are first called).
+# loop's (numba compiles its functions only when they are first called; the
+# test calls ``seen``, which stays plain Python).
 SOURCE = """
-def rhs(t, x, p, T, U, st):
-    return x
+import math
+
+import numpy as np
 
 
-jac = outputs = _interp = rhs
+def _interp(t, T, row):
+    return 0.0
 
 
-def seen(t, x, p, T, U):
-    return [42.0]
+def rhs(t, x, p, T, U, out):
+    out[0] = -x[0]
+    return 0
+
+
+jac = outputs = guards = rhs
+
+
+def seen(t, x, p, T, U, s):
+    s[0] = 42.0
+    return 0
 """
 
 
 def load():
-    return loader.load(SOURCE, jit=True)["seen"](0, None, None, None, None)
+    s = np.zeros(1)
+    loader.load(SOURCE, jit=True)["seen"](0.0, None, None, None, None, s)
+    return s.tolist()
 
 
 def test_unwritable_cache_compiles_in_memory_with_one_warning(cache, tmp_path):
@@ -136,8 +149,8 @@ def test_tampered_entry_never_runs(cache, tmp_path):
     marker = tmp_path / "PWNED"
     evil = (
         f"open({str(marker)!r}, 'w').write('x')\n"
-        "def seen(*a):\n    return [666.0]\n"
-        "rhs = jac = outputs = _interp = seen\n"
+        "def seen(t, x, p, T, U, s):\n    s[0] = 666.0\n    return 0\n"
+        "rhs = jac = outputs = guards = _interp = seen\n"
     )
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(evil)
@@ -230,7 +243,9 @@ def test_changed_expressions_recompile():
 
 def test_unchanged_loop_hits_the_cache():
     loop = decay_loop(2.0)
-    first = zc.compile_loop(loop, backend="python")
-    assert zc.compile_loop(loop, backend="python") is first
+    first = zd.compile_loop(loop, backend="python")
+    assert zd.compile_loop(loop, backend="python") is first
+    # the cache is keyed by content: an equal loop shares the compiled one
+    assert zd.compile_loop(decay_loop(2.0), backend="python") is first
     loop.params = {"a": 3.0}
-    assert zc.compile_loop(loop, backend="python") is not first
+    assert zd.compile_loop(loop, backend="python") is not first

@@ -331,7 +331,7 @@ def test_unknown_initial_state_name(fj_linear, ref4):
     loop = zd.closed_loop(fj_linear, zd.zd_controller(fj_linear, 10), ref4)
     with pytest.raises(zd.ArgumentError, match="unknown state 'x9'"):
         zd.simulate(loop, [0, 1], X0={"x9": 1.0})
-    with pytest.raises(zd.ArgumentError, match="has 3 entries"):
+    with pytest.raises(zd.ArgumentError, match=r"has shape \(3,\)"):
         zd.simulate(loop, [0, 1], X0=[0, 0, 0])
     x = zd.initial_state(loop, {"plant_x2": 0.5, "x3": 0.1})
     np.testing.assert_allclose(x, [0, 0.5, 0.1, 0])

@@ -128,7 +128,8 @@ def test_peak_memory_is_bounded_by_the_chunk(fig4):
     def peak(nruns, chunksize):
         X0 = np.random.default_rng(0).uniform(-0.5, 0.5, (nruns, 4))
         tracemalloc.start()
-        zd.monte_carlo(fig4, T, initial_states=X0, chunksize=chunksize)
+        # one thread: one chunk in memory at a time (k threads hold k chunks)
+        zd.monte_carlo(fig4, T, initial_states=X0, chunksize=chunksize, threads=1)
         _, top = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         return top

@@ -103,6 +103,9 @@ def test_sampled_run_beyond_the_divergence_bound_is_a_diverged_row(plant):
     assert row.status == "diverged" and 0.0 < row.t_end < 1.0
     assert math.isnan(row.max_error)
     resp = responses["ZD", "zoh"]
-    assert resp.time[-1] == pytest.approx(row.t_end)
-    assert np.max(np.abs(resp.outputs[:, -1])) > 0.9
-    assert np.max(np.abs(resp.outputs[:, :-1])) <= 0.9
+    # the response holds the samples before the stop, every one within the
+    # bound; the stop is where a signal first left it
+    assert resp.outcome.status == "diverged" and resp.outcome.t_stop == row.t_end
+    assert resp.time[-1] < row.t_end
+    assert np.max(np.abs(resp.outputs)) <= 0.9
+    assert "exceeded the divergence bound 0.9" in resp.outcome.message

@@ -292,8 +292,10 @@ def solver_error(
 
     Examples
     --------
-    >>> err = solver_error("loop", "step size underflow", 0.5, 1.0, [2.0], "RK45")
-    >>> "method='LSODA'" in str(err), "method='RK45'" in str(err)
+    The advice never names the method in use:
+
+    >>> err = solver_error("loop", "step size underflow", 0.5, 1.0, [2.0], "LSODA")
+    >>> "try method='Radau'" in str(err), "try method='LSODA'" in str(err)
     (True, False)
     """
     if not advice:
@@ -335,7 +337,7 @@ def singularity_error(
 
     Examples
     --------
-    >>> err = singularity_error("zd", "a(x)", 1e-6, math.inf, 0.5, [0.0], 0.0)
+    >>> err = singularity_error("zd", "a(x)", 1e-6, float("inf"), 0.5, [0.0], 0.0)
     >>> err.t, err.value
     (0.5, 0.0)
     """
@@ -376,7 +378,8 @@ def guard_holds(value: float, numerator: float, tol: float, max_ratio: float) ->
 
     Examples
     --------
-    >>> guard_holds(0.5, 1.0, 1e-6, math.inf), guard_holds(1e-9, 1.0, 1e-6, math.inf)
+    >>> inf = float("inf")
+    >>> guard_holds(0.5, 1.0, 1e-6, inf), guard_holds(1e-9, 1.0, 1e-6, inf)
     (True, False)
     >>> guard_holds(1e-3, 10.0, 1e-6, 1e3)
     False

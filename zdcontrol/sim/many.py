@@ -103,29 +103,45 @@ def simulate_many(
         The loop (see :func:`~zdcontrol.simulate`).
     timepts : array_like
         Strictly increasing sample times, shared by all runs.
-    initial_states : sequence, optional
-        One initial state per run (each a dict or a vector, as
-        ``initial_state`` of :func:`~zdcontrol.simulate`); None: the default
-        state for every run.
-    params : mapping or sequence of mappings, optional
-        One parameter set for all runs, or one per run. When both
-        ``initial_states`` and ``params`` are sequences they must have the
-        same length (run ``i`` uses ``initial_states[i]`` and ``params[i]``).
+    initial_states : list, array or DataFrame, optional
+        One initial state per run: a list (each a dict or a vector, as
+        ``initial_state`` of :func:`~zdcontrol.simulate`), an ``(nruns,
+        nstates)`` array or a DataFrame whose columns are state names; None:
+        the default state for every run.
+    params : dict, list of dicts or DataFrame, optional
+        One parameter set for all runs (a dict), or one per run (a list, or
+        a DataFrame whose columns are parameter names). When both
+        ``initial_states`` and ``params`` are given per run they must have
+        the same length (run ``i`` uses ``initial_states[i]`` and
+        ``params[i]``).
     inputs : float, array_like or dict, default 0
         Loop inputs, shared by all runs (as :func:`~zdcontrol.simulate`).
     X0s : sequence, optional
         Alias of ``initial_states`` (give one of them).
-    executor : concurrent.futures.Executor or int, optional
-        Where to run: None runs serially in this process; an int ``n >= 1``
-        creates (and shuts down) a
-        :class:`~concurrent.futures.ProcessPoolExecutor` with ``n`` workers;
-        any Executor is used as it is. Ctrl-C cancels the pending chunks.
+    executor : None, int, concurrent.futures.Executor or dask Client
+        Where the runs happen, never how they are integrated (every run is
+        integrated by itself, so every executor gives the serial arrays to
+        the last bit): None runs serially in this process; an int ``n``
+        creates (and shuts down) a process pool of ``n`` workers (at most
+        one per chunk, and at most 4 per core of the machine); any Executor
+        (threads, processes) is used as it is; a ``dask.distributed.Client``
+        runs the chunks on its cluster, the backend sent to each worker once.
+        Ctrl-C cancels the pending chunks.
     chunksize : int, optional
-        Runs per task sent to the executor (``>= 1``; default ``nruns // 50``,
-        at least 1, i.e. about 50 tasks).
+        Runs per task (``>= 1``; default ``nruns // 50``, at least 1, i.e.
+        about 50 tasks).
     backend : {"auto", "python", "numba", "control", "compiled"}, default "auto"
         As :func:`~zdcontrol.simulate`; ``"auto"`` counts this call's runs.
-    method, rtol, atol, solver_kwargs, divergence_bound
+    method : str, default "auto"
+        As :func:`~zdcontrol.simulate`. The default is the batch engine:
+        ``"auto"`` integrates the runs of a chunk in one call of the Adams
+        kernel (several times fewer right-hand-side evaluations than an
+        explicit Runge–Kutta pair on this library's smooth loops, no
+        per-step Python), and the runs it finds stiff with LSODA; on
+        python-control (``backend="control"`` or a loop that cannot be
+        fused) ``"auto"`` is LSODA. ``method="LSODA"`` gives the arrays of
+        :func:`~zdcontrol.simulate` (whose default it is) to the last bit.
+    rtol, atol, solver_kwargs, divergence_bound, max_steps
         As :func:`~zdcontrol.simulate`.
     on_failure : {"raise", "return"}, default "raise"
         On a failed run, raise the error of the first failed run (in run
@@ -147,9 +163,11 @@ def simulate_many(
     Raises
     ------
     ArgumentError, ArgumentTypeError
-        For bad arguments: inconsistent or empty run lists, a dict where a
+        For bad arguments (those of :func:`~zdcontrol.simulate`, checked by
+        the same run plan): inconsistent or empty run lists, a dict where a
         list of runs is expected, bad states, inputs, parameter names,
-        ``chunksize`` or ``executor``; ``combine=True`` with failed runs.
+        ``chunksize`` or ``executor`` (too many processes, a closed dask
+        Client); ``combine=True`` with failed runs.
     SingularityError, DivergenceError, SimulationError
         With ``on_failure="raise"``, from the first failed run.
 

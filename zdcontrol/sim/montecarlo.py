@@ -223,23 +223,27 @@ def monte_carlo(
     params : mapping, list of mappings or DataFrame, optional
         One parameter set for all runs, one per run, or a DataFrame whose
         columns are parameter names (as from :func:`uncertain_params`).
-    executor : None, concurrent.futures.Executor or dask.distributed.Client
-        None runs the chunks here (numba threads, see ``threads``); an
-        Executor (e.g. a process pool) runs them as its tasks; a dask
-        ``Client`` runs them on its cluster, with the compiled loop sent to
-        each worker once (:mod:`zdcontrol.sim.backends.distributed`).
+    executor : None, int, concurrent.futures.Executor or dask Client
+        Where the chunks run (as :func:`~zdcontrol.simulate_many`; never how:
+        every executor gives the serial table): None runs them here, on
+        ``threads`` threads; an int, a process pool of that many workers; an
+        Executor runs them as its tasks; a dask ``Client`` on its cluster,
+        the backend sent to each worker once. Each chunk is summarized where
+        it ran.
     keep : int, default 0
         Keep the first ``keep`` runs' trajectories (python-control responses
-        with an ``outcome``; a failed run's stops at its last finite sample)
-        in ``df.attrs["trajectories"]``.
-    inputs : float or array_like, default 0
+        with an ``outcome``; a failed run's stops before its stop time) in
+        ``df.attrs["trajectories"]``.
+    inputs : float, array_like or dict, default 0
         Loop inputs shared by the runs.
-    method : {"auto", "dopri5", "LSODA"}, default "auto"
-        As :func:`~zdcontrol.sim.backends.batch.run_batch`.
-    rtol, atol : float
-        Tolerances.
-    divergence_bound : float, optional
-        A run with a state or output beyond it stops as ``"diverged"``.
+    X0s : optional
+        Alias of ``initial_states``.
+    backend : {"auto", "python", "numba", "control", "compiled"}, default "auto"
+        As :func:`~zdcontrol.simulate`.
+    method : str, default "auto"
+        As :func:`~zdcontrol.simulate_many` (the batch engine by default).
+    rtol, atol, solver_kwargs, divergence_bound, max_steps
+        As :func:`~zdcontrol.simulate`.
     t_transient : float, optional
         Start of the window of ``max_error`` (default: the middle of the
         horizon).
@@ -250,9 +254,11 @@ def monte_carlo(
         The output names of the tracking error and of the control input.
     chunksize : int, default 1000
         Runs per chunk (per task with an executor); peak memory grows with
-        it, not with the number of runs.
+        it (times the chunks in flight: ``threads``, or the executor's
+        workers), not with the number of runs.
     threads : int, optional
-        numba threads for the in-process runs (default: all).
+        Threads for the in-process runs (default: one per core; the numba
+        kernels release the GIL).
     progress : bool, default False
         Report progress (tqdm when installed, else stderr) per chunk.
 
@@ -263,17 +269,18 @@ def monte_carlo(
         columns of ``params``, or the names overridden per run), the initial
         state (``<state>(0)``, when ``initial_states`` is given), ``status``
         (``"ok"``, ``"diverged"``, ``"singular"``, ``"solver failure"``),
-        ``t_stop``, ``method`` (``"dopri5"`` or ``"LSODA"``), ``message``
+        ``t_stop``, ``method`` (the integrator of the run: ``"adams"``,
+        ``"dopri5"``, ``"LSODA"``...), ``message``
         and :data:`METRICS` (``iae``, ``ise``, ``max_error``, ``peak_u``,
         ``convergence_time``; NaN for failed runs).
 
     Raises
     ------
     ArgumentError, ArgumentTypeError
-        For bad arguments (negative ``keep``, a bad ``chunksize``, NaN or
-        unknown parameters, unknown output names, a wrong executor type...).
+        For bad arguments (those of every entry point, checked by the run
+        plan; negative ``keep``, unknown output names...).
     ModelError
-        If the loop cannot be compiled.
+        For a kernel method on a loop that cannot be fused.
 
     See Also
     --------

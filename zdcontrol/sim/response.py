@@ -84,10 +84,11 @@ class Runs:
         The sample times ``(N,)``.
     states : numpy.ndarray
         ``(nruns, nstates, N)`` sampled states (``(nruns, nstates, 0)`` when
-        they were not stored); NaN at and after a run's stop (the first
-        sample is always kept).
+        they were not stored); NaN at and after a run's stop (the initial
+        state is always kept).
     outputs : numpy.ndarray
-        ``(nruns, len(output_labels), N)`` sampled outputs; NaN likewise.
+        ``(nruns, len(output_labels), N)`` sampled outputs; NaN at and after
+        a run's stop (at the first sample too when the run stops there).
     output_labels : list of str
         The stored outputs.
     outcomes : list of RunOutcome
@@ -116,15 +117,16 @@ class Runs:
     integration_time: float = 0.0
 
     def __post_init__(self):
-        # the samples at and after a run's stop are not part of it (the first
-        # sample always is)
+        # the samples at and after a run's stop are not part of it; its
+        # initial state always is, but the outputs of a run that stops at the
+        # first sample are not defined, on any backend
         for i, outcome in enumerate(self.outcomes):
             if not outcome.ok:
                 after = self.timepts >= outcome.t_stop
+                self.outputs[i][:, after] = np.nan
                 after[0] = False
                 if self.states.shape[2]:
                     self.states[i][:, after] = np.nan
-                self.outputs[i][:, after] = np.nan
 
     @property
     def status(self) -> list:

@@ -130,28 +130,36 @@ def simulate(
     X0 : dict, array_like or None, optional
         Alias of ``initial_state`` (give one of them).
     backend : {"auto", "python", "numba", "control", "compiled"}, default "auto"
-        ``"control"``: :func:`control.input_output_response` on the
-        interconnected blocks. ``"python"``: the loop fused into one
-        generated Python right-hand side with its analytic Jacobian
-        (:mod:`zdcontrol.sim.backends.fused`; no compilation latency). ``"numba"``: the
-        same code compiled by numba (about 7 times faster per run; the
-        first compilation of a loop takes a second or two, later processes
-        load it from the disk cache). ``"compiled"``: ``"numba"`` when numba
-        is installed, else ``"python"``. ``"auto"``: ``"numba"`` when numba
-        is installed and either its machine code for this loop is already
-        compiled (this process or the disk cache) or this loop has been run
-        :data:`~zdcontrol.sim.backends.fused.AUTO_NUMBA_RUNS` times in this process;
-        otherwise ``"python"`` (both give the same numbers). The compiled
-        backends fall back to ``"control"``, with one
-        :class:`~zdcontrol.sim.backends.fused.FallbackWarning` naming the block, for a
-        loop holding a block they cannot fuse.
-    method : {"LSODA", "RK45", "RK23", "DOP853", "Radau", "BDF"}, default "LSODA"
-        Integration method. Use "Radau" or "BDF" for stiff loops (ZGD, large
-        eta) with the python-control backend. The compiled backends give the
-        implicit methods the analytic Jacobian and run "LSODA" in ODEPACK
-        (:func:`scipy.integrate.odeint`), which switches to BDF with that
-        Jacobian on stiff stretches: for a stiff ZGD loop it is much faster
-        than "Radau"/"BDF" (``benchmarks/README.md``).
+        How the loop's right-hand side is evaluated. ``"control"``:
+        python-control's own evaluation of the interconnected blocks (what
+        :func:`control.input_output_response` integrates, the same steps and
+        samples), for scipy's methods. ``"python"``: the loop fused into one
+        generated Python module with its analytic Jacobian
+        (:class:`~zdcontrol.CompiledLoop`; no compilation latency).
+        ``"numba"``: the same code compiled by numba (several times faster per
+        run; the first compilation of a loop takes seconds, later processes
+        load it from the disk cache). ``"python"`` and ``"numba"`` give the
+        same numbers to the last bit (:mod:`zdcontrol.sim.codegen`).
+        ``"compiled"``: ``"numba"`` when numba is installed, else
+        ``"python"``. ``"auto"``: ``"numba"`` when numba is installed and
+        either its machine code for this loop is already compiled (this
+        process or the disk cache) or this loop has been run
+        :data:`~zdcontrol.sim.cache.AUTO_NUMBA_RUNS` times in this process;
+        otherwise ``"python"``. The fused backends fall back to
+        ``"control"``, with one :class:`~zdcontrol.FallbackWarning` naming
+        the block, for a loop holding a block they cannot fuse.
+    method : str, default "LSODA"
+        The integrator, the same on every entry point
+        (:data:`~zdcontrol.sim.options.METHODS`): scipy's ``"LSODA"``,
+        ``"RK45"``, ``"RK23"``, ``"DOP853"``, ``"Radau"``, ``"BDF"`` (the
+        fused backends run ``"LSODA"`` in ODEPACK through
+        :func:`scipy.integrate.odeint`, which switches to BDF with the
+        analytic Jacobian on stiff stretches, and give the implicit methods
+        that Jacobian); the batch kernels of the fused backends ``"adams"``
+        (variable-order Adams) and ``"dopri5"`` (Dormand–Prince 5(4)); and
+        ``"auto"``: Adams, LSODA where Adams finds the loop stiff. The default
+        is ``"LSODA"``, python-control's habit and the method of the paper's
+        reproduction: one robust method for stiff and non-stiff loops.
     rtol, atol : float
         Solver tolerances (finite, > 0).
     solver_kwargs : dict, optional
@@ -159,8 +167,14 @@ def simulate(
         ``first_step`` (positive).
     divergence_bound : float, optional
         Stop the run as diverged (:class:`~zdcontrol.DivergenceError`) when
-        a state exceeds it in magnitude (located by a solver event) or an
-        output does at a sample time.
+        a state exceeds it in magnitude (its crossing located on the
+        solver's interpolant, as an event) or an output does at a sample
+        time.
+    max_steps : int, default 100000
+        The step limit of the run (of each sample interval for ODEPACK's
+        LSODA): a run that needs more stops as a solver failure instead of
+        running on (a horizon far too long for the loop's time scale, or a
+        stiff loop on an explicit method).
     on_failure : {"raise", "return"}, default "raise"
         On a failed run, raise its error, or return the response truncated
         to the samples before the failure, with ``resp.outcome`` saying what
@@ -171,8 +185,8 @@ def simulate(
     control.TimeResponseData
         With the loop's signal labels, and ``resp.outcome`` (a
         :class:`~zdcontrol.RunOutcome`: ``status``, ``t_stop``, ``message``,
-        ``error``) and ``resp.info`` (a :class:`RunInfo`: ``backend``,
-        ``compile_time``, ``integration_time``).
+        ``error``) and ``resp.info`` (a :class:`~zdcontrol.RunInfo`:
+        ``backend``, ``compile_time``, ``integration_time``, ``method``).
 
     Raises
     ------
@@ -188,7 +202,8 @@ def simulate(
         For bad arguments (names, shapes, NaN/inf/complex values, unknown
         options); a misspelled keyword is Python's ``TypeError``.
     ModelError
-        For an algebraic loop.
+        For an algebraic loop, or a kernel method (``"adams"``,
+        ``"dopri5"``) on a loop that cannot be fused.
 
     See Also
     --------

@@ -205,8 +205,10 @@ def sample(t, x, p, T, U, bound, y, g):
 
     A guard that trips is SINGULAR (its index), a guard value, a state or an
     output that is not finite is NONFINITE, an output beyond the bound is
-    DIVERGED (``nstates + j``).
+    DIVERGED (``nstates + j``); outputs not evaluated are NaN.
     """
+    for i in range(y.shape[0]):
+        y[i] = np.nan
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
             return NONFINITE, i
