@@ -125,9 +125,7 @@ def main():
             engine[method, threads] = res
             rows.append((f"engine ({method}) {threads} thread(s)", best, med))
     many, best, med = timed(
-        lambda: zd.simulate_many(
-            loop, T, X0s=X0, method="LSODA", progress=False, **kw
-        ),
+        lambda: zd.simulate_many(loop, T, X0s=X0, method="LSODA", progress=False, **kw),
         rep,
     )
     rows.append(("simulate_many serial (LSODA per run)", best, med))
