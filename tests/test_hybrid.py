@@ -116,3 +116,28 @@ def test_delay_holds_zero_over_the_first_sample(setup):
     nodelay = simulate_sampled(plant, ctrl, ref, 1e-2, tp)
     assert np.all(resp.outputs[3][tp < 1e-2] == 0.0)
     assert resp.outputs[3][-2] == pytest.approx(nodelay.outputs[3][0])
+
+
+def test_the_sampled_law_honours_umax(fj_linear):
+    # a ZD law limited to |u| <= 1.5: the sampled loop stops as singular at
+    # a sample whose command (python-control's continuous block of the same
+    # law without the limit) is beyond it, having applied only commands
+    # within it
+    ctrl = zd.zd_controller(fj_linear, 10, umax=1.5)
+    ref = zd.reference(PATH, 4)
+    T = np.linspace(0, 2, 201)
+    resp = simulate_sampled(fj_linear, ctrl, ref, 1e-2, T, on_failure="return")
+    out = resp.outcome
+    assert out.status == "singular" and isinstance(out.error, zd.SingularityError)
+    assert "exceed 1.5" in out.message
+    assert np.max(np.abs(resp.outputs[3])) <= 1.5
+    k = round(out.t_stop / 1e-2)
+    assert out.t_stop == pytest.approx(k * 1e-2, abs=1e-12)
+    # the same law without the limit, evaluated by python-control
+    free = zd.zd_controller(fj_linear, 10)
+    v = np.concatenate([out.error.x, _ref_by_hand(out.t_stop)])
+    assert abs(float(np.asarray(free.output(out.t_stop, [], v))[0])) > 1.5
+    # the continuous loop meets the limit within the same sample period
+    cont = zd.simulate(zd.closed_loop(fj_linear, ctrl, ref), T, on_failure="return")
+    assert cont.outcome.status == "singular"
+    assert 0 <= out.t_stop - cont.outcome.t_stop < 2e-2
