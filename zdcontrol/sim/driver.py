@@ -197,6 +197,12 @@ def integrate(
                     result.message = str(message)
                     return result
                 t_old, t, y = solver.t_old, solver.t, solver.y
+                if t <= t_old and solver.status == "running":
+                    # the step is below the round-off of the time (ODEPACK
+                    # then returns without moving)
+                    result = _stopped(X, i, x0, Code.STEP_FAILURE, t, y, steps)
+                    result.message = "the step fell below the round-off of the time"
+                    return result
                 if t - t_old < min_step and t < tf:
                     result = _stopped(X, i, x0, Code.STEP_FAILURE, t_old, y, steps, 1)
                     result.message = f"the step fell below min_step = {min_step:g}"

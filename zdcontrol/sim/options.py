@@ -38,6 +38,7 @@ from ..exceptions import ArgumentError, ArgumentTypeError
 __all__ = [
     "KERNEL_METHODS",
     "METHODS",
+    "MIN_INTERVAL",
     "SCIPY_METHODS",
     "SOLVER_KWARGS",
     "Method",
@@ -71,6 +72,13 @@ SOLVER_KWARGS: tuple[str, ...] = ("first_step", "max_step", "min_step")
 
 #: The default step limit of one run.
 MAX_STEPS = 100_000
+
+
+#: The shortest sample interval (ODEPACK's LSODA stops at the start of an
+#: interval below about 1e-150: its norms of the step underflow).
+MIN_INTERVAL = 1e-100
+
+_EPS = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True)
@@ -257,8 +265,10 @@ def check_timepts(timepts) -> np.ndarray:
     ArgumentTypeError
         If ``timepts`` is not an array of real numbers (booleans included).
     ArgumentError
-        If it is not 1-D, has fewer than 2 entries, a NaN/inf entry, or is not
-        strictly increasing.
+        If it is not 1-D, has fewer than 2 entries, a NaN/inf entry, is not
+        strictly increasing, or has an interval shorter than
+        :data:`MIN_INTERVAL` or than 4 round-offs of its times (ODEPACK's
+        LSODA cannot step it: it returns NaN or stops at the start).
 
     Examples
     --------
@@ -286,5 +296,16 @@ def check_timepts(timepts) -> np.ndarray:
         raise ArgumentError(
             "timepts must be strictly increasing; "
             f"timepts[{k + 1}] = {T[k + 1]:g} follows timepts[{k}] = {T[k]:g}"
+        )
+    floor = np.maximum(
+        MIN_INTERVAL, 4.0 * _EPS * np.maximum(np.abs(T[:-1]), np.abs(T[1:]))
+    )
+    if np.any(steps < floor):
+        k = int(np.argmax(steps < floor))
+        raise ArgumentError(
+            f"timepts[{k + 1}] - timepts[{k}] = {steps[k]:g} is shorter than "
+            f"the solvers can step ({floor[k]:g}: at least {MIN_INTERVAL:g} and "
+            "4 round-offs of the time); sample at longer intervals, or rescale "
+            "time in the model"
         )
     return T

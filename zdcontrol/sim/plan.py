@@ -377,6 +377,12 @@ def make_plan(
             "method='LSODA'), or use backend='auto'"
         )
     T = check_timepts(timepts)
+    first = options.solver_kwargs.get("first_step", 0.0)
+    if first > T[-1] - T[0]:
+        raise ArgumentError(
+            f"solver_kwargs['first_step'] = {first:g} is longer than the horizon "
+            f"{T[-1] - T[0]:g} of timepts; give a smaller first step or drop it"
+        )
     if chunksize is not None:
         chunksize = check_int(chunksize, "chunksize", low=1)
     where = _executor(executor)
