@@ -2,7 +2,7 @@
 
 import tracemalloc
 import warnings
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -147,4 +147,17 @@ def test_executor_chunks_equal_the_serial_table(fig4):
     serial = zd.monte_carlo(fig4, T4, params=P, chunksize=12)
     with ThreadPoolExecutor(2) as pool:
         pooled = zd.monte_carlo(fig4, T4, params=P, chunksize=5, executor=pool)
+    pd.testing.assert_frame_equal(pooled, serial)
+
+
+def test_a_process_pool_after_a_batch_kernel_ran_here(fig4):
+    # the kernels ran in this process on threads (no OpenMP runtime), so a
+    # forked pool's workers run them too and give the serial table
+    pytest.importorskip("numba")
+    X0 = np.random.default_rng(5).uniform(-0.5, 0.5, (6, 4))
+    serial = zd.monte_carlo(fig4, T4, X0, backend="numba", threads=2)
+    with ProcessPoolExecutor(2) as pool:
+        pooled = zd.monte_carlo(
+            fig4, T4, X0, backend="numba", executor=pool, chunksize=2
+        )
     pd.testing.assert_frame_equal(pooled, serial)
