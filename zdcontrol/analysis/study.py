@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -34,6 +35,7 @@ import control as ct
 import numpy as np
 import sympy as sp
 
+from ..base.files import OutputDirectory, output_directory
 from ..base.validation import check_choice, check_int, check_real, override_values
 from ..blocks.loop import closed_loop
 from ..blocks.observers import extended_observer
@@ -654,7 +656,7 @@ def compare(
     method: str = "LSODA",
     rtol: float = 1e-8,
     atol: float = 1e-10,
-    plot_dir: str | Path | None = None,
+    plot_dir: str | Path | OutputDirectory | None = None,
     plot_prefix: str = "",
     responses: dict | None = None,
     progress: bool = False,
@@ -683,9 +685,12 @@ def compare(
         Integration method.
     rtol, atol : float, default 1e-8, 1e-10
         Solver tolerances.
-    plot_dir : str or Path, optional
+    plot_dir : str, Path or OutputDirectory, optional
         When given, write one overlay PNG per scenario there
-        (:func:`overlay_plot`), named ``<plot_prefix><scenario>.png``.
+        (:func:`overlay_plot`), named ``<plot_prefix><scenario>.png``,
+        through :class:`~zdcontrol.base.files.OutputDirectory` (created if
+        needed; a file zdcontrol did not write is never replaced: pass an
+        ``OutputDirectory(..., overwrite=True)`` to replace it).
     plot_prefix : str, default ""
         Prefix of the PNG names (to keep two studies in one directory).
     responses : dict, optional
@@ -739,7 +744,15 @@ def compare(
         noise or saturation on a plant with several inputs or outputs, a
         sampled-data scenario on such a plant or with a disturbance.
     ArgumentError
-        For a ``plant_params`` or ``measured`` name the plant does not have.
+        For a ``plant_params`` or ``measured`` name the plant does not have,
+        or a scenario name that cannot be part of a file name (with
+        ``plot_dir``).
+    OutputExistsError
+        If ``plot_dir`` holds, under a plot's name, a file zdcontrol did not
+        write (checked before the runs).
+    OutputError, UnsafeDirectoryError
+        If ``plot_dir`` cannot be created or written, or others can write
+        into it.
 
     Examples
     --------
@@ -758,6 +771,10 @@ def compare(
         raise ModelError(f"scenario names must be distinct, got {names}")
     for scenario in scenarios:
         _check_scenario(scenario, plant)
+    out = None
+    if plot_dir is not None:  # checked before the runs: no file in the way
+        out = output_directory(plot_dir)
+        out.check(f"{plot_prefix}{s.name}.png" for s in scenarios)
     columns = _columns(plant)
     rows, store = [], {}
     total = len(scenarios) * len(controllers)
@@ -815,9 +832,7 @@ def compare(
     table = pd.DataFrame(rows)
     if responses is not None:
         responses.update(store)
-    if plot_dir is not None:
-        out = Path(plot_dir)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         for scenario in scenarios:
             rows_here = table[table.scenario == scenario.name]
             notes = {
@@ -831,7 +846,7 @@ def compare(
                 notes,
                 controls=list(plant.inputs) if plant.noutputs > 1 else None,
             )
-            fig.savefig(out / f"{plot_prefix}{scenario.name}.png", dpi=110)
+            out.save_figure(f"{plot_prefix}{scenario.name}.png", fig, dpi=110)
     return table
 
 
@@ -898,31 +913,67 @@ def overlay_plot(
         for k, (cname, resp) in enumerate(drawn.items()):
             t = resp.time
             if k == 0:
-                ax_y.plot(t, _signal(resp, yd), "k--", lw=1.5, label="desired $y_d$")
+                desired = f"desired {_tex(yd)}"
+                ax_y.plot(t, _signal(resp, yd), "k--", lw=1.5, label=desired)
             (line,) = ax_y.plot(t, _signal(resp, y), lw=1.2, label=cname)
             color = line.get_color()
             err = np.maximum(np.abs(_signal(resp, e)), 1e-12)
             ax_e.semilogy(t, err, lw=1.2, color=color)
             for name_u in u if isinstance(u, list) else [u]:
                 ax_u.plot(t, _signal(resp, name_u), lw=1.2, color=color)
+        error = f"tracking error ${_tex(e, dollars=False)}$"
         if p == 0:
-            ax_y.set_ylabel("output y (rad)")
-            ax_e.set_ylabel("tracking error |e| = |y - yd| (rad)")
-            ax_u.set_ylabel("controller command u (V)")
+            ax_y.set_ylabel("output $y$ (rad)")
+            ax_e.set_ylabel(f"{error} (rad)")
+            ax_u.set_ylabel("controller command $u$ (V)")
         else:
-            ax_y.set_ylabel(f"output {y}")
-            ax_e.set_ylabel(f"tracking error |{e}| = |{y} - {yd}|")
-            ax_u.set_ylabel("command " + ", ".join(u))
-        ax_u.set_xlabel("time t (s)")
+            ax_y.set_ylabel(f"output {_tex(y)}")
+            ax_e.set_ylabel(error)
+            ax_u.set_ylabel("command " + ", ".join(_tex(c) for c in u))
+        ax_u.set_xlabel("time $t$ (s)")
         for ax in (ax_y, ax_e, ax_u):
             ax.grid(True, alpha=0.3)
         if drawn:
             ax_y.legend(loc="best", fontsize="small")
-    title = f"scenario {name}" + (f": {text}" if text else "")
+    title = text or f"scenario {name}"
     if notes:
         title += "\nnot drawn: " + "; ".join(f"{c} ({n})" for c, n in notes.items())
     fig.suptitle(title)
     return fig
+
+
+#: Signal names spelled as Greek letters in the labels (``tau1`` is tau_1).
+_GREEK = frozenset(
+    "alpha beta gamma delta epsilon eta theta lambda mu nu xi rho sigma tau phi "
+    "chi psi omega".split()
+)
+
+
+def _tex(name: str, *, dollars: bool = True) -> str:
+    """A signal name in mathtext: ``yd1`` is y_{1d}, ``tau2`` is tau_2.
+
+    An error ``e`` or ``e<i>`` reads ``|e_i| = |y_i - y_{id}|``
+    (``dollars=False`` gives the formula without its dollar signs). Names of
+    another shape are returned as they are.
+    """
+    match = re.fullmatch(r"([A-Za-z]+?)(d?)(\d*)", name)
+    if match is None:
+        return name
+    base, desired, index = match.groups()
+    if base == "e" and not desired:
+        inner = f"|{_symbol('e', index)}| = |{_symbol('y', index)} - "
+        inner += f"{_symbol('y', index + 'd')}|"
+    else:
+        inner = _symbol(base, index + desired)
+    return f"${inner}$" if dollars else inner
+
+
+def _symbol(base: str, sub: str) -> str:
+    if base in _GREEK:
+        base = "\\" + base
+    elif len(base) > 1:
+        base = f"\\mathrm{{{base}}}"
+    return f"{base}_{{{sub}}}" if sub else base
 
 
 def _mimo_signals(labels: list[str], p: int, controls) -> list[tuple]:

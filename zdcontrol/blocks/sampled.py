@@ -98,6 +98,7 @@ from ..base.outcome import guard_holds, nonfinite_error, singularity_error
 from ..base.validation import check_choice, check_real
 from ..exceptions import ArgumentError, ArgumentTypeError
 from ..symbolic.iosys import TIME, Guard
+from ..symbolic.names import lambdify
 from .law import ControllerLaw, controller_law
 
 __all__ = ["METHODS", "SampledController", "hold_expressions", "sampled"]
@@ -253,7 +254,7 @@ class SampledController(ct.NonlinearIOSystem):
             num = [
                 law.numeric(self.expressions[k]).xreplace(sub) for k in ("g", "alpha")
             ]
-            self._gfun = sp.lambdify((vec, z), num, modules="math", cse=True)
+            self._gfun = lambdify((vec, z), num, "math", cse=True)
             self.order = None
             states = ["u"]
             self.x0 = {"u": law.u0}
@@ -270,9 +271,7 @@ class SampledController(ct.NonlinearIOSystem):
                 law.numeric(pieces.get(k, zero)).xreplace(sub)
                 for k in ("u", "D1_0", "D1_1", "D2")
             ]
-            self._hold = sp.lambdify(
-                (vec, psi1, psi2, w), num, modules="math", cse=True
-            )
+            self._hold = lambdify((vec, psi1, psi2, w), num, "math", cse=True)
             ydr = f"yd[{law.degree}]"
             states = {
                 "zoh": [],
@@ -308,7 +307,7 @@ class SampledController(ct.NonlinearIOSystem):
         if self.law.own_state is not None:
             sub[self.law.own_state] = z
         exprs = [e.xreplace(sub) for g in self.guards for e in (g.expr, g.numerator)]
-        return sp.lambdify((TIME, vec, z), exprs, modules="math", cse=True)
+        return lambdify((TIME, vec, z), exprs, "math", cse=True)
 
     def __reduce__(self):
         # the lambdified functions do not pickle; the law they come from does
