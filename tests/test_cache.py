@@ -4,6 +4,7 @@ Expected trajectories come from python-control (``backend="control"``) or
 from the closed form x(t) = x0 exp(-a t) of x' = -a x.
 """
 
+import glob
 import os
 import stat
 import warnings
@@ -249,3 +250,50 @@ def test_unchanged_loop_hits_the_cache():
     assert zd.compile_loop(decay_loop(2.0), backend="python") is first
     loop.params = {"a": 3.0}
     assert zd.compile_loop(loop, backend="python") is not first
+
+
+# -- numba's own entries: damaged, unwritable, or sent elsewhere -------------
+
+
+def fresh(monkeypatch):
+    """Forget every loaded module and compiled loop of this process."""
+    from zdcontrol.sim import cache as compiled_cache
+
+    monkeypatch.setattr(loader, "_LOADED", {})
+    monkeypatch.setattr(compiled_cache, "_CACHE", type(compiled_cache._CACHE)())
+
+
+@pytest.mark.parametrize("suffix", [".nbi", ".nbc"])
+def test_damaged_numba_entry_is_rebuilt_with_one_warning(cache, monkeypatch, suffix):
+    run(name=f"damaged{suffix[1:]}")
+    entries = glob.glob(str(cache / "__pycache__" / f"*{suffix}"))
+    assert entries
+    for path in entries:
+        with open(path, "wb") as fh:
+            fh.write(b"\x80\x04not a pickle")
+    fresh(monkeypatch)
+    with pytest.warns(zd.CacheWarning, match="could not be loaded"):
+        run(name=f"damaged{suffix[1:]}")
+    fresh(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", zd.CacheWarning)
+        run(name=f"damaged{suffix[1:]}")  # rebuilt: loads without a warning
+
+
+def test_numba_cache_dir_is_never_used_for_zdcontrols_kernels(cache, tmp_path):
+    # NUMBA_CACHE_DIR (numba's config) points elsewhere: zdcontrol's machine
+    # code and the index files numba unpickles stay in the verified directory
+    import numba
+
+    elsewhere = tmp_path / "numba-cache"
+    elsewhere.mkdir()
+    config = numba.core.config
+    saved = config.CACHE_DIR
+    config.CACHE_DIR = str(elsewhere)
+    try:
+        run(name="elsewhere")
+    finally:
+        config.CACHE_DIR = saved
+    assert not any(elsewhere.rglob("*"))
+    assert glob.glob(str(cache / "__pycache__" / "*.nbi"))
+    assert config.CACHE_DIR == saved
