@@ -97,7 +97,7 @@ def test_singular_statuses_match_per_run_path(zd_nonlinear):
     err = res.errors[0]
     assert isinstance(err, zd.SingularityError)
     assert err.t == 0.0 and err.value == 0.0
-    assert "L_G L_f^1 h" in str(err)
+    assert "L_G L_f^1 h" in str(err) and "zgd_controller" in str(err)
     # the same wording as the per-run path's
     assert str(err) == str(expected[0][2].outcome.error)
     # samples after the stop are NaN, before it finite
@@ -124,12 +124,12 @@ def test_diverging_run_matches_per_run_path(fig4, method):
     assert res.t_stop[1] == pytest.approx(ref.outcome.t_stop, abs=1e-3)
     label = str(ref.outcome.error).split(" = ")[0]
     assert str(res.errors[1]).startswith(label)
-    # without a bound both paths stop at the guard; a guard trips at the
-    # first evaluation beyond it, so the two integrators agree to a step
+    # without a bound: the plant is in Case I, so its guard has no |u| limit
+    # (umax = inf) and neither path calls the blow-up a singularity
     status, t_stop, _ = per_run(fig4, T4, x0, params=bad)
     free = run_batch(fig4, T4, [x0], [bad], method=method)
-    assert (status, free.status) == ("singular", ["singular"])
-    assert free.t_stop[0] == pytest.approx(t_stop, abs=1e-3)
+    assert status != "singular" and free.status != ["singular"]
+    assert t_stop > res.t_stop[1] and free.t_stop[0] > res.t_stop[1]
 
 
 @INTEGRATORS

@@ -333,7 +333,14 @@ class SampledController(ct.NonlinearIOSystem):
                 )
             if not guard_holds(value, num, g.tol, g.max_ratio):
                 raise singularity_error(
-                    self.name, g.description, g.tol, g.max_ratio, t, v[:nx], value
+                    self.name,
+                    g.description,
+                    g.tol,
+                    g.max_ratio,
+                    t,
+                    v[:nx],
+                    value,
+                    advice=g.advice,
                 )
 
     def initial_vector(self) -> np.ndarray:

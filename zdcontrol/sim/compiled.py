@@ -178,7 +178,9 @@ class CompiledLoop:
             self.signature.state_labels,
             self.signature.output_labels,
             tuple(
-                GuardInfo(g.block, g.description, g.tol, g.max_ratio, len(g.seen))
+                GuardInfo(
+                    g.block, g.description, g.tol, g.max_ratio, len(g.seen), g.advice
+                )
                 for g in form.guards
             ),
         )

@@ -34,6 +34,7 @@ class GuardInfo:
     tol: float
     max_ratio: float
     nseen: int
+    advice: str = ""
 
 
 @dataclass(frozen=True)
@@ -129,7 +130,7 @@ def describe(
         g = meta.guards[detail]
         value, seen = _seen(meta, ns, detail, t, x, p, T, U)
         error = singularity_error(
-            g.block, g.description, g.tol, g.max_ratio, t, seen, value
+            g.block, g.description, g.tol, g.max_ratio, t, seen, value, advice=g.advice
         )
     elif code == Code.DIVERGED:
         if detail < n:
