@@ -290,6 +290,10 @@ def test_singularity_during_run_matches_control(fj_nonlinear):
     assert new.t == pytest.approx(ref.t, abs=1e-4)
     np.testing.assert_allclose(new.x, ref.x, rtol=0.05)
     assert str(new).split(" = ")[0] == str(ref).split(" = ")[0]
+    # both name the command limit that stopped the run, not the divisor
+    for error in errors:
+        assert "exceeds the limit umax = " in str(error)
+        assert "fell below" not in str(error).split(";")[0]
 
 
 @pytest.mark.parametrize("method", ["LSODA", "RK45"])
@@ -305,9 +309,10 @@ def test_finite_time_blow_up_is_a_simulation_error(method):
         name="blow",
         check_unused=False,
     )
-    with pytest.raises(zd.SimulationError) as info:
+    with pytest.raises(zd.DivergenceError, match="grew without bound") as info:
         zd.simulate(loop, np.linspace(0, 2, 21), X0=[1.0], method=method)
     assert info.value.t == pytest.approx(1.0, abs=0.06)
+    assert "method=" not in str(info.value)
 
 
 def test_jacobian_matches_finite_differences(fig3, rng):

@@ -96,9 +96,13 @@ def test_finite_time_escape(backend, method):
     # the step limit ends the creep towards the pole that some solvers make
     # (each step closer, never across)
     resp = run(ESCAPE, T, [1.0], backend, method, max_steps=20_000)
-    assert resp.outcome.status == "solver failure"
+    # x = 1/(1 - t): the run stops just before t = 1, with a huge x there; a
+    # state that grew without bound is a divergence (no method would help),
+    # never a solver failure that advises another method
+    assert resp.outcome.status == "diverged"
     error = resp.outcome.error
-    # x = 1/(1 - t): the run stops just before t = 1, with a huge x there
+    assert isinstance(error, zd.DivergenceError)
+    assert "grew without bound" in str(error) and "method=" not in str(error)
     assert 0.99 < error.t <= 1.0 + 1e-6
     assert error.x[0] > 1e3 or not math.isfinite(error.x[0])
     assert resp.time[-1] < error.t

@@ -129,7 +129,11 @@ def test_the_sampled_law_honours_umax(fj_linear):
     resp = simulate_sampled(fj_linear, ctrl, ref, 1e-2, T, on_failure="return")
     out = resp.outcome
     assert out.status == "singular" and isinstance(out.error, zd.SingularityError)
-    assert "exceed 1.5" in out.message
+    # the message names the command limit and the command, not the divisor
+    assert "exceeds the limit umax = 1.5" in out.message
+    assert "fell below" not in out.message.split(";")[0]
+    size = float(out.message.split("|u| = ")[1].split(" ")[0])
+    assert size > 1.5
     assert np.max(np.abs(resp.outputs[3])) <= 1.5
     k = round(out.t_stop / 1e-2)
     assert out.t_stop == pytest.approx(k * 1e-2, abs=1e-12)

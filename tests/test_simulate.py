@@ -131,9 +131,11 @@ def test_blow_up_reports_true_time_and_state(blow, backend, method):
     resp = zd.simulate(
         blow, T, X0=[1.0], backend=_backend(backend), method=method, on_failure="return"
     )
-    assert resp.outcome.status == "solver failure"
+    # a state grown without bound: diverged, and no method is advised
+    assert resp.outcome.status == "diverged"
     error = resp.outcome.error
-    assert isinstance(error, zd.SimulationError)
+    assert isinstance(error, zd.DivergenceError)
+    assert "grew without bound" in str(error) and "method=" not in str(error)
     # x = 1/(1 - t): the solver stops just before t = 1, with a huge x there
     # (the last state it tried), not at the last sample (0.9) or with x = 0
     assert error.t == pytest.approx(1.0, abs=1e-6)

@@ -10,6 +10,7 @@ errors here, so that one error kind has one wording.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -22,14 +23,18 @@ from ..exceptions import (
 )
 
 __all__ = [
+    "RUNAWAY_GROWTH",
     "STATUSES",
     "Code",
     "RunOutcome",
     "RunStatus",
     "divergence_error",
     "format_state",
+    "growth",
     "guard_holds",
     "nonfinite_error",
+    "run_size",
+    "runaway_error",
     "singularity_error",
     "solver_error",
     "status_of",
@@ -226,8 +231,117 @@ def divergence_error(name, label, value, t, x, bound) -> DivergenceError:
     )
 
 
+#: A run that stops with its state this many times larger than its size at
+#: the start (see :func:`run_size`) grew without bound: it diverged.
+RUNAWAY_GROWTH = 1e3
+
+
+def run_size(states) -> float:
+    """The size of a run's state at its start (median ``max |x|``, first quarter).
+
+    The samples reached (columns with a non-finite entry are skipped); their
+    first quarter, the initial state included, is where a run that later
+    grows without bound still has the size of its initial state and
+    reference.
+
+    Parameters
+    ----------
+    states : array_like
+        ``(nstates, k)`` samples or one state ``(nstates,)``.
+
+    Returns
+    -------
+    float
+        NaN when no sample is finite.
+
+    Examples
+    --------
+    >>> run_size([[1.0, 2.0, 3.0, 1e9], [0.0, -3.0, 0.0, 1e9]])
+    1.0
+    """
+    X = np.asarray(states, dtype=float)
+    X = X.reshape(X.shape[0], -1)
+    if X.size == 0:
+        return float("nan")
+    X = X[:, np.all(np.isfinite(X), axis=0)]
+    if X.shape[1] == 0:
+        return float("nan")
+    first = X[:, : max(1, X.shape[1] // 4)]
+    return float(np.median(np.max(np.abs(first), axis=0)))
+
+
+def growth(x, size: float) -> float:
+    """How many times ``max |x|`` exceeds a run's size, when it grew without bound.
+
+    Parameters
+    ----------
+    x : array_like
+        The state where the run stopped.
+    size : float
+        The run's size at its start (:func:`run_size`); NaN or zero: unknown.
+
+    Returns
+    -------
+    float
+        ``max |x| / size`` when it exceeds :data:`RUNAWAY_GROWTH` (inf for an
+        infinite state), else 0.
+
+    Examples
+    --------
+    >>> growth([2e4, 1.0], 1.0), growth([5.0, 1.0], 1.0)
+    (20000.0, 0.0)
+    """
+    values = np.abs(np.asarray(x, dtype=float).reshape(-1))
+    if not (size > 0) or values.size == 0 or np.any(np.isnan(values)):
+        return 0.0
+    ratio = float(np.max(values)) / size
+    return ratio if ratio > RUNAWAY_GROWTH else 0.0
+
+
+def runaway_error(name: str, event: str, t: float, x, factor: float) -> DivergenceError:
+    """The error of a run whose state grew without bound (no divergence bound set).
+
+    Parameters
+    ----------
+    name : str
+        The loop's name.
+    event : str
+        What stopped the run ("the solver reached its step limit"...).
+    t : float
+        The time.
+    x : array_like
+        The state there.
+    factor : float
+        Its growth (:func:`growth`).
+
+    Returns
+    -------
+    DivergenceError
+
+    Examples
+    --------
+    >>> err = runaway_error("loop", "the step size collapsed", 3.6, [2e4], 2e4)
+    >>> str(err).split(";")[0]
+    'loop: the state grew without bound (2e+04 times its size at the start) and \
+the step size collapsed at t = 3.6 (x = [20000.])'
+    """
+    times = (
+        "to infinity"
+        if math.isinf(factor)
+        else f"{factor:.3g} times its size at the start"
+    )
+    return DivergenceError(
+        f"{name}: the state grew without bound ({times}) and {event} "
+        f"at t = {t:.6g} (x = {format_state(x)}); the loop diverges, whatever the "
+        "integration method: check the gains, the model's parameters and the "
+        "initial state (divergence_bound= stops such runs earlier)",
+        t=t,
+        x=x,
+    )
+
+
 def nonfinite_error(
-    name: str, what: str, t: float, x, cause: str = ""
+    name: str, what: str, t: float, x, cause: str = "", size: float = math.nan
 ) -> SimulationError:
     """The error of a run whose derivative, output or guard value is not finite.
 
@@ -244,20 +358,37 @@ def nonfinite_error(
     cause : str, default ""
         What made it non-finite, when known (the sentence replaces the
         generic advice).
+    size : float, default nan
+        The run's size at its start (:func:`run_size`): a state far beyond it makes
+        the error a :class:`~zdcontrol.DivergenceError`.
 
     Returns
     -------
     SimulationError
+        A :class:`~zdcontrol.DivergenceError` when the state grew without
+        bound.
 
     Examples
     --------
     >>> err = nonfinite_error("loop", "state derivative", 1.0, [0.0])
     >>> str(err).split(";")[0]
     'loop: non-finite state derivative at t = 1 (x = [0.])'
+    >>> type(nonfinite_error("loop", "state derivative", 1.0, [1e300], size=1.0))
+    <class 'zdcontrol.exceptions.DivergenceError'>
     """
+    factor = growth(x, size)
+    if factor:
+        return runaway_error(name, f"its {what} overflowed", t, x, factor)
+    values = np.asarray(x, dtype=float).reshape(-1)
+    if not cause and np.any(np.isnan(values)):
+        cause = (
+            "the state itself is NaN: a block's update function returned NaN "
+            "earlier (check the initial state and the parameters for NaN)"
+        )
     advice = cause or (
-        "the loop left the region where its model is defined or blew up: check "
-        "the initial state, the gains and the reference"
+        "the loop left the region where its model is defined (a square root or "
+        "logarithm of a negative number, a division by zero in the plant or the "
+        "reference): check the initial state, the gains and the reference"
     )
     return SimulationError(
         f"{name}: non-finite {what} at t = {t:.6g} (x = {format_state(x)}); {advice}",
@@ -267,7 +398,14 @@ def nonfinite_error(
 
 
 def solver_error(
-    name: str, reason: str, t: float, t_end: float, x, method: str, advice: str = ""
+    name: str,
+    reason: str,
+    t: float,
+    t_end: float,
+    x,
+    method: str,
+    advice: str = "",
+    size: float = math.nan,
 ) -> SimulationError:
     """The error of a run the integrator could not continue.
 
@@ -285,10 +423,15 @@ def solver_error(
         The integration method in use (the advice never suggests it).
     advice : str, default ""
         A sentence replacing the generic advice.
+    size : float, default nan
+        The run's size at its start (:func:`run_size`): a state far beyond it makes
+        the error a :class:`~zdcontrol.DivergenceError` (no method helps).
 
     Returns
     -------
     SimulationError
+        A :class:`~zdcontrol.DivergenceError` when the state grew without
+        bound.
 
     Examples
     --------
@@ -297,7 +440,16 @@ def solver_error(
     >>> err = solver_error("loop", "step size underflow", 0.5, 1.0, [2.0], "LSODA")
     >>> "try method='Radau'" in str(err), "try method='LSODA'" in str(err)
     (True, False)
+
+    A state far beyond the run's size is a divergence:
+
+    >>> err = solver_error("loop", "step limit", 3.6, 10.0, [2e4], "LSODA", size=1.0)
+    >>> type(err).__name__, "method=" in str(err)
+    ('DivergenceError', False)
     """
+    factor = growth(x, size)
+    if factor:
+        return runaway_error(name, f"the solver stopped ({reason})", t, x, factor)
     if not advice:
         others = [m for m in ("LSODA", "Radau") if m != method]
         suggestion = " or ".join(f"method={m!r}" for m in others)
@@ -330,8 +482,13 @@ def singularity_error(
     value,
     *,
     advice: str = "",
+    numerator: float = math.nan,
 ) -> SingularityError:
     """The error raised when a guard of a block trips (for every backend).
+
+    A guard trips in one of two ways, and the message names which: its
+    divisor fell below ``tol``, or the command ``numerator / divisor`` would
+    exceed the limit ``umax`` (``max_ratio``) with the divisor above ``tol``.
 
     Parameters
     ----------
@@ -346,6 +503,8 @@ def singularity_error(
         Plant state seen by the block.
     value : float
         The divisor's value.
+    numerator : float, optional
+        What the law divides by it (for the command's size in the message).
 
     Returns
     -------
@@ -356,16 +515,28 @@ def singularity_error(
     >>> err = singularity_error("zd", "det A", 1e-6, 1e6, 0.5, [0.0, 1.0], 1e-9)
     >>> str(err).split(";")[0]
     'zd: det A = 1.000e-09 fell below the tolerance 1e-06 at t = 0.5 (x = [0. 1.])'
+    >>> err = singularity_error(
+    ...     "zd", "det A", 1e-6, 1e3, 0.5, [0.0], 0.01, numerator=50.0
+    ... )
+    >>> str(err).split(" (x")[0]
+    'zd: the command |u| = 5.000e+03 exceeds the limit umax = 1000 at t = 0.5'
     """
-    reason = (
-        f"fell below the tolerance {tol:g}"
-        if not abs(value) >= tol
-        else f"makes the law exceed {max_ratio:g} in magnitude"
-    )
+    state = np.array2string(np.asarray(x, dtype=float), precision=6)
+    if not abs(value) >= tol:
+        head = (
+            f"{block}: {description} = {value:.3e} fell below the tolerance {tol:g} "
+            f"at t = {t:.6g} (x = {state}); the control law divides by it."
+        )
+    else:
+        command = abs(numerator / value) if math.isfinite(numerator) else math.nan
+        size = f"|u| = {command:.3e} " if math.isfinite(command) else ""
+        head = (
+            f"{block}: the command {size}exceeds the limit umax = {max_ratio:g} at "
+            f"t = {t:.6g} (x = {state}); the law divides by {description} = "
+            f"{value:.3e}, above its tolerance {tol:g}."
+        )
     return SingularityError(
-        f"{block}: {description} = {value:.3e} {reason} at t = {t:.6g} "
-        f"(x = {np.array2string(np.asarray(x, dtype=float), precision=6)}); the "
-        f"control law divides by it. {advice or GENERAL_ADVICE}",
+        f"{head} {advice or GENERAL_ADVICE}",
         t=t,
         x=x,
         tol=tol,

@@ -341,6 +341,7 @@ class SampledController(ct.NonlinearIOSystem):
                     v[:nx],
                     value,
                     advice=g.advice,
+                    numerator=num,
                 )
 
     def initial_vector(self) -> np.ndarray:

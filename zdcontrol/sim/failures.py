@@ -63,7 +63,7 @@ class Stopped:
 
 
 def _seen(meta: LoopMeta, ns, gi, t, x, p, T, U):
-    """The guard's value and the plant state its block sees, at (t, x)."""
+    """The guard's value and numerator, and the plant state its block sees."""
     values = np.zeros(2 * len(meta.guards))
     seen = np.zeros(sum(g.nseen for g in meta.guards))
     with np.errstate(all="ignore"):
@@ -73,7 +73,8 @@ def _seen(meta: LoopMeta, ns, gi, t, x, p, T, U):
         except (ArithmeticError, ValueError):
             values[:] = np.nan
     start = sum(g.nseen for g in meta.guards[:gi])
-    return float(values[2 * gi]), seen[start : start + meta.guards[gi].nseen]
+    value, numerator = float(values[2 * gi]), float(values[2 * gi + 1])
+    return value, numerator, seen[start : start + meta.guards[gi].nseen]
 
 
 def _output(ns, j, t, x, p, T, U, ny) -> float:
@@ -96,6 +97,7 @@ def describe(
     bound: float,
     method: str,
     max_steps: int,
+    size: float,
 ) -> RunOutcome:
     """The outcome of a fused run that stopped.
 
@@ -116,6 +118,9 @@ def describe(
         The integrator in use.
     max_steps : int
         The step limit.
+    size : float
+        The run's size at its start (:func:`~zdcontrol.base.outcome.run_size`): a
+        solver failure with the state far beyond it is a divergence.
 
     Returns
     -------
@@ -128,9 +133,17 @@ def describe(
         return RunOutcome("ok", t)
     if code == Code.SINGULAR:
         g = meta.guards[detail]
-        value, seen = _seen(meta, ns, detail, t, x, p, T, U)
+        value, numerator, seen = _seen(meta, ns, detail, t, x, p, T, U)
         error = singularity_error(
-            g.block, g.description, g.tol, g.max_ratio, t, seen, value, advice=g.advice
+            g.block,
+            g.description,
+            g.tol,
+            g.max_ratio,
+            t,
+            seen,
+            value,
+            advice=g.advice,
+            numerator=numerator,
         )
     elif code == Code.DIVERGED:
         if detail < n:
@@ -144,7 +157,7 @@ def describe(
         what = "state derivative or output"
         if 0 <= detail < n and not np.isfinite(x[detail]):
             what = f"state {meta.state_labels[detail]}"
-        error = nonfinite_error(meta.name, what, t, x)
+        error = nonfinite_error(meta.name, what, t, x, size=size)
     elif code == Code.STEP_CAP:
         error = solver_error(
             meta.name,
@@ -153,6 +166,7 @@ def describe(
             float(T[-1]),
             x,
             method,
+            size=size,
             advice=(
                 "the horizon is long for the loop's time scale (shorten timepts, "
                 "or raise max_steps)"
@@ -171,6 +185,7 @@ def describe(
             float(T[-1]),
             x,
             method,
+            size=size,
             advice="use method='auto' (LSODA for the stiff runs) or 'LSODA'",
         )
     else:
@@ -179,5 +194,5 @@ def describe(
             if detail == 1
             else "the step size fell below the round-off level of the time"
         )
-        error = solver_error(meta.name, reason, t, float(T[-1]), x, method)
+        error = solver_error(meta.name, reason, t, float(T[-1]), x, method, size=size)
     return RunOutcome.from_error(error)

@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.integrate import odeint
 
-from ..base.outcome import Code, RunOutcome
+from ..base.outcome import Code, RunOutcome, run_size
 from .driver import Stop, integrate
 from .failures import LoopMeta, Stopped, describe
 from .kernels.common import ST_BOUND, ST_CODE, ST_DETAIL, ST_T, ST_X
@@ -247,7 +247,7 @@ def run_scipy(
     if stop is None:
         return Single(X, Y, RunOutcome("ok", float(T[-1])), options.method, steps)
     outcome = describe(
-        meta, ns, stop, p, T, U, bound, options.method, options.max_steps
+        meta, ns, stop, p, T, U, bound, options.method, options.max_steps, run_size(X)
     )
     return Single(X, Y, outcome, options.method, steps)
 
@@ -329,7 +329,21 @@ def run_kernels(
             methods[i] = "LSODA"
             continue
         stop = Stopped(code, float(t_stop[i]), fail_x[i].copy(), int(detail[i]))
+        if code in (Code.OK, Code.DIVERGED, Code.SINGULAR):
+            size = math.nan
+        elif store_states:
+            size = run_size(X[i])
+        else:
+            # the size of a failed run needs its states: the run once more,
+            # alone and stored (the same kernel gives the same numbers)
+            one = run_kernels(
+                ns, meta, integrator, T, X0[i : i + 1], P[i : i + 1], U, options,
+                sel, True,
+            )  # fmt: skip
+            size = run_size(one[0][0])
         outcomes.append(
-            describe(meta, ns, stop, P[i], T, U, bound, integrator, options.max_steps)
+            describe(
+                meta, ns, stop, P[i], T, U, bound, integrator, options.max_steps, size
+            )
         )
     return X, Y, outcomes, methods, steps

@@ -280,6 +280,7 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
                 seen,
                 value,
                 advice=guard.advice,
+                numerator=num,
             )
         return None
 

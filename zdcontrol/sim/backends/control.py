@@ -28,7 +28,9 @@ from ...base.outcome import (
     Code,
     RunOutcome,
     divergence_error,
+    growth,
     nonfinite_error,
+    run_size,
     solver_error,
 )
 from ...exceptions import SimulationError, SingularityError
@@ -187,7 +189,7 @@ def run_control(
                 options.max_steps,
             )
             X, reached, steps = res.X, res.reached, res.steps
-            error = res.error or _driver_error(sig, res, T, options)
+            error = _driver_error(sig, res, T, options, run_size(X[:, :reached]))
         else:
             X, reached, steps = np.full((n, N), np.nan), 1, 0
             X[:, 0] = x0
@@ -201,7 +203,13 @@ def run_control(
     return X, Y, RunOutcome.from_error(error), steps
 
 
-def _driver_error(sig, res, T, options) -> Exception | None:
+def _driver_error(sig, res, T, options, size) -> Exception | None:
+    if res.error is not None:
+        if res.code == Code.NONFINITE and growth(res.x_stop, size):
+            # a block's evaluation overflowed on a state that grew without bound
+            what = "state derivative or output"
+            return nonfinite_error(sig.name, what, res.t_stop, res.x_stop, size=size)
+        return res.error
     if res.code == Code.OK:
         return None
     if res.code == Code.DIVERGED:
@@ -215,10 +223,16 @@ def _driver_error(sig, res, T, options) -> Exception | None:
             options.divergence_bound,
         )
     if res.code == Code.NONFINITE:
-        return nonfinite_error(sig.name, "state", res.t_stop, res.x_stop)
+        return nonfinite_error(sig.name, "state", res.t_stop, res.x_stop, size=size)
     reason = res.message or f"the step limit ({options.max_steps} steps) was reached"
     return solver_error(
-        sig.name, reason, res.t_stop, float(T[-1]), res.x_stop, options.method
+        sig.name,
+        reason,
+        res.t_stop,
+        float(T[-1]),
+        res.x_stop,
+        options.method,
+        size=size,
     )
 
 
