@@ -238,6 +238,13 @@ CASES = [
     (lambda: zd.zd_coefficients(5), DesignError, "one lambda per order"),
     (lambda: zd.zd_coefficients([1, 2, 3], degree=2), DesignError, "got 3 lambda"),
     (lambda: zd.zd_coefficients([]), DesignError, "at least one"),
+    (lambda: zd.zd_coefficients(1e300, 4), DesignError, "beyond the double range"),
+    (lambda: zd.zd_coefficients([1e200, 1e200]), DesignError, "c_2 of prod"),
+    (
+        lambda: zd.zd_controller(zd.plants.flexible_joint(), 1e300),
+        DesignError,
+        "beyond the double range",
+    ),
     (lambda: require_siso(3, "a ZD design"), DesignError, "needs an AffineSystem"),
 ]
 

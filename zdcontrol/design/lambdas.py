@@ -167,7 +167,8 @@ def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tupl
     ------
     DesignError
         If the count does not match ``degree``, one number is given without
-        ``degree``, or a value is not finite and positive.
+        ``degree``, a value is not finite and positive, or a coefficient
+        exceeds the double range (``lambdas=1e300``).
     ArgumentTypeError
         For lambdas that are not real numbers.
 
@@ -197,4 +198,13 @@ def zd_coefficients(lambdas: Sequence[float], degree: int | None = None) -> tupl
             + (lam * poly[j - 1] if j else Fraction(0))
             for j in range(len(poly) + 1)
         ]
+    biggest = max(poly[1:], default=Fraction(0))
+    if biggest > Fraction(np.finfo(float).max):
+        k = poly.index(biggest)
+        raise DesignError(
+            f"the lambdas {list(lams)} give the coefficient c_{k} of "
+            f"prod(s + lambda_i) beyond the double range (about 10^"
+            f"{len(str(int(biggest))) - 1}): no simulation could use such a law; "
+            "choose lambdas of the loop's time scale (1 to 1e3 for most plants)"
+        )
     return tuple(float(c) for c in poly[1:])
