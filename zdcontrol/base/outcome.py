@@ -46,7 +46,8 @@ RunStatus = Literal["ok", "diverged", "singular", "solver failure"]
 #: The four ways a run ends.
 #:
 #: ``"ok"``: the solver reached the last sample. ``"diverged"``: a state,
-#: output or input left the divergence bound. ``"singular"``: a controller's
+#: output or input left the divergence bound, or the state grew without
+#: bound (:data:`RUNAWAY_GROWTH`) until the solver stopped. ``"singular"``: a controller's
 #: law divided by (almost) zero. ``"solver failure"``: the integrator
 #: stopped (step size too small, non-finite right-hand side, step limit).
 STATUSES: tuple[str, ...] = ("ok", "diverged", "singular", "solver failure")
@@ -333,8 +334,9 @@ the step size collapsed at t = 3.6 (x = [20000.])'
     return DivergenceError(
         f"{name}: the state grew without bound ({times}) and {event} "
         f"at t = {t:.6g} (x = {format_state(x)}); the loop diverges, whatever the "
-        "integration method: check the gains, the model's parameters and the "
-        "initial state (divergence_bound= stops such runs earlier)",
+        "integration method: check the gains, the model's parameters, the "
+        "initial state and the reference (a pole of its path makes the law grow "
+        "without bound); divergence_bound= stops such runs earlier",
         t=t,
         x=x,
     )
