@@ -47,8 +47,8 @@ RunStatus = Literal["ok", "diverged", "singular", "solver failure"]
 #:
 #: ``"ok"``: the solver reached the last sample. ``"diverged"``: a state,
 #: output or input left the divergence bound, or the state grew without
-#: bound (:data:`RUNAWAY_GROWTH`) until the solver stopped. ``"singular"``: a controller's
-#: law divided by (almost) zero. ``"solver failure"``: the integrator
+#: bound (:data:`RUNAWAY_GROWTH`) until the solver stopped. ``"singular"``:
+#: a controller's law divided by (almost) zero. ``"solver failure"``: the integrator
 #: stopped (step size too small, non-finite right-hand side, step limit).
 STATUSES: tuple[str, ...] = ("ok", "diverged", "singular", "solver failure")
 
