@@ -132,3 +132,16 @@ def test_event_at_the_divergence_bound(backend, method):
     # the samples before the crossing, and only those
     assert resp.time[-1] == pytest.approx(4.6)
     np.testing.assert_allclose(resp.states[0], np.exp(resp.time), rtol=1e-7)
+
+
+@pytest.mark.parametrize(("backend", "method"), CASES)
+def test_min_step_is_honoured_by_every_method(backend, method):
+    # x' = x^2 from 1 needs ever smaller steps towards t = 1; with min_step =
+    # 1e-2 every method stops where its step would fall below that, long
+    # before the steps the free run takes there (the free runs go on to
+    # 0.99 < t <= 1, see test_finite_time_escape)
+    T = np.linspace(0, 2, 21)
+    resp = run(ESCAPE, T, [1.0], backend, method, solver_kwargs={"min_step": 1e-2})
+    assert resp.outcome.status != "ok"
+    assert resp.outcome.t_stop < 0.995
+    np.testing.assert_allclose(resp.states[0], 1 / (1 - resp.time), rtol=1e-5)

@@ -143,8 +143,8 @@ def integrate(
     rtol, atol : float
         Tolerances.
     extra : dict
-        ``first_step``, ``max_step``, ``min_step`` (ODEPACK's own for LSODA;
-        for the other methods a step below it stops the run).
+        ``first_step``, ``max_step``, ``min_step`` (for every method a step
+        below it stops the run; LSODA also passes it to ODEPACK as ``hmin``).
     bound : float, default inf
         Divergence bound on the states (an event).
     max_steps : int, default 100000
@@ -168,7 +168,11 @@ def integrate(
     X = np.full((n, N), np.nan)
     t0, tf = float(T[0]), float(T[-1])
     options = dict(extra)
-    min_step = 0.0 if method == "LSODA" else options.pop("min_step", 0.0)
+    # ODEPACK's hmin only bounds LSODA's steps from below (it keeps stepping
+    # at hmin): the driver stops a step below min_step for every method
+    min_step = options.get("min_step", 0.0)
+    if method != "LSODA":
+        options.pop("min_step", None)
     if method in JACOBIAN_METHODS and jac is not None:
         options["jac"] = jac
     finite = math.isfinite(bound)
