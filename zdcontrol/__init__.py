@@ -105,7 +105,9 @@ if TYPE_CHECKING:
         vector_relative_degree,
     )
     from .model.zero_dynamics import ZeroDynamics, zero_dynamics
-    from .sim.backends.fused import CompiledLoop, FallbackWarning, compile_loop
+    from .sim.backends.choice import FallbackWarning
+    from .sim.cache import compile_loop
+    from .sim.compiled import CompiledLoop
     from .sim.many import simulate_many
     from .sim.montecarlo import monte_carlo, uncertain_params
     from .sim.response import RunInfo
@@ -317,11 +319,9 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "ZeroDynamics",
         "zero_dynamics",
     ),
-    ".sim.backends.fused": (
-        "CompiledLoop",
-        "FallbackWarning",
-        "compile_loop",
-    ),
+    ".sim.backends.choice": ("FallbackWarning",),
+    ".sim.cache": ("compile_loop",),
+    ".sim.compiled": ("CompiledLoop",),
     ".sim.many": ("simulate_many",),
     ".sim.montecarlo": (
         "monte_carlo",
