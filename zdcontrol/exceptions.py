@@ -20,6 +20,7 @@ __all__ = [
     "ExpressionError",
     "MissingDependencyError",
     "ModelError",
+    "ModelWarning",
     "ReferenceSignalError",
     "RelativeDegreeError",
     "SimulationError",
@@ -101,6 +102,20 @@ class ModelError(ZDControlError, ValueError):
     Traceback (most recent call last):
     ...
     zdcontrol.exceptions.ModelError: f has 1 entries but there are 2 states
+    """
+
+
+class ModelWarning(UserWarning):
+    """A model leaves out part of what it was built from.
+
+    For instance the Coulomb friction of a URDF's joints, which is not a
+    smooth input-affine term (the robot models keep the viscous damping).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> issubclass(zd.ModelWarning, UserWarning)
+    True
     """
 
 

@@ -1,0 +1,883 @@
+"""A robot arm from its URDF, evaluated numerically by Pinocchio.
+
+:class:`RobotModel` is the numeric kind of :class:`~zdcontrol.model.base.Model`:
+``dx/dt = f(x) + G(x) u`` is the rigid-body dynamics of a serial chain,
+``M(q) dv/dt + C(q, v) v + g(q) + D v = u``, with every quantity computed by
+Pinocchio's algorithms (ABA for the forward dynamics, RNEA for the inverse
+dynamics, ``computeMinverse`` for ``M^-1``, frame Jacobians and the frame's
+classical acceleration for ``J`` and ``Jdot v``); no rigid-body algorithm is
+written here. ``D`` is the viscous damping of the URDF's joints.
+
+State, inputs and outputs
+-------------------------
+The state is Pinocchio's configuration ``q`` followed by the joint
+velocities ``v``: a revolute or prismatic joint has one entry of ``q``, a
+continuous joint two, ``(cos theta, sin theta)``, so that ``nq >= nv``; the
+models normalize each pair before every evaluation, and its time derivative
+is ``(-sin theta, cos theta) omega``. The inputs are the joint torques (forces
+for prismatic joints). The outputs are the joint positions (``y = q``, the
+angle ``atan2(sin, cos)`` for a continuous joint: ``p = nv`` outputs) or the
+position of a frame in the world (``p = 3``). See
+:mod:`zdcontrol.model.robot_names` for the names.
+
+Every output has relative degree 2. The design terms at a state are the chain
+``(y, dy/dt)``, the drift ``d2y/dt2`` at ``u = 0`` and the decoupling matrix
+``A`` with ``d2y/dt2 = drift + A u``: for joint outputs ``drift = ABA(q, v, -D v)``
+and ``A = M^-1``; for a frame ``drift = J ABA(q, v, -D v) + Jdot v`` and
+``A = J M^-1`` (``3 x nv``), ``J`` the linear rows of the frame Jacobian in
+the world-aligned frame.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import warnings
+from dataclasses import dataclass
+import control as ct
+import numpy as np
+from scipy.linalg import lapack
+
+from ..base.validation import check_real, check_real_array
+from ..exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    ModelWarning,
+    RelativeDegreeError,
+    SingularityError,
+)
+from .base import Model
+from .robot_names import output_names, robot_names
+from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
+
+__all__ = ["DecouplingConditioning", "DesignTerms", "RobotModel"]
+
+#: Seed of the configurations sampled to check a frame output.
+_SEED = 20231605
+
+#: A frame whose Jacobian stays below this (m per rad) at every sampled
+#: configuration does not move with the joints.
+_FIXED_FRAME_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class DesignTerms:
+    """The design terms of a robot model at one state, numerically.
+
+    Every output has relative degree 2, so ``d2y/dt2 = drift + decoupling @ u``.
+
+    Parameters
+    ----------
+    chain : numpy.ndarray
+        ``p x 2``: column 0 the outputs ``y``, column 1 their rates ``dy/dt``
+        (``L_f^0 h`` and ``L_f^1 h``).
+    drift : numpy.ndarray
+        ``p``: ``d2y/dt2`` at zero torque (``L_f^2 h``).
+    decoupling : numpy.ndarray
+        ``p x m``: ``M^-1`` for joint outputs, ``J M^-1`` for a frame
+        (``L_G L_f h``).
+    """
+
+    chain: np.ndarray
+    drift: np.ndarray
+    decoupling: np.ndarray
+
+
+@dataclass(frozen=True)
+class DecouplingConditioning:
+    """Rank, singular values and condition number of the decoupling matrix.
+
+    Numeric: computed by an SVD at one state, not proven for a set of states.
+
+    Parameters
+    ----------
+    rank : int
+        The numeric rank: singular values above ``tol``.
+    singular_values : numpy.ndarray
+        In decreasing order (``min(p, m)`` of them).
+    condition_number : float
+        Largest over smallest singular value (``inf`` at a singular state).
+    tol : float
+        numpy's rank tolerance ``sigma_max * max(p, m) * eps``.
+    statement : str
+        The verdict in words.
+    """
+
+    rank: int
+    singular_values: np.ndarray
+    condition_number: float
+    tol: float
+    statement: str
+
+
+class RobotModel(Model):
+    """A robot arm from its URDF, numerically through Pinocchio.
+
+    Build it with :func:`zdcontrol.plants.from_urdf`; the module docstring
+    (:mod:`zdcontrol.model.robot`) states the model, its state and signals.
+
+    Parameters
+    ----------
+    description : RobotDescription
+        The checked, reduced robot (:func:`~zdcontrol.model.urdf_source.describe_robot`).
+    frame : str, optional
+        The frame whose world position is the output; default the joint
+        positions.
+    name : str, optional
+        Model name (default the URDF's robot name).
+
+    Raises
+    ------
+    ArgumentError
+        If ``frame`` is not a frame of the robot (the nearest names are listed).
+    RelativeDegreeError
+        If ``frame`` does not move with the kept joints (its Jacobian is zero
+        at every sampled configuration): its position has no relative degree.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+    >>> arm.nq, arm.nv, arm.noutputs, arm.inputs[:2]
+    (6, 6, 3, ('tau_shoulder_pan_joint', 'tau_shoulder_lift_joint'))
+    """
+
+    def __init__(
+        self,
+        description: RobotDescription,
+        *,
+        frame: str | None = None,
+        name: str | None = None,
+    ):
+        pin = pinocchio()
+        self.description = description
+        self.pin_model = description.model
+        self.name = description.robot if name is None else name
+        self.joints = description.joints
+        self.frame = frame
+        self.nq, self.nv = int(self.pin_model.nq), int(self.pin_model.nv)
+        self._local = threading.local()
+        self._damping = description.damping.copy()
+        self._world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._index_continuous(description.continuous)
+        self._frame_id = None if frame is None else self._find_frame(frame)
+        p = self.nv if frame is None else 3
+        self._names = robot_names(self.joints, description.continuous, p)
+        self.state_names = self._names.states
+        self.inputs = self._names.inputs
+        self.output_names = output_names(p)
+
+    # -- the model interface --------------------------------------------------
+    @property
+    def nstates(self) -> int:
+        """Number of states ``nq + nv``."""
+        return self.nq + self.nv
+
+    @property
+    def ninputs(self) -> int:
+        """Number of inputs (one torque per joint, ``nv``)."""
+        return self.nv
+
+    @property
+    def noutputs(self) -> int:
+        """Number of outputs: ``nv`` joint positions or 3 frame coordinates."""
+        return len(self.output_names)
+
+    @property
+    def damping(self) -> np.ndarray:
+        """The viscous joint damping ``D`` (diagonal), one value per joint."""
+        return self._damping.copy()
+
+    @property
+    def torque_limits(self) -> np.ndarray:
+        """The URDF's effort limits, one per input (``inf`` where none is given).
+
+        The saturation of the inputs: ``|u_j| <= torque_limits[j]``.
+        """
+        return np.array(self.pin_model.effortLimit, dtype=float)
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """The URDF's velocity limits, one per joint (``inf`` where none)."""
+        return np.array(self.pin_model.velocityLimit, dtype=float)
+
+    @property
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` joint position limits in joint coordinates.
+
+        Angles (rad) for revolute joints, metres for prismatic ones,
+        ``(-inf, inf)`` for continuous joints.
+        """
+        low = np.array(self.pin_model.lowerPositionLimit, dtype=float)
+        high = np.array(self.pin_model.upperPositionLimit, dtype=float)
+        lower = np.full(self.nv, -np.inf)
+        upper = np.full(self.nv, np.inf)
+        lower[self._plain_v] = low[self._plain_q]
+        upper[self._plain_v] = high[self._plain_q]
+        return lower, upper
+
+    # -- coordinates ----------------------------------------------------------
+    def _index_continuous(self, continuous) -> None:
+        plain_q, plain_v, cos_q, sin_q, cont_v = [], [], [], [], []
+        for j, cont in enumerate(continuous):
+            joint = self.pin_model.joints[j + 1]
+            if cont:
+                cos_q.append(joint.idx_q)
+                sin_q.append(joint.idx_q + 1)
+                cont_v.append(joint.idx_v)
+            else:
+                plain_q.append(joint.idx_q)
+                plain_v.append(joint.idx_v)
+        self._plain_q, self._plain_v = np.array(plain_q, int), np.array(plain_v, int)
+        self._cos_q, self._sin_q = np.array(cos_q, int), np.array(sin_q, int)
+        self._cont_v = np.array(cont_v, int)
+
+    def _data(self):
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.pin_model.createData()
+        return data
+
+    def _split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        q = np.array(x[: self.nq], dtype=float)
+        if self._cos_q.size:
+            norm = np.hypot(q[self._cos_q], q[self._sin_q])
+            q[self._cos_q] /= norm
+            q[self._sin_q] /= norm
+        return q, np.array(x[self.nq :], dtype=float)
+
+    def _angles(self, q: np.ndarray) -> np.ndarray:
+        angles = np.empty(self.nv)
+        angles[self._plain_v] = q[self._plain_q]
+        angles[self._cont_v] = np.arctan2(q[self._sin_q], q[self._cos_q])
+        return angles
+
+    def _qdot(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+        qdot = np.empty(self.nq)
+        qdot[self._plain_q] = v[self._plain_v]
+        omega = v[self._cont_v]
+        qdot[self._cos_q] = -x[self._sin_q] * omega
+        qdot[self._sin_q] = x[self._cos_q] * omega
+        return qdot
+
+    def _check_state(self, x, what: str = "x") -> np.ndarray:
+        state = check_real_array(x, what, ndim=1)
+        if state.size != self.nstates:
+            raise ArgumentError(
+                f"{what} needs {self.nstates} entries (q: {self.nq}, v: {self.nv}) for "
+                f"{self.name}, got {state.size}; build one with model.state(...)"
+            )
+        if self._cos_q.size:
+            bad = np.hypot(state[self._cos_q], state[self._sin_q]) == 0
+            if np.any(bad):
+                joint = self.joints[int(self._continuous_joints()[bad][0])]
+                raise ArgumentError(
+                    f"{what} holds (cos, sin) = (0, 0) for the continuous joint "
+                    f"{joint!r}; give (cos theta, sin theta), e.g. with "
+                    "model.state(positions, velocities)"
+                )
+        return state
+
+    def _continuous_joints(self) -> np.ndarray:
+        return np.array(
+            [j for j, c in enumerate(self.description.continuous) if c], int
+        )
+
+    def _check_vector(self, value, what: str, size: int) -> np.ndarray:
+        vector = check_real_array(value, what, ndim=1)
+        if vector.size != size:
+            raise ArgumentError(f"{what} needs {size} entries, got {vector.size}")
+        return vector
+
+    def state(self, positions=None, velocities=None) -> np.ndarray:
+        """The state for given joint positions and velocities.
+
+        Parameters
+        ----------
+        positions : array_like, optional
+            One per joint: angles (rad; any real for a continuous joint) or
+            displacements (m); default zeros.
+        velocities : array_like, optional
+            One per joint; default zeros.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``np.concatenate([q, v])`` with Pinocchio's ``q``.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For a wrong length or a non-finite value.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
+        >>> kinova.state([0.0] * 6).round(3)  # (cos, sin) for continuous joints
+        array([1., 0., 0., 0., 1., 0., 0., 1., 0., 0., 0., 0., 0., 0., 0.])
+        """
+        angles = (
+            np.zeros(self.nv)
+            if positions is None
+            else self._check_vector(positions, "positions", self.nv)
+        )
+        rates = (
+            np.zeros(self.nv)
+            if velocities is None
+            else self._check_vector(velocities, "velocities", self.nv)
+        )
+        q = np.empty(self.nq)
+        q[self._plain_q] = angles[self._plain_v]
+        q[self._cos_q] = np.cos(angles[self._cont_v])
+        q[self._sin_q] = np.sin(angles[self._cont_v])
+        return np.concatenate([q, rates])
+
+    def positions(self, x) -> np.ndarray:
+        """The joint positions (angles, displacements) of a state.
+
+        Parameters
+        ----------
+        x : array_like
+            A state ``[q, v]``.
+
+        Returns
+        -------
+        numpy.ndarray
+            One per joint (``atan2(sin, cos)`` for a continuous joint).
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
+        >>> kinova.positions(kinova.state([3.0, 0.1, 0.2, -3.0, 0.3, 1.0])).round(6)
+        array([ 3. ,  0.1,  0.2, -3. ,  0.3,  1. ])
+        """
+        q, _ = self._split(self._check_state(x))
+        return self._angles(q)
+
+    # -- frames ---------------------------------------------------------------
+    def _find_frame(self, frame) -> int:
+        if not isinstance(frame, str):
+            raise ArgumentTypeError(
+                f"frame must be a frame name (str), got {type(frame).__name__} {frame!r}"
+            )
+        names = [f.name for f in self.pin_model.frames]
+        if frame not in names:
+            raise ArgumentError(
+                f"{self.description.source!r} has no frame {frame!r}; "
+                + near_names(frame, names, "frames")
+                + " (links and joints of the URDF are frames)"
+            )
+        fid = int(self.pin_model.getFrameId(frame))
+        if self._frame_is_fixed(fid):
+            moving = [
+                f.name for f in self.pin_model.frames if f.parentJoint == self.nv
+            ]
+            raise RelativeDegreeError(
+                f"frame {frame!r} of {self.description.source!r} does not move with "
+                f"the joints {list(self.joints)} (its Jacobian is zero at every "
+                "sampled configuration: it is on a fixed or locked part of the "
+                "robot, or on the axis of the joints that move it), so its position "
+                "has no relative degree; choose a frame on a moving link, e.g. "
+                f"one of {moving[-4:]}"
+            )
+        return fid
+
+    def _sample_states(self, count: int) -> list[np.ndarray]:
+        rng = np.random.default_rng(_SEED)
+        low, high = self.position_limits
+        low = np.maximum(low, -math.pi)
+        high = np.minimum(high, math.pi)
+        return [self.state(rng.uniform(low, high)) for _ in range(count)]
+
+    def _frame_is_fixed(self, fid: int) -> bool:
+        pin = pinocchio()
+        if self.pin_model.frames[fid].parentJoint == 0:
+            return True
+        data = self._data()
+        for x in self._sample_states(8):
+            q, _ = self._split(x)
+            J = pin.computeFrameJacobian(self.pin_model, data, q, fid, self._world)
+            if np.max(np.abs(J[:3])) > _FIXED_FRAME_TOL:
+                return False
+        return True
+
+    # -- numeric evaluation (no argument checks) ------------------------------
+    def _qdd0(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        pin = pinocchio()
+        return pin.aba(self.pin_model, self._data(), q, v, -self._damping * v).copy()
+
+    def _minv(self, q: np.ndarray) -> np.ndarray:
+        pin = pinocchio()
+        return pin.computeMinverse(self.pin_model, self._data(), q).copy()
+
+    def _jacobian(self, q: np.ndarray) -> np.ndarray:
+        pin = pinocchio()
+        J = pin.computeFrameJacobian(
+            self.pin_model, self._data(), q, self._frame_id, self._world
+        )
+        return np.array(J[:3])
+
+    def _frame_acceleration(self, q, v, a) -> np.ndarray:
+        pin = pinocchio()
+        model, data = self.pin_model, self._data()
+        pin.forwardKinematics(model, data, q, v, a)
+        acc = pin.getFrameClassicalAcceleration(model, data, self._frame_id, self._world)
+        return np.array(acc.linear)
+
+    def _frame_position(self, q: np.ndarray) -> np.ndarray:
+        pin = pinocchio()
+        model, data = self.pin_model, self._data()
+        pin.forwardKinematics(model, data, q)
+        return np.array(pin.updateFramePlacement(model, data, self._frame_id).translation)
+
+    def _rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        pin = pinocchio()
+        q, v = self._split(x)
+        tau = u - self._damping * v
+        acc = pin.aba(self.pin_model, self._data(), q, v, tau)
+        return np.concatenate([self._qdot(x, v), acc])
+
+    def _output(self, x: np.ndarray) -> np.ndarray:
+        q, _ = self._split(x)
+        if self._frame_id is None:
+            return self._angles(q)
+        return self._frame_position(q)
+
+    def _terms(self, x: np.ndarray) -> DesignTerms:
+        q, v = self._split(x)
+        qdd0 = self._qdd0(q, v)
+        minv = self._minv(q)
+        if self._frame_id is None:
+            chain = np.column_stack([self._angles(q), v])
+            return DesignTerms(chain, qdd0, minv)
+        J = self._jacobian(q)
+        drift = self._frame_acceleration(q, v, qdd0)
+        chain = np.column_stack([self._frame_position(q), J @ v])
+        return DesignTerms(chain, drift, J @ minv)
+
+    def _inverse_dynamics(self, x, acceleration, null_damping: float) -> np.ndarray:
+        pin = pinocchio()
+        q, v = self._split(x)
+        model, data = self.pin_model, self._data()
+        if self._frame_id is None:
+            return pin.rnea(model, data, q, v, acceleration) + self._damping * v
+        J = self._jacobian(q)
+        A = J @ self._minv(q)
+        rhs = acceleration - self._frame_acceleration(q, v, self._qdd0(q, v))
+        base = np.zeros(self.nv)
+        if null_damping:
+            base = -null_damping * (pin.crba(model, data, q) @ v)
+            rhs = rhs + null_damping * (J @ v)
+        _, w, info = lapack.dposv(A @ A.T, rhs)
+        if info != 0 or not np.all(np.isfinite(w)):
+            raise SingularityError(
+                f"the decoupling matrix J M^-1 of frame {self.frame!r} has lost rank "
+                "at this state (a kinematic singularity of the arm: stretched elbow, "
+                "wrist over the base axis...), so no torque gives the requested "
+                "frame acceleration; model.conditioning(x) gives its singular "
+                "values. Use a regularized law (ZGD, regularized ZD) to pass through",
+                t=math.nan,
+                x=x,
+                tol=0.0,
+                value=0.0,
+            )
+        return A.T @ w + base
+
+    # -- public evaluation ----------------------------------------------------
+    def dynamics(self, x, u) -> np.ndarray:
+        """The right-hand side ``dx/dt = f(x) + G(x) u`` (Pinocchio's ABA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+        u : array_like
+            Joint torques, one per joint.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[dq/dt, dv/dt]``.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For a wrong length or a non-finite entry.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> x = arm.state([0, -1, 1, 0, 0, 0])
+        >>> hold = arm.inverse_dynamics(x, np.zeros(6))  # gravity torque
+        >>> bool(np.allclose(arm.dynamics(x, hold), 0, atol=1e-9))
+        True
+        """
+        state = self._check_state(x)
+        torque = self._check_vector(u, "u", self.nv)
+        return self._rhs(state, torque)
+
+    def output(self, x) -> np.ndarray:
+        """The outputs ``y = h(x)``: joint positions or the frame's world position.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> arm.output(arm.state()).round(4)
+        array([ 0.8173,  0.1914, -0.0055])
+        """
+        return self._output(self._check_state(x))
+
+    def mass_matrix(self, x) -> np.ndarray:
+        """The joint-space inertia matrix ``M(q)`` (Pinocchio's CRBA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]`` (``v`` is not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``nv x nv``, symmetric positive definite.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> M = arm.mass_matrix(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> bool(np.all(np.linalg.eigvalsh(M) > 0))
+        True
+        """
+        pin = pinocchio()
+        q, _ = self._split(self._check_state(x))
+        M = pin.crba(self.pin_model, self._data(), q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def gravity_torque(self, x) -> np.ndarray:
+        """The torque ``g(q)`` that holds the arm still against gravity (RNEA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]`` (``v`` is not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            One torque per joint.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> arm.gravity_torque(arm.state()).round(3)[:3]
+        array([  0.   , -59.171, -15.684])
+        """
+        pin = pinocchio()
+        q, _ = self._split(self._check_state(x))
+        return pin.computeGeneralizedGravity(self.pin_model, self._data(), q).copy()
+
+    def design_terms(self, x) -> DesignTerms:
+        """The chain, drift and decoupling matrix at a state (see :class:`DesignTerms`).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        DesignTerms
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> terms = arm.design_terms(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> terms.chain.shape, terms.drift.shape, terms.decoupling.shape
+        ((3, 2), (3,), (3, 6))
+        """
+        return self._terms(self._check_state(x))
+
+    def inverse_dynamics(self, x, acceleration, *, null_damping: float = 1.0) -> np.ndarray:
+        """The torque that gives the outputs a chosen second derivative.
+
+        The exact solution of ``drift + A u = acceleration`` (the ZD equation
+        solved for ``u``). Joint outputs: computed torque
+        ``u = RNEA(q, v, acceleration) + D v``. A frame: the minimum-norm
+        solution ``u = A^T (A A^T)^-1 (acceleration - drift)``, ``A = J M^-1``,
+        plus a torque in the null space of ``A`` (which leaves the frame's
+        acceleration unchanged): the projection of ``-k M v``, ``k`` =
+        ``null_damping``, which damps the self-motion of a redundant arm (the
+        joint motions that do not move the frame: its zero dynamics) at the
+        rate ``k``; with ``k = 0`` it is the minimum-norm torque.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+        acceleration : array_like
+            The wanted ``d2y/dt2``, one per output.
+        null_damping : float, default 1.0
+            ``k >= 0`` (1/s), frame outputs only.
+
+        Returns
+        -------
+        numpy.ndarray
+            One torque per joint.
+
+        Raises
+        ------
+        SingularityError
+            If ``A A^T`` is singular at ``x`` (a kinematic singularity); its
+            ``t`` is NaN (no simulation time here) and ``x`` the state.
+        ArgumentError, ArgumentTypeError
+            For a wrong length, a non-finite entry or a negative ``null_damping``.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
+        >>> u = arm.inverse_dynamics(x, [0.5, 0.0, -0.2])
+        >>> terms = arm.design_terms(x)
+        >>> bool(np.allclose(terms.drift + terms.decoupling @ u, [0.5, 0.0, -0.2]))
+        True
+        """
+        state = self._check_state(x)
+        wanted = self._check_vector(acceleration, "acceleration", self.noutputs)
+        k = check_real(null_damping, "null_damping", low=0.0)
+        return self._inverse_dynamics(state, wanted, k)
+
+    def conditioning(self, x) -> DecouplingConditioning:
+        """Rank, singular values and condition number of ``A`` at a state.
+
+        ``A = M^-1`` (joint outputs: positive definite, full rank at every
+        state) or ``J M^-1`` (a frame: rank drops exactly where the frame
+        Jacobian ``J`` does, at the arm's kinematic singularities). The
+        verdict is numeric, at this state only.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        DecouplingConditioning
+
+        Examples
+        --------
+        The UR5's first three joints (wrist locked) moving the wrist:
+
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(
+        ...     zd.plants.example_urdf("ur5"), frame="wrist_1_link",
+        ...     joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"])
+        >>> arm.conditioning(arm.state([0, -1, 1])).rank
+        3
+        >>> arm.conditioning(arm.state([0, -1, 0])).rank  # elbow stretched
+        2
+        """
+        q, _ = self._split(self._check_state(x))
+        minv = self._minv(q)
+        A = minv if self._frame_id is None else self._jacobian(q) @ minv
+        sigma = np.linalg.svd(A, compute_uv=False)
+        tol = float(sigma[0] * max(A.shape) * np.finfo(float).eps)
+        rank = int(np.sum(sigma > tol))
+        smallest = float(sigma[-1])
+        condition = math.inf if smallest <= tol else float(sigma[0] / smallest)
+        what = "M^-1" if self._frame_id is None else f"J M^-1 of frame {self.frame!r}"
+        verdict = (
+            f"full rank {rank}"
+            if rank == min(A.shape)
+            else f"rank {rank} < {min(A.shape)}: a kinematic singularity"
+        )
+        statement = (
+            f"numeric, at this state only: the decoupling matrix {what} "
+            f"({A.shape[0]} x {A.shape[1]}) has {verdict}, singular values "
+            f"{np.array2string(sigma, precision=4)}, condition number {condition:.4g} "
+            f"(rank tolerance {tol:.3g})"
+        )
+        return DecouplingConditioning(rank, sigma, condition, tol, statement)
+
+    # -- linearization --------------------------------------------------------
+    def jacobians(self, xeq=None, ueq=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact Jacobians ``(A, B, C)`` at an operating point (Pinocchio's ABA derivatives).
+
+        In the tangent coordinates ``(delta theta, delta v)`` (``2 nv``
+        states): the state itself when every joint is revolute or prismatic,
+        the joint angles instead of the ``(cos, sin)`` pairs otherwise.
+
+        Parameters
+        ----------
+        xeq : array_like, optional
+            The state (default ``model.state()``: zero positions, at rest).
+        ueq : array_like, optional
+            The torques (default the torque that holds ``xeq`` with zero
+            acceleration, ``RNEA(q, v, 0) + D v``: an equilibrium when ``v = 0``).
+
+        Returns
+        -------
+        A, B, C : numpy.ndarray
+            ``2nv x 2nv``, ``2nv x nv``, ``p x 2nv``.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> A, B, C = arm.jacobians(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> A.shape, B.shape, C.shape
+        ((12, 12), (12, 6), (6, 12))
+        """
+        pin = pinocchio()
+        x = self.state() if xeq is None else self._check_state(xeq, "xeq")
+        q, v = self._split(x)
+        model, data = self.pin_model, self._data()
+        if ueq is None:
+            u = pin.rnea(model, data, q, v, np.zeros(self.nv)) + self._damping * v
+        else:
+            u = self._check_vector(ueq, "ueq", self.nv)
+        dq, dv, minv = pin.computeABADerivatives(
+            model, data, q, v, u - self._damping * v
+        )
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        n = self.nv
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = dq
+        A[n:, n:] = dv - minv * self._damping
+        B = np.vstack([np.zeros((n, n)), minv])
+        out = np.eye(n) if self._frame_id is None else self._jacobian(q)
+        C = np.hstack([out, np.zeros((out.shape[0], n))])
+        return A, B, C
+
+    def linearize(self, xeq=None, ueq=None, *, name: str | None = None) -> ct.StateSpace:
+        """The linearized plant as a named ``control.StateSpace``.
+
+        Parameters
+        ----------
+        xeq, ueq : array_like, optional
+            The operating point, as in :meth:`jacobians`.
+        name : str, optional
+            System name (default ``"<model name>_linearized"``).
+
+        Returns
+        -------
+        control.StateSpace
+            States named after the joint coordinates (the joint identifier for
+            a continuous joint's angle), the model's inputs and outputs.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> sys = arm.linearize(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> sys.nstates, sys.input_labels[0]
+        (12, 'tau_shoulder_pan_joint')
+        """
+        A, B, C = self.jacobians(xeq, ueq)
+        positions = [
+            name_.removesuffix("_cos")
+            for name_ in self._names.positions
+            if not name_.endswith("_sin")
+        ]
+        return ct.ss(
+            A,
+            B,
+            C,
+            np.zeros((C.shape[0], self.nv)),
+            states=[*positions, *self._names.velocities],
+            inputs=list(self.inputs),
+            outputs=list(self.output_names),
+            name=name or f"{self.name}_linearized",
+        )
+
+    # -- blocks ---------------------------------------------------------------
+    def to_iosys(self, name: str | None = None) -> ct.NonlinearIOSystem:
+        """The plant as a python-control nonlinear I/O system.
+
+        Its update and output functions call Pinocchio (ABA, forward
+        kinematics); it works in ``control.interconnect`` and
+        ``control.input_output_response``.
+
+        Parameters
+        ----------
+        name : str, optional
+            Block name (default the model name).
+
+        Returns
+        -------
+        control.NonlinearIOSystem
+            States :attr:`state_names`, inputs :attr:`inputs`, outputs the
+            model outputs (``y1 ..``) followed by the states.
+
+        Examples
+        --------
+        >>> import control as ct, numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> block = arm.to_iosys()
+        >>> x0 = arm.state([0, -1, 1, 0, 1, 0])
+        >>> u = arm.inverse_dynamics(x0, np.zeros(6))[:, None] * np.ones((1, 3))
+        >>> resp = ct.input_output_response(block, [0, 0.5, 1], u, x0)
+        >>> bool(np.allclose(resp.states[:, -1], x0, atol=1e-8))
+        True
+        """
+        if name is not None and not isinstance(name, str):
+            raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
+
+        def update(t, x, u, params):
+            return self._rhs(x, u)
+
+        def output(t, x, u, params):
+            return np.concatenate([self._output(x), x])
+
+        return ct.NonlinearIOSystem(
+            update,
+            output,
+            inputs=list(self.inputs),
+            outputs=[*self.output_names, *self.state_names],
+            states=list(self.state_names),
+            name=name or self.name,
+        )
+
+    # -- pickling and display -------------------------------------------------
+    def __reduce__(self):
+        return (
+            _rebuild,
+            (
+                self.description.text,
+                self.description.source,
+                self.description.options(),
+                self.frame,
+                self.name,
+            ),
+        )
+
+    def __repr__(self) -> str:
+        output = "joint positions" if self.frame is None else f"frame {self.frame!r}"
+        return (
+            f"RobotModel(name={self.name!r}, joints={list(self.joints)}, "
+            f"nq={self.nq}, nv={self.nv}, output={output})"
+        )
+
+
+def _rebuild(text: str, source: str, options: dict, frame, name) -> RobotModel:
+    with warnings.catch_warnings():  # warned when the model was first built
+        warnings.simplefilter("ignore", ModelWarning)
+        description = describe_robot(text, source, **options)
+    return RobotModel(description, frame=frame, name=name)
+

@@ -1,0 +1,200 @@
+"""Robot arms from their URDF: numeric (Pinocchio) and symbolic (sympy) models.
+
+- :func:`from_urdf`: a :class:`~zdcontrol.model.robot.RobotModel`, evaluated
+  by Pinocchio (any serial arm: UR5, Panda, Kinova...).
+- :func:`example_urdf`: the path of a URDF shipped by example-robot-data.
+
+Both need the ``robots`` extra (``pip install 'zdcontrol[robots]'``: Pinocchio
+and example-robot-data); Pinocchio is imported on first use.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
+from ..model.robot import RobotModel
+from ..model.urdf_source import describe_robot, near_names, read_urdf
+
+__all__ = ["EXAMPLE_URDFS", "example_urdf", "from_urdf"]
+
+#: Short names of example-robot-data's fixed-base arms, and their files under
+#: its ``robots`` directory.
+EXAMPLE_URDFS: dict[str, str] = {
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+    "so100": "so_arm_description/urdf/so100.urdf",
+    "ur3": "ur_description/urdf/ur3_robot.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "ur10": "ur_description/urdf/ur10_robot.urdf",
+    "xarm7": "xarm_description/urdf/xarm7.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
+}
+
+_MARKER = "share/example-robot-data/package.xml"
+
+
+def _robots_directory() -> Path:
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise MissingDependencyError(
+            "the example robots need example-robot-data, which is not installed: "
+            "pip install 'zdcontrol[robots]' (the packages pin and "
+            "example-robot-data)"
+        ) from exc
+    for file in dist.files or ():
+        if str(file).replace("\\", "/").endswith(_MARKER):
+            return Path(str(dist.locate_file(file))).parent / "robots"
+    raise MissingDependencyError(
+        f"example-robot-data {dist.version} is installed but lists no {_MARKER} "
+        "(its files are not where the package index's wheel puts them); "
+        "reinstall it with pip install --force-reinstall example-robot-data"
+    )
+
+
+def example_urdf(name: str) -> Path:
+    """The path of a URDF of example-robot-data.
+
+    Parameters
+    ----------
+    name : str
+        A short name of :data:`EXAMPLE_URDFS` (``"ur5"``, ``"panda"``,
+        ``"kinova"``...), or a path relative to example-robot-data's
+        ``robots`` directory (``"solo_description/robots/solo12.urdf"``).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    MissingDependencyError
+        If example-robot-data is not installed (the message names the
+        ``robots`` extra).
+    ArgumentError
+        For an unknown name (the nearest are listed) or a path outside the
+        ``robots`` directory.
+
+    Examples
+    --------
+    >>> example_urdf("ur5").name
+    'ur5_robot.urdf'
+    """
+    if not isinstance(name, str):
+        raise ArgumentTypeError(
+            f"name must be a robot name (str), got {type(name).__name__} {name!r}"
+        )
+    root = _robots_directory()
+    if name in EXAMPLE_URDFS:
+        return root / EXAMPLE_URDFS[name]
+    if "/" in name:
+        path = (root / name).resolve()
+        if root.resolve() in path.parents and path.is_file():
+            return path
+        raise ArgumentError(
+            f"{name!r} is not a file under example-robot-data's robots directory; "
+            "give a path such as 'ur_description/urdf/ur5_robot.urdf'"
+        )
+    raise ArgumentError(
+        f"unknown example robot {name!r}; "
+        + near_names(name, sorted(EXAMPLE_URDFS), "example robots")
+        + ", or give a path relative to example-robot-data's robots directory"
+    )
+
+
+def from_urdf(
+    path: str | os.PathLike,
+    *,
+    frame: str | None = None,
+    joints: Sequence[str] | None = None,
+    lock_positions: Mapping[str, float] | None = None,
+    gravity=None,
+    damping=None,
+    name: str | None = None,
+) -> RobotModel:
+    """A robot arm from its URDF, evaluated numerically by Pinocchio.
+
+    The model is ``M(q) dv/dt + C(q, v) v + g(q) + D v = u`` for the serial
+    chain of the kept joints (the other joints locked), with Pinocchio's
+    algorithms for every term (:mod:`zdcontrol.model.robot` states the model,
+    its state ``[q, v]`` and its signal names). The URDF's joint limits are
+    kept (:attr:`~RobotModel.position_limits`,
+    :attr:`~RobotModel.velocity_limits`) and its effort limits are the
+    input saturation (:attr:`~RobotModel.torque_limits`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The URDF file (:func:`example_urdf` gives those of
+        example-robot-data).
+    frame : str, optional
+        The output is the world position of this frame (a link or joint name
+        of the URDF; 3 outputs); default the joint positions (one output per
+        joint).
+    joints : sequence of str, optional
+        The joints to keep, each driven by its own torque; every other
+        movable joint is locked. Default: every movable joint. The kept joints
+        must form one serial chain of revolute, continuous and prismatic
+        joints, none of them mimic or passive.
+    lock_positions : mapping of str to float, optional
+        Where a locked joint is held (rad or m); default 0, or the nearest
+        limit when 0 is outside the joint's limits.
+    gravity : array_like of 3 floats, optional
+        Gravity in the world frame (m/s^2); default ``[0, 0, -9.81]``.
+    damping : array_like, optional
+        Viscous damping per kept joint (>= 0); default the URDF's
+        ``<dynamics damping>`` (0 where none).
+    name : str, optional
+        Model name; default the URDF's robot name.
+
+    Returns
+    -------
+    RobotModel
+
+    Raises
+    ------
+    MissingDependencyError
+        If Pinocchio is not installed (the message names the ``robots``
+        extra).
+    ArgumentError, ArgumentTypeError
+        For a missing file, an unknown joint or frame name (the nearest names
+        are listed), a bad ``gravity``, ``damping`` or ``lock_positions``.
+    ModelError
+        For a malformed URDF, a floating-base or branching robot, a mimic or
+        a passive joint.
+    RelativeDegreeError
+        If ``frame`` does not move with the kept joints.
+
+    Warns
+    -----
+    ModelWarning
+        If a kept joint has Coulomb friction in the URDF (left out).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> arm_joints = [f"panda_joint{k}" for k in range(1, 8)]
+    >>> panda = zd.plants.from_urdf(zd.plants.example_urdf("panda"),
+    ...                             joints=arm_joints, frame="panda_hand_tcp")
+    >>> panda.nstates, panda.ninputs, panda.noutputs
+    (14, 7, 3)
+    >>> panda.torque_limits
+    array([87., 87., 87., 87., 12., 12., 12.])
+    """
+    text = read_urdf(path)
+    if name is not None and not isinstance(name, str):
+        raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
+    description = describe_robot(
+        text,
+        str(path),
+        joints=joints,
+        lock_positions=lock_positions,
+        gravity=gravity,
+        damping=damping,
+    )
+    return RobotModel(description, frame=frame, name=name)
