@@ -72,7 +72,11 @@ def joint(
 
 
 def robot(name: str, *parts: str) -> str:
-    return f'<?xml version="1.0"?>\n<robot name="{name}">\n' + "\n".join(parts) + "\n</robot>\n"
+    return (
+        f'<?xml version="1.0"?>\n<robot name="{name}">\n'
+        + "\n".join(parts)
+        + "\n</robot>\n"
+    )
 
 
 def planar_two_link(params=None, axis=(0, -1, 0)) -> str:
@@ -117,9 +121,21 @@ def spatial_three_joint(kinds=("revolute", "revolute", "revolute"), damping=None
     return robot(
         "spatial3",
         link("base", 4.0, (0, 0, 0.05), (0.02, 0, 0, 0.02, 0, 0.03)),
-        link("shoulder", 2.0, (0.0, 0.02, 0.1), (0.012, 0.001, 0.0005, 0.01, 0.0008, 0.008)),
-        link("upper", 3.0, (0.2, 0.0, 0.01), (0.004, 0.0007, -0.0003, 0.05, 0.0002, 0.05)),
-        link("fore", 1.5, (0.15, 0.01, 0.0), (0.002, -0.0001, 0.0002, 0.02, 0.0003, 0.021)),
+        link(
+            "shoulder",
+            2.0,
+            (0.0, 0.02, 0.1),
+            (0.012, 0.001, 0.0005, 0.01, 0.0008, 0.008),
+        ),
+        link(
+            "upper", 3.0, (0.2, 0.0, 0.01), (0.004, 0.0007, -0.0003, 0.05, 0.0002, 0.05)
+        ),
+        link(
+            "fore",
+            1.5,
+            (0.15, 0.01, 0.0),
+            (0.002, -0.0001, 0.0002, 0.02, 0.0003, 0.021),
+        ),
         link("tool"),
         joint(
             "base_yaw",

@@ -34,11 +34,12 @@ import math
 import threading
 import warnings
 from dataclasses import dataclass
+
 import control as ct
 import numpy as np
 from scipy.linalg import lapack
 
-from ..base.validation import check_real, check_real_array
+from ..base.validation import check_choice, check_real, check_real_array
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
@@ -50,7 +51,11 @@ from .base import Model
 from .robot_names import output_names, robot_names
 from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
 
-__all__ = ["DecouplingConditioning", "DesignTerms", "RobotModel"]
+__all__ = ["REDUNDANCY", "DecouplingConditioning", "DesignTerms", "RobotModel"]
+
+#: The solutions of the task-space ZD equation of a redundant arm
+#: (see :meth:`RobotModel.inverse_dynamics`).
+REDUNDANCY = ("acceleration", "torque")
 
 #: Seed of the configurations sampled to check a frame output.
 _SEED = 20231605
@@ -119,7 +124,8 @@ class RobotModel(Model):
     Parameters
     ----------
     description : RobotDescription
-        The checked, reduced robot (:func:`~zdcontrol.model.urdf_source.describe_robot`).
+        The checked, reduced robot
+        (:func:`~zdcontrol.model.urdf_source.describe_robot`).
     frame : str, optional
         The frame whose world position is the output; default the joint
         positions.
@@ -360,7 +366,8 @@ class RobotModel(Model):
     def _find_frame(self, frame) -> int:
         if not isinstance(frame, str):
             raise ArgumentTypeError(
-                f"frame must be a frame name (str), got {type(frame).__name__} {frame!r}"
+                "frame must be a frame name (str), got "
+                f"{type(frame).__name__} {frame!r}"
             )
         names = [f.name for f in self.pin_model.frames]
         if frame not in names:
@@ -371,9 +378,7 @@ class RobotModel(Model):
             )
         fid = int(self.pin_model.getFrameId(frame))
         if self._frame_is_fixed(fid):
-            moving = [
-                f.name for f in self.pin_model.frames if f.parentJoint == self.nv
-            ]
+            moving = [f.name for f in self.pin_model.frames if f.parentJoint == self.nv]
             raise RelativeDegreeError(
                 f"frame {frame!r} of {self.description.source!r} does not move with "
                 f"the joints {list(self.joints)} (its Jacobian is zero at every "
@@ -423,14 +428,18 @@ class RobotModel(Model):
         pin = pinocchio()
         model, data = self.pin_model, self._data()
         pin.forwardKinematics(model, data, q, v, a)
-        acc = pin.getFrameClassicalAcceleration(model, data, self._frame_id, self._world)
+        acc = pin.getFrameClassicalAcceleration(
+            model, data, self._frame_id, self._world
+        )
         return np.array(acc.linear)
 
     def _frame_position(self, q: np.ndarray) -> np.ndarray:
         pin = pinocchio()
         model, data = self.pin_model, self._data()
         pin.forwardKinematics(model, data, q)
-        return np.array(pin.updateFramePlacement(model, data, self._frame_id).translation)
+        return np.array(
+            pin.updateFramePlacement(model, data, self._frame_id).translation
+        )
 
     def _rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         pin = pinocchio()
@@ -457,32 +466,44 @@ class RobotModel(Model):
         chain = np.column_stack([self._frame_position(q), J @ v])
         return DesignTerms(chain, drift, J @ minv)
 
-    def _inverse_dynamics(self, x, acceleration, null_damping: float) -> np.ndarray:
+    def _singular(self, x) -> SingularityError:
+        return SingularityError(
+            f"the decoupling matrix J M^-1 of frame {self.frame!r} has lost rank at "
+            "this state (a kinematic singularity of the arm: stretched elbow, wrist "
+            "over the base axis...), so no torque gives the requested frame "
+            "acceleration; model.conditioning(x) gives its singular values. Use a "
+            "regularized law (ZGD, regularized ZD) to pass through",
+            t=math.nan,
+            x=x,
+            tol=0.0,
+            value=0.0,
+        )
+
+    def _spd_solve(self, matrix: np.ndarray, rhs: np.ndarray, x) -> np.ndarray:
+        _, w, info = lapack.dposv(matrix, rhs)
+        if info != 0 or not np.all(np.isfinite(w)):
+            raise self._singular(x)
+        return w
+
+    def _inverse_dynamics(
+        self, x, acceleration, redundancy: str, null_damping: float
+    ) -> np.ndarray:
         pin = pinocchio()
         q, v = self._split(x)
         model, data = self.pin_model, self._data()
+        k = null_damping
         if self._frame_id is None:
             return pin.rnea(model, data, q, v, acceleration) + self._damping * v
         J = self._jacobian(q)
+        if redundancy == "acceleration":
+            jdot_v = self._frame_acceleration(q, v, np.zeros(self.nv))
+            w = self._spd_solve(J @ J.T, acceleration - jdot_v + k * (J @ v), x)
+            qdd = J.T @ w - k * v
+            return pin.rnea(model, data, q, v, qdd) + self._damping * v
         A = J @ self._minv(q)
         rhs = acceleration - self._frame_acceleration(q, v, self._qdd0(q, v))
-        base = np.zeros(self.nv)
-        if null_damping:
-            base = -null_damping * (pin.crba(model, data, q) @ v)
-            rhs = rhs + null_damping * (J @ v)
-        _, w, info = lapack.dposv(A @ A.T, rhs)
-        if info != 0 or not np.all(np.isfinite(w)):
-            raise SingularityError(
-                f"the decoupling matrix J M^-1 of frame {self.frame!r} has lost rank "
-                "at this state (a kinematic singularity of the arm: stretched elbow, "
-                "wrist over the base axis...), so no torque gives the requested "
-                "frame acceleration; model.conditioning(x) gives its singular "
-                "values. Use a regularized law (ZGD, regularized ZD) to pass through",
-                t=math.nan,
-                x=x,
-                tol=0.0,
-                value=0.0,
-            )
+        base = -k * (pin.crba(model, data, q) @ v) if k else np.zeros(self.nv)
+        w = self._spd_solve(A @ A.T, rhs + k * (J @ v), x)
         return A.T @ w + base
 
     # -- public evaluation ----------------------------------------------------
@@ -612,18 +633,39 @@ class RobotModel(Model):
         """
         return self._terms(self._check_state(x))
 
-    def inverse_dynamics(self, x, acceleration, *, null_damping: float = 1.0) -> np.ndarray:
+    def inverse_dynamics(
+        self,
+        x,
+        acceleration,
+        *,
+        redundancy: str = "acceleration",
+        null_damping: float = 1.0,
+    ) -> np.ndarray:
         """The torque that gives the outputs a chosen second derivative.
 
-        The exact solution of ``drift + A u = acceleration`` (the ZD equation
-        solved for ``u``). Joint outputs: computed torque
-        ``u = RNEA(q, v, acceleration) + D v``. A frame: the minimum-norm
-        solution ``u = A^T (A A^T)^-1 (acceleration - drift)``, ``A = J M^-1``,
-        plus a torque in the null space of ``A`` (which leaves the frame's
-        acceleration unchanged): the projection of ``-k M v``, ``k`` =
-        ``null_damping``, which damps the self-motion of a redundant arm (the
-        joint motions that do not move the frame: its zero dynamics) at the
-        rate ``k``; with ``k = 0`` it is the minimum-norm torque.
+        An exact solution ``u`` of ``drift + A u = acceleration`` (the ZD
+        equation solved for ``u``). Joint outputs (``A = M^-1``, one solution):
+        computed torque ``u = RNEA(q, v, acceleration) + D v``.
+
+        A frame (``A = J M^-1``, ``3 x nv``): a redundant arm (``nv > 3``) has
+        many solutions, which differ by torques in the null space of ``A``;
+        they give the frame the same acceleration and differ in the joint
+        motions that do not move the frame (the self-motion: the zero
+        dynamics). ``redundancy`` chooses one, with the gain ``k =
+        null_damping`` (1/s):
+
+        - ``"acceleration"`` (default): the minimum-norm joint acceleration
+          plus a damping of the self-motion, ``dv/dt = J^+ (acceleration -
+          Jdot v) - (I - J^+ J) k v`` (``J^+ = J^T (J J^T)^-1``), then
+          ``u = RNEA(q, v, dv/dt) + D v``. The null-space part decelerates
+          the self-motion at the rate ``k``; with ``k = 0`` its speed is kept.
+        - ``"torque"``: the minimum-norm torque ``u = A^T (A A^T)^-1
+          (acceleration - drift)`` plus the projection onto the null space of
+          ``A`` of ``-k M v``. Known to make the self-motion unstable
+          (Hollerbach and Suh, IEEE J. Robot. Autom. 3(4), 1987): on the Panda,
+          holding the hand still from a 0.7 rad/s self-motion, the joint speed
+          grows past 30 rad/s within 0.25 s, with ``k = 0`` or ``k = 1``
+          (tested). Provided because it is the textbook minimum-norm solution.
 
         Parameters
         ----------
@@ -631,6 +673,8 @@ class RobotModel(Model):
             State ``[q, v]``.
         acceleration : array_like
             The wanted ``d2y/dt2``, one per output.
+        redundancy : {"acceleration", "torque"}, default "acceleration"
+            The solution chosen for a frame output (ignored for joint outputs).
         null_damping : float, default 1.0
             ``k >= 0`` (1/s), frame outputs only.
 
@@ -642,25 +686,29 @@ class RobotModel(Model):
         Raises
         ------
         SingularityError
-            If ``A A^T`` is singular at ``x`` (a kinematic singularity); its
+            If ``J`` has lost rank at ``x`` (a kinematic singularity); its
             ``t`` is NaN (no simulation time here) and ``x`` the state.
         ArgumentError, ArgumentTypeError
-            For a wrong length, a non-finite entry or a negative ``null_damping``.
+            For a wrong length, a non-finite entry, an unknown ``redundancy``
+            or a negative ``null_damping``.
 
         Examples
         --------
         >>> import numpy as np, zdcontrol as zd
         >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
         >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
-        >>> u = arm.inverse_dynamics(x, [0.5, 0.0, -0.2])
         >>> terms = arm.design_terms(x)
-        >>> bool(np.allclose(terms.drift + terms.decoupling @ u, [0.5, 0.0, -0.2]))
+        >>> for how in ("acceleration", "torque"):
+        ...     u = arm.inverse_dynamics(x, [0.5, 0.0, -0.2], redundancy=how)
+        ...     print(np.allclose(terms.drift + terms.decoupling @ u, [0.5, 0, -0.2]))
+        True
         True
         """
         state = self._check_state(x)
         wanted = self._check_vector(acceleration, "acceleration", self.noutputs)
+        how = check_choice(redundancy, "redundancy", REDUNDANCY)
         k = check_real(null_damping, "null_damping", low=0.0)
-        return self._inverse_dynamics(state, wanted, k)
+        return self._inverse_dynamics(state, wanted, how, k)
 
     def conditioning(self, x) -> DecouplingConditioning:
         """Rank, singular values and condition number of ``A`` at a state.
@@ -715,8 +763,10 @@ class RobotModel(Model):
         return DecouplingConditioning(rank, sigma, condition, tol, statement)
 
     # -- linearization --------------------------------------------------------
-    def jacobians(self, xeq=None, ueq=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Exact Jacobians ``(A, B, C)`` at an operating point (Pinocchio's ABA derivatives).
+    def jacobians(
+        self, xeq=None, ueq=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact Jacobians ``(A, B, C)`` at an operating point (ABA derivatives).
 
         In the tangent coordinates ``(delta theta, delta v)`` (``2 nv``
         states): the state itself when every joint is revolute or prismatic,
@@ -765,7 +815,9 @@ class RobotModel(Model):
         C = np.hstack([out, np.zeros((out.shape[0], n))])
         return A, B, C
 
-    def linearize(self, xeq=None, ueq=None, *, name: str | None = None) -> ct.StateSpace:
+    def linearize(
+        self, xeq=None, ueq=None, *, name: str | None = None
+    ) -> ct.StateSpace:
         """The linearized plant as a named ``control.StateSpace``.
 
         Parameters
@@ -880,4 +932,3 @@ def _rebuild(text: str, source: str, options: dict, frame, name) -> RobotModel:
         warnings.simplefilter("ignore", ModelWarning)
         description = describe_robot(text, source, **options)
     return RobotModel(description, frame=frame, name=name)
-

@@ -53,14 +53,24 @@ MAX_URDF_BYTES = 20_000_000
 
 #: Pinocchio joint models of one degree of freedom that the models support,
 #: by kind.
-_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_REVOLUTE = (
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+)
 _CONTINUOUS = (
     "JointModelRUBX",
     "JointModelRUBY",
     "JointModelRUBZ",
     "JointModelRevoluteUnboundedUnaligned",
 )
-_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+_PRISMATIC = (
+    "JointModelPX",
+    "JointModelPY",
+    "JointModelPZ",
+    "JointModelPrismaticUnaligned",
+)
 
 
 def pinocchio() -> Any:
@@ -552,7 +562,9 @@ def describe_robot(
     root = _xml_root(text, source)
     full = _parse(text, source)
     kept = _kept_joints(full, joints, source)
-    locked = [full.names[i] for i in range(1, full.njoints) if full.names[i] not in kept]
+    locked = [
+        full.names[i] for i in range(1, full.njoints) if full.names[i] not in kept
+    ]
     kinds = _check_types(full, kept, source)
     _check_mimic_and_passive(full, kept, _joints_xml(root), source)
     qref, held = _lock_configuration(full, pin, locked, lock_positions, source)
