@@ -2,6 +2,8 @@
 
 - :func:`from_urdf`: a :class:`~zdcontrol.model.robot.RobotModel`, evaluated
   by Pinocchio (any serial arm: UR5, Panda, Kinova...).
+- :func:`symbolic_from_urdf`: an :class:`~zdcontrol.AffineSystem` of a small
+  chain (``M, C, g`` derived in sympy), rigid or with Spong's flexible joints.
 - :func:`example_urdf`: the path of a URDF shipped by example-robot-data.
 
 Both need the ``robots`` extra (``pip install 'zdcontrol[robots]'``: Pinocchio
@@ -16,10 +18,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
+from ..model.affine import AffineSystem
 from ..model.robot import RobotModel
 from ..model.urdf_source import describe_robot, near_names, read_urdf
+from ..model.urdf_symbolic import symbolic_robot
 
-__all__ = ["EXAMPLE_URDFS", "example_urdf", "from_urdf"]
+__all__ = ["EXAMPLE_URDFS", "example_urdf", "from_urdf", "symbolic_from_urdf"]
 
 #: Short names of example-robot-data's fixed-base arms, and their files under
 #: its ``robots`` directory.
@@ -186,10 +190,15 @@ def from_urdf(
     >>> panda.torque_limits
     array([87., 87., 87., 87., 12., 12., 12.])
     """
+    description = _described(path, name, joints, lock_positions, gravity, damping)
+    return RobotModel(description, frame=frame, name=name)
+
+
+def _described(path, name, joints, lock_positions, gravity, damping):
     text = read_urdf(path)
     if name is not None and not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
-    description = describe_robot(
+    return describe_robot(
         text,
         str(path),
         joints=joints,
@@ -197,4 +206,84 @@ def from_urdf(
         gravity=gravity,
         damping=damping,
     )
-    return RobotModel(description, frame=frame, name=name)
+
+
+def symbolic_from_urdf(
+    path: str | os.PathLike,
+    *,
+    frame: str | None = None,
+    joints: Sequence[str] | None = None,
+    lock_positions: Mapping[str, float] | None = None,
+    gravity=None,
+    damping=None,
+    stiffness=None,
+    motor_inertia=None,
+    name: str | None = None,
+) -> AffineSystem:
+    """A small URDF chain as a symbolic :class:`~zdcontrol.AffineSystem`.
+
+    ``M(q)``, ``C(q, dq)`` and ``g(q)`` are derived in sympy from the joint
+    axes, origins and link inertias of Pinocchio's parsed model
+    (:mod:`zdcontrol.model.urdf_symbolic` gives the derivation), so the whole
+    symbolic toolkit applies: relative degrees, Case I/II and DBZ sets, zero
+    dynamics, the fused backends, C export. The model is the one of
+    :func:`from_urdf` with one difference: a continuous joint is one angle
+    state here. Chains of up to 4 rigid or 3 flexible joints are accepted:
+    the expressions grow fast with the chain (UR5's first 3, 4, 5, 6 joints:
+    ``f`` and ``G`` of about 5e3, 6e4, 9e4, 7e5 operations, built in 3, 8,
+    10, 200 s on a 2-core machine), and a flexible joint's relative degree 4
+    differentiates them twice more; longer chains go through the numeric
+    :func:`from_urdf`.
+
+    Flexible joints (Spong's model, when ``stiffness`` and ``motor_inertia``
+    are given): each joint is a spring of stiffness ``k_j`` between the link
+    and a motor of inertia ``B_j``; states ``q, dq, q_m, dq_m`` (link and motor
+    angles, see :mod:`zdcontrol.model.robot_names`), inputs the motor
+    torques, relative degree 4 per joint output; ``k_j`` and ``B_j`` are
+    parameters of the model with the given values.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The URDF file.
+    frame, joints, lock_positions, gravity, damping, name
+        As for :func:`from_urdf`.
+    stiffness : array_like, optional
+        Joint stiffnesses ``k_j > 0`` (N m/rad), one per kept joint.
+    motor_inertia : array_like, optional
+        Motor inertias ``B_j > 0`` (kg m^2), one per kept joint.
+
+    Returns
+    -------
+    AffineSystem
+
+    Raises
+    ------
+    MissingDependencyError
+        If Pinocchio is not installed (the ``robots`` extra).
+    ArgumentError, ArgumentTypeError
+        As for :func:`from_urdf`; also for ``stiffness`` or ``motor_inertia``
+        of the wrong length, not positive, or only one of them given, and for
+        a chain longer than the symbolic route takes.
+    ModelError, RelativeDegreeError
+        As for :func:`from_urdf`.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> path = zd.plants.example_urdf("ur5")
+    >>> arm = zd.plants.symbolic_from_urdf(
+    ...     path, joints=["shoulder_lift_joint", "elbow_joint"])
+    >>> arm.state_names
+    ['shoulder_lift_joint', 'elbow_joint', 'dshoulder_lift_joint', 'delbow_joint']
+    >>> arm.vector_relative_degree().degrees
+    (2, 2)
+    """
+    description = _described(path, name, joints, lock_positions, gravity, damping)
+    return symbolic_robot(
+        description,
+        frame=frame,
+        stiffness=stiffness,
+        motor_inertia=motor_inertia,
+        name=name,
+    )
