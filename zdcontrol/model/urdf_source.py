@@ -576,14 +576,14 @@ def describe_robot(
         model.gravity.linear = vector
     friction = np.array(model.friction, dtype=float)
     if np.any(friction != 0):
-        rubbing = [model.names[i + 1] for i in np.flatnonzero(friction)]
+        rubbing = [model.names[int(i) + 1] for i in np.flatnonzero(friction)]
         warnings.warn(
             f"joints {rubbing} of {source!r} have Coulomb friction in the URDF "
             f"({friction[friction != 0].tolist()}); the models leave it out (it is "
             "not a smooth input-affine term): the plant is the rigid-body dynamics "
             "with viscous damping only",
             ModelWarning,
-            stacklevel=3,
+            stacklevel=4,  # the call of from_urdf or symbolic_from_urdf
         )
     return RobotDescription(
         text=text,
