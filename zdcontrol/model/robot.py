@@ -60,6 +60,8 @@ REDUNDANCY = ("acceleration", "torque")
 #: Seed of the configurations sampled to check a frame output.
 _SEED = 20231605
 
+_EPS = float(np.finfo(float).eps)
+
 #: A frame whose Jacobian stays below this (m per rad) at every sampled
 #: configuration does not move with the joints.
 _FIXED_FRAME_TOL = 1e-12
@@ -86,6 +88,18 @@ class DesignTerms:
     chain: np.ndarray
     drift: np.ndarray
     decoupling: np.ndarray
+
+
+@dataclass(frozen=True)
+class _FrameKinematics:
+    """Kinematics of the output frame at one state (world-aligned frame)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    bias: np.ndarray
+    jacobian: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -155,7 +169,7 @@ class RobotModel(Model):
         frame: str | None = None,
         name: str | None = None,
     ):
-        pin = pinocchio()
+        pin = self._pin = pinocchio()
         self.description = description
         self.pin_model = description.model
         self.name = description.robot if name is None else name
@@ -164,6 +178,8 @@ class RobotModel(Model):
         self.nq, self.nv = int(self.pin_model.nq), int(self.pin_model.nv)
         self._local = threading.local()
         self._damping = description.damping.copy()
+        self._damped = bool(np.any(self._damping))
+        self._zero = np.zeros(self.nv)
         self._world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._index_continuous(description.continuous)
         self._frame_id = None if frame is None else self._find_frame(frame)
@@ -245,14 +261,18 @@ class RobotModel(Model):
         return data
 
     def _split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q = np.array(x[: self.nq], dtype=float)
-        if self._cos_q.size:
-            norm = np.hypot(q[self._cos_q], q[self._sin_q])
-            q[self._cos_q] /= norm
-            q[self._sin_q] /= norm
-        return q, np.array(x[self.nq :], dtype=float)
+        """``(q, v)`` of a float state, the ``(cos, sin)`` pairs normalized."""
+        if not self._cos_q.size:
+            return x[: self.nq], x[self.nq :]
+        q = x[: self.nq].copy()
+        norm = np.hypot(q[self._cos_q], q[self._sin_q])
+        q[self._cos_q] /= norm
+        q[self._sin_q] /= norm
+        return q, x[self.nq :]
 
     def _angles(self, q: np.ndarray) -> np.ndarray:
+        if not self._cos_q.size:
+            return q
         angles = np.empty(self.nv)
         angles[self._plain_v] = q[self._plain_q]
         angles[self._cont_v] = np.arctan2(q[self._sin_q], q[self._cos_q])
@@ -397,7 +417,7 @@ class RobotModel(Model):
         return [self.state(rng.uniform(low, high)) for _ in range(count)]
 
     def _frame_is_fixed(self, fid: int) -> bool:
-        pin = pinocchio()
+        pin = self._pin
         if self.pin_model.frames[fid].parentJoint == 0:
             return True
         data = self._data()
@@ -410,61 +430,69 @@ class RobotModel(Model):
 
     # -- numeric evaluation (no argument checks) ------------------------------
     def _qdd0(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        pin = pinocchio()
-        return pin.aba(self.pin_model, self._data(), q, v, -self._damping * v).copy()
+        tau = -self._damping * v if self._damped else self._zero
+        return self._pin.aba(self.pin_model, self._data(), q, v, tau).copy()
 
     def _minv(self, q: np.ndarray) -> np.ndarray:
-        pin = pinocchio()
-        return pin.computeMinverse(self.pin_model, self._data(), q).copy()
+        return self._pin.computeMinverse(self.pin_model, self._data(), q).copy()
 
-    def _jacobian(self, q: np.ndarray) -> np.ndarray:
-        pin = pinocchio()
-        J = pin.computeFrameJacobian(
-            self.pin_model, self._data(), q, self._frame_id, self._world
-        )
-        return np.array(J[:3])
+    def _kinematics(self, x: np.ndarray) -> _FrameKinematics:
+        """The frame's position, ``J v``, ``Jdot v`` and ``J`` at ``x``.
 
-    def _frame_acceleration(self, q, v, a) -> np.ndarray:
-        pin = pinocchio()
-        model, data = self.pin_model, self._data()
-        pin.forwardKinematics(model, data, q, v, a)
-        acc = pin.getFrameClassicalAcceleration(
-            model, data, self._frame_id, self._world
-        )
-        return np.array(acc.linear)
-
-    def _frame_position(self, q: np.ndarray) -> np.ndarray:
-        pin = pinocchio()
-        model, data = self.pin_model, self._data()
-        pin.forwardKinematics(model, data, q)
-        return np.array(
-            pin.updateFramePlacement(model, data, self._frame_id).translation
-        )
+        One pass of Pinocchio's forward kinematics (with zero acceleration, so
+        that the frame's classical acceleration is ``Jdot v``) and one frame
+        Jacobian; the last state's result is kept per thread, so the chain
+        and the solve of one law evaluation share it.
+        """
+        key = x.tobytes()
+        local = self._local
+        if getattr(local, "key", None) == key:
+            return local.kinematics
+        pin, model, data = self._pin, self.pin_model, self._data()
+        fid, world = self._frame_id, self._world
+        q, v = self._split(x)
+        pin.forwardKinematics(model, data, q, v, self._zero)
+        position = pin.updateFramePlacement(model, data, fid).translation.copy()
+        velocity = pin.getFrameVelocity(model, data, fid, world).linear
+        bias = pin.getFrameClassicalAcceleration(model, data, fid, world).linear
+        J = pin.computeFrameJacobian(model, data, q, fid, world)[:3]
+        kinematics = _FrameKinematics(q.copy(), v.copy(), position, velocity, bias, J)
+        local.key, local.kinematics = key, kinematics
+        return kinematics
 
     def _rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        pin = pinocchio()
         q, v = self._split(x)
-        tau = u - self._damping * v
-        acc = pin.aba(self.pin_model, self._data(), q, v, tau)
-        return np.concatenate([self._qdot(x, v), acc])
+        tau = u - self._damping * v if self._damped else u
+        acc = self._pin.aba(self.pin_model, self._data(), q, v, tau)
+        out = np.empty(self.nq + self.nv)
+        out[: self.nq] = self._qdot(x, v)
+        out[self.nq :] = acc
+        return out
 
     def _output(self, x: np.ndarray) -> np.ndarray:
-        q, _ = self._split(x)
         if self._frame_id is None:
+            q, _ = self._split(x)
             return self._angles(q)
-        return self._frame_position(q)
+        return self._kinematics(x).position
+
+    def _chain(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(y, dy/dt)``."""
+        if self._frame_id is None:
+            q, v = self._split(x)
+            return self._angles(q), v
+        kinematics = self._kinematics(x)
+        return kinematics.position, kinematics.velocity
 
     def _terms(self, x: np.ndarray) -> DesignTerms:
         q, v = self._split(x)
         qdd0 = self._qdd0(q, v)
         minv = self._minv(q)
         if self._frame_id is None:
-            chain = np.column_stack([self._angles(q), v])
-            return DesignTerms(chain, qdd0, minv)
-        J = self._jacobian(q)
-        drift = self._frame_acceleration(q, v, qdd0)
-        chain = np.column_stack([self._frame_position(q), J @ v])
-        return DesignTerms(chain, drift, J @ minv)
+            return DesignTerms(np.column_stack(self._chain(x)), qdd0, minv)
+        kinematics = self._kinematics(x)
+        J = kinematics.jacobian
+        drift = J @ qdd0 + kinematics.bias
+        return DesignTerms(np.column_stack(self._chain(x)), drift, J @ minv)
 
     def _singular(self, x) -> SingularityError:
         return SingularityError(
@@ -479,32 +507,50 @@ class RobotModel(Model):
             value=0.0,
         )
 
-    def _spd_solve(self, matrix: np.ndarray, rhs: np.ndarray, x) -> np.ndarray:
-        _, w, info = lapack.dposv(matrix, rhs)
-        if info != 0 or not np.all(np.isfinite(w)):
+    def _minimum_norm(self, A: np.ndarray, rhs: np.ndarray, x) -> np.ndarray:
+        """``A^T (A A^T)^-1 rhs``: the minimum-norm solution of ``A w = rhs``.
+
+        ``A A^T`` is solved by LAPACK's Cholesky (``dposv``). Refused
+        (:class:`SingularityError`) when ``A`` is numerically rank deficient:
+        a Cholesky pivot at most ``p eps`` times the trace of ``A A^T``
+        (``sigma_min / sigma_max`` below about ``1e-8``).
+        """
+        S = A @ A.T
+        factor, w, info = lapack.dposv(S, rhs)
+        p = rhs.size
+        if info != 0:
             raise self._singular(x)
-        return w
+        pivot = min(factor[i, i] for i in range(p)) ** 2
+        if pivot <= p * _EPS * sum(S[i, i] for i in range(p)):
+            raise self._singular(x)
+        return A.T @ w
 
     def _inverse_dynamics(
         self, x, acceleration, redundancy: str, null_damping: float
     ) -> np.ndarray:
-        pin = pinocchio()
-        q, v = self._split(x)
-        model, data = self.pin_model, self._data()
+        pin, model, data = self._pin, self.pin_model, self._data()
         k = null_damping
         if self._frame_id is None:
-            return pin.rnea(model, data, q, v, acceleration) + self._damping * v
-        J = self._jacobian(q)
+            q, v = self._split(x)
+            tau = pin.rnea(model, data, q, v, acceleration)
+            return tau + self._damping * v if self._damped else tau
+        kinematics = self._kinematics(x)
+        q, v, J = kinematics.q, kinematics.v, kinematics.jacobian
         if redundancy == "acceleration":
-            jdot_v = self._frame_acceleration(q, v, np.zeros(self.nv))
-            w = self._spd_solve(J @ J.T, acceleration - jdot_v + k * (J @ v), x)
-            qdd = J.T @ w - k * v
-            return pin.rnea(model, data, q, v, qdd) + self._damping * v
+            rhs = acceleration - kinematics.bias
+            if k:
+                rhs = rhs + k * kinematics.velocity
+            qdd = self._minimum_norm(J, rhs, x)
+            if k:
+                qdd = qdd - k * v
+            tau = pin.rnea(model, data, q, v, qdd)
+            return tau + self._damping * v if self._damped else tau
         A = J @ self._minv(q)
-        rhs = acceleration - self._frame_acceleration(q, v, self._qdd0(q, v))
-        base = -k * (pin.crba(model, data, q) @ v) if k else np.zeros(self.nv)
-        w = self._spd_solve(A @ A.T, rhs + k * (J @ v), x)
-        return A.T @ w + base
+        rhs = acceleration - (J @ self._qdd0(q, v) + kinematics.bias)
+        if not k:
+            return self._minimum_norm(A, rhs, x)
+        base = -k * (pin.crba(model, data, q) @ v)
+        return self._minimum_norm(A, rhs + k * kinematics.velocity, x) + base
 
     # -- public evaluation ----------------------------------------------------
     def dynamics(self, x, u) -> np.ndarray:
@@ -582,7 +628,7 @@ class RobotModel(Model):
         >>> bool(np.all(np.linalg.eigvalsh(M) > 0))
         True
         """
-        pin = pinocchio()
+        pin = self._pin
         q, _ = self._split(self._check_state(x))
         M = pin.crba(self.pin_model, self._data(), q)
         return np.triu(M) + np.triu(M, 1).T
@@ -607,9 +653,34 @@ class RobotModel(Model):
         >>> arm.gravity_torque(arm.state()).round(3)[:3]
         array([  0.   , -59.171, -15.684])
         """
-        pin = pinocchio()
+        pin = self._pin
         q, _ = self._split(self._check_state(x))
         return pin.computeGeneralizedGravity(self.pin_model, self._data(), q).copy()
+
+    def chain(self, x) -> np.ndarray:
+        """The outputs and their rates at a state: ``[y, dy/dt]``, ``p x 2``.
+
+        The first two terms of :meth:`design_terms`, without the drift and
+        the decoupling matrix (cheaper: forward kinematics and ``J v`` only).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
+        >>> bool(np.array_equal(arm.chain(x), arm.design_terms(x).chain))
+        True
+        """
+        return np.column_stack(self._chain(self._check_state(x)))
 
     def design_terms(self, x) -> DesignTerms:
         """The chain, drift and decoupling matrix at a state (see :class:`DesignTerms`).
@@ -740,9 +811,10 @@ class RobotModel(Model):
         >>> arm.conditioning(arm.state([0, -1, 0])).rank  # elbow stretched
         2
         """
-        q, _ = self._split(self._check_state(x))
+        state = self._check_state(x)
+        q, _ = self._split(state)
         minv = self._minv(q)
-        A = minv if self._frame_id is None else self._jacobian(q) @ minv
+        A = minv if self._frame_id is None else self._kinematics(state).jacobian @ minv
         sigma = np.linalg.svd(A, compute_uv=False)
         tol = float(sigma[0] * max(A.shape) * np.finfo(float).eps)
         rank = int(np.sum(sigma > tol))
@@ -793,7 +865,7 @@ class RobotModel(Model):
         >>> A.shape, B.shape, C.shape
         ((12, 12), (12, 6), (6, 12))
         """
-        pin = pinocchio()
+        pin = self._pin
         x = self.state() if xeq is None else self._check_state(xeq, "xeq")
         q, v = self._split(x)
         model, data = self.pin_model, self._data()
@@ -811,7 +883,7 @@ class RobotModel(Model):
         A[n:, :n] = dq
         A[n:, n:] = dv - minv * self._damping
         B = np.vstack([np.zeros((n, n)), minv])
-        out = np.eye(n) if self._frame_id is None else self._jacobian(q)
+        out = np.eye(n) if self._frame_id is None else self._kinematics(x).jacobian
         C = np.hstack([out, np.zeros((out.shape[0], n))])
         return A, B, C
 
