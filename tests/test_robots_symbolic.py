@@ -250,7 +250,7 @@ def test_bad_flexible_parameter_types(urdfs):
 def test_long_chains_are_refused_with_the_numeric_route_named():
     with pytest.raises(zd.ArgumentError, match=r"at most 4 rigid joints.*from_urdf"):
         zd.plants.symbolic_from_urdf(zd.plants.example_urdf("ur5"))
-    with pytest.raises(zd.ArgumentError, match="at most 3 flexible joints"):
+    with pytest.raises(zd.ArgumentError, match=r"at most 3 flexible.*Pinocchio"):
         zd.plants.symbolic_from_urdf(
             zd.plants.example_urdf("ur5"),
             joints=[*UR5_3, "wrist_1_joint"],

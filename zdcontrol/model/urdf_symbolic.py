@@ -340,11 +340,19 @@ def symbolic_robot(
         )
     kind = "flexible" if flexible else "rigid"
     if n > MAX_JOINTS[kind]:
+        why = (
+            "use the numeric model zd.plants.from_urdf (rigid joints, any chain)"
+            if kind == "rigid"
+            else "flexible joints exist on the symbolic route only: their "
+            "relative degree 4 needs the fourth derivative of the link angles, "
+            "whose expressions grow too fast beyond 3 joints, and numerically the "
+            "second derivatives of the forward dynamics, which Pinocchio does not "
+            "provide"
+        )
         raise ArgumentError(
             f"the symbolic route takes chains of at most {MAX_JOINTS[kind]} {kind} "
             f"joints; {description.source!r} keeps {n} ({list(description.joints)}). "
-            "Use the numeric model (zd.plants.from_urdf), or lock joints with "
-            "joints=[...]"
+            f"Lock joints with joints=[...], or {why}"
         )
     p = n if frame is None else 3
     names = robot_names(description.joints, [False] * n, p, flexible=flexible)

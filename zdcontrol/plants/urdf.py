@@ -231,9 +231,11 @@ def symbolic_from_urdf(
     state here. Chains of up to 4 rigid or 3 flexible joints are accepted:
     the expressions grow fast with the chain (UR5's first 3, 4, 5, 6 joints:
     ``f`` and ``G`` of about 5e3, 6e4, 9e4, 7e5 operations, built in 3, 8,
-    10, 200 s on a 2-core machine), and a flexible joint's relative degree 4
-    differentiates them twice more; longer chains go through the numeric
-    :func:`from_urdf`.
+    10, 200 s on a 2-core machine); longer rigid chains go through the
+    numeric :func:`from_urdf`. Flexible joints exist on this route only: their
+    relative degree 4 differentiates the accelerations twice more, and a
+    numeric design would need the second derivatives of the forward dynamics,
+    which Pinocchio does not provide.
 
     Flexible joints (Spong's model, when ``stiffness`` and ``motor_inertia``
     are given): each joint is a spring of stiffness ``k_j`` between the link
