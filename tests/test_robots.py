@@ -455,31 +455,22 @@ def test_conditioning_at_ur5_elbow_and_shoulder_singularities():
 # -- linearization ------------------------------------------------------------------
 
 
+def _central(fn, x0, h=1e-6):
+    """Central differences of ``fn`` at ``x0``, one column per entry of ``x0``."""
+    return np.column_stack(
+        [(fn(x0 + h * e) - fn(x0 - h * e)) / (2 * h) for e in np.eye(x0.size)]
+    )
+
+
 @pytest.mark.parametrize("which", ["spatial", "spatial_damped"])
 def test_linearization_against_finite_differences(urdfs, which):
     model = zd.plants.from_urdf(urdfs[which], frame="tool")
     x0 = model.state([0.3, -0.6, 0.9], [0.2, -0.1, 0.3])
     u0 = np.array([1.0, 5.0, -2.0])
     A, B, C = model.jacobians(x0, u0)
-    h = 1e-6
-    Afd = np.column_stack(
-        [
-            (model.dynamics(x0 + h * e, u0) - model.dynamics(x0 - h * e, u0)) / (2 * h)
-            for e in np.eye(6)
-        ]
-    )
-    Bfd = np.column_stack(
-        [
-            (model.dynamics(x0, u0 + h * e) - model.dynamics(x0, u0 - h * e)) / (2 * h)
-            for e in np.eye(3)
-        ]
-    )
-    Cfd = np.column_stack(
-        [
-            (model.output(x0 + h * e) - model.output(x0 - h * e)) / (2 * h)
-            for e in np.eye(6)
-        ]
-    )
+    Afd = _central(lambda x: model.dynamics(x, u0), x0)
+    Bfd = _central(lambda u: model.dynamics(x0, u), u0)
+    Cfd = _central(model.output, x0)
     np.testing.assert_allclose(A, Afd, atol=1e-6)
     np.testing.assert_allclose(B, Bfd, atol=1e-7)
     np.testing.assert_allclose(C, Cfd, atol=1e-8)

@@ -188,7 +188,7 @@ def test_bad_joint_selection(spatial):
 
 def test_bad_lock_positions(spatial):
     keep = ["base_yaw", "shoulder_pitch"]
-    with pytest.raises(zd.ArgumentError, match="not a locked joint"):
+    with pytest.raises(zd.ArgumentError, match=r"unknown name 'base_yaw'.*elbow_pitch"):
         zd.plants.from_urdf(spatial, joints=keep, lock_positions={"base_yaw": 0.1})
     with pytest.raises(zd.ArgumentError, match="finite"):
         zd.plants.from_urdf(

@@ -83,6 +83,15 @@ class DesignTerms:
     decoupling : numpy.ndarray
         ``p x m``: ``M^-1`` for joint outputs, ``J M^-1`` for a frame
         (``L_G L_f h``).
+
+    Examples
+    --------
+    >>> import numpy as np, zdcontrol as zd
+    >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+    >>> x = arm.state([0, -1, 1, 0, 1, 0])
+    >>> terms = arm.design_terms(x)
+    >>> bool(np.allclose(terms.decoupling @ arm.mass_matrix(x), np.eye(6)))
+    True
     """
 
     chain: np.ndarray
@@ -120,6 +129,14 @@ class DecouplingConditioning:
         numpy's rank tolerance ``sigma_max * max(p, m) * eps``.
     statement : str
         The verdict in words.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+    >>> c = arm.conditioning(arm.state([0, -1, 1, 0, 1, 0]))
+    >>> c.rank, c.singular_values.shape
+    (3, (3,))
     """
 
     rank: int

@@ -107,6 +107,12 @@ class RobotNames:
     numbered : bool
         True when the joint names did not give distinct names and the
         numbered names serve instead.
+
+    Examples
+    --------
+    >>> names = robot_names(["hip"], [False], 1, flexible=True)
+    >>> names.states, names.inputs, names.stiffness
+    (('hip', 'dhip', 'hip_m', 'dhip_m'), ('u_hip',), ('k_hip',))
     """
 
     positions: tuple[str, ...]

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ..base.validation import check_real, check_real_array
+from ..base.validation import check_mapping, check_real, check_real_array
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
@@ -297,6 +297,15 @@ class RobotDescription:
     damping : numpy.ndarray
         The viscous damping coefficients of the kept joints (URDF
         ``<dynamics damping>``, N m s/rad or N s/m), possibly overridden.
+
+    Examples
+    --------
+    >>> from zdcontrol.plants import example_urdf
+    >>> path = example_urdf("panda")
+    >>> robot = describe_robot(read_urdf(path), str(path),
+    ...                        joints=[f"panda_joint{k}" for k in range(1, 8)])
+    >>> robot.robot, robot.locked
+    ('panda', {'panda_finger_joint1': 0.0, 'panda_finger_joint2': 0.0})
     """
 
     text: str
@@ -435,19 +444,8 @@ def _longest_chain(model, children: dict[int, list[int]]) -> list[str]:
     return [model.names[i] for i in best]
 
 
-def _lock_configuration(full, pin, locked: list[str], lock_positions, source):
-    positions = {} if lock_positions is None else lock_positions
-    if not isinstance(positions, Mapping):
-        raise ArgumentTypeError(
-            "lock_positions must be a dict (joint name -> position), got "
-            f"{type(positions).__name__}"
-        )
-    for name in positions:
-        if name not in locked:
-            raise ArgumentError(
-                f"lock_positions names {name!r}, which is not a locked joint of "
-                f"{source!r}; the locked joints are {locked}"
-            )
+def _lock_configuration(full, pin, locked: list[str], lock_positions):
+    positions = check_mapping(lock_positions, "lock_positions", allowed=locked)
     q = pin.neutral(full)
     held = {}
     for name in locked:
@@ -567,7 +565,7 @@ def describe_robot(
     ]
     kinds = _check_types(full, kept, source)
     _check_mimic_and_passive(full, kept, _joints_xml(root), source)
-    qref, held = _lock_configuration(full, pin, locked, lock_positions, source)
+    qref, held = _lock_configuration(full, pin, locked, lock_positions)
     ids = [full.getJointId(name) for name in locked]
     model = pin.buildReducedModel(full, ids, qref) if ids else full.copy()
     _check_chain(model, source)

@@ -69,6 +69,10 @@ class ChainDynamics:
         The gravity torques, ``n x 1``.
     frame_position : sympy.Matrix or None
         The world position of the output frame, ``3 x 1``, when one was asked.
+
+    Examples
+    --------
+    See :func:`chain_dynamics`.
     """
 
     q: tuple
@@ -330,6 +334,17 @@ def symbolic_robot(
         route takes (4 rigid joints, 3 flexible ones); for an unknown frame.
     RelativeDegreeError
         If ``frame`` does not move with the joints.
+
+    Examples
+    --------
+    >>> from zdcontrol.model.urdf_source import describe_robot, read_urdf
+    >>> from zdcontrol.plants import example_urdf
+    >>> path = example_urdf("ur5")
+    >>> robot = describe_robot(read_urdf(path), str(path),
+    ...                        joints=["shoulder_lift_joint", "elbow_joint"])
+    >>> arm = symbolic_robot(robot, stiffness=[300, 200], motor_inertia=[0.5, 0.4])
+    >>> arm.nstates, arm.inputs
+    (8, ('u_shoulder_lift_joint', 'u_elbow_joint'))
     """
     n = description.model.nv
     flexible = stiffness is not None or motor_inertia is not None
