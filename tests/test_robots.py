@@ -580,6 +580,42 @@ def test_pickle_rebuilds_the_same_numbers(panda):
         np.testing.assert_array_equal(panda.dynamics(x, u), copy.dynamics(x, u))
 
 
+def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
+    """The per-state cache of the frame kinematics gives the numbers of a cold call."""
+    states = _random_states(ur5, 3, seed=16)
+    cold = []
+    for x in states:
+        fresh = pickle.loads(pickle.dumps(ur5))  # its own, empty cache
+        cold.append((fresh.design_terms(x), fresh.inverse_dynamics(x, [1.0, 0, 0])))
+    for _ in range(2):  # hits, misses, interleaved
+        for x, (terms, u) in zip(states, cold, strict=True):
+            again = ur5.design_terms(x)
+            np.testing.assert_array_equal(again.drift, terms.drift)
+            np.testing.assert_array_equal(again.decoupling, terms.decoupling)
+            np.testing.assert_array_equal(again.chain, terms.chain)
+            np.testing.assert_array_equal(ur5.inverse_dynamics(x, [1.0, 0, 0]), u)
+    x = states[0].copy()
+    first = ur5.output(x)
+    x[0] += 0.1  # the same array, changed in place: not a cache hit
+    assert not np.array_equal(ur5.output(x), first)
+
+
+def test_threads_give_the_serial_numbers(panda):
+    from concurrent.futures import ThreadPoolExecutor
+
+    states = _random_states(panda, 40, seed=17)
+
+    def evaluate(x):
+        return panda.inverse_dynamics(x, [0.2, -0.1, 0.3]), panda.design_terms(x).drift
+
+    serial = [evaluate(x) for x in states]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(evaluate, states))
+    for (u, d), (ut, dt) in zip(serial, threaded, strict=True):
+        np.testing.assert_array_equal(u, ut)
+        np.testing.assert_array_equal(d, dt)
+
+
 def test_gravity_option_changes_the_gravity_torque(urdfs):
     up = zd.plants.from_urdf(urdfs["spatial"], gravity=[0, 0, 9.81])
     down = zd.plants.from_urdf(urdfs["spatial"])

@@ -312,6 +312,8 @@ def test_bad_states(spatial_model, method):
         call(["a"] * 6, *extra)
     with pytest.raises(zd.ArgumentTypeError):
         call(np.zeros(6) + 0j, *extra)
+    with pytest.raises(zd.ArgumentTypeError, match="real numbers"):
+        call([True, False, True, False, True, False], *extra)
 
 
 def test_continuous_pair_at_the_origin(folder):
@@ -333,6 +335,8 @@ def test_bad_inverse_dynamics_arguments(spatial_model):
         spatial_model.inverse_dynamics(x, [0, 0, 0], damping=1.0)
     with pytest.raises(zd.ArgumentError, match="u needs 3 entries"):
         spatial_model.dynamics(x, [1.0])
+    with pytest.raises(zd.ArgumentTypeError, match="u must be an array of real"):
+        spatial_model.dynamics(x, [True, True, False])
     with pytest.raises(zd.ArgumentError, match="positions needs 3 entries"):
         spatial_model.state([0.1])
 

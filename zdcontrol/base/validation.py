@@ -196,7 +196,7 @@ def check_real_array(
     Parameters
     ----------
     value : array_like
-        Numbers (no strings, no complex values, no ``None``).
+        Numbers (no strings, booleans, complex values or ``None``).
     name : str
         The argument's name, for the message.
     ndim : int, optional
@@ -220,6 +220,10 @@ def check_real_array(
     --------
     >>> check_real_array([0, 1, 2], "timepts", ndim=1)
     array([0., 1., 2.])
+    >>> check_real_array([True, False], "x0")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentTypeError: x0 must be an array of real numbers, ...
     >>> check_real_array([0, float("nan")], "timepts")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -231,7 +235,7 @@ def check_real_array(
         raise ArgumentTypeError(
             f"{name} must be an array of real numbers, got {type(value).__name__}"
         ) from exc
-    if raw.dtype.kind not in "biuf" or (raw.dtype.kind == "b" and raw.ndim == 0):
+    if raw.dtype.kind not in "iuf":
         raise ArgumentTypeError(
             f"{name} must be an array of real numbers, got {type(value).__name__}"
             f" of dtype {raw.dtype}"
