@@ -130,35 +130,54 @@ def test_mimic_joint_is_refused_with_the_joints_to_keep(build):
     assert "joints=['panda_joint1'" in str(info.value)
 
 
+def _transmission(joint_name: str) -> str:
+    return (
+        f'<transmission name="{joint_name}_trans"><joint name="{joint_name}"/>'
+        f'<actuator name="{joint_name}_motor"/></transmission>'
+    )
+
+
 @pytest.mark.parametrize("build", BOTH)
 def test_passive_joint_is_refused(build, folder):
     text = _arm(
         link("a", 1.0, (0.2, 0, 0), ROD),
         link("b", 1.0, (0.2, 0, 0), ROD),
         joint("motor", "revolute", "base", "a", axis=(0, 1, 0)),
-        joint(
-            "free",
-            "revolute",
-            "a",
-            "b",
-            xyz=(0.4, 0, 0),
-            axis=(0, 1, 0),
-            limit=(-1, 1, 0.0, 1),
-        ),
+        joint("free", "revolute", "a", "b", xyz=(0.4, 0, 0), axis=(0, 1, 0)),
+        _transmission("motor"),
     )
     path = write(folder, "passive", text)
     with pytest.raises(
-        zd.ModelError, match=r"effort limit 0.*passive.*joints=\['motor'\]"
+        zd.ModelError, match=r"'free'.*no <transmission>.*passive.*joints=\['motor'\]"
     ):
         build(path)
+    assert zd.plants.from_urdf(path, joints=["motor"]).joints == ("motor",)
+
+
+def test_zero_limits_read_as_no_limit(folder):
+    text = _arm(
+        link("a", 1.0, (0.2, 0, 0), ROD),
+        joint(
+            "hinge", "revolute", "base", "a", axis=(0, 1, 0), limit=(-1, 1, 0.0, 0.0)
+        ),
+    )
+    model = zd.plants.from_urdf(write(folder, "zero_limits", text))
+    np.testing.assert_array_equal(model.torque_limits, [np.inf])
+    np.testing.assert_array_equal(model.velocity_limits, [np.inf])
+    np.testing.assert_array_equal(model.position_limits, ([-1.0], [1.0]))
+    pendulum = zd.plants.from_urdf(zd.plants.example_urdf("double_pendulum"))
+    np.testing.assert_array_equal(pendulum.torque_limits, [np.inf, np.inf])
 
 
 def test_coulomb_friction_warns_once_and_is_left_out():
     path = zd.plants.example_urdf("z1")
+    with pytest.raises(zd.ModelError, match=r"'jointGripper' .*no <transmission>"):
+        zd.plants.from_urdf(path)
+    arm = [f"joint{k}" for k in range(1, 7)]
     with pytest.warns(zd.ModelWarning, match="Coulomb friction") as caught:
-        model = zd.plants.from_urdf(path)
+        model = zd.plants.from_urdf(path, joints=arm)
     assert caught[0].filename == __file__
-    np.testing.assert_array_equal(model.damping, [1, 2, 1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(model.damping, [1, 2, 1, 1, 1, 1])
     import pickle
 
     with warnings.catch_warnings():

@@ -8,8 +8,6 @@ dynamics, ``computeMinverse`` for ``M^-1``, frame Jacobians and the frame's
 classical acceleration for ``J`` and ``Jdot v``); no rigid-body algorithm is
 written here. ``D`` is the viscous damping of the URDF's joints.
 
-State, inputs and outputs
--------------------------
 The state is Pinocchio's configuration ``q`` followed by the joint
 velocities ``v``: a revolute or prismatic joint has one entry of ``q``, a
 continuous joint two, ``(cos theta, sin theta)``, so that ``nq >= nv``; the
@@ -231,14 +229,15 @@ class RobotModel(Model):
     def torque_limits(self) -> np.ndarray:
         """The URDF's effort limits, one per input (``inf`` where none is given).
 
-        The saturation of the inputs: ``|u_j| <= torque_limits[j]``.
+        The saturation of the inputs: ``|u_j| <= torque_limits[j]``. A limit
+        of 0 (what URDF authors write when they give none) reads as ``inf``.
         """
-        return np.array(self.pin_model.effortLimit, dtype=float)
+        return _given(self.pin_model.effortLimit)
 
     @property
     def velocity_limits(self) -> np.ndarray:
-        """The URDF's velocity limits, one per joint (``inf`` where none)."""
-        return np.array(self.pin_model.velocityLimit, dtype=float)
+        """The URDF's velocity limits, one per joint (``inf`` where none or 0)."""
+        return _given(self.pin_model.velocityLimit)
 
     @property
     def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -1014,6 +1013,12 @@ class RobotModel(Model):
             f"RobotModel(name={self.name!r}, joints={list(self.joints)}, "
             f"nq={self.nq}, nv={self.nv}, output={output})"
         )
+
+
+def _given(limits) -> np.ndarray:
+    values = np.array(limits, dtype=float)
+    values[values == 0] = np.inf
+    return values
 
 
 def _rebuild(text: str, source: str, options: dict, frame, name) -> RobotModel:

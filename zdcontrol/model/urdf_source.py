@@ -12,7 +12,10 @@ one serial chain from a fixed base, each driven by its own motor. Refused,
 each with a :class:`~zdcontrol.ModelError` that says why and what to do: a
 floating or planar joint, a tree of joints (the limbs of a humanoid or a
 quadruped, the fingers of a gripper: select one chain with ``joints=``), a
-joint that mimics another, a passive joint (a URDF effort limit of 0).
+joint that mimics another (a ``<mimic>`` element), a passive joint (when the
+URDF declares ``<transmission>`` elements, a joint that none of them drives).
+An effort or velocity limit of 0, which URDF authors write when they give
+none, is read as no limit.
 """
 
 from __future__ import annotations
@@ -247,29 +250,25 @@ def _parse(text: str, source: str):
 
 
 @dataclass(frozen=True)
-class _JointXML:
-    name: str
-    kind: str
-    parent: str
-    child: str
-    mimic: str | None
+class _Actuation:
+    """What the URDF's XML says about who drives each joint."""
+
+    mimics: dict[str, str]  # joint -> the joint it mimics
+    transmitted: frozenset[str] | None  # joints with a <transmission>, if any
 
 
-def _joints_xml(root: ET.Element) -> dict[str, _JointXML]:
-    joints = {}
+def _actuation(root: ET.Element) -> _Actuation:
+    mimics = {}
     for element in root.iter("joint"):
-        name = element.get("name", "")
-        parent = element.find("parent")
-        child = element.find("child")
         mimic = element.find("mimic")
-        joints[name] = _JointXML(
-            name,
-            element.get("type", ""),
-            "" if parent is None else parent.get("link", ""),
-            "" if child is None else child.get("link", ""),
-            None if mimic is None else mimic.get("joint", ""),
-        )
-    return joints
+        if mimic is not None:
+            mimics[element.get("name", "")] = mimic.get("joint", "")
+    transmitted = {
+        joint.get("name", "")
+        for transmission in root.iter("transmission")
+        for joint in transmission.iter("joint")
+    }
+    return _Actuation(mimics, frozenset(transmitted) if transmitted else None)
 
 
 @dataclass(frozen=True)
@@ -392,25 +391,22 @@ def _check_types(full, kept: list[str], source: str) -> list[str]:
     return kinds
 
 
-def _check_mimic_and_passive(full, kept: list[str], xml: dict, source: str) -> None:
+def _check_mimic_and_passive(kept: list[str], actuation: _Actuation, source: str):
     for name in kept:
-        mimic = xml[name].mimic if name in xml else None
-        if mimic is not None:
-            others = [n for n in kept if n != name]
+        others = [n for n in kept if n != name]
+        if name in actuation.mimics:
             raise ModelError(
-                f"joint {name!r} of {source!r} mimics joint {mimic!r} (a <mimic> "
-                "element): it is driven by another joint, not by its own motor, and "
-                "the URDF models give every joint its own torque. Lock it: pass "
-                f"joints={others}"
+                f"joint {name!r} of {source!r} mimics joint "
+                f"{actuation.mimics[name]!r} (a <mimic> element): it is driven by "
+                "another joint, not by its own motor, and the URDF models give every "
+                f"joint its own torque. Lock it: pass joints={others}"
             )
-        effort = full.effortLimit[full.joints[full.getJointId(name)].idx_v]
-        if effort == 0.0:
-            others = [n for n in kept if n != name]
+        if actuation.transmitted is not None and name not in actuation.transmitted:
             raise ModelError(
-                f"joint {name!r} of {source!r} has the effort limit 0 in the URDF: a "
-                "passive joint, which no motor drives, while the URDF models give "
-                "every joint its own torque (an underactuated arm is not supported). "
-                f"Lock it: pass joints={others}, or give it a positive effort limit"
+                f"joint {name!r} of {source!r} has no <transmission> while other "
+                "joints have one: a passive joint, which no motor drives, while the "
+                "URDF models give every joint its own torque (an underactuated arm "
+                f"is not supported). Lock it: pass joints={others}"
             )
 
 
@@ -564,7 +560,7 @@ def describe_robot(
         full.names[i] for i in range(1, full.njoints) if full.names[i] not in kept
     ]
     kinds = _check_types(full, kept, source)
-    _check_mimic_and_passive(full, kept, _joints_xml(root), source)
+    _check_mimic_and_passive(kept, _actuation(root), source)
     qref, held = _lock_configuration(full, pin, locked, lock_positions)
     ids = [full.getJointId(name) for name in locked]
     model = pin.buildReducedModel(full, ids, qref) if ids else full.copy()
