@@ -144,7 +144,8 @@ def from_urdf(
         The joints to keep, each driven by its own torque; every other
         movable joint is locked. Default: every movable joint. The kept joints
         must form one serial chain of revolute, continuous and prismatic
-        joints, none of them mimic or passive.
+        joints, none of them mimic (``<mimic>``) or passive (no
+        ``<transmission>`` drives it while the URDF declares some).
     lock_positions : mapping of str to float, optional
         Where a locked joint is held (rad or m); default 0, or the nearest
         limit when 0 is outside the joint's limits.
