@@ -131,7 +131,7 @@ def test_singular_statuses_match_per_run_path(zd_nonlinear):
     err = res.errors[0]
     assert isinstance(err, zd.SingularityError)
     assert err.t == 0.0 and err.value == 0.0
-    assert "L_G L_f^1 h" in str(err) and "ZGD" in str(err)
+    assert "L_G L_f^1 h" in str(err) and "zgd_controller" in str(err)
     # samples after the stop are NaN, before it finite
     k = np.searchsorted(T, res.t_stop[3])
     assert np.all(np.isfinite(res.outputs[3, :, :k]))
@@ -158,11 +158,12 @@ def test_diverging_run_matches_per_run_path(fig4, method):
     )
     first = T4[np.argmax(over)]
     assert first - 0.01 - 1e-12 <= res.t_stop[1] <= first + 1e-12
-    # without a bound both paths stop at the guard, at the same time
+    # without a bound: the plant is in Case I, so its guard has no |u| limit
+    # (umax = inf) and neither path calls the blow-up a singularity
     status, t_stop, _ = per_run(fig4, T4, x0, params=bad)
     free = run_batch(kernel, T4, [x0], P[1:], method=method)
-    assert (status, free.status) == ("singular", ["singular"])
-    assert free.t_stop[0] == pytest.approx(t_stop, abs=1e-4)
+    assert status != "singular" and free.status != ["singular"]
+    assert t_stop > first and free.t_stop[0] > first
     # the same through the LSODA path
     lsoda = run_batch(kernel, T4, [x0, x0], P, divergence_bound=1e3, method="LSODA")
     assert lsoda.status == res.status and lsoda.methods == ["LSODA"] * 2

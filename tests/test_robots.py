@@ -246,7 +246,7 @@ def test_continuous_joints_match_revolute_ones(urdfs):
     cont = zd.plants.from_urdf(urdfs["spatial_cont"])
     rev = zd.plants.from_urdf(urdfs["spatial"])
     assert (cont.nq, cont.nv) == (5, 3)
-    assert cont.state_names == (
+    assert tuple(cont.state_names) == (
         "base_yaw_cos",
         "base_yaw_sin",
         "shoulder_pitch",
@@ -295,7 +295,7 @@ def test_continuous_pairs_are_normalized(urdfs):
 def test_kinova_dimensions_and_names():
     kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
     assert (kinova.nq, kinova.nv, kinova.nstates) == (9, 6, 15)
-    assert kinova.state_names[:3] == (
+    assert tuple(kinova.state_names[:3]) == (
         "j2s6s200_joint_1_cos",
         "j2s6s200_joint_1_sin",
         "j2s6s200_joint_2",
@@ -553,7 +553,7 @@ def test_names_from_odd_joint_names(tmp_path):
         joint("lambda", "revolute", "a", "b", xyz=(0.4, 0, 0), axis=(0, 1, 0)),
     )
     model = zd.plants.from_urdf(write(tmp_path, "odd", text))
-    assert model.state_names == ("j2nd_joint", "jlambda", "dj2nd_joint", "djlambda")
+    assert tuple(model.state_names) == ("j2nd_joint", "jlambda", "dj2nd_joint", "djlambda")
     assert model.inputs == ("tau_j2nd_joint", "tau_jlambda")
     assert model.name == "odd robot"
     clash = robot(
@@ -565,7 +565,7 @@ def test_names_from_odd_joint_names(tmp_path):
         joint("dy", "revolute", "a", "b", xyz=(0.4, 0, 0), axis=(0, 1, 0)),
     )
     numbered = zd.plants.from_urdf(write(tmp_path, "clash", clash))
-    assert numbered.state_names == ("q1", "q2", "dq1", "dq2")
+    assert tuple(numbered.state_names) == ("q1", "q2", "dq1", "dq2")
     assert numbered.inputs == ("tau1", "tau2")
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
+import sympy as sp
 from scipy.linalg import lapack
 
 from ..base.validation import check_choice, check_real, check_real_array
@@ -46,7 +47,9 @@ from ..exceptions import (
     SingularityError,
 )
 from .base import Model
+from .robot_design import RobotAlgebra, RobotDecoupling, decoupling_case
 from .robot_names import output_names, robot_names
+from .structure import VectorRelativeDegree, vector_relative_degree
 from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
 
 __all__ = ["REDUNDANCY", "DecouplingConditioning", "DesignTerms", "RobotModel"]
@@ -160,6 +163,9 @@ class RobotModel(Model):
         positions.
     name : str, optional
         Model name (default the URDF's robot name).
+    null_damping : float, default 1.0
+        ``k >= 0`` (1/s): the damping of a redundant arm's self-motion in
+        the exact solve of its laws (see :meth:`exact_torque`).
 
     Raises
     ------
@@ -177,12 +183,15 @@ class RobotModel(Model):
     (6, 6, 3, ('tau_shoulder_pan_joint', 'tau_shoulder_lift_joint'))
     """
 
+    symbolic = False
+
     def __init__(
         self,
         description: RobotDescription,
         *,
         frame: str | None = None,
         name: str | None = None,
+        null_damping: float = 1.0,
     ):
         pin = self._pin = pinocchio()
         self.description = description
@@ -200,9 +209,11 @@ class RobotModel(Model):
         self._frame_id = None if frame is None else self._find_frame(frame)
         p = self.nv if frame is None else 3
         self._names = robot_names(self.joints, description.continuous, p)
-        self.state_names = self._names.states
+        self.states = tuple(sp.Symbol(n, real=True) for n in self._names.states)
         self.inputs = self._names.inputs
         self.output_names = output_names(p)
+        self.params: dict = {}
+        self.null_damping = check_real(null_damping, "null_damping", low=0.0)
 
     # -- the model interface --------------------------------------------------
     @property
@@ -850,9 +861,186 @@ class RobotModel(Model):
         )
         return DecouplingConditioning(rank, sigma, condition, tol, statement)
 
+    # -- the design core's interface -----------------------------------------
+    def lie(self, i: int, k: int):
+        """``x -> L_f^k h_i(x)`` for ``k = 0, 1, 2`` (see :meth:`Model.lie
+        <zdcontrol.model.base.Model.lie>`): ``y_i``, ``dy_i/dt``, the drift.
+
+        Parameters
+        ----------
+        i, k : int
+            The output (from 0) and the order (every output has degree 2).
+
+        Returns
+        -------
+        callable
+        """
+        self._check_term(i, k, 2)
+        if k == 2:
+            return lambda x: float(self._terms(_float(x)).drift[i])
+        return lambda x: float(self._chain(_float(x))[k][i])
+
+    def lie_coupling(self, i: int, k: int):
+        """``x -> L_G L_f^k h_i(x)``: zero for ``k = 0``, row ``i`` of ``A`` for ``k = 1``.
+
+        Parameters
+        ----------
+        i, k : int
+            The output (from 0) and the order ``k < 2``.
+
+        Returns
+        -------
+        callable
+            ``x -> array (m,)``.
+        """
+        self._check_term(i, k, 1)
+        if k == 0:
+            return lambda x: np.zeros(self.nv)
+        return lambda x: self._terms(_float(x)).decoupling[i].copy()
+
+    def output_function(self, i: int):
+        """``x -> h_i(x)``: a joint position or a frame coordinate.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+
+        Returns
+        -------
+        callable
+        """
+        self._check_term(i, 0, 0)
+        return lambda x: float(self._output(_float(x))[i])
+
+    def _check_term(self, i, k, top: int) -> None:
+        for value, what, bound in ((i, "i", self.noutputs - 1), (k, "k", top)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                raise ArgumentTypeError(f"{what} must be an int, got {value!r}")
+            if not 0 <= value <= bound:
+                raise ArgumentError(
+                    f"{what} = {value} is outside 0..{bound} for {self.name} "
+                    "(outputs from 0; every output has relative degree 2)"
+                )
+
+    def design_values(self, x, degrees):
+        """Every design term at one state in one Pinocchio pass.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The state ``[q, v]``.
+        degrees : tuple of int
+            The relative degrees (2 for every output).
+
+        Returns
+        -------
+        outputs, chains, drift, A
+            As :meth:`Model.design_values
+            <zdcontrol.model.base.Model.design_values>`; ``A`` is a
+            :class:`~zdcontrol.model.robot_design.RobotDecoupling` (numpy
+            reads it as the matrix).
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> y, chains, drift, A = arm.design_values(arm.state([0, -1, 1, 0, 1, 0]),
+        ...                                         (2, 2, 2))
+        >>> y.shape, len(chains), np.asarray(A).shape
+        ((3,), 3, (3, 6))
+        """
+        state = _float(x)
+        terms = self._terms(state)
+        chain = terms.chain
+        A = RobotDecoupling(terms.decoupling, state, terms.drift)
+        return chain[:, 0], tuple(chain), terms.drift, A
+
+    def algebra(self) -> RobotAlgebra:
+        """The algebra of the laws: the exact solve is the inverse dynamics.
+
+        Returns
+        -------
+        RobotAlgebra
+        """
+        return RobotAlgebra(self)
+
+    def exact_torque(self, x, acceleration) -> np.ndarray:
+        """The torque of the laws' exact solve: :meth:`inverse_dynamics` unchecked.
+
+        Joint outputs the computed torque; a frame the minimum-norm joint
+        acceleration with the self-motion damped at the rate
+        :attr:`null_damping` (``redundancy="acceleration"``).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The state (float, not checked).
+        acceleration : numpy.ndarray
+            The wanted ``d2y/dt2``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Raises
+        ------
+        SingularityError
+            At a kinematic singularity (``t`` NaN).
+        """
+        return self._inverse_dynamics(
+            x, acceleration, "acceleration", self.null_damping
+        )
+
+    def sample_states(self, count: int = 16) -> np.ndarray:
+        """Seeded configurations within the joint limits (in ``[-pi, pi]``), at rest.
+
+        Parameters
+        ----------
+        count : int, default 16
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(count, nq + nv)``.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> zd.plants.from_urdf(zd.plants.example_urdf("ur5")).sample_states(2).shape
+        (2, 12)
+        """
+        return np.array(self._sample_states(count))
+
+    def decoupling_case(self) -> tuple[int, str] | None:
+        """The Case from the physics (:func:`~zdcontrol.model.robot_design.decoupling_case`).
+
+        Returns
+        -------
+        tuple of (int, str) or None
+        """
+        return decoupling_case(self)
+
+    def vector_relative_degree(self) -> VectorRelativeDegree:
+        """The structure: degree 2 per output, ``A`` numeric (see :func:`vector_relative_degree`).
+
+        Returns
+        -------
+        VectorRelativeDegree
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> vrd = arm.vector_relative_degree()
+        >>> vrd.degrees, vrd.rank, vrd.case
+        ((2, 2, 2), 3, 2)
+        """
+        return vector_relative_degree(self)
+
     # -- linearization --------------------------------------------------------
     def jacobians(
-        self, xeq=None, ueq=None
+        self, xeq=None, ueq=None, params=None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact Jacobians ``(A, B, C)`` at an operating point (ABA derivatives).
 
@@ -867,6 +1055,8 @@ class RobotModel(Model):
         ueq : array_like, optional
             The torques (default the torque that holds ``xeq`` with zero
             acceleration, ``RNEA(q, v, 0) + D v``: an equilibrium when ``v = 0``).
+        params : None
+            A robot model has no parameters (any override is refused).
 
         Returns
         -------
@@ -881,6 +1071,7 @@ class RobotModel(Model):
         >>> A.shape, B.shape, C.shape
         ((12, 12), (12, 6), (6, 12))
         """
+        _no_params(params)
         pin = self._pin
         x = self.state() if xeq is None else self._check_state(xeq, "xeq")
         q, v = self._split(x)
@@ -947,7 +1138,9 @@ class RobotModel(Model):
         )
 
     # -- blocks ---------------------------------------------------------------
-    def to_iosys(self, name: str | None = None) -> ct.NonlinearIOSystem:
+    def to_iosys(
+        self, params=None, name: str | None = None
+    ) -> ct.NonlinearIOSystem:
         """The plant as a python-control nonlinear I/O system.
 
         Its update and output functions call Pinocchio (ABA, forward
@@ -956,6 +1149,8 @@ class RobotModel(Model):
 
         Parameters
         ----------
+        params : None
+            A robot model has no parameters (any override is refused).
         name : str, optional
             Block name (default the model name).
 
@@ -976,6 +1171,7 @@ class RobotModel(Model):
         >>> bool(np.allclose(resp.states[:, -1], x0, atol=1e-8))
         True
         """
+        _no_params(params)
         if name is not None and not isinstance(name, str):
             raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
 
@@ -1004,6 +1200,7 @@ class RobotModel(Model):
                 self.description.options(),
                 self.frame,
                 self.name,
+                self.null_damping,
             ),
         )
 
@@ -1015,14 +1212,28 @@ class RobotModel(Model):
         )
 
 
+def _float(x) -> np.ndarray:
+    return np.asarray(x, dtype=float).ravel()
+
+
+def _no_params(params) -> None:
+    if params:
+        raise ArgumentError(
+            f"a robot model has no parameters to override, got {dict(params)!r}; "
+            "build another model with from_urdf (gravity=, damping=, joints=)"
+        )
+
+
 def _given(limits) -> np.ndarray:
     values = np.array(limits, dtype=float)
     values[values == 0] = np.inf
     return values
 
 
-def _rebuild(text: str, source: str, options: dict, frame, name) -> RobotModel:
+def _rebuild(
+    text: str, source: str, options: dict, frame, name, null_damping: float
+) -> RobotModel:
     with warnings.catch_warnings():  # warned when the model was first built
         warnings.simplefilter("ignore", ModelWarning)
         description = describe_robot(text, source, **options)
-    return RobotModel(description, frame=frame, name=name)
+    return RobotModel(description, frame=frame, name=name, null_damping=null_damping)

@@ -120,6 +120,7 @@ def from_urdf(
     gravity=None,
     damping=None,
     name: str | None = None,
+    null_damping: float = 1.0,
 ) -> RobotModel:
     """A robot arm from its URDF, evaluated numerically by Pinocchio.
 
@@ -156,6 +157,11 @@ def from_urdf(
         ``<dynamics damping>`` (0 where none).
     name : str, optional
         Model name; default the URDF's robot name.
+    null_damping : float, default 1.0
+        ``k >= 0`` (1/s): the ZD laws of a frame output damp the self-motion
+        of a redundant arm (the joint motions that do not move the frame, its
+        zero dynamics) at this rate (see
+        :meth:`~zdcontrol.model.robot.RobotModel.exact_torque`).
 
     Returns
     -------
@@ -192,7 +198,9 @@ def from_urdf(
     array([87., 87., 87., 87., 12., 12., 12.])
     """
     description = _described(path, name, joints, lock_positions, gravity, damping)
-    return RobotModel(description, frame=frame, name=name)
+    return RobotModel(
+        description, frame=frame, name=name, null_damping=null_damping
+    )
 
 
 def _described(path, name, joints, lock_positions, gravity, damping):
