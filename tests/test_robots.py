@@ -553,7 +553,12 @@ def test_names_from_odd_joint_names(tmp_path):
         joint("lambda", "revolute", "a", "b", xyz=(0.4, 0, 0), axis=(0, 1, 0)),
     )
     model = zd.plants.from_urdf(write(tmp_path, "odd", text))
-    assert tuple(model.state_names) == ("j2nd_joint", "jlambda", "dj2nd_joint", "djlambda")
+    assert tuple(model.state_names) == (
+        "j2nd_joint",
+        "jlambda",
+        "dj2nd_joint",
+        "djlambda",
+    )
     assert model.inputs == ("tau_j2nd_joint", "tau_jlambda")
     assert model.name == "odd robot"
     clash = robot(

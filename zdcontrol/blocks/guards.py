@@ -40,9 +40,18 @@ def _where(design) -> str:
     vrd = design.structure
     square = design.system.ninputs == len(design.outputs) == 1
     label = "the DBZ set" if square else "the MIMO DBZ set, where A loses rank"
+    if design.case == 2 and vrd.singular_set is None:
+        return f"which vanishes at some states ({vrd.statement}; {label})"
     if design.case == 2:
         return f"which vanishes on {vrd.singular_set} ({label})"
     return f"which may vanish (undecided: {vrd.statement}; {label})"
+
+
+def _shown(design) -> str:
+    """`` = <determinant>`` of a symbolic model; nothing for a numeric one."""
+    if not design.system.symbolic:
+        return ""
+    return f" = {design.structure.determinant}"
 
 
 def advice(design) -> str:
@@ -71,7 +80,7 @@ def advice(design) -> str:
             "model), lower the lambdas, or start closer to the path."
         )
     return (
-        f"{what} = {design.structure.determinant}, {_where(design)}: use "
+        f"{what}{_shown(design)}, {_where(design)}: use "
         "zgd_controller, zg_controller or regularized_zd_controller, which do "
         "not divide by it, or start away from that set."
     )
@@ -92,8 +101,8 @@ def warn_dbz(design, law: str, stacklevel: int = 3) -> None:
         return
     what = divisor_name(design.degrees, design.system.ninputs)
     warnings.warn(
-        f"the {law} for {design.system.name} divides by {what} = "
-        f"{design.structure.determinant}, {_where(design)}; a simulation "
+        f"the {law} for {design.system.name} divides by {what}"
+        f"{_shown(design)}, {_where(design)}; a simulation "
         "reaching it raises SingularityError. Consider zgd_controller, "
         "zg_controller or regularized_zd_controller.",
         DBZWarning,

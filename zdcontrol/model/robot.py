@@ -881,7 +881,7 @@ class RobotModel(Model):
         return lambda x: float(self._chain(_float(x))[k][i])
 
     def lie_coupling(self, i: int, k: int):
-        """``x -> L_G L_f^k h_i(x)``: zero for ``k = 0``, row ``i`` of ``A`` for ``k = 1``.
+        """``x -> L_G L_f^k h_i(x)``: zero for ``k = 0``, row ``i`` of ``A`` for 1.
 
         Parameters
         ----------
@@ -1013,7 +1013,7 @@ class RobotModel(Model):
         return np.array(self._sample_states(count))
 
     def decoupling_case(self) -> tuple[int, str] | None:
-        """The Case from the physics (:func:`~zdcontrol.model.robot_design.decoupling_case`).
+        """The Case from the physics (see :mod:`zdcontrol.model.robot_design`).
 
         Returns
         -------
@@ -1022,7 +1022,7 @@ class RobotModel(Model):
         return decoupling_case(self)
 
     def vector_relative_degree(self) -> VectorRelativeDegree:
-        """The structure: degree 2 per output, ``A`` numeric (see :func:`vector_relative_degree`).
+        """The structure: degree 2 per output, ``A`` numeric.
 
         Returns
         -------
@@ -1138,9 +1138,7 @@ class RobotModel(Model):
         )
 
     # -- blocks ---------------------------------------------------------------
-    def to_iosys(
-        self, params=None, name: str | None = None
-    ) -> ct.NonlinearIOSystem:
+    def to_iosys(self, params=None, name: str | None = None) -> ct.NonlinearIOSystem:
         """The plant as a python-control nonlinear I/O system.
 
         Its update and output functions call Pinocchio (ABA, forward

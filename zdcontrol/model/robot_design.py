@@ -26,6 +26,7 @@ three things it gives them beyond the numbers of its design terms:
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 
 from ..exceptions import SingularityError
@@ -156,4 +157,3 @@ def decoupling_case(model) -> tuple[int, str] | None:
         "(kinematic singularities; an arm of revolute joints has them: at its "
         "farthest reach p^T J = 0)",
     )
-

@@ -198,9 +198,7 @@ def from_urdf(
     array([87., 87., 87., 87., 12., 12., 12.])
     """
     description = _described(path, name, joints, lock_positions, gravity, damping)
-    return RobotModel(
-        description, frame=frame, name=name, null_damping=null_damping
-    )
+    return RobotModel(description, frame=frame, name=name, null_damping=null_damping)
 
 
 def _described(path, name, joints, lock_positions, gravity, damping):
