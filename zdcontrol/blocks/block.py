@@ -257,24 +257,37 @@ def _guard_values(value) -> list:
     return [v for num in value.numerators for v in (value.divisor, num)]
 
 
+#: How many evaluations a numeric block keeps: python-control evaluates a
+#: static block first with inputs not yet propagated (zeros), then with the
+#: loop's signals, several times each per step.
+_MEMO = 2
+
+
 def _numeric_evaluator(design: ControllerDesign):
-    """``(t, x, u) -> LawValue`` of a numeric model's block, last call cached."""
+    """``(t, x, u) -> LawValue`` of a numeric model's block, last calls cached.
+
+    A law reads the time only through its inputs (the reference signals), so
+    the cache is keyed by the block's state and inputs.
+    """
     system = design.system
     algebra = system.algebra() or NumericAlgebra()
     n, degrees = system.nstates, design.degrees
-    sizes = [r + 1 for r in degrees]
+    cuts = np.cumsum([n, *(r + 1 for r in degrees)])
     memo: dict = {}
 
     def evaluate(t, x, u):
-        key = (float(t), tuple(np.ravel(x)), tuple(np.ravel(u)))
-        if memo.get("key") != key:
-            u = np.asarray(u, dtype=float).ravel()
+        x, u = np.ravel(x), np.asarray(u, dtype=float).ravel()
+        key = (x.tobytes(), u.tobytes())
+        value = memo.get(key)
+        if value is None:
             outputs, chains, drift, A = system.design_values(u[:n], degrees)
-            cuts = np.cumsum([n, *sizes])
             refs = tuple(tuple(u[a:b]) for a, b in pairwise(cuts))
-            terms = Terms(outputs, chains, drift, A, refs, tuple(np.ravel(x)))
-            memo["key"], memo["value"] = key, design.program(design, terms, algebra)
-        return memo["value"]
+            terms = Terms(outputs, chains, drift, A, refs, tuple(x))
+            value = design.program(design, terms, algebra)
+            if len(memo) >= _MEMO:
+                del memo[next(iter(memo))]
+            memo[key] = value
+        return value
 
     return evaluate
 

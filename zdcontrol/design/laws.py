@@ -163,10 +163,9 @@ def zd_law(design, terms: Terms, algebra, *, activation=None, integral=False):
             lam = o.lambdas[-1]
             N = N - lam * last + lam * algebra.apply(activation, last)
         numerators.append(N)
-    N = algebra.column(numerators)
-    parts, divisor = algebra.solve_parts(terms.A, N)
+    command, parts, divisor = algebra.command_parts(terms.A, algebra.column(numerators))
     return LawValue(
-        command=tuple(algebra.entries(algebra.solve(terms.A, -N))),
+        command=tuple(algebra.entries(command)),
         dynamics=_errors(terms) if integral else (),
         divisor=divisor,
         numerators=tuple(algebra.entries(parts)),

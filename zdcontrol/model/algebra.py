@@ -66,6 +66,15 @@ class Algebra:
         numerators, divisor = self.solve_parts(A, b)
         return numerators / divisor
 
+    def command_parts(self, A, N) -> tuple[Any, Any, Any]:
+        """``(solve(A, -N), numerators, divisor)`` with ``solve_parts(A, N)``'s parts.
+
+        What a dividing law needs: its command and what its guard reads. A
+        numeric algebra solves once.
+        """
+        numerators, divisor = self.solve_parts(A, N)
+        return self.solve(A, -N), numerators, divisor
+
     def damped_solve(self, A, b, eps) -> Any:
         """``A^T (A A^T + eps I)^{-1} b``, finite where ``A`` loses rank."""
         raise NotImplementedError
@@ -185,6 +194,12 @@ class NumericAlgebra(Algebra):
         """``(divisor * solve(A, b), divisor)``."""
         d = self.divisor(A)
         return d * self.solve(A, b), d
+
+    def command_parts(self, A, N) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(u, -divisor * u, divisor)`` with ``u = solve(A, -N)``: one solve."""
+        u = self.solve(A, -N)
+        d = self.divisor(A)
+        return u, -d * u, d
 
     def damped_solve(self, A, b, eps) -> np.ndarray:
         """``A^T (A A^T + eps I)^{-1} b``."""
