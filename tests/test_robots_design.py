@@ -14,7 +14,7 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
-from robot_urdfs import planar_two_link, write
+from robot_urdfs import joint, link, planar_two_link, robot, write
 
 import zdcontrol as zd
 
@@ -204,3 +204,46 @@ def test_zgd_zg_and_regularized_zd_pass_the_stretched_elbow(elbow, make):
     errors = _signals(loop, resp, "e")
     assert np.max(np.abs(errors)) < 0.05
     assert math.isclose(resp.time[-1], 1.0)
+
+
+def _ball_arm(tmp_path):
+    """Yaw, shoulder and elbow pitch, links 0.4 and 0.3 m, no offsets: the
+    tool reaches the shell 0.1 <= |p - s| <= 0.7 about the shoulder s."""
+    inertia = (0.01, 0.0, 0.0, 0.01, 0.0, 0.01)
+    text = robot(
+        "ball",
+        link("base", 1.0, (0, 0, 0.05), inertia),
+        link("turret", 1.0, (0, 0, 0.1), inertia),
+        link("upper", 1.0, (0.2, 0, 0), inertia),
+        link("fore", 1.0, (0.15, 0, 0), inertia),
+        link("tool"),
+        joint("yaw", "revolute", "base", "turret", axis=(0, 0, 1)),
+        joint("pitch", "revolute", "turret", "upper", xyz=(0, 0, 0.3), axis=(0, 1, 0)),
+        joint("elbow", "revolute", "upper", "fore", xyz=(0.4, 0, 0), axis=(0, 1, 0)),
+        joint("tool_joint", "fixed", "fore", "tool", xyz=(0.3, 0, 0)),
+    )
+    return zd.plants.from_urdf(write(tmp_path, "ball", text), frame="tool")
+
+
+def test_a_path_leaving_the_workspace_is_reported_infeasible(tmp_path):
+    arm = _ball_arm(tmp_path)
+    shoulder = np.array([0.0, 0.0, 0.3])
+    direction = np.array([0.6, 0.0, 0.8])
+    times = np.linspace(0, 2, 21)
+    radius = 0.5 + 0.2 * times  # leaves the shell |p - s| <= 0.7 after t = 1
+    points = shoulder[:, None] + direction[:, None] * radius
+    reach = arm.path_reach(times, points)
+    outside = times > 1.0 + 1e-9
+    np.testing.assert_allclose(reach.distance[~outside], 0, atol=1e-7)
+    np.testing.assert_allclose(
+        reach.distance[outside], radius[outside] - 0.7, rtol=0, atol=1e-7
+    )
+    assert reach.infeasible_intervals == [(1.1, 2.0)]
+    with pytest.raises(zd.InfeasiblePathError, match="leaves the workspace") as info:
+        arm.check_path(times, points)
+    assert isinstance(info.value, ValueError)
+    assert info.value.t == pytest.approx(1.1)
+    np.testing.assert_allclose(info.value.point, points[:, 11])
+    assert info.value.distance == pytest.approx(0.02, abs=1e-7)
+    inside = shoulder[:, None] + direction[:, None] * (0.5 + 0.1 * times)
+    assert arm.check_path(times, inside).feasible

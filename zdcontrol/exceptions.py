@@ -18,6 +18,7 @@ __all__ = [
     "DesignError",
     "DivergenceError",
     "ExpressionError",
+    "InfeasiblePathError",
     "MissingDependencyError",
     "ModelError",
     "ModelWarning",
@@ -256,6 +257,38 @@ class ReferenceSignalError(ZDControlError, ValueError):
     ...     print(str(err).split(";")[0])
     the path k*sin(t) has free symbols ['k']
     """
+
+
+class InfeasiblePathError(ZDControlError, ValueError):
+    """A desired path leaves what the output can reach (a robot's workspace).
+
+    No controller can follow it there: the analogue of the paper's
+    infeasible paths (Figures 7-8), reported before any simulation.
+
+    Parameters
+    ----------
+    message : str
+        What left the workspace, where and when, and the fix.
+    t : float
+        The first sampled time at which the path is out of reach.
+    point : array_like
+        The path's point at ``t``.
+    distance : float
+        Its distance to the nearest reachable point found.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> err = zd.InfeasiblePathError("out of reach", 1.5, [1.0, 0, 0], 0.2)
+    >>> isinstance(err, ValueError), err.t, err.distance
+    (True, 1.5, 0.2)
+    """
+
+    def __init__(self, message: str, t: float, point, distance: float):
+        super().__init__(message)
+        self.t = float(t)
+        self.point = np.asarray(point, dtype=float).copy()
+        self.distance = float(distance)
 
 
 class SimulationError(ZDControlError, RuntimeError):

@@ -49,6 +49,7 @@ from ..exceptions import (
 from .base import Model
 from .robot_design import RobotAlgebra, RobotDecoupling, decoupling_case
 from .robot_names import output_names, robot_names
+from .robot_reach import PathReach, check_path, path_reach
 from .structure import VectorRelativeDegree, vector_relative_degree
 from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
 
@@ -1037,6 +1038,58 @@ class RobotModel(Model):
         ((2, 2, 2), 3, 2)
         """
         return vector_relative_degree(self)
+
+    def path_reach(self, times, points, *, tol: float = 1e-6, seeds: int = 8):
+        """How far a sampled path is from the frame's workspace.
+
+        See :func:`~zdcontrol.model.robot_reach.path_reach` (numeric: bounded
+        inverse kinematics from seeded starts).
+
+        Parameters
+        ----------
+        times : array_like
+            Sampled times.
+        points : array_like
+            ``3 x len(times)`` positions (m).
+        tol : float, default 1e-6
+            Distance (m) above which a point is out of reach.
+        seeds : int, default 8
+            Seeded starting configurations.
+
+        Returns
+        -------
+        PathReach
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> far = np.array([[0.5, 2.0], [0.0, 0.0], [0.3, 0.3]])
+        >>> arm.path_reach([0.0, 1.0], far).infeasible_intervals
+        [(1.0, 1.0)]
+        """
+        return path_reach(self, times, points, tol=tol, seeds=seeds)
+
+    def check_path(
+        self, times, points, *, tol: float = 1e-6, seeds: int = 8
+    ) -> PathReach:
+        """Check that the frame can reach a sampled path (see :meth:`path_reach`).
+
+        Parameters
+        ----------
+        times, points, tol, seeds
+            As :meth:`path_reach`.
+
+        Returns
+        -------
+        PathReach
+
+        Raises
+        ------
+        InfeasiblePathError
+            At the first sampled time out of reach.
+        """
+        return check_path(self, times, points, tol=tol, seeds=seeds)
 
     # -- linearization --------------------------------------------------------
     def jacobians(
