@@ -139,6 +139,7 @@ def decoupling_case(model) -> tuple[int, str] | None:
     Returns
     -------
     tuple of (int, str) or None
+        The reason reads after the divisor's name (``"det A = ..."``).
 
     Examples
     --------
@@ -148,12 +149,12 @@ def decoupling_case(model) -> tuple[int, str] | None:
     1
     """
     if model.frame is None:
-        return 1, "det A = 1 / det M(q) > 0 (the mass matrix is positive definite)"
+        return 1, "= 1 / det M(q) > 0 (the mass matrix is positive definite)"
     if "prismatic" in model.description.kinds:
         return None
     return (
         2,
-        f"det(A A^T) = 0 where the Jacobian of frame {model.frame!r} loses rank "
+        f"= 0 where the Jacobian of frame {model.frame!r} loses rank "
         "(kinematic singularities; an arm of revolute joints has them: at its "
         "farthest reach p^T J = 0)",
     )
