@@ -247,3 +247,25 @@ def test_a_path_leaving_the_workspace_is_reported_infeasible(tmp_path):
     assert info.value.distance == pytest.approx(0.02, abs=1e-7)
     inside = shoulder[:, None] + direction[:, None] * (0.5 + 0.1 * times)
     assert arm.check_path(times, inside).feasible
+
+
+def test_the_lqr_baseline_designs_on_pinocchios_linearization():
+    arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+    x0 = arm.state([0.2, -1.0, 1.2, -0.5, 1.1, 0.3])
+    lqr = zd.lqr_tracker(arm, xeq=x0)
+    A, B, C = arm.jacobians(x0)
+    Q = np.zeros((15, 15))
+    Q[:12, :12] = 1e3 * C.T @ C + 1e-2 * np.eye(12)
+    Q[:12, :12] = (Q[:12, :12] + Q[:12, :12].T) / 2
+    Q[12:, 12:] = 1e5 * np.eye(3)
+    K, _, _ = ct.lqr(ct.ss(A, B, np.eye(12), 0), Q, np.eye(6), integral_action=C)
+    np.testing.assert_allclose(lqr.design.K, K, rtol=1e-8, atol=1e-8)
+    assert max(lqr.design.poles.real) < 0
+    p0 = arm.output(x0)
+    hold = zd.reference([f"{p:.17g} + 0*t" for p in p0], 0)
+    loop = zd.closed_loop(arm, lqr, hold)
+    X0 = np.concatenate([x0, np.zeros(3)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.FallbackWarning)
+        resp = zd.simulate(loop, [0, 0.25, 0.5], X0=X0, rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(_signals(loop, resp, "e"))) < 1e-8

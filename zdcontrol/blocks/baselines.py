@@ -168,6 +168,7 @@ def _static_map(A, B, C) -> np.ndarray:
 def _default_q(C: np.ndarray, integral_action: bool) -> np.ndarray:
     p, n = C.shape
     Qx = 1e3 * C.T @ C + 1e-2 * np.eye(n)
+    Qx = (Qx + Qx.T) / 2  # a BLAS product of a numeric C is symmetric to rounding
     if not integral_action:
         return Qx
     Q = np.zeros((n + p, n + p))
