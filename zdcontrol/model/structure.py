@@ -198,6 +198,10 @@ class NumericDecoupling:
     def __init__(self, system, degrees):
         self.system, self.degrees = system, tuple(degrees)
 
+    def __repr__(self) -> str:
+        p, m = len(self.degrees), self.system.ninputs
+        return f"A(x) of {self.system.name}, {p} x {m}, numeric (a callable of x)"
+
     def __call__(self, x) -> np.ndarray:
         """``A(x)``, shape ``(p, m)``."""
         return np.vstack(
@@ -219,6 +223,9 @@ class NumericDeterminant:
 
     def __init__(self, A):
         self.A = A
+
+    def __repr__(self) -> str:
+        return f"det of {self.A!r}"
 
     def __call__(self, x) -> float:
         """The determinant at ``x``."""
