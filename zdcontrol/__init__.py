@@ -84,8 +84,10 @@ if TYPE_CHECKING:
         DesignError,
         DivergenceError,
         ExpressionError,
+        InfeasiblePathError,
         MissingDependencyError,
         ModelError,
+        ModelWarning,
         OutputError,
         OutputExistsError,
         PathRangeWarning,
@@ -117,8 +119,6 @@ if TYPE_CHECKING:
 
 __version__ = "0.1.0"
 
-__version__ = "0.1.0"
-
 __all__ = [
     "AffineSystem",
     "ArgumentError",
@@ -133,12 +133,14 @@ __all__ = [
     "ExpressionError",
     "FallbackWarning",
     "Guard",
+    "InfeasiblePathError",
     "LQRDesign",
     "Linkage",
     "MIMOControllerBlock",
     "MIMODesign",
     "MissingDependencyError",
     "ModelError",
+    "ModelWarning",
     "OutputError",
     "OutputExistsError",
     "PIDDesign",
@@ -295,8 +297,10 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "DesignError",
         "DivergenceError",
         "ExpressionError",
+        "InfeasiblePathError",
         "MissingDependencyError",
         "ModelError",
+        "ModelWarning",
         "OutputError",
         "OutputExistsError",
         "PathRangeWarning",

@@ -18,8 +18,10 @@ __all__ = [
     "DesignError",
     "DivergenceError",
     "ExpressionError",
+    "InfeasiblePathError",
     "MissingDependencyError",
     "ModelError",
+    "ModelWarning",
     "OutputError",
     "OutputExistsError",
     "PathRangeWarning",
@@ -199,6 +201,20 @@ class ModelError(ZDControlError, ValueError):
     """
 
 
+class ModelWarning(UserWarning):
+    """A model leaves out part of what it was built from.
+
+    For instance the Coulomb friction of a URDF's joints, which is not a
+    smooth input-affine term (the robot models keep the viscous damping).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> issubclass(zd.ModelWarning, UserWarning)
+    True
+    """
+
+
 class ExpressionError(ModelError):
     """A string or sympy expression is not one zdcontrol accepts.
 
@@ -267,6 +283,38 @@ class ReferenceSignalError(ZDControlError, ValueError):
     >>> fix
     'a reference may depend on t only (substitute numbers for the other symbols)'
     """
+
+
+class InfeasiblePathError(ZDControlError, ValueError):
+    """A desired path leaves what the output can reach (a robot's workspace).
+
+    No controller can follow it there: the analogue of the paper's
+    infeasible paths (Figures 7-8), reported before any simulation.
+
+    Parameters
+    ----------
+    message : str
+        What left the workspace, where and when, and the fix.
+    t : float
+        The first sampled time at which the path is out of reach.
+    point : array_like
+        The path's point at ``t``.
+    distance : float
+        Its distance to the nearest reachable point found.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> err = zd.InfeasiblePathError("out of reach", 1.5, [1.0, 0, 0], 0.2)
+    >>> isinstance(err, ValueError), err.t, err.distance
+    (True, 1.5, 0.2)
+    """
+
+    def __init__(self, message: str, t: float, point, distance: float):
+        super().__init__(message)
+        self.t = float(t)
+        self.point = np.asarray(point, dtype=float).copy()
+        self.distance = float(distance)
 
 
 class SimulationError(ZDControlError, RuntimeError):
