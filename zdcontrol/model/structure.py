@@ -17,6 +17,7 @@ from ..exceptions import (
 from ..symbolic.lie import _SEED, _exact_floats, _exact_values, is_zero, tidy
 from .base import is_model
 from .cases import classify_decoupling
+from .couplings import coupling_decision, generic_rank
 
 __all__ = ["RelativeDegree", "VectorRelativeDegree", "vector_relative_degree"]
 
@@ -110,21 +111,12 @@ def find_relative_degree(system) -> RelativeDegree:
     values = dict(system.params)
     notes = []
     for k in range(system.nstates):
-        entries = list(system._lie_g_raw(k))
-        zero = [_zero_at(e, values) for e in entries]
-        if all(zero):
-            if not all(is_zero(e) for e in entries):
-                used = sorted(
-                    set().union(*(e.free_symbols for e in entries)) & set(values),
-                    key=str,
-                )
-                shown = ", ".join(f"{p} = {values[p]!r}" for p in used)
-                term = system.lie_g(k)
-                notes.append(
-                    f"L_G L_f^{k} h = {term} is zero at the parameter values {shown}"
-                )
+        decision = coupling_decision(system, 0, k, system._lie_g_raw(k))
+        notes += [decision.note] if decision.note else []
+        if decision.zero:
             continue
-        term = system.lie_g(k)
+        term = decision.row.applyfunc(tidy)
+        term = term[0, 0] if system.ninputs == 1 else term
         scalar = term if system.ninputs == 1 else sum(e**2 for e in term)
         case, dbz, verdict = classify_decoupling(scalar, system.states, values)
         statement = "; ".join([*notes, f"L_G L_f^{k} h {verdict}"])
@@ -285,13 +277,14 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
             "assigned independently; drop outputs or add inputs"
         )
     values = dict(system.params)
-    degrees, rows = [], []
+    degrees, rows, notes = [], [], []
     for i in range(p):
         for k in range(n):
-            row = _lie_g_row(system, i, k)
-            if not all(_zero_at(e, values) for e in row):
+            decision = coupling_decision(system, i, k, _lie_g_row(system, i, k))
+            notes += [decision.note] if decision.note else []
+            if not decision.zero:
                 degrees.append(k + 1)
-                rows.append(row.applyfunc(tidy))
+                rows.append(decision.row.applyfunc(tidy))
                 break
         else:
             raise RelativeDegreeError(
@@ -302,7 +295,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
                 "choose another output"
             )
     A = sp.Matrix.vstack(*rows)
-    rank = _generic_rank(system, A)
+    rank = generic_rank(system, degrees, A)
     if rank < p:
         raise RelativeDegreeError(
             f"the decoupling matrix of {system.name} (degrees {tuple(degrees)}) has "
@@ -321,7 +314,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
         case=case,
         singular_set=singular,
         determinant=det,
-        statement=f"{what} {verdict}",
+        statement="; ".join([*notes, f"{what} {verdict}"]),
     )
 
 

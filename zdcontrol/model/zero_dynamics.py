@@ -210,7 +210,7 @@ def _normal_form(system, degrees) -> dict | None:
         eqs = [sp.Eq(e, 0) for e in xi] + [
             sp.Eq(e, s) for e, s in zip(eta, etas, strict=True)
         ]
-        solution = sp.solve(eqs, list(system.states), dict=True)
+        solution = sp.solve(eqs, list(system.states), dict=True, rational=False)
         if solution:
             form["zero_dynamics"] = [
                 sp.simplify(e.xreplace(solution[0])) for e in form["eta_dot"]

@@ -21,7 +21,7 @@ from ..exceptions import (
 )
 from .parsing import MAX_ORDER, check_expression, to_expression
 
-__all__ = ["is_zero", "lie_derivative"]
+__all__ = ["is_zero", "lie_derivative", "lie_step"]
 
 _SEED = 20231605
 
@@ -118,6 +118,41 @@ def lie_derivative(expr, field: Sequence, states: Sequence, k: int = 1) -> sp.Ex
             sum(sp.diff(result, s) * fi for s, fi in zip(syms, vector, strict=True))
         )
     return result
+
+
+def lie_step(expr: sp.Expr, field: Sequence, states: Sequence) -> sp.Expr:
+    """One Lie derivative ``dexpr/dx . field``, expanded when polynomial.
+
+    Polynomial results are expanded (their size stays the number of
+    monomials); rational and transcendental ones are kept as sums of
+    products, since expanding a field like ``M(q)^-1`` blows up.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    field : sequence of sympy.Expr
+        One entry per state.
+    states : sequence of sympy.Symbol
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> lie_step((x1 + x2)**2, [x2, -x1], [x1, x2])
+    -2*x1**2 + 2*x2**2
+    """
+    result = sp.Add(
+        *(
+            sp.diff(expr, x) * fx
+            for x, fx in zip(states, field, strict=True)
+            if fx != 0 and expr.has(x)
+        )
+    )
+    return sp.expand(result) if result.is_polynomial(*states) else result
 
 
 def check_order(k) -> int:

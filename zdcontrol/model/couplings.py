@@ -1,0 +1,383 @@
+"""Which couplings are zero, and the rank of the decoupling matrix, at the
+model's values and relative to the scale of its numbers.
+
+The structure analysis asks two questions of a model: is ``L_G L_f^k h_i``
+zero (then the degree of output ``i`` is higher), and what is the generic
+rank of the decoupling matrix. Both are decided first exactly (the numeric
+zero test of :func:`~zdcontrol.symbolic.lie.is_zero` with the parameter
+values), and a value that is not exactly zero is then compared with the scale
+of the numbers it came from (:mod:`zdcontrol.symbolic.scale`): the model is
+re-derived with its float coefficients and parameter values moved in a few
+seeded random directions, and a value within ``TOLERANCE`` of that scale is
+rounding, reported as such and treated as 0.
+"""
+
+from __future__ import annotations
+
+import random
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from sympy.polys.domains import RR
+from sympy.polys.rings import ring
+
+from ..symbolic.lie import (
+    _SEED,
+    _exact_floats,
+    _exact_values,
+    is_zero,
+    lie_step,
+    tidy,
+)
+from ..symbolic.scale import (
+    ILL_DETERMINED,
+    STEP,
+    lift_floats,
+    perturbations,
+    relative_rank,
+    smallness,
+)
+
+__all__ = ["CouplingDecision", "coupling_decision", "generic_rank"]
+
+#: Sample states at which a coupling is compared with its scale.
+_POINTS = 6
+
+
+@dataclass(frozen=True)
+class CouplingDecision:
+    """Whether a row ``L_G L_f^k h_i`` is zero, and what it really is.
+
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
+    ----------
+    zero : bool
+        True when every entry is zero at the model's values, exactly or
+        relative to its data scale.
+    row : sympy.Matrix
+        The ``1 x m`` row with the entries that are rounding set to 0.
+    note : str
+        What the statement should say about it ("" when nothing is unusual):
+        a coupling zero only at the parameter values, or rounding.
+    """
+
+    zero: bool
+    row: sp.Matrix
+    note: str
+
+
+class _Data:
+    """A model's numbers and their seeded moves, with the rows re-derived.
+
+    Each float occurrence of ``f``, ``G``, ``h`` is lifted to a symbol of its
+    own (:func:`~zdcontrol.symbolic.scale.lift_floats`), so the moved model is
+    the lifted one with moved numbers substituted.
+    """
+
+    def __init__(self, system: Any) -> None:
+        self.system = system
+        self.values = dict(system.params)
+        n, m = system.nstates, system.ninputs
+        lifted, self.floats = lift_floats([*system.f, *system.G, *system.outputs_h])
+        self.f = lifted[:n]
+        self.G = sp.Matrix(n, m, lifted[n : n + n * m])
+        self.h = lifted[n + n * m :]
+        self.moves = perturbations(self.values, self.floats)
+        self._chains: dict = {}
+
+    def moves_floats(self, d: int) -> bool:
+        """Whether move ``d`` moves float occurrences (then the row is
+        re-derived; otherwise it is the model's row at moved values)."""
+        return any(self.moves[d][a] != v for a, v in self.floats.items())
+
+    def moved_row(self, d: int, output: int, k: int, points) -> np.ndarray:
+        """``L_G L_f^k h_i`` re-derived for the moved data ``d``, at the points
+        (shape ``(points, m)``)."""
+        key = (d, output)
+        if key not in self._chains:
+            self._chains[key] = self._start(d, output)
+        chain = self._chains[key]
+        while len(chain.phi) <= k:
+            chain.phi.append(chain.step(chain.phi[-1]))
+        return chain.row(chain.phi[k], points)
+
+    def _start(self, d: int, output: int):
+        numbers = {p: sp.Float(v) for p, v in self.moves[d].items()}
+        f = [e.xreplace(numbers) for e in self.f]
+        G = self.G.xreplace(numbers)
+        h = self.h[output].xreplace(numbers)
+        states = self.system.states
+        if all(e.is_polynomial(*states) for e in [*f, *G, h]):
+            return _PolynomialChain(states, f, G, h)
+        return _ExpressionChain(states, f, G, h)
+
+
+class _ExpressionChain:
+    """A Lie chain of sympy expressions (any model)."""
+
+    def __init__(self, states, f, G, h) -> None:
+        self.states, self.f, self.G, self.phi = states, f, G, [h]
+
+    def step(self, phi):
+        return lie_step(phi, self.f, self.states)
+
+    def row(self, phi, points) -> np.ndarray:
+        grad = sp.Matrix([[sp.diff(phi, x) for x in self.states]])
+        entries = list(grad * self.G)
+        return np.column_stack(
+            [_evaluate(e, self.states, [], [{}], points)[0] for e in entries]
+        )
+
+
+class _PolynomialChain:
+    """A Lie chain of sparse float polynomials (polynomial models, fast)."""
+
+    def __init__(self, states, f, G, h) -> None:
+        self.ring, *self.gens = ring(list(states), RR)
+        self.f = [self.ring.from_expr(e) for e in f]
+        self.G = [[self.ring.from_expr(e) for e in G.row(i)] for i in range(G.rows)]
+        self.phi = [self.ring.from_expr(h)]
+
+    def step(self, phi):
+        return sum(
+            (phi.diff(x) * fx for x, fx in zip(self.gens, self.f, strict=True)),
+            self.ring.zero,
+        )
+
+    def row(self, phi, points) -> np.ndarray:
+        grad = [phi.diff(x) for x in self.gens]
+        m = len(self.G[0])
+        out = np.empty((len(points), m))
+        for j in range(m):
+            entry = sum((g * self.G[i][j] for i, g in enumerate(grad)), self.ring.zero)
+            out[:, j] = _evaluate_polynomial(entry, points)
+        return out
+
+
+def _evaluate_polynomial(poly, points) -> np.ndarray:
+    terms = poly.terms()
+    if not terms:
+        return np.zeros(len(points))
+    exponents = np.array([monomial for monomial, _ in terms], dtype=float)
+    coefficients = np.array([float(c) for _, c in terms])
+    points = np.asarray(points, dtype=float)
+    with np.errstate(all="ignore"):
+        powers = np.prod(points[:, None, :] ** exponents[None, :, :], axis=2)
+    return powers @ coefficients
+
+
+_DATA: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _data(system: Any) -> _Data:
+    data = _DATA.get(system)
+    if data is None:
+        data = _DATA[system] = _Data(system)
+    return data
+
+
+def _points(states, count: int) -> np.ndarray:
+    """Seeded sample states, magnitudes 0.3 .. 2.7, signs as assumed."""
+    rng = random.Random(_SEED + 1)
+    points = np.empty((count, len(states)))
+    for i in range(count):
+        for j, s in enumerate(states):
+            magnitude = rng.uniform(0.3, 2.7)
+            if s.is_positive or s.is_nonnegative:
+                points[i, j] = magnitude
+            elif s.is_negative or s.is_nonpositive:
+                points[i, j] = -magnitude
+            else:
+                points[i, j] = magnitude if rng.random() < 0.5 else -magnitude
+    return points
+
+
+def _evaluate(expr, states, params: list, value_sets: list, points) -> np.ndarray:
+    """``expr`` at the points for each set of parameter values (NaN where
+    undefined): shape ``(len(value_sets), len(points))``."""
+    out = np.full((len(value_sets), len(points)), np.nan)
+    try:
+        function = sp.lambdify([*states, *params], expr, modules="numpy")
+    except (TypeError, ValueError, SyntaxError):
+        return out
+    columns = list(np.asarray(points, dtype=float).T)
+    for i, values in enumerate(value_sets):
+        with np.errstate(all="ignore"):
+            try:
+                result = function(*columns, *(float(values[p]) for p in params))
+                result = np.broadcast_to(np.asarray(result, dtype=complex), len(points))
+            except (ArithmeticError, ValueError, TypeError):
+                continue
+        real = np.abs(result.imag) <= 1e-12 * np.abs(result.real)
+        out[i] = np.where(real & np.isfinite(result), result.real, np.nan)
+    return out
+
+
+def _entry_scales(system: Any, output: int, k: int, row: sp.Matrix, points) -> tuple:
+    """Values of the row's entries at the points (shape ``(points, m)``), and
+    the data scale of each there."""
+    data = _data(system)
+    states, params = system.states, sorted(data.values, key=lambda s: s.name)
+    base = np.empty((len(points), len(row)))
+    scale = np.zeros_like(base)
+    by_value = [d for d in range(len(data.moves)) if not data.moves_floats(d)]
+    for j, entry in enumerate(row):
+        sets = [data.values, *(data.moves[d] for d in by_value)]
+        both = _evaluate(entry, states, params, sets, points)
+        base[:, j] = both[0]
+        scale[:, j] = np.sum(np.abs(both[1:] - both[0]), axis=0) / STEP
+    for d in range(len(data.moves)):
+        if d not in by_value:
+            scale += np.abs(data.moved_row(d, output, k, points) - base) / STEP
+    return base, scale
+
+
+def _term_name(system: Any, output: int, k: int) -> str:
+    suffix = "" if system.noutputs == 1 else f"_{output + 1}"
+    return f"L_G L_f^{k} h{suffix}"
+
+
+def _exactly_zero(expr: sp.Expr, values: dict) -> bool:
+    verdict = is_zero(expr, values)
+    if verdict is None:
+        return tidy(_exact_floats(expr.xreplace(_exact_values(values)))) == 0
+    return verdict
+
+
+def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision:
+    """Decide whether ``L_G L_f^k h_i`` is zero at the model's values.
+
+    An entry is zero if the numeric zero test finds it exactly zero with the
+    parameter values substituted, or if at every sample state it is at most
+    :data:`~zdcontrol.symbolic.scale.TOLERANCE` times its data scale (the
+    change of the entry, re-derived from the model, when the model's float
+    coefficients and parameter values move; see
+    :mod:`zdcontrol.symbolic.scale`). Models without floats or parameters
+    are decided exactly.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model.
+    output : int
+        The output index ``i`` (0-based).
+    k : int
+        The order of the inner ``L_f`` derivative.
+    row : sympy.Matrix or sequence of sympy.Expr
+        ``L_G L_f^k h_i`` (parameters symbolic), one entry per input.
+
+    Returns
+    -------
+    CouplingDecision
+
+    Examples
+    --------
+    A float realization in rotated coordinates: ``C B`` is ``8e-17``, rounding:
+
+    >>> import numpy as np, zdcontrol as zd
+    >>> c, b = np.array([0.6, 0.8]), np.array([0.8, -0.6])
+    >>> sys = zd.AffineSystem(["x1", "x2"], ["x2", "-x1"], list(b),
+    ...                       f"{c[0]!r}*x1 + {c[1]!r}*x2")
+    >>> d = coupling_decision(sys, 0, 0, sys._lie_g_raw(0))
+    >>> d.zero, d.note.split(",")[0]
+    (True, 'L_G L_f^0 h = 5.6e-17')
+    """
+    row = sp.Matrix([list(row)])
+    values = dict(system.params)
+    name = _term_name(system, output, k)
+    exact = [_exactly_zero(e, values) for e in row]
+    if all(exact):
+        if all(is_zero(e) for e in row):
+            return CouplingDecision(True, sp.zeros(*row.shape), "")
+        used = sorted(
+            set().union(*(e.free_symbols for e in row)) & set(values), key=str
+        )
+        shown = ", ".join(f"{p} = {values[p]!r}" for p in used)
+        term = row.applyfunc(tidy)
+        term = term[0, 0] if len(term) == 1 else term
+        return CouplingDecision(
+            True,
+            sp.zeros(*row.shape),
+            f"{name} = {term} is zero at the parameter values {shown}",
+        )
+    points = _points(system.states, _POINTS)
+    base, scales = _entry_scales(system, output, k, row, points)
+    cleaned = row.copy()
+    rounding, ill = [], []
+    for j in range(len(row)):
+        if exact[j]:
+            cleaned[0, j] = 0
+            continue
+        ok = np.isfinite(base[:, j]) & np.isfinite(scales[:, j])
+        small = smallness(base[ok, j], scales[ok, j])
+        if small.zero:
+            cleaned[0, j] = 0
+            rounding.append((j, small))
+        elif small.ratio < ILL_DETERMINED:
+            ill.append((j, small))
+    zero = all(e == 0 for e in cleaned)
+    notes = []
+    if rounding:
+        worst = max(rounding, key=lambda item: item[1].ratio)[1]
+        notes.append(worst.describe(name + ("" if zero else _inputs(rounding, row))))
+    notes += [small.describe(name + _inputs([(j, small)], row)) for j, small in ill]
+    kept = sp.zeros(*row.shape) if zero else cleaned
+    return CouplingDecision(zero, kept, "; ".join(notes))
+
+
+def _inputs(entries: list, row: sp.Matrix) -> str:
+    if len(row) == 1:
+        return ""
+    numbers = ", ".join(str(j + 1) for j, _ in entries)
+    return f" (input{'s' if len(entries) > 1 else ''} {numbers})"
+
+
+def generic_rank(system: Any, degrees, A: sp.Matrix) -> int:
+    """The generic rank of the decoupling matrix, relative to its data scale.
+
+    The largest rank over 16 seeded random states, where singular values
+    within ``TOLERANCE`` of the spectral norm of the entries' data scales
+    (see :func:`coupling_decision`) count as zero.
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model.
+    degrees : sequence of int
+        The relative degrees ``r_i``: row ``i`` of ``A`` is
+        ``L_G L_f^(r_i - 1) h_i``.
+    A : sympy.Matrix
+        The ``p x m`` decoupling matrix (parameters symbolic).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> arm = zd.plants.two_link_arm()
+    >>> vrd = arm.vector_relative_degree()
+    >>> generic_rank(arm, vrd.degrees, vrd.decoupling)
+    2
+    """
+    rng = random.Random(_SEED)
+    points = np.array(
+        [[rng.uniform(-2.0, 2.0) for _ in system.states] for _ in range(16)]
+    )
+    p, m = A.shape
+    values = np.empty((len(points), p, m))
+    scales = np.empty((len(points), p, m))
+    for i in range(p):
+        values[:, i, :], scales[:, i, :] = _entry_scales(
+            system, i, degrees[i] - 1, A.row(i), points
+        )
+    best = 0
+    for M, S in zip(values, scales, strict=True):
+        if np.all(np.isfinite(M)) and np.all(np.isfinite(S)):
+            best = max(best, relative_rank(M, S))
+    return best
