@@ -1,200 +1,214 @@
-"""Case I or Case II: can a decoupling term vanish on the real state space?"""
+"""Case I or Case II: can a decoupling term, or det A, vanish on the real
+state space?
+
+The term is taken at the model's parameter values, exactly (floats become
+exact decimals), normalised within a budget (:mod:`zdcontrol.symbolic.normalise`:
+one fraction with common factors cancelled, so that ``LUsolve``, ``inv()``,
+named or float parameters give the same function), and each factor of its
+numerator is decided by :func:`~zdcontrol.model.zero_sets.zero_set`. A term
+too big to normalise is sampled, and the statement says that the verdict is
+numeric.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import pairwise
+from typing import Any
 
-import numpy as np
 import sympy as sp
 
-from ..symbolic.lie import _SEED, _TIDY_OPS, _exact_floats, _exact_values
+from ..symbolic.display import shown
+from ..symbolic.lie import tidy
+from ..symbolic.normalise import at_values, bounded_determinant, rational_form
 from ..symbolic.parsing import check_expression
+from .samples import continuous, sample
+from .zero_sets import Families, sum_rule, zero_set
 
-__all__ = ["classify_decoupling"]
+__all__ = ["classify_decoupling", "determinant_case"]
 
-# Functions continuous on the whole real line.
-_CONTINUOUS = (
-    sp.sin,
-    sp.cos,
-    sp.exp,
-    sp.sinh,
-    sp.cosh,
-    sp.tanh,
-    sp.atan,
-    sp.asinh,
-    sp.Abs,
-    sp.Max,
-    sp.Min,
-)
+#: Numerators with more operations, or of higher degree, are only split into
+#: square-free factors (cheap), not factored.
+_FACTOR_OPS = 400
+_FACTOR_DEGREE = 12
+#: States sampled by the numeric fallback.
+_NUMERIC_POINTS = 2000
 
 
-def _continuous(expr: sp.Expr) -> bool:
-    for node in sp.preorder_traversal(expr):
-        if isinstance(node, sp.Pow):
-            if not (node.exp.is_Integer and node.exp >= 0):
-                return False
-        elif isinstance(node, sp.Function) and not isinstance(node, _CONTINUOUS):
-            return False
-    return True
+def _factors(numer: sp.Expr) -> list:
+    small = sp.count_ops(numer) <= _FACTOR_OPS
+    try:
+        degree = sp.Poly(numer).total_degree()
+    except (sp.PolynomialError, sp.GeneratorsNeeded):
+        degree = 0
+    try:
+        if small and degree <= _FACTOR_DEGREE:
+            return [f for f, _ in sp.factor_list(numer)[1]]
+        return [f for f, _ in sp.sqf_list(numer)[1]]
+    except (sp.PolynomialError, NotImplementedError):
+        return [numer]
 
 
-def _sign_change(expr: sp.Expr, xs: list) -> bool:
-    function = sp.lambdify(xs, expr, modules="numpy")
-    rng = np.random.default_rng(_SEED)
-    n = len(xs)
-    points = np.concatenate(
-        [rng.uniform(-4, 4, (400, n)), rng.uniform(-40, 40, (100, n)), np.zeros((1, n))]
-    )
-    with np.errstate(all="ignore"):
+def _compact(numer: sp.Expr, denom: sp.Expr) -> sp.Expr:
+    """``numer / denom``, factored when that is cheap."""
+    small = sp.count_ops(numer) + sp.count_ops(denom) <= _FACTOR_OPS
+    if small:
         try:
-            values = np.asarray(function(*points.T), dtype=complex)
-        except (ArithmeticError, ValueError, TypeError):
-            return False
-    values = np.broadcast_to(values, (len(points),))
-    ok = np.isfinite(values) & (np.abs(values.imag) <= 1e-12 * (1 + np.abs(values)))
-    real = values.real[ok]
-    return bool(np.any(real > 0) and np.any(real < 0))
+            return sp.factor(numer) / sp.factor(denom)
+        except (sp.PolynomialError, NotImplementedError):
+            pass
+    return numer / denom
 
 
-def _bounded_away(expr: sp.Expr) -> bool:
-    trig = {a: sp.AccumBounds(-1, 1) for a in expr.atoms(sp.sin, sp.cos)}
-    if not trig:
-        return False
-    try:
-        bounds = expr.xreplace(trig)
-    except (TypeError, ValueError, NotImplementedError):
-        return False
-    if isinstance(bounds, sp.AccumBounds):
-        return bool(bounds.min > 0 or bounds.max < 0)
-    return bool(bounds.is_number and bounds != 0 and bounds.is_real)
-
-
-def _family_symbol(names: set) -> sp.Symbol:
-    for name in ("k", "n", "j", "k_"):
-        if name not in names:
-            return sp.Symbol(name, integer=True)
-    return sp.Dummy("k", integer=True)
-
-
-def _solution_set(solution, x: sp.Symbol, k: sp.Symbol) -> list | None:
-    parts = solution.args if isinstance(solution, sp.Union) else (solution,)
-    points: list = []
-    families: dict = {}
-    for part in parts:
-        if isinstance(part, sp.FiniteSet):
-            if not all(p.is_real for p in part):
-                return None
-            points.extend(part)
-        elif isinstance(part, sp.ImageSet) and part.base_sets == (sp.S.Integers,):
-            (n,) = part.lamda.variables
-            expr = sp.expand(part.lamda.expr)
-            period = sp.diff(expr, n)
-            if period.has(n) or not period.is_number or period == 0:
-                return None
-            families.setdefault(abs(period), []).append(expr.subs(n, 0))
-        else:
-            return None
-    result = [sp.Eq(x, p) for p in sorted(points, key=sp.default_sort_key)]
-    for period, offsets in families.items():
-        base = sp.S.Zero if offsets[0].is_number else offsets[0]
-        shifts = [sp.Mod(sp.expand(o - base), period) for o in offsets]
-        if not all(d.is_number for d in shifts):
-            return None
-        reduced = sorted(set(shifts), key=float)
-        count = len(reduced)
-        step = period / count
-        if count > 1 and all(
-            sp.simplify(b - a - step) == 0 for a, b in pairwise(reduced)
-        ):
-            result.append(sp.Eq(x, base + reduced[0] + k * step))
-        else:
-            result.extend(sp.Eq(x, base + d + k * period) for d in reduced)
-    return result
-
-
-def _zero_set(f: sp.Expr, xs: list, k: sp.Symbol) -> tuple[str, list, str]:
-    """``("never" | "vanishes" | "unknown", conditions, reason)`` for one factor."""
-    try:
-        if f.is_positive or f.is_negative:
-            return "never", [], f"{f} is of one sign"
-    except (TypeError, ValueError, RecursionError):
-        pass
-    if f.is_polynomial(*xs):
-        poly = sp.Poly(f, *xs)
-        if len(xs) == 1:
-            try:
-                roots = sorted(set(poly.real_roots()), key=sp.default_sort_key)
-            except (sp.PolynomialError, NotImplementedError, sp.DomainError):
-                roots = None
-            if roots == []:
-                return "never", [], f"the polynomial {f} has no real root"
-            if roots:
-                return "vanishes", [sp.Eq(xs[0], r) for r in roots], ""
-        terms = poly.terms()
-        if all(all(e % 2 == 0 for e in mono) for mono, _ in terms):
-            signs = {sp.sign(c) for _, c in terms}
-            if len(signs) == 1:
-                if any(not any(mono) for mono, _ in terms):
-                    return (
-                        "never",
-                        [],
-                        f"{f} is a sum of even powers with coefficients of one sign",
-                    )
-                if all(sum(1 for e in mono if e) == 1 for mono, _ in terms):
-                    return "vanishes", [sp.And(*[sp.Eq(x, 0) for x in xs])], ""
-    for x in xs:
-        if f.is_polynomial(x) and sp.degree(f, x) == 1:
-            a = sp.diff(f, x)
-            if a.is_number and a != 0:
-                return "vanishes", [sp.Eq(x, sp.expand(-f.subs(x, 0) / a))], ""
-    if _bounded_away(f):
-        return "never", [], f"{f} is bounded away from 0 (|sin|, |cos| <= 1)"
-    if sp.count_ops(f) <= (40 if len(xs) == 1 else 20):
-        for x in xs:
-            try:
-                solution = sp.solveset(f, x, sp.S.Reals)
-            except (NotImplementedError, ValueError, TypeError):
-                continue
-            if solution is sp.S.EmptySet and len(xs) == 1:
-                return "never", [], f"{f} = 0 has no real solution"
-            conditions = _solution_set(solution, x, k)
-            if conditions:
-                return "vanishes", conditions, ""
-    if _continuous(f) and _sign_change(f, xs):
-        return "vanishes", [sp.Eq(f, 0, evaluate=False)], ""
-    return "unknown", [sp.Eq(f, 0, evaluate=False)], ""
-
-
-def _poles(denom: sp.Expr, xs: list, k: sp.Symbol, back: dict) -> str:
+def _poles(denom: sp.Expr, xs: list, families: Families, back: dict) -> str:
     """A note on where a Case I term is infinite (its denominator vanishes)."""
     if not denom.has(*xs):
         return ""
     poles: list[sp.Basic] = []
-    for factor in sp.factor_list(denom)[1]:
-        inside = [x for x in xs if factor[0].has(x)]
+    for factor in _factors(denom):
+        inside = [x for x in xs if factor.has(x)]
         if inside:
-            verdict, conditions, _ = _zero_set(factor[0], inside, k)
+            verdict, conditions, _ = zero_set(factor, inside, families)
             if verdict != "never":
-                poles.extend(c.xreplace(back) for c in conditions)
+                poles.extend(c.xreplace(back) for c in families.name(conditions))
     if not poles:
         return ""
-    return f"; note that it is infinite (undefined) on {poles}"
+    return f"; note that it is infinite (undefined) on {shown(poles)}"
+
+
+def _numeric(num: sp.Expr, xs: list, head: str, why: str):
+    """The verdict from samples of a term too big to decide symbolically."""
+    s = sample(num, xs, _NUMERIC_POINTS)
+    head = f"{head}: numeric ({why}), at {s.count} sampled states it"
+    undecided = (
+        ": undecided. Treat it as Case II (guard the ZD law or use ZGD) unless "
+        "you can show it never vanishes"
+    )
+    if s.zero_at is not None:
+        state = ", ".join(f"{x} = {v}" for x, v in zip(xs, s.zero_at, strict=True))
+        return 2, [sp.Eq(num, 0, evaluate=False)], f"{head} is 0 at {state}: Case II"
+    if s.sign_change and continuous(num):
+        return (
+            2,
+            [sp.Eq(num, 0, evaluate=False)],
+            f"{head} takes both signs (from {s.low:.3g} to {s.high:.3g}) and is "
+            "continuous, so it vanishes between them: Case II",
+        )
+    if s.count and (s.low > 0 or s.high < 0):
+        sign = "> 0" if s.low > 0 else "< 0"
+        return (
+            None,
+            None,
+            f"{head} is {sign} (nearest to 0: {s.nearest_value:.3g}), not proved"
+            + undecided,
+        )
+    return None, None, f"{head} spans [{s.low:.3g}, {s.high:.3g}]" + undecided
+
+
+def _inexact(verdict: str, where: list, factor: sp.Expr) -> bool:
+    """Whether a factor's verdict is unknown or only an implicit equation."""
+    return verdict == "unknown" or where == [sp.Eq(factor, 0, evaluate=False)]
+
+
+def _decide(num: sp.Expr, xs: list, taken: set, back: dict, at: str):
+    """``(case, dbz_set, statement)`` for an exact term in real states; the
+    statement starts with ``"= <term>"``."""
+    families = Families(taken)
+    form = rational_form(num)
+    if form is None:
+        head = f"= {shown(num.xreplace(back))}{at}"
+        return _numeric(num, xs, head, "too large to normalise")
+    numer, denom = form
+    given = num if len(str(num)) <= 120 else _compact(numer, denom)
+    head = f"= {shown(given.xreplace(back))}{at}"
+    results = [
+        (f, *zero_set(f, [x for x in xs if f.has(x)], families))
+        for f in (_factors(numer) if numer.has(*xs) else [])
+        if f.has(*xs)
+    ]
+    if num.is_Add and any(
+        _inexact(verdict, where, f) for f, verdict, where, _ in results
+    ):
+        given = sum_rule(num, xs, families)  # the term as written may be a sum
+        if given is not None:  # of squares that its expansion hides
+            results = [(num, *given)]
+    found, unknown, reasons = [], [], []
+    for factor, verdict, conditions, reason in results:
+        conditions = [c.xreplace(back) for c in conditions]
+        if verdict == "never":
+            reasons.append(reason)
+        elif verdict == "vanishes":
+            found.extend(conditions)
+            reasons += [reason] if reason else []
+        else:
+            unknown.append((factor.xreplace(back), reason))
+    if not found and not unknown:
+        why = "; ".join(reasons) or "its numerator is a non-zero constant"
+        return (
+            1,
+            None,
+            f"{head} never vanishes on the real state space ({why}): Case I"
+            + _poles(denom, xs, Families(taken), back),
+        )
+    if found:
+        found = families.name(found)
+        integers = sorted(
+            {s for c in found for s in c.free_symbols if s.is_integer}, key=str
+        )
+        names = ", ".join(map(str, integers))
+        note = (
+            f" (for every integer {names})"
+            if len(integers) == 1
+            else (f" (for all integers {names})" if integers else "")
+        )
+        dbz = found + [sp.Eq(f, 0, evaluate=False) for f, _ in unknown]
+        text = f"{head} vanishes on {shown(dbz)}{note}: Case II"
+        implicit = [r for r in reasons if r]
+        if implicit:
+            text += f" ({'; '.join(implicit)})"
+        if unknown:
+            text += (
+                "; whether "
+                + ", ".join(f"{shown(f)} = 0" for f, _ in unknown)
+                + " has real solutions was not decided (listed as equations)"
+            )
+        return 2, dbz, text
+    return (
+        None,
+        None,
+        f"{head}: undecided; no proof that "
+        + ", ".join(shown(f) for f, _ in unknown)
+        + " keeps one sign, and no zero found ("
+        + "; ".join(r for _, r in unknown)
+        + "). Treat it as Case II (guard the ZD law or use ZGD) unless you can "
+        "show it never vanishes",
+    )
+
+
+def _exact_term(expr, states, values, what: str):
+    real = {s: sp.Symbol(s.name, real=True) for s in states}
+    back = {v: s for s, v in real.items()}
+    term = check_expression(expr, what)
+    num = at_values(term, values).xreplace(real)
+    xs = [real[s] for s in states if num.has(real[s])]
+    taken = {s.name for s in states} | {p.name for p in values}
+    return num, xs, taken, back
 
 
 def classify_decoupling(
     expr: sp.Expr, states: Sequence[sp.Symbol], values: dict
 ) -> tuple[int | None, list | None, str]:
-    """Decide whether a decoupling term can vanish (Case II) or not (Case I).
+    """Decide whether a decoupling term can vanish (Case I) or not (Case II).
 
     The parameter values are substituted as exact decimals (``0.0021`` is
-    ``21/10000``), the numerator is factored, and each factor is either
-    proved never zero on the real state space (one sign, a polynomial
-    without real roots, a sum of even powers, bounds of ``sin``/``cos``, an
-    empty real solution set) or shown to vanish (an exact real zero set, or a
-    sign change of a continuous factor at seeded sample points, reported as
-    the implicit equation). The work is bounded: no general ``simplify`` and
-    no ``solve`` of large expressions.
+    ``21/10000``); the term is brought to one fraction with common factors
+    cancelled, and each factor of its numerator is either proved never zero
+    on the real state space (one sign, a polynomial without real roots, a sum
+    of terms bounded below that never reach zero together, bounds of
+    ``sin``/``cos``, an empty real solution set) or shown to vanish (an exact
+    real zero set, or, with the implicit equation, a sign change of a
+    continuous factor or an exact zero at a sample state). The work is
+    bounded: every symbolic step is sized first; a term too big to normalise
+    is sampled at 2000 states and the statement says it is numeric.
 
     Parameters
     ----------
@@ -214,6 +228,11 @@ def classify_decoupling(
     statement : str
         The verdict in words, starting with ``"= <term> ..."``.
 
+    Raises
+    ------
+    ExpressionError
+        If ``expr`` is not a sympy expression (strings are refused).
+
     Examples
     --------
     >>> import sympy as sp
@@ -222,66 +241,77 @@ def classify_decoupling(
     (1, None)
     >>> classify_decoupling(x1**2 + x2**2, [x1, x2], {})[:2]
     (2, [Eq(x1, 0) & Eq(x2, 0)])
+    >>> case, dbz, _ = classify_decoupling(sp.sin(x1)**2 + x2**2, [x1, x2], {})
+    >>> k = sp.Symbol("k", integer=True)
+    >>> case, dbz == [sp.Eq(x1, sp.pi * k) & sp.Eq(x2, 0)]
+    (2, True)
     """
-    real = {s: sp.Symbol(s.name, real=True) for s in states}
-    back = {v: s for s, v in real.items()}
-    term = check_expression(expr, "the decoupling term")
-    num = _exact_floats(term.xreplace(_exact_values(values)).xreplace(real))
-    xs = [real[s] for s in states if num.has(real[s])]
-    at_values = " (at the model's parameter values)" if values else ""
+    num, xs, taken, back = _exact_term(expr, states, values, "the decoupling term")
+    at = " (at the model's parameter values)" if values else ""
     if not xs:
-        shown = f"{float(num):.6g}" if num.is_number else str(num)
-        return 1, None, f"= {shown}{at_values} is a non-zero constant: Case I"
-    small = sp.count_ops(num) <= _TIDY_OPS
-    numer, denom = num, sp.S.One
-    factors: list = [(num, 1)]
-    if small:
-        try:
-            numer, denom = sp.fraction(sp.cancel(num))
-            factors = sp.factor_list(numer)[1]
-        except (sp.PolynomialError, NotImplementedError):
-            factors = [(numer, 1)]
-    k = _family_symbol({s.name for s in states} | {p.name for p in values})
-    found, unknown, reasons = [], [], []
-    for factor, _ in factors:
-        inside = [x for x in xs if factor.has(x)]
-        if not inside:
-            continue
-        verdict, conditions, reason = _zero_set(factor, inside, k)
-        conditions = [c.xreplace(back) for c in conditions]
-        if verdict == "never":
-            reasons.append(reason)
-        elif verdict == "vanishes":
-            found.extend(conditions)
-        else:
-            unknown.append((factor.xreplace(back), conditions))
-    shown = num.xreplace(back)
-    if not found and not unknown:
-        return (
-            1,
-            None,
-            f"= {shown}{at_values} never vanishes on the real state space "
-            f"({'; '.join(reasons) or 'its numerator is a non-zero constant'}): "
-            "Case I" + _poles(denom, xs, k, back),
-        )
-    family = any(c.has(k) for c in found)
-    note = f" (for every integer {k})" if family else ""
-    if found:
-        dbz = found + [c for _, conds in unknown for c in conds]
-        text = f"= {shown}{at_values} vanishes on {dbz}{note}: Case II"
-        if unknown:
-            text += (
-                "; whether "
-                + ", ".join(f"{f} = 0" for f, _ in unknown)
-                + " has real solutions was not decided (listed as equations)"
-            )
-        return 2, dbz, text
-    return (
-        None,
-        None,
-        f"= {shown}{at_values}: undecided; no proof that "
-        + ", ".join(str(f) for f, _ in unknown)
-        + " keeps one sign and no real zero found at 500 sample points. Treat it "
-        "as Case II (guard the ZD law or use ZGD) unless you can show it never "
-        "vanishes",
+        value = f"{float(num):.6g}" if num.is_number else str(num)
+        return 1, None, f"= {value}{at} is a non-zero constant: Case I"
+    return _decide(num, xs, taken, back, at)
+
+
+def determinant_case(
+    system: Any, A: sp.Matrix
+) -> tuple[sp.Expr, int | None, list | None, str]:
+    """``det A`` (``det(A A^T)`` for more inputs than outputs) and its Case.
+
+    The determinant kept in the record has the parameters symbolic and is
+    taken without divisions (Berkowitz) and simplified only when small. Its
+    Case is decided at the model's parameter values from the entries
+    normalised first (each one fraction, common factors cancelled), so that
+    ``M(q)^{-1}`` written with ``LUsolve`` or ``inv()``, with named or float
+    parameters, gives one verdict (``det M^{-1} = 1 / det M``).
+
+    Parameters
+    ----------
+    system : AffineSystem
+        The model (its states and parameter values).
+    A : sympy.Matrix
+        The ``p x m`` decoupling matrix, ``m >= p``.
+
+    Returns
+    -------
+    determinant : sympy.Expr
+    case : {1, 2, None}
+    singular_set : list or None
+    statement : str
+        Starting with ``"det A ..."`` or ``"det(A A^T) ..."``.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> arm = zd.plants.two_link_arm()
+    >>> A = arm.vector_relative_degree().decoupling
+    >>> determinant_case(arm, A)[1:3]
+    (1, None)
+    """
+    p, m = A.shape
+    M = A if m == p else A * A.T
+    what = "det A" if m == p else "det(A A^T)"
+    det = bounded_determinant(M, limit=False)
+    det = tidy(det) if sp.count_ops(det) <= _FACTOR_OPS else det
+    values = dict(system.params)
+    at = " (at the model's parameter values)" if values else ""
+    exact = M.applyfunc(lambda e: at_values(e, values))
+    normal = []
+    for e in exact:
+        form = rational_form(e)
+        normal.append(None if form is None else form[0] / form[1])
+    value = None
+    if all(e is not None for e in normal):
+        value = bounded_determinant(sp.Matrix(M.rows, M.cols, normal))
+    num, xs, taken, back = _exact_term(
+        value if value is not None else det, system.states, values, what
     )
+    if not xs:
+        number = f"{float(num):.6g}" if num.is_number else str(num)
+        return det, 1, None, f"{what} = {number}{at} is a non-zero constant: Case I"
+    if value is None:
+        head = f"{what} = {shown(num)}{at}"
+        return (det, *_numeric(num, xs, head, "too large to normalise"))
+    case, singular, text = _decide(num, xs, taken, back, at)
+    return det, case, singular, f"{what} {text}"

@@ -24,14 +24,8 @@ import sympy as sp
 from sympy.polys.domains import RR
 from sympy.polys.rings import ring
 
-from ..symbolic.lie import (
-    _SEED,
-    _exact_floats,
-    _exact_values,
-    is_zero,
-    lie_step,
-    tidy,
-)
+from ..symbolic.lie import _SEED, is_zero, lie_step, tidy
+from ..symbolic.normalise import at_values
 from ..symbolic.scale import (
     ILL_DETERMINED,
     STEP,
@@ -86,51 +80,64 @@ class _Data:
         self.f = lifted[:n]
         self.G = sp.Matrix(n, m, lifted[n : n + n * m])
         self.h = lifted[n + n * m :]
-        self.moves = perturbations(self.values, self.floats)
+        base = {**self.values, **self.floats}
+        self.numbers = [base, *perturbations(self.values, self.floats)]
+        self.symbols = sorted(base, key=lambda s: s.name)
+        states = system.states
+        self.polynomial = all(
+            e.is_polynomial(*states) for e in [*self.f, *self.G, *self.h]
+        )
         self._chains: dict = {}
 
-    def moves_floats(self, d: int) -> bool:
-        """Whether move ``d`` moves float occurrences (then the row is
-        re-derived; otherwise it is the model's row at moved values)."""
-        return any(self.moves[d][a] != v for a, v in self.floats.items())
+    def rows(self, output: int, k: int, points) -> np.ndarray:
+        """``L_G L_f^k h_i`` re-derived with each set of numbers (the model's,
+        then the moves), at the points: shape ``(sets, points, m)``."""
+        if self.polynomial:
+            return np.stack(
+                [
+                    self._chain(d, output).row(k, points)
+                    for d in range(len(self.numbers))
+                ]
+            )
+        entries = self._chain(None, output).entries(k)
+        out = np.empty((len(self.numbers), len(points), len(entries)))
+        for j, entry in enumerate(entries):
+            function = _function(entry, [*self.system.states, *self.symbols])
+            for d, numbers in enumerate(self.numbers):
+                out[d, :, j] = _evaluate(
+                    function, points, [numbers[p] for p in self.symbols]
+                )
+        return out
 
-    def moved_row(self, d: int, output: int, k: int, points) -> np.ndarray:
-        """``L_G L_f^k h_i`` re-derived for the moved data ``d``, at the points
-        (shape ``(points, m)``)."""
+    def _chain(self, d: int | None, output: int):
         key = (d, output)
         if key not in self._chains:
-            self._chains[key] = self._start(d, output)
-        chain = self._chains[key]
-        while len(chain.phi) <= k:
-            chain.phi.append(chain.step(chain.phi[-1]))
-        return chain.row(chain.phi[k], points)
-
-    def _start(self, d: int, output: int):
-        numbers = {p: sp.Float(v) for p, v in self.moves[d].items()}
-        f = [e.xreplace(numbers) for e in self.f]
-        G = self.G.xreplace(numbers)
-        h = self.h[output].xreplace(numbers)
-        states = self.system.states
-        if all(e.is_polynomial(*states) for e in [*f, *G, h]):
-            return _PolynomialChain(states, f, G, h)
-        return _ExpressionChain(states, f, G, h)
+            states = self.system.states
+            if d is None:
+                chain: Any = _ExpressionChain(states, self.f, self.G, self.h[output])
+            else:
+                numbers = {p: sp.Float(v) for p, v in self.numbers[d].items()}
+                chain = _PolynomialChain(
+                    states,
+                    [e.xreplace(numbers) for e in self.f],
+                    self.G.xreplace(numbers),
+                    self.h[output].xreplace(numbers),
+                )
+            self._chains[key] = chain
+        return self._chains[key]
 
 
 class _ExpressionChain:
-    """A Lie chain of sympy expressions (any model)."""
+    """A Lie chain of sympy expressions in the lifted numbers (any model)."""
 
     def __init__(self, states, f, G, h) -> None:
         self.states, self.f, self.G, self.phi = states, f, G, [h]
 
-    def step(self, phi):
-        return lie_step(phi, self.f, self.states)
-
-    def row(self, phi, points) -> np.ndarray:
-        grad = sp.Matrix([[sp.diff(phi, x) for x in self.states]])
-        entries = list(grad * self.G)
-        return np.column_stack(
-            [_evaluate(e, self.states, [], [{}], points)[0] for e in entries]
-        )
+    def entries(self, k: int) -> list:
+        while len(self.phi) <= k:
+            self.phi.append(lie_step(self.phi[-1], self.f, self.states))
+        grad = sp.Matrix([[sp.diff(self.phi[k], x) for x in self.states]])
+        return list(grad * self.G)
 
 
 class _PolynomialChain:
@@ -142,14 +149,16 @@ class _PolynomialChain:
         self.G = [[self.ring.from_expr(e) for e in G.row(i)] for i in range(G.rows)]
         self.phi = [self.ring.from_expr(h)]
 
-    def step(self, phi):
-        return sum(
-            (phi.diff(x) * fx for x, fx in zip(self.gens, self.f, strict=True)),
-            self.ring.zero,
-        )
-
-    def row(self, phi, points) -> np.ndarray:
-        grad = [phi.diff(x) for x in self.gens]
+    def row(self, k: int, points) -> np.ndarray:
+        while len(self.phi) <= k:
+            phi = self.phi[-1]
+            self.phi.append(
+                sum(
+                    (phi.diff(x) * fx for x, fx in zip(self.gens, self.f, strict=True)),
+                    self.ring.zero,
+                )
+            )
+        grad = [self.phi[k].diff(x) for x in self.gens]
         m = len(self.G[0])
         out = np.empty((len(points), m))
         for j in range(m):
@@ -196,44 +205,35 @@ def _points(states, count: int) -> np.ndarray:
     return points
 
 
-def _evaluate(expr, states, params: list, value_sets: list, points) -> np.ndarray:
-    """``expr`` at the points for each set of parameter values (NaN where
-    undefined): shape ``(len(value_sets), len(points))``."""
-    out = np.full((len(value_sets), len(points)), np.nan)
+def _function(expr, symbols):
     try:
-        function = sp.lambdify([*states, *params], expr, modules="numpy")
+        return sp.lambdify(symbols, expr, modules="numpy")
     except (TypeError, ValueError, SyntaxError):
+        return None
+
+
+def _evaluate(function, points, numbers: list) -> np.ndarray:
+    """A lambdified expression at the points, NaN where undefined or not real."""
+    out = np.full(len(points), np.nan)
+    if function is None:
         return out
-    columns = list(np.asarray(points, dtype=float).T)
-    for i, values in enumerate(value_sets):
-        with np.errstate(all="ignore"):
-            try:
-                result = function(*columns, *(float(values[p]) for p in params))
-                result = np.broadcast_to(np.asarray(result, dtype=complex), len(points))
-            except (ArithmeticError, ValueError, TypeError):
-                continue
-        real = np.abs(result.imag) <= 1e-12 * np.abs(result.real)
-        out[i] = np.where(real & np.isfinite(result), result.real, np.nan)
-    return out
+    with np.errstate(all="ignore"):
+        try:
+            result = function(*np.asarray(points, dtype=float).T, *numbers)
+            result = np.broadcast_to(np.asarray(result, dtype=complex), len(points))
+        except (ArithmeticError, ValueError, TypeError):
+            return out
+    real = np.abs(result.imag) <= 1e-12 * np.abs(result.real)
+    return np.where(real & np.isfinite(result), result.real, np.nan)
 
 
 def _entry_scales(system: Any, output: int, k: int, row: sp.Matrix, points) -> tuple:
     """Values of the row's entries at the points (shape ``(points, m)``), and
-    the data scale of each there."""
-    data = _data(system)
-    states, params = system.states, sorted(data.values, key=lambda s: s.name)
-    base = np.empty((len(points), len(row)))
-    scale = np.zeros_like(base)
-    by_value = [d for d in range(len(data.moves)) if not data.moves_floats(d)]
-    for j, entry in enumerate(row):
-        sets = [data.values, *(data.moves[d] for d in by_value)]
-        both = _evaluate(entry, states, params, sets, points)
-        base[:, j] = both[0]
-        scale[:, j] = np.sum(np.abs(both[1:] - both[0]), axis=0) / STEP
-    for d in range(len(data.moves)):
-        if d not in by_value:
-            scale += np.abs(data.moved_row(d, output, k, points) - base) / STEP
-    return base, scale
+    the data scale of each there; entries that are 0 in ``row`` stay 0."""
+    kept = np.array([e != 0 for e in row], dtype=float)
+    values = _data(system).rows(output, k, points) * kept
+    base = values[0]
+    return base, np.sum(np.abs(values[1:] - base), axis=0) / STEP
 
 
 def _term_name(system: Any, output: int, k: int) -> str:
@@ -242,10 +242,16 @@ def _term_name(system: Any, output: int, k: int) -> str:
 
 
 def _exactly_zero(expr: sp.Expr, values: dict) -> bool:
-    verdict = is_zero(expr, values)
-    if verdict is None:
-        return tidy(_exact_floats(expr.xreplace(_exact_values(values)))) == 0
-    return verdict
+    exact = at_values(expr, values)
+    verdict = is_zero(exact)
+    return tidy(exact) == 0 if verdict is None else verdict
+
+
+def _identically_zero(expr: sp.Expr, values: dict) -> bool:
+    """Zero for other parameter values too (seeded random ones)?"""
+    rng = random.Random(_SEED + 2)
+    other = {p: rng.uniform(0.3, 2.7) for p in values}
+    return bool(_exactly_zero(expr, other))
 
 
 def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision:
@@ -276,22 +282,24 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
 
     Examples
     --------
-    A float realization in rotated coordinates: ``C B`` is ``8e-17``, rounding:
+    ``0.1*0.1 + 0.1*0.2 - 0.1*0.3`` is ``6.9e-18`` in floats: rounding, not a
+    coupling, so the relative degree is 2:
 
-    >>> import numpy as np, zdcontrol as zd
-    >>> c, b = np.array([0.6, 0.8]), np.array([0.8, -0.6])
-    >>> sys = zd.AffineSystem(["x1", "x2"], ["x2", "-x1"], list(b),
-    ...                       f"{c[0]!r}*x1 + {c[1]!r}*x2")
+    >>> import zdcontrol as zd
+    >>> sys = zd.AffineSystem(["x1", "x2", "x3"], ["x2", "x3", "-x1"],
+    ...                       [0.1, 0.2, -0.3], "0.1*x1 + 0.1*x2 + 0.1*x3")
     >>> d = coupling_decision(sys, 0, 0, sys._lie_g_raw(0))
-    >>> d.zero, d.note.split(",")[0]
-    (True, 'L_G L_f^0 h = 5.6e-17')
+    >>> d.zero, d.note.split(" (")[0]
+    (True, 'L_G L_f^0 h = 6.9e-18, zero relative to its data scale 0.12')
+    >>> sys.relative_degree().degree
+    2
     """
     row = sp.Matrix([list(row)])
     values = dict(system.params)
     name = _term_name(system, output, k)
     exact = [_exactly_zero(e, values) for e in row]
     if all(exact):
-        if all(is_zero(e) for e in row):
+        if all(_identically_zero(e, values) for e in row):
             return CouplingDecision(True, sp.zeros(*row.shape), "")
         used = sorted(
             set().union(*(e.free_symbols for e in row)) & set(values), key=str

@@ -16,7 +16,7 @@ from ..exceptions import (
 )
 from ..symbolic.lie import _SEED, _exact_floats, _exact_values, is_zero, tidy
 from .base import is_model
-from .cases import classify_decoupling
+from .cases import classify_decoupling, determinant_case
 from .couplings import coupling_decision, generic_rank
 
 __all__ = ["RelativeDegree", "VectorRelativeDegree", "vector_relative_degree"]
@@ -276,7 +276,6 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
             f"matrix is {p} x {m}, of rank <= {m} < {p}, so the outputs cannot be "
             "assigned independently; drop outputs or add inputs"
         )
-    values = dict(system.params)
     degrees, rows, notes = [], [], []
     for i in range(p):
         for k in range(n):
@@ -304,9 +303,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
             "relative degree); choose other outputs (e.g. combinations that "
             "separate the inputs) or use dynamic extension"
         )
-    det = tidy(A.det() if m == p else (A * A.T).det())
-    case, singular, verdict = classify_decoupling(det, system.states, values)
-    what = "det A" if m == p else "det(A A^T)"
+    det, case, singular, verdict = determinant_case(system, A)
     return VectorRelativeDegree(
         degrees=tuple(degrees),
         decoupling=A,
@@ -314,7 +311,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
         case=case,
         singular_set=singular,
         determinant=det,
-        statement="; ".join([*notes, f"{what} {verdict}"]),
+        statement="; ".join([*notes, verdict]),
     )
 
 

@@ -242,9 +242,8 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
         return True
     fixed = {s: mpmath.mpf(repr(float(v))) for s, v in (values or {}).items()}
     free = sorted(expr.free_symbols, key=lambda s: s.name)
-    try:
-        function = sp.lambdify(free, expr, modules="mpmath")
-    except Exception:
+    evaluate = _evaluator(expr, free)
+    if evaluate is None:
         return None
     if expr.has(*_PIECEWISE):
         points = max(points, 64)  # may vanish on an open set: look harder
@@ -253,15 +252,10 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     for _ in range(8 * points):
         point = [fixed[s] if s in fixed else _point_value(s, rng) for s in free]
         try:
-            with mpmath.workdps(30):
-                low = mpmath.mpmathify(function(*point))
-            with mpmath.workdps(60):
-                high = mpmath.mpmathify(function(*[mpmath.mpf(p) for p in point]))
+            low, high = evaluate(point, 30), evaluate(point, 60)
         except (ArithmeticError, ValueError, TypeError, OverflowError):
             continue
-        if isinstance(high, mpmath.mpc) and abs(high.imag) > 1e-40 * (1 + abs(high)):
-            continue
-        if not (mpmath.isfinite(low) and mpmath.isfinite(high)):
+        if low is None or high is None:
             continue
         valid += 1
         if high != 0 and abs(low - high) <= 1e-12 * abs(high):
@@ -271,11 +265,51 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     return True if valid else None
 
 
+#: Expressions with more operations are evaluated by substitution, which costs
+#: less than printing and compiling them.
+_COMPILE_OPS = 2000
+
+
+def _evaluator(expr: sp.Expr, free: list):
+    """``evaluate(point, digits)``: the real value of ``expr`` at a point, in
+    that many digits, or None where it is not finite and real."""
+    if sp.count_ops(expr) > _COMPILE_OPS:
+
+        def substituted(point, digits):
+            values = {s: sp.Float(p, digits) for s, p in zip(free, point, strict=True)}
+            value = expr.xreplace(values).evalf(digits)
+            if not value.is_number or value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+                return None
+            real, imag = value.as_real_imag()
+            if abs(imag) > 1e-40 * (1 + abs(real)):
+                return None
+            with mpmath.workdps(digits):
+                return mpmath.mpf(sp.Float(real, digits)._mpf_)
+
+        return substituted
+    try:
+        function = sp.lambdify(free, expr, modules="mpmath", docstring_limit=0)
+    except Exception:
+        return None
+
+    def compiled(point, digits):
+        with mpmath.workdps(digits):
+            value = mpmath.mpmathify(function(*[mpmath.mpf(p) for p in point]))
+            if isinstance(value, mpmath.mpc):
+                if abs(value.imag) > 1e-40 * (1 + abs(value)):
+                    return None
+                value = value.real
+            return value if mpmath.isfinite(value) else None
+
+    return compiled
+
+
 def tidy(expr: sp.Expr) -> sp.Expr:
     """A compact form of an expression, with bounded effort.
 
     Zero (by :func:`is_zero`) becomes ``0``; small expressions are factored
-    (``sympy.factor``), larger ones are only expanded.
+    (``sympy.factor``), larger ones are returned as they are (expanding or
+    factoring them can take unbounded time).
 
     Parameters
     ----------
@@ -296,7 +330,7 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     if is_zero(expr):
         return sp.S.Zero
     if sp.count_ops(expr) > _TIDY_OPS:
-        return sp.expand(expr)
+        return expr
     try:
         return sp.factor(sp.cancel(expr))
     except (sp.PolynomialError, NotImplementedError):

@@ -136,7 +136,7 @@ def perturbations(params: dict, floats: dict) -> list[dict]:
     >>> k, a = sp.symbols("k a")
     >>> moves = perturbations({k: 4.0}, {a: 2.0})
     >>> [(m[k] / 4.0 - 1, m[a] / 2.0 - 1) for m in moves]
-    [(9.5367431640625e-07, 0.0), (0.0, -9.5367431640625e-07)]
+    [(9.5367431640625e-07, 0.0), (0.0, 9.5367431640625e-07)]
     """
     rng = random.Random(_SEED)
     base = {**params, **floats}
