@@ -18,6 +18,7 @@ from ..exceptions import (
     ZeroDynamicsWarning,
 )
 from ..symbolic.lie import _SEED
+from ..symbolic.scale import first_coupling, markov_scale, relative_rank
 from .base import Model
 from .structure import _degrees_and_decoupling, _lie
 
@@ -111,20 +112,13 @@ def _invariant_zeros(system, degrees, x, u) -> np.ndarray | None:
         return None
     A, B, C = (np.array(M, dtype=float) for M in system.jacobians(x, u))
     n, m = B.shape
-    rows = []
+    rows, scales = [], []
     for i, r in enumerate(degrees):
-        first = next(
-            (
-                k
-                for k in range(n)
-                if np.linalg.norm(C[i] @ np.linalg.matrix_power(A, k) @ B) > 1e-10
-            ),
-            None,
-        )
-        if first != r - 1:
+        if first_coupling(A, B, C[i]) != r - 1:
             return None
         rows.append(C[i] @ np.linalg.matrix_power(A, r - 1) @ B)
-    if abs(np.linalg.det(np.array(rows))) < 1e-12:
+        scales.append(markov_scale(A, B, C[i], r - 1))
+    if relative_rank(rows, scales) < m:
         return None
     pencil = np.block([[A, B], [C, np.zeros((m, m))]])
     mass = np.block([[np.eye(n), np.zeros((n, m))], [np.zeros((m, n + m))]])
@@ -223,7 +217,7 @@ def _verdict(eigs, dimension) -> bool | None:
         return True
     if eigs is None or len(eigs) != dimension:
         return None
-    scale = 1e-7 * (1.0 + float(np.max(np.abs(eigs), initial=0.0)))
+    scale = 1e-7 * float(np.max(np.abs(eigs), initial=0.0))
     if np.any(eigs.real > scale):
         return False
     if np.all(eigs.real < -scale):

@@ -42,6 +42,7 @@ __all__ = [
     "TOLERANCE",
     "ULPS",
     "Smallness",
+    "first_coupling",
     "lift_floats",
     "markov_scale",
     "perturbations",
@@ -277,6 +278,40 @@ def markov_scale(A, B, c, k: int) -> np.ndarray:
         right = np.abs(powers[k - 1 - m] @ B)
         scale = scale + np.abs(c @ powers[m]) @ np.abs(A) @ right
     return np.atleast_1d(scale)
+
+
+def first_coupling(A, B, c) -> int | None:
+    """The first ``k`` with ``c A^k B`` not zero relative to its scale.
+
+    An entry counts as zero when it is at most ``TOLERANCE`` times its
+    :func:`markov_scale`: the relative degree of the linear map minus one.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    c : array_like, shape (n,)
+
+    Returns
+    -------
+    int or None
+        None if ``c A^k B`` is zero for every ``k < n``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    >>> first_coupling(A, np.array([[0.0], [1.0]]), np.array([1.0, 1e-17]))
+    1
+    """
+    A, B, c = (np.asarray(M, dtype=float) for M in (A, B, c))
+    row = c.copy()
+    for k in range(A.shape[0]):
+        value = np.abs(row @ B)
+        if np.any(value > TOLERANCE * markov_scale(A, B, c, k)):
+            return k
+        row = row @ A
+    return None
 
 
 def relative_rank(M, S) -> int:
