@@ -4,8 +4,11 @@ Every case is ``(callable, exception class, message fragment)``; the class is
 a ZDControlError subclass and the fragment names the problem or the fix.
 """
 
+import control as ct
 import numpy as np
 import pytest
+import scipy.linalg
+import scipy.stats
 import sympy as sp
 
 import zdcontrol as zd
@@ -29,6 +32,28 @@ from zdcontrol.symbolic.lie import is_zero, tidy
 
 FJ = flexible_joint()
 X = sp.Symbol("x", real=True)
+K = sp.Symbol("k")
+
+
+def rounding_rank_system():
+    """Two outputs, the second twice the first, in rotated float coordinates:
+    the decoupling matrix has rank 1 although rounding makes it look full."""
+    a = ct.tf2ss(ct.tf([1, -1], np.poly([-1, -2, -3])))
+    b = ct.tf2ss(ct.tf([2.0], np.poly([-1.5, -2.5])))
+    A = scipy.linalg.block_diag(a.A, b.A)
+    B = scipy.linalg.block_diag(a.B, b.B)
+    c = scipy.linalg.block_diag(a.C, b.C)[0]
+    Q = scipy.stats.ortho_group.rvs(5, random_state=0)
+    R = scipy.stats.ortho_group.rvs(2, random_state=50)
+    x = sp.Matrix(sp.symbols("x1:6", real=True))
+    return AffineSystem(
+        list(x),
+        list(sp.Matrix((Q @ A @ Q.T).tolist()) * x),
+        (Q @ B @ R).tolist(),
+        list(sp.Matrix(np.vstack([c, 2 * c]) @ Q.T) * x),
+        inputs=["u1", "u2"],
+        outputs=["y1", "y2"],
+    )
 
 
 def model(**changes):
@@ -230,6 +255,25 @@ CASES = [
     (lambda: is_zero("x - x"), ExpressionError, "string"),
     (lambda: tidy("x"), ExpressionError, "string"),
     (lambda: classify_decoupling("x", [X], {}), ExpressionError, "string"),
+    (lambda: classify_decoupling(X**2 + sp.I, [X], {}), ExpressionError, "imaginary"),
+    (lambda: classify_decoupling(X, "x", {}), ArgumentTypeError, "states must be"),
+    (lambda: classify_decoupling(X, [X], [1.0]), ArgumentTypeError, "must be a dict"),
+    (lambda: classify_decoupling(X, [X], {"k": 1.0}), ArgumentTypeError, "Symbol"),
+    (lambda: classify_decoupling(X, [X], {K: np.nan}), ArgumentError, "finite"),
+    (lambda: classify_decoupling(X, [X], {K: True}), ArgumentTypeError, "got bool"),
+    # numbers: rounding is not structure
+    (
+        lambda: AffineSystem(
+            ["x1", "x2", "x3"], [0, 0, 0], [0.1, 0.2, -0.3], "0.1*(x1 + x2 + x3)"
+        ).relative_degree(),
+        RelativeDegreeError,
+        "zero relative to its data scale",
+    ),
+    (
+        lambda: rounding_rank_system().vector_relative_degree(),
+        RelativeDegreeError,
+        "rank 1 < 2",
+    ),
     (lambda: validate_lambdas("55", 2), ArgumentTypeError, "got str '55'"),
     (lambda: validate_lambdas([1, True], 2), ArgumentTypeError, "got bool"),
     (lambda: validate_lambdas([1, "2"], 2), ArgumentTypeError, "real number"),

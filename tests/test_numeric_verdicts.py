@@ -174,6 +174,21 @@ def test_a_small_coupling_that_is_data_is_kept():
     assert tiny.relative_degree().degree == 1
 
 
+def test_rounding_terms_of_a_kept_coupling_are_dropped():
+    """L_G h = 0.08 + (0.1*0.1 + 0.1*0.2 - 0.1*0.3) x1 = 0.08 + 6.9e-18 x1: the
+    x1 term is rounding; kept, it would put a false DBZ set at x1 = -1.2e16."""
+    sys_ = zd.AffineSystem(
+        ["x1", "x2", "x3"],
+        ["x2", "x3", "-x1"],
+        ["0.1 + 0.1*x1", "0.2 + 0.2*x1", "0.5 - 0.3*x1"],
+        "0.1*x1 + 0.1*x2 + 0.1*x3",
+    )
+    rd = sys_.relative_degree()
+    assert (rd.degree, rd.case, rd.dbz_set) == (1, 1, None)
+    assert float(rd.decoupling) == pytest.approx(0.08)
+    assert "the terms in x1 are rounding" in rd.statement
+
+
 def test_rounding_only_output_has_no_relative_degree():
     """f = 0 and C B rounding: the input never reaches the output."""
     sys_ = zd.AffineSystem(

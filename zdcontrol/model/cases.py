@@ -12,11 +12,13 @@ numeric.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import sympy as sp
 
+from ..base.validation import check_real
+from ..exceptions import ArgumentTypeError
 from ..symbolic.display import shown
 from ..symbolic.lie import tidy
 from ..symbolic.normalise import at_values, bounded_determinant, rational_form
@@ -184,6 +186,26 @@ def _decide(num: sp.Expr, xs: list, taken: set, back: dict, at: str):
     )
 
 
+def _check_arguments(states, values) -> tuple[list, dict]:
+    if isinstance(states, str | sp.Basic) or not isinstance(states, Sequence):
+        raise ArgumentTypeError(
+            f"states must be a list of sympy Symbols, got {type(states).__name__}"
+        )
+    for s in states:
+        if not isinstance(s, sp.Symbol):
+            raise ArgumentTypeError(f"a state must be a sympy Symbol, got {s!r}")
+    if not isinstance(values, Mapping):
+        raise ArgumentTypeError(
+            f"values must be a dict (Symbol -> number), got {type(values).__name__}"
+        )
+    checked = {}
+    for p, v in values.items():
+        if not isinstance(p, sp.Symbol):
+            raise ArgumentTypeError(f"a parameter must be a sympy Symbol, got {p!r}")
+        checked[p] = check_real(v, f"the value of {p}")
+    return list(states), checked
+
+
 def _exact_term(expr, states, values, what: str):
     real = {s: sp.Symbol(s.name, real=True) for s in states}
     back = {v: s for s, v in real.items()}
@@ -232,6 +254,9 @@ def classify_decoupling(
     ------
     ExpressionError
         If ``expr`` is not a sympy expression (strings are refused).
+    ArgumentTypeError, ArgumentError
+        If ``states`` is not a list of symbols, or ``values`` not a mapping
+        of symbols to finite real numbers.
 
     Examples
     --------
@@ -246,6 +271,7 @@ def classify_decoupling(
     >>> case, dbz == [sp.Eq(x1, sp.pi * k) & sp.Eq(x2, 0)]
     (2, True)
     """
+    states, values = _check_arguments(states, values)
     num, xs, taken, back = _exact_term(expr, states, values, "the decoupling term")
     at = " (at the model's parameter values)" if values else ""
     if not xs:

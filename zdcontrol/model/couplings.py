@@ -29,6 +29,7 @@ from ..symbolic.normalise import at_values
 from ..symbolic.scale import (
     ILL_DETERMINED,
     STEP,
+    TOLERANCE,
     lift_floats,
     perturbations,
     relative_rank,
@@ -109,6 +110,24 @@ class _Data:
                 )
         return out
 
+    def rounding_terms(self, output: int, k: int, j: int) -> tuple[list, float]:
+        """The monomials of entry ``j`` whose coefficient is rounding (at most
+        ``TOLERANCE`` of its data scale), and the largest ratio among them;
+        polynomial models only."""
+        coefficients = [
+            self._chain(d, output).entries(k)[j].to_dict()
+            for d in range(len(self.numbers))
+        ]
+        rounding, worst = [], 0.0
+        for monomial, value in coefficients[0].items():
+            base = float(value)
+            scale = sum(abs(float(c.get(monomial, 0)) - base) for c in coefficients[1:])
+            ratio = abs(base) * STEP / scale if scale else float("inf")
+            if base != 0 and ratio <= TOLERANCE:
+                rounding.append(monomial)
+                worst = max(worst, ratio)
+        return rounding, worst
+
     def _chain(self, d: int | None, output: int):
         key = (d, output)
         if key not in self._chains:
@@ -149,7 +168,8 @@ class _PolynomialChain:
         self.G = [[self.ring.from_expr(e) for e in G.row(i)] for i in range(G.rows)]
         self.phi = [self.ring.from_expr(h)]
 
-    def row(self, k: int, points) -> np.ndarray:
+    def entries(self, k: int) -> list:
+        """The entries of ``L_G L_f^k h`` as sparse polynomials."""
         while len(self.phi) <= k:
             phi = self.phi[-1]
             self.phi.append(
@@ -159,12 +179,15 @@ class _PolynomialChain:
                 )
             )
         grad = [self.phi[k].diff(x) for x in self.gens]
-        m = len(self.G[0])
-        out = np.empty((len(points), m))
-        for j in range(m):
-            entry = sum((g * self.G[i][j] for i, g in enumerate(grad)), self.ring.zero)
-            out[:, j] = _evaluate_polynomial(entry, points)
-        return out
+        return [
+            sum((g * self.G[i][j] for i, g in enumerate(grad)), self.ring.zero)
+            for j in range(len(self.G[0]))
+        ]
+
+    def row(self, k: int, points) -> np.ndarray:
+        return np.column_stack(
+            [_evaluate_polynomial(e, points) for e in self.entries(k)]
+        )
 
 
 def _evaluate_polynomial(poly, points) -> np.ndarray:
@@ -315,7 +338,7 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
     points = _points(system.states, _POINTS)
     base, scales = _entry_scales(system, output, k, row, points)
     cleaned = row.copy()
-    rounding, ill = [], []
+    rounding, ill, terms = [], [], []
     for j in range(len(row)):
         if exact[j]:
             cleaned[0, j] = 0
@@ -325,16 +348,41 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
         if small.zero:
             cleaned[0, j] = 0
             rounding.append((j, small))
-        elif small.ratio < ILL_DETERMINED:
+            continue
+        if small.ratio < ILL_DETERMINED:
             ill.append((j, small))
+        if _data(system).polynomial:
+            cleaned[0, j], dropped = _drop_rounding_terms(system, output, k, j, row[j])
+            terms += (
+                [f"{name}{_inputs([(j, None)], row)}: {dropped}"] if dropped else []
+            )
     zero = all(e == 0 for e in cleaned)
     notes = []
     if rounding:
         worst = max(rounding, key=lambda item: item[1].ratio)[1]
         notes.append(worst.describe(name + ("" if zero else _inputs(rounding, row))))
     notes += [small.describe(name + _inputs([(j, small)], row)) for j, small in ill]
+    notes += terms
     kept = sp.zeros(*row.shape) if zero else cleaned
     return CouplingDecision(zero, kept, "; ".join(notes))
+
+
+def _drop_rounding_terms(system: Any, output: int, k: int, j: int, entry: sp.Expr):
+    """The entry without its rounding monomials, and a note on those."""
+    rounding, worst = _data(system).rounding_terms(output, k, j)
+    if not rounding:
+        return entry, ""
+
+    def monomial(exponents) -> sp.Expr:
+        return sp.Mul(*(x**e for x, e in zip(system.states, exponents, strict=True)))
+
+    terms = sp.Poly(entry, *system.states).terms()
+    kept = [c * monomial(m) for m, c in terms if m not in rounding]
+    shown = ", ".join(str(monomial(m)) for m in rounding)
+    return sp.Add(*kept), (
+        f"the terms in {shown} are rounding (at most {worst:.2g} of their data "
+        "scale): dropped"
+    )
 
 
 def _inputs(entries: list, row: sp.Matrix) -> str:

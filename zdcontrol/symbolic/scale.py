@@ -299,10 +299,13 @@ def first_coupling(A, B, c) -> int | None:
 
     Examples
     --------
+    ``c B = 0.1*0.1 + 0.1*0.2 - 0.1*0.3`` is ``6.9e-18``, rounding:
+
     >>> import numpy as np
-    >>> A = np.array([[0.0, 1.0], [-2.0, -3.0]])
-    >>> first_coupling(A, np.array([[0.0], [1.0]]), np.array([1.0, 1e-17]))
-    1
+    >>> A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, -2.0, -3.0]])
+    >>> B, c = np.array([[0.1], [0.2], [-0.3]]), np.array([0.1, 0.1, 0.1])
+    >>> (c @ B).item(), first_coupling(A, B, c)
+    (6.938893903907228e-18, 1)
     """
     A, B, c = (np.asarray(M, dtype=float) for M in (A, B, c))
     row = c.copy()
