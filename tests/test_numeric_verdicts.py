@@ -112,7 +112,9 @@ def test_four_state_drive_in_rotated_coordinates(seed):
     Jm, Jl, k, cm, cl = DRIVE.values()
     den = np.polysub(np.polymul([Jm, cm, k], [Jl, cl, k]), [k**2])
     tf = ct.tf([k], den)
-    np.testing.assert_allclose(ct.ss2tf(two_mass_drive()).poles(), tf.poles(), atol=1e-9)
+    np.testing.assert_allclose(
+        ct.ss2tf(two_mass_drive()).poles(), tf.poles(), atol=1e-9
+    )
     sys_ = affine(rotated(two_mass_drive(), seed))
     rd = sys_.relative_degree()
     assert rd.degree == tf_degree(tf) == 4 and rd.case == 1

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import random
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import sympy as sp
 
 from ..exceptions import (
@@ -14,7 +12,7 @@ from ..exceptions import (
     DesignError,
     RelativeDegreeError,
 )
-from ..symbolic.lie import _SEED, _exact_floats, _exact_values, is_zero, tidy
+from ..symbolic.lie import tidy
 from .base import is_model
 from .cases import classify_decoupling, determinant_case
 from .couplings import coupling_decision, generic_rank
@@ -130,13 +128,6 @@ def find_relative_degree(system) -> RelativeDegree:
     )
 
 
-def _zero_at(expr: sp.Expr, values: dict) -> bool:
-    verdict = is_zero(expr, values)
-    if verdict is None:
-        return tidy(_exact_floats(expr.xreplace(_exact_values(values)))) == 0
-    return verdict
-
-
 def _lie(system: Any, i: int, k: int) -> sp.Expr:
     """``L_f^k h_i``, cached on the system."""
     cache = system.__dict__.setdefault("_mimo_lie", {})
@@ -182,7 +173,9 @@ class VectorRelativeDegree:
         (parameters symbolic).
     rank : int
         Its generic rank with the parameter values (the largest rank at 16
-        seeded random states); equal to ``p`` here (otherwise an error).
+        seeded random states, singular values within rounding of the
+        entries' data scale counting as zero); equal to ``p`` here
+        (otherwise an error).
     case : {1, 2, None}
         1 if ``det A`` (``det(A A^T)`` for ``m > p``) never vanishes on the
         real state space, 2 if it does (the MIMO DBZ set), None if undecided;
@@ -191,7 +184,8 @@ class VectorRelativeDegree:
         For Case II, where the rank drops: the zero set of the determinant, in
         the format of :attr:`~zdcontrol.RelativeDegree.dbz_set`.
     determinant : sympy.Expr
-        ``det A`` or ``det(A A^T)`` (parameters symbolic).
+        ``det A`` or ``det(A A^T)`` (parameters symbolic; simplified only
+        when small).
     statement : str
         The verdict in words.
 
@@ -210,29 +204,6 @@ class VectorRelativeDegree:
     singular_set: list | None
     determinant: sp.Expr
     statement: str
-
-
-def _numeric_function(system, exprs):
-    values = {p: sp.Float(v) for p, v in system.params.items()}
-    return sp.lambdify(
-        list(system.states), [e.xreplace(values) for e in exprs], modules="numpy"
-    )
-
-
-def _generic_rank(system, A: sp.Matrix) -> int:
-    function = _numeric_function(system, list(A))
-    rng = random.Random(_SEED)
-    best = 0
-    for _ in range(16):
-        x = [rng.uniform(-2.0, 2.0) for _ in system.states]
-        with np.errstate(all="ignore"):
-            try:
-                value = np.array(function(*x), dtype=float).reshape(A.shape)
-            except (ArithmeticError, ValueError, TypeError):
-                continue
-        if np.all(np.isfinite(value)):
-            best = max(best, int(np.linalg.matrix_rank(value)))
-    return best
 
 
 def vector_relative_degree(system: Any) -> VectorRelativeDegree:

@@ -187,11 +187,11 @@ def _term_bound(term: sp.Expr, xs: list, families: Families) -> _Bound | None:
         (g,) = factors
         if isinstance(g, sp.cos | sp.sin) and c != 0:
             target = -1 if c > 0 else 1
-            where = _solve(g - target, xs, families)
-            return None if where is None else _Bound(-abs(c), where)
+            reached = _solve(g - target, xs, families)
+            return None if reached is None else _Bound(-abs(c), reached)
         if isinstance(g, sp.cosh) and c > 0:
-            where = _vanishing(g.args[0], xs, families)
-            return None if where is None else _Bound(c, where or None)
+            reached = _vanishing(g.args[0], xs, families)
+            return None if reached is None else _Bound(c, reached or None)
     if c <= 0:
         return None
     # a product of factors that are >= 0: >= 0, = 0 where one of them is
@@ -292,13 +292,19 @@ def _group_bound(terms: list, xs: list, families: Families) -> _Bound | None:
             return quadratic
     if len(terms) == 1:
         return None
-    bounds = [_term_bound(t, xs, families) for t in terms]
-    if any(b is None for b in bounds):
+    return _sum_of_bounds([_term_bound(t, xs, families) for t in terms])
+
+
+def _sum_of_bounds(bounds: list, constant: sp.Expr = sp.S.Zero) -> _Bound | None:
+    """The bound of a sum: the bounds added; reached where all are reached."""
+    known = [b for b in bounds if b is not None]
+    if len(known) < len(bounds):
         return None
-    low = sp.Add(*(b.low for b in bounds))
-    if any(b.where is None for b in bounds):
+    low = constant + sp.Add(*(b.low for b in known))
+    wheres = [b.where for b in known]
+    if any(w is None for w in wheres):
         return _Bound(low, None)
-    return _Bound(low, _conjunction([b.where for b in bounds]))
+    return _Bound(low, _conjunction(wheres))
 
 
 def _conjunction(unions: list) -> list:
@@ -332,13 +338,8 @@ def _lower_bound(f: sp.Expr, xs: list, families: Families) -> _Bound | None:
             terms.append(term)
         else:
             constant += term
-    bounds = [_group_bound(ts, group, families) for group, ts in _groups(terms, xs)]
-    if any(b is None for b in bounds):
-        return None
-    low = constant + sp.Add(*(b.low for b in bounds))
-    if any(b.where is None for b in bounds):
-        return _Bound(low, None)
-    return _Bound(low, _conjunction([b.where for b in bounds]))
+    groups = _groups(terms, xs)
+    return _sum_of_bounds([_group_bound(ts, g, families) for g, ts in groups], constant)
 
 
 def _consistent(condition) -> bool | None:

@@ -335,15 +335,3 @@ def tidy(expr: sp.Expr) -> sp.Expr:
         return sp.factor(sp.cancel(expr))
     except (sp.PolynomialError, NotImplementedError):
         return expr
-
-
-def _exact(value: float) -> sp.Rational:
-    return sp.Rational(repr(float(value)))
-
-
-def _exact_values(values: dict) -> dict:
-    return {p: _exact(v) for p, v in values.items()}
-
-
-def _exact_floats(expr: sp.Expr) -> sp.Expr:
-    return expr.xreplace({f: _exact(f) for f in expr.atoms(sp.Float)})
