@@ -2,142 +2,41 @@
 
 from __future__ import annotations
 
-import keyword
-import math
-import numbers
 from collections.abc import Mapping, Sequence
-from functools import cached_property
 
 import numpy as np
 import sympy as sp
 
 from ..base.validation import check_real_array, override_values
-from ..exceptions import ArgumentError, ArgumentTypeError, DesignError, ModelError
+from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
 from ..symbolic.iosys import TIME, SymbolicIOSystem
-from ..symbolic.lie import check_order, lie_derivative, tidy
-from ..symbolic.parsing import RESERVED_NAMES, to_expression
-from .base import Model
-from .structure import RelativeDegree, find_relative_degree, vector_relative_degree
+from ..symbolic.lie import check_order, tidy
+from ..symbolic.names import check_distinct
+from ..symbolic.parsing import to_expression
+from .arguments import (
+    as_sequence,
+    as_symbol,
+    check_output_names,
+    check_params,
+    check_signal_names,
+)
+from .base import Model, require_siso
+from .chain import LieChain
+from .expressions import (
+    affine_split,
+    check_free_symbols,
+    parse_input_matrix,
+    parse_outputs,
+)
+from .structure import (
+    RelativeDegree,
+    VectorRelativeDegree,
+    relative_degree,
+    vector_relative_degree,
+)
 from .zero_dynamics import zero_dynamics
 
 __all__ = ["AffineSystem", "require_siso"]
-
-_MAX_NAME = 100
-
-
-def _check_name(name: str, what: str) -> str:
-    if len(name) > _MAX_NAME:
-        raise ModelError(
-            f"{what} {name[:40]!r}... is {len(name)} characters long; names have at "
-            f"most {_MAX_NAME}"
-        )
-    if not name.isidentifier() or keyword.iskeyword(name):
-        raise ModelError(
-            f"{what} {name!r} is not a valid name: use a Python identifier such as "
-            "'x1' or 'theta' (no brackets, spaces or operators), so that strings "
-            "can use it and python-control does not read it as an indexed signal"
-        )
-    if name in RESERVED_NAMES:
-        raise ModelError(
-            f"{what} {name!r} is reserved ('t' is time; sin, exp, pi, E... are "
-            "functions and constants of the expressions); rename it"
-        )
-    if name.startswith("_"):
-        raise ModelError(
-            f"{what} {name!r} starts with '_', which is reserved for zdcontrol's "
-            "internal symbols; rename it"
-        )
-    return name
-
-
-def _as_symbol(item, what: str) -> sp.Symbol:
-    if isinstance(item, sp.Symbol):
-        _check_name(item.name, what)
-        return item
-    if isinstance(item, str):
-        return sp.Symbol(_check_name(item, what), real=True)
-    raise ArgumentTypeError(
-        f"{what} must be a sympy Symbol or a name (str), got "
-        f"{type(item).__name__} {item!r}"
-    )
-
-
-def _sequence(items, what: str) -> list:
-    if isinstance(items, sp.MatrixBase):
-        return list(items)
-    if isinstance(items, np.ndarray):
-        return list(items.ravel().tolist()) if items.ndim <= 1 else list(items)
-    if isinstance(items, str) or not isinstance(items, Sequence):
-        raise ArgumentTypeError(
-            f"{what} must be a list (or tuple), got {type(items).__name__} "
-            f"{str(items)[:80]!r}"
-        )
-    return list(items)
-
-
-def _param_value(name: str, value) -> float:
-    if value is None:
-        raise ModelError(f"parameter {name!r} has no value; give it a numeric default")
-    if isinstance(value, sp.Basic):
-        if value.is_number and value.is_real:
-            value = float(value)
-        else:
-            raise ModelError(
-                f"parameter {name!r} must have a real numeric value, got {value}"
-            )
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise ModelError(
-            f"parameter {name!r} must have a real numeric value, got "
-            f"{type(value).__name__} {value!r}"
-        )
-    number = float(value)
-    if not math.isfinite(number):
-        raise ModelError(f"parameter {name!r} must be finite, got {number}")
-    return number
-
-
-def require_siso(system, purpose: str) -> AffineSystem:
-    """Check that a design gets a single-input :class:`AffineSystem` model.
-
-    Parameters
-    ----------
-    system : object
-        What the caller was given.
-    purpose : str
-        The design, for the messages (for example ``"a ZD design"``).
-
-    Returns
-    -------
-    AffineSystem
-        ``system`` itself.
-
-    Raises
-    ------
-    DesignError
-        If ``system`` is not an :class:`AffineSystem` or has several inputs.
-
-    Examples
-    --------
-    >>> require_siso("plant", "a ZD design")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.DesignError: a ZD design needs an AffineSystem model, got str
-    """
-    if not isinstance(system, AffineSystem):
-        raise DesignError(
-            f"{purpose} needs an AffineSystem model, got {type(system).__name__}"
-        )
-    if system.ninputs != 1:
-        raise DesignError(
-            f"{purpose} is single-input; {system.name} has {system.ninputs} inputs "
-            "(zd_controller, zgd_controller and mimo_design take several)"
-        )
-    if system.noutputs != 1:
-        raise DesignError(
-            f"{purpose} is single-output; {system.name} has {system.noutputs} "
-            "outputs (zd_controller, zgd_controller and mimo_design take several)"
-        )
-    return system
 
 
 class AffineSystem(Model):
@@ -215,11 +114,11 @@ class AffineSystem(Model):
         outputs: Sequence[str] | None = None,
     ):
         self.states = tuple(
-            _as_symbol(s, "a state") for s in _sequence(states, "states")
+            as_symbol(s, "a state") for s in as_sequence(states, "states")
         )
         if not self.states:
             raise ModelError("a system needs at least one state")
-        self.params = self._check_params(params)
+        self.params = check_params(params)
         if name is not None and not isinstance(name, str):
             raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
         self.name = name or "plant"
@@ -227,30 +126,32 @@ class AffineSystem(Model):
             raise ArgumentTypeError(f"output must be a non-empty str, got {output!r}")
         namespace = {str(s): s for s in (*self.states, *self.params)}
         namespace.setdefault("t", TIME)
-        self._check_names()
+        check_distinct(
+            [s.name for s in (*self.states, *self.params)], "states and parameters"
+        )
 
-        f = _sequence(f, "f")
+        f = as_sequence(f, "f")
         n = len(self.states)
         if len(f) != n:
             raise ModelError(f"f has {len(f)} entries but there are {n} states")
         self.f = sp.Matrix(
             [to_expression(fi, namespace, f"f[{i}]") for i, fi in enumerate(f)]
         )
-        self.G = self._parse_g(g, namespace, n)
-        self.outputs_h = self._parse_h(h, namespace)
+        self.G = parse_input_matrix(g, namespace, n)
+        self.outputs_h = parse_outputs(h, namespace)
         self.h = (
             self.outputs_h[0] if len(self.outputs_h) == 1 else sp.Matrix(self.outputs_h)
         )
-        self.output_names = self._output_names(output, outputs, len(self.outputs_h))
+        self.output_names = check_output_names(output, outputs, len(self.outputs_h))
         self.output_name = self.output_names[0]
         m = self.G.shape[1]
         if inputs is None:
             inputs = ["u"] if m == 1 else [f"u[{j}]" for j in range(m)]
-        self.inputs = tuple(_sequence(inputs, "inputs"))
+        self.inputs = tuple(as_sequence(inputs, "inputs"))
         if len(self.inputs) != m:
             raise ModelError(f"G has {m} column(s) but {len(self.inputs)} input names")
-        self._check_signal_names()
-        self._check_symbols()
+        check_signal_names(self)
+        check_free_symbols(self)
 
     @classmethod
     def from_dynamics(
@@ -306,197 +207,20 @@ class AffineSystem(Model):
         >>> sys.G
         Matrix([[x]])
         """
-        xs = [_as_symbol(s, "a state") for s in _sequence(states, "states")]
-        us = [_as_symbol(u, "an input") for u in _sequence(inputs, "inputs")]
-        pars = cls._check_params(params)
-        names = [s.name for s in (*xs, *us, *pars)]
-        dupes = sorted({x for x in names if names.count(x) > 1})
-        if dupes:
-            raise ModelError(
-                f"duplicate name(s) {dupes}: states, inputs and parameters need "
-                "distinct names"
-            )
+        xs = [as_symbol(s, "a state") for s in as_sequence(states, "states")]
+        us = [as_symbol(u, "an input") for u in as_sequence(inputs, "inputs")]
+        pars = check_params(params)
+        check_distinct(
+            [s.name for s in (*xs, *us, *pars)], "states, inputs and parameters"
+        )
         namespace = {str(s): s for s in (*xs, *us, *pars)}
         namespace["t"] = TIME
         rhs = [
             to_expression(Fi, namespace, f"F[{i}]")
-            for i, Fi in enumerate(_sequence(F, "F"))
+            for i, Fi in enumerate(as_sequence(F, "F"))
         ]
-        f, G = [], []
-        for i, Fi in enumerate(rhs):
-            row = [sp.diff(Fi, u) for u in us]
-            for u, gij in zip(us, row, strict=True):
-                if any(gij.has(v) for v in us):
-                    terms = [
-                        t
-                        for t in sp.Add.make_args(sp.expand(Fi))
-                        if sp.diff(t, u, 2) != 0
-                        or any(sp.diff(t, u).has(v) for v in us)
-                    ]
-                    raise ModelError(
-                        f"F[{i}] = {Fi} is not affine in the input {u}: the term "
-                        f"{terms[0] if terms else Fi} is nonlinear in the inputs"
-                    )
-            f.append(Fi.subs({u: 0 for u in us}))
-            G.append(row)
+        f, G = affine_split(rhs, us)
         return cls(xs, f, G, h, pars, name, [u.name for u in us], output, outputs)
-
-    # -- validation -------------------------------------------------------
-    @staticmethod
-    def _check_params(params) -> dict:
-        if params is None:
-            return {}
-        if not isinstance(params, Mapping):
-            raise ArgumentTypeError(
-                f"params must be a dict (name -> numeric value), got "
-                f"{type(params).__name__}"
-            )
-        out: dict[sp.Symbol, float] = {}
-        for key, value in params.items():
-            sym = _as_symbol(key, "a parameter name")
-            if sym in out or any(s.name == sym.name for s in out):
-                raise ModelError(f"duplicate parameter name {sym.name!r}")
-            out[sym] = _param_value(sym.name, value)
-        return out
-
-    @staticmethod
-    def _parse_h(h, namespace) -> tuple:
-        if not isinstance(h, list | tuple):
-            return (to_expression(h, namespace, "the output h"),)
-        items = list(h)
-        if len(items) < 2:
-            # one output is given as an expression, as always (a list of one
-            # is refused, so that a single output has one spelling)
-            return (to_expression(h, namespace, "the output h"),)
-        return tuple(
-            to_expression(hi, namespace, f"the output h[{i}]")
-            for i, hi in enumerate(items)
-        )
-
-    @staticmethod
-    def _output_names(output, outputs, p) -> tuple:
-        if outputs is None:
-            if p == 1:
-                return (output,)
-            if output != "y":
-                raise ModelError(
-                    f"output={output!r} names one output but h has {p}; pass "
-                    f"outputs=[...] with {p} names"
-                )
-            return tuple(f"y{i + 1}" for i in range(p))
-        names = tuple(_sequence(outputs, "outputs"))
-        if output != "y" and names != (output,):
-            raise ModelError(
-                f"give output= (one output) or outputs= (a list), not both: got "
-                f"output={output!r} and outputs={list(names)}"
-            )
-        if len(names) != p:
-            raise ModelError(f"h has {p} output(s) but {len(names)} output names")
-        for name in names:
-            if not isinstance(name, str) or not name:
-                raise ArgumentTypeError(
-                    f"output names must be non-empty strings, got {name!r}"
-                )
-        if len(set(names)) != len(names):
-            raise ModelError(f"duplicate output names {list(names)}")
-        return names
-
-    def _check_names(self):
-        names = [s.name for s in self.states] + [p.name for p in self.params]
-        dupes = sorted({x for x in names if names.count(x) > 1})
-        if dupes:
-            raise ModelError(
-                f"duplicate name(s) {dupes}: states and parameters need distinct names"
-            )
-
-    def _check_signal_names(self):
-        for name in self.inputs:
-            if not isinstance(name, str) or not name:
-                raise ArgumentTypeError(
-                    f"input names must be non-empty strings, got {name!r}"
-                )
-        if len(set(self.inputs)) != len(self.inputs):
-            raise ModelError(f"duplicate input names {list(self.inputs)}")
-        signals = {name: "an input" for name in self.inputs}
-        for output in self.output_names:
-            signals.setdefault(output, "the output")
-            if output in self.inputs:
-                raise ModelError(
-                    f"the output name {output!r} is also an input name; "
-                    "pass another output= (outputs=) or inputs="
-                )
-        for state in self.state_names:
-            if state in signals:
-                raise ModelError(
-                    f"the state {state!r} has the name of {signals[state]} signal of "
-                    f"{self.name}; the plant block exposes its states as outputs "
-                    "next to the input and the output, so rename the state (or pass "
-                    "another inputs=/output=)"
-                )
-
-    @staticmethod
-    def _parse_g(g, namespace, n) -> sp.Matrix:
-        if isinstance(g, sp.MatrixBase):
-            rows = g.tolist()
-        elif isinstance(g, np.ndarray):
-            rows = g.tolist()
-        elif isinstance(g, str) or not isinstance(g, Sequence):
-            raise ModelError(
-                f"G must be a list of {n} entries (one input) or an {n} x m matrix "
-                f"(m inputs), got {type(g).__name__} {str(g)[:80]!r}"
-            )
-        else:
-            rows = list(g)
-        if not rows:
-            raise ModelError(f"G is empty; give {n} entries (one per state)")
-        nested = [isinstance(r, list | tuple | np.ndarray) for r in rows]
-        if any(nested) and not all(nested):
-            raise ModelError("G mixes scalars and rows; give a list or a matrix")
-        if not all(nested):
-            rows = [[r] for r in rows]
-        rows = [list(r) for r in rows]
-        if len({len(r) for r in rows}) != 1:
-            raise ModelError("the rows of G have different lengths")
-        if len(rows) != n:
-            if len(rows) == 1 and len(rows[0]) == n:
-                rows = [[c] for c in rows[0]]
-            else:
-                raise ModelError(
-                    f"G has {len(rows)} rows but there are {n} states; expected "
-                    f"shape ({n}, m)"
-                )
-        if not rows[0]:
-            raise ModelError("G has no columns; a system needs at least one input")
-        return sp.Matrix(
-            [
-                [to_expression(c, namespace, f"G[{i}, {j}]") for j, c in enumerate(r)]
-                for i, r in enumerate(rows)
-            ]
-        )
-
-    def _check_symbols(self):
-        allowed = set(self.states) | set(self.params)
-        h = sp.Matrix(self.outputs_h)
-        for what, expr in (("f", self.f), ("G", self.G), ("h", h)):
-            stray = sorted(expr.free_symbols - allowed, key=str)
-            if any(s.name == "t" for s in stray):
-                raise ModelError(
-                    f"{what} depends on time t; zdcontrol models are time-invariant"
-                )
-            known = {s.name for s in allowed}
-            twins = [s.name for s in stray if s.name in known]
-            if twins:
-                raise ModelError(
-                    f"{what} uses a symbol {twins[0]} whose assumptions differ from "
-                    f"the state or parameter named {twins[0]!r}; use the same Symbol "
-                    "(or write the expression as a string)"
-                )
-            if stray:
-                names = ", ".join(map(str, stray))
-                raise ModelError(
-                    f"{what} uses {names}, which is neither a state nor a parameter; "
-                    "add it to `params` with a numeric value (or to `states`)"
-                )
 
     # -- basic properties -------------------------------------------------
     @property
@@ -521,16 +245,6 @@ class AffineSystem(Model):
                 "outputs: use vector_relative_degree() (zd_controller and "
                 "zgd_controller accept several outputs)"
             )
-
-    @property
-    def state_names(self) -> list[str]:
-        """State names, as used for the block signals."""
-        return [s.name for s in self.states]
-
-    @property
-    def param_values(self) -> dict[str, float]:
-        """Parameter defaults keyed by name."""
-        return {p.name: v for p, v in self.params.items()}
 
     def _namespace(self) -> dict[str, sp.Symbol]:
         names = {s.name: s for s in (*self.states, *self.params)}
@@ -562,7 +276,7 @@ class AffineSystem(Model):
         >>> flexible_joint().with_output("x1").relative_degree().degree
         2
         """
-        if isinstance(h, str | sp.Expr | numbers.Number):
+        if isinstance(h, str | sp.Expr | int | float):
             default = self.output_name if self.noutputs == 1 else "y"
             return AffineSystem(
                 self.states,
@@ -676,13 +390,79 @@ class AffineSystem(Model):
             return matrix.xreplace(values)
         return to_expression(expr, self._namespace(), "expr").xreplace(values)
 
-    # -- Lie derivatives ----------------------------------------------------
-    @cached_property
-    def _lie_cache(self) -> list:
-        return [sp.expand(self.h)]
+    # -- design terms (the Model interface) ------------------------------------
+    def output_function(self, i: int) -> sp.Expr:
+        """``h_i``, the ``i``-th output expression, counted from 0 (parameters
+        symbolic; see :meth:`Model.output_function
+        <zdcontrol.model.base.Model.output_function>`).
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import flexible_joint
+        >>> flexible_joint(output="nonlinear").output_function(0)
+        x1**2 + x3**2
+        """
+        return self.outputs_h[i]
+
+    @property
+    def _chain(self) -> LieChain:
+        """The model's one Lie chain (made on first use)."""
+        if "_lie_chain" not in self.__dict__:
+            self.__dict__["_lie_chain"] = LieChain(
+                self.states, self.f, self.G, self.outputs_h
+            )
+        return self.__dict__["_lie_chain"]
+
+    def lie(self, i: int, k: int) -> sp.Expr:
+        """``L_f^k h_i``, eq. (6), exact (parameters symbolic), cached.
+
+        The one Lie chain of the model (:class:`~zdcontrol.model.chain.LieChain`):
+        every design and analysis reads it.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+        k : int
+            The order, ``k >= 0``.
+
+        Returns
+        -------
+        sympy.Expr
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import two_link_arm
+        >>> two_link_arm().lie(1, 1)
+        dq2
+        """
+        return self._chain.lie(i, check_order(k))
+
+    def lie_coupling(self, i: int, k: int) -> sp.Matrix:
+        """``L_G L_f^k h_i``, the ``1 x m`` row of eq. (7), expanded.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+        k : int
+            The order of the inner ``L_f`` derivative.
+
+        Returns
+        -------
+        sympy.Matrix
+            Shape ``(1, m)``.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> pendulum().lie_coupling(0, 1)
+        Matrix([[1/(l**2*m)]])
+        """
+        return self._chain.coupling(i, check_order(k))
 
     def lie_f(self, k: int) -> sp.Expr:
-        """``L_f^k h``, eq. (6), exact and expanded (parameters symbolic).
+        """``L_f^k h`` of the one output, eq. (6) (see :meth:`lie`).
 
         Parameters
         ----------
@@ -697,6 +477,8 @@ class AffineSystem(Model):
         ------
         ArgumentTypeError, ArgumentError
             If ``k`` is not an integer ``>= 0``.
+        ModelError
+            For a model with several outputs (use :meth:`lie`).
 
         Examples
         --------
@@ -706,17 +488,10 @@ class AffineSystem(Model):
         """
         k = check_order(k)
         self._require_one_output("lie_f")
-        cache = self._lie_cache
-        while len(cache) <= k:
-            cache.append(lie_derivative(cache[-1], self.f, self.states))
-        return cache[k]
-
-    def _lie_g_raw(self, k: int) -> sp.Matrix:
-        grad = sp.Matrix([self.lie_f(k)]).jacobian(self.states)
-        return (grad * self.G).applyfunc(sp.expand)
+        return self.lie(0, k)
 
     def lie_g(self, k: int):
-        """``L_G L_f^k h``, eq. (7), in a tidy (factored) form.
+        """``L_G L_f^k h`` of the one output, eq. (7), in a tidy (factored) form.
 
         A term that a numeric zero test at seeded random points (of the states
         and the parameters) finds zero is returned as ``0``; the test
@@ -740,17 +515,18 @@ class AffineSystem(Model):
         2*K_g*K_m*(x1 - x3)/(J_h*R_m)
         """
         self._require_one_output("lie_g")
-        row = self._lie_g_raw(check_order(k)).applyfunc(tidy)
+        row = self.lie_coupling(0, check_order(k)).applyfunc(tidy)
         return row[0, 0] if self.ninputs == 1 else row
 
     def relative_degree(self) -> RelativeDegree:
         """The relative degree in the paper's sense, with its Case.
 
-        "Identically zero" is decided with the model's parameter values
-        substituted, by a numeric zero test at seeded random points: a
-        coupling that vanishes at the model's values makes the degree higher.
-        The Case is decided on the decoupling term with the values substituted
-        (see :class:`~zdcontrol.model.structure.RelativeDegree`).
+        The one-output view of :meth:`vector_relative_degree` (see
+        :func:`~zdcontrol.model.structure.relative_degree`). "Identically
+        zero" is decided with the model's parameter values substituted, by a
+        numeric zero test at seeded random points: a coupling that vanishes at
+        the model's values makes the degree higher. The Case is decided on the
+        decoupling term with the values substituted.
 
         Returns
         -------
@@ -760,6 +536,8 @@ class AffineSystem(Model):
 
         Raises
         ------
+        ModelError
+            For a model with several outputs.
         RelativeDegreeError
             If ``L_G L_f^k h`` is zero for every ``k < n`` at the model's
             values: the input never reaches the output.
@@ -771,10 +549,10 @@ class AffineSystem(Model):
         2
         """
         self._require_one_output("relative_degree()")
-        return self._relative_degree
+        return relative_degree(self)
 
-    def vector_relative_degree(self):
-        """The vector relative degree and the decoupling matrix (several outputs).
+    def vector_relative_degree(self) -> VectorRelativeDegree:
+        """The relative degrees and the decoupling matrix (any number of outputs).
 
         See :func:`zdcontrol.model.structure.vector_relative_degree`.
 
@@ -788,10 +566,6 @@ class AffineSystem(Model):
         >>> two_link_arm().vector_relative_degree().degrees
         (2, 2)
         """
-        return self._vector_relative_degree
-
-    @cached_property
-    def _vector_relative_degree(self):
         return vector_relative_degree(self)
 
     def zero_dynamics(self, at=None):
@@ -816,10 +590,6 @@ class AffineSystem(Model):
         0
         """
         return zero_dynamics(self, at)
-
-    @cached_property
-    def _relative_degree(self) -> RelativeDegree:
-        return find_relative_degree(self)
 
     def __eq__(self, other) -> bool:
         if not isinstance(other, AffineSystem):

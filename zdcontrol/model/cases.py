@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from ..base.validation import check_real
@@ -26,7 +27,7 @@ from ..symbolic.parsing import check_expression
 from .samples import continuous, sample
 from .zero_sets import Families, sum_rule, zero_set
 
-__all__ = ["classify_decoupling", "determinant_case"]
+__all__ = ["NumericDeterminant", "classify_decoupling", "determinant_case"]
 
 #: Numerators with more operations, or of higher degree, are only split into
 #: square-free factors (cheap), not factored.
@@ -280,32 +281,83 @@ def classify_decoupling(
     return _decide(num, xs, taken, back, at)
 
 
-def determinant_case(
-    system: Any, A: sp.Matrix
-) -> tuple[sp.Expr, int | None, list | None, str]:
-    """``det A`` (``det(A A^T)`` for more inputs than outputs) and its Case.
+class NumericDeterminant:
+    """``x -> det A(x)`` (``det(A A^T)`` for ``m > p``) of a numeric ``A``.
 
-    The determinant kept in the record has the parameters symbolic and is
+    Parameters
+    ----------
+    A : callable
+        ``x -> array (p, m)``.
+    """
+
+    def __init__(self, A):
+        self.A = A
+
+    def __call__(self, x) -> float:
+        """The determinant at ``x``."""
+        value = np.atleast_2d(self.A(x))
+        square = value if value.shape[0] == value.shape[1] else value @ value.T
+        return float(np.linalg.det(square))
+
+
+def _numeric_case(system: Any, A) -> tuple[Any, int | None, list | None, str]:
+    """The Case of a numeric model: stated by the model, or from its samples."""
+    det = NumericDeterminant(A)
+    known = system.decoupling_case()
+    if known is not None:
+        case, reason = known
+        label = {1: "I", 2: "II"}.get(case, "undecided")
+        return det, case, None, f"{reason} (stated by the model): Case {label}"
+    with np.errstate(all="ignore"):
+        samples = np.array([det(x) for x in system.sample_states()])
+    count = len(samples)
+    if np.all(samples > 0) or np.all(samples < 0):
+        sign = "> 0" if samples[0] > 0 else "< 0"
+        nearest = float(samples[np.argmin(np.abs(samples))])
+        return det, None, None, (
+            f"is {sign} at all {count} sampled states (nearest to 0: "
+            f"{nearest:.3g}; numeric, not proved): undecided; treat it as Case II "
+            "unless you can show it never vanishes"
+        )
+    return det, 2, None, (
+        f"changes sign or vanishes between {count} sampled states (numeric "
+        "verdict): Case II"
+    )
+
+
+def determinant_case(
+    system: Any, A
+) -> tuple[Any, int | None, list | None, str]:
+    """What the ZD law divides by, and its Case.
+
+    The divisor is ``a = A[0, 0]`` for one input and one output, ``det A``
+    for as many inputs as outputs and ``det(A A^T)`` for more inputs. The
+    determinant kept in the record has the parameters symbolic and is
     taken without divisions (Berkowitz) and simplified only when small. Its
     Case is decided at the model's parameter values from the entries
     normalised first (each one fraction, common factors cancelled), so that
     ``M(q)^{-1}`` written with ``LUsolve`` or ``inv()``, with named or float
-    parameters, gives one verdict (``det M^{-1} = 1 / det M``).
+    parameters, gives one verdict (``det M^{-1} = 1 / det M``). A numeric
+    model's Case is the one its
+    :meth:`~zdcontrol.model.base.Model.decoupling_case` states, else a
+    numeric verdict from its sample states, said to be numeric.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model (its states and parameter values).
-    A : sympy.Matrix
-        The ``p x m`` decoupling matrix, ``m >= p``.
+    A : sympy.Matrix or callable
+        The ``p x m`` decoupling matrix, ``m >= p`` (``x -> array (p, m)``
+        for a numeric model).
 
     Returns
     -------
-    determinant : sympy.Expr
+    determinant : sympy.Expr or callable
     case : {1, 2, None}
     singular_set : list or None
     statement : str
-        Starting with ``"det A ..."`` or ``"det(A A^T) ..."``.
+        The verdict, to follow the divisor's name (``"= ..."`` for a
+        symbolic model).
 
     Examples
     --------
@@ -315,12 +367,15 @@ def determinant_case(
     >>> determinant_case(arm, A)[1:3]
     (1, None)
     """
+    if not system.symbolic:
+        return _numeric_case(system, A)
     p, m = A.shape
+    values = dict(system.params)
+    if p == m == 1:
+        return (A[0, 0], *classify_decoupling(A[0, 0], system.states, values))
     M = A if m == p else A * A.T
-    what = "det A" if m == p else "det(A A^T)"
     det = bounded_determinant(M, limit=False)
     det = tidy(det) if sp.count_ops(det) <= _FACTOR_OPS else det
-    values = dict(system.params)
     at = " (at the model's parameter values)" if values else ""
     exact = M.applyfunc(lambda e: at_values(e, values))
     normal = []
@@ -331,13 +386,12 @@ def determinant_case(
     if all(e is not None for e in normal):
         value = bounded_determinant(sp.Matrix(M.rows, M.cols, normal))
     num, xs, taken, back = _exact_term(
-        value if value is not None else det, system.states, values, what
+        value if value is not None else det, system.states, values, "the determinant"
     )
     if not xs:
         number = f"{float(num):.6g}" if num.is_number else str(num)
-        return det, 1, None, f"{what} = {number}{at} is a non-zero constant: Case I"
+        return det, 1, None, f"= {number}{at} is a non-zero constant: Case I"
     if value is None:
-        head = f"{what} = {shown(num)}{at}"
+        head = f"= {shown(num)}{at}"
         return (det, *_numeric(num, xs, head, "too large to normalise"))
-    case, singular, text = _decide(num, xs, taken, back, at)
-    return det, case, singular, f"{what} {text}"
+    return (det, *_decide(num, xs, taken, back, at))

@@ -25,6 +25,7 @@ from sympy.polys.domains import RR
 from sympy.polys.rings import ring
 
 from ..symbolic.lie import _SEED, is_zero, lie_step, tidy
+from ..symbolic.names import lambdify
 from ..symbolic.normalise import at_values
 from ..symbolic.scale import (
     ILL_DETERMINED,
@@ -36,10 +37,17 @@ from ..symbolic.scale import (
     smallness,
 )
 
-__all__ = ["CouplingDecision", "coupling_decision", "generic_rank"]
+__all__ = [
+    "CouplingDecision",
+    "coupling_decision",
+    "generic_rank",
+    "numeric_coupling_scale",
+]
 
 #: Sample states at which a coupling is compared with its scale.
 _POINTS = 6
+#: Relative step of the central differences of a numeric model's chain.
+_FD_STEP = float(np.finfo(float).eps) ** (1 / 3)
 
 
 @dataclass(frozen=True)
@@ -230,7 +238,7 @@ def _points(states, count: int) -> np.ndarray:
 
 def _function(expr, symbols):
     try:
-        return sp.lambdify(symbols, expr, modules="numpy")
+        return lambdify(symbols, expr, "numpy")
     except (TypeError, ValueError, SyntaxError):
         return None
 
@@ -288,16 +296,22 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
     :mod:`zdcontrol.symbolic.scale`). Models without floats or parameters
     are decided exactly.
 
+    A numeric model (``symbolic = False``) is decided at its
+    :meth:`~zdcontrol.model.base.Model.sample_states`: an entry is zero when
+    it is at most ``TOLERANCE`` times :func:`numeric_coupling_scale` there
+    (the statement says the verdict is numeric).
+
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model.
     output : int
         The output index ``i`` (0-based).
     k : int
         The order of the inner ``L_f`` derivative.
-    row : sympy.Matrix or sequence of sympy.Expr
-        ``L_G L_f^k h_i`` (parameters symbolic), one entry per input.
+    row : sympy.Matrix, sequence of sympy.Expr or callable
+        ``L_G L_f^k h_i`` (parameters symbolic), one entry per input; for a
+        numeric model ``x -> array (m,)``.
 
     Returns
     -------
@@ -311,12 +325,14 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
     >>> import zdcontrol as zd
     >>> sys = zd.AffineSystem(["x1", "x2", "x3"], ["x2", "x3", "-x1"],
     ...                       [0.1, 0.2, -0.3], "0.1*x1 + 0.1*x2 + 0.1*x3")
-    >>> d = coupling_decision(sys, 0, 0, sys._lie_g_raw(0))
+    >>> d = coupling_decision(sys, 0, 0, sys.lie_coupling(0, 0))
     >>> d.zero, d.note.split(" (")[0]
     (True, 'L_G L_f^0 h = 6.9e-18, zero relative to its data scale 0.12')
     >>> sys.relative_degree().degree
     2
     """
+    if not system.symbolic:
+        return _numeric_decision(system, output, k, row)
     row = sp.Matrix([list(row)])
     values = dict(system.params)
     name = _term_name(system, output, k)
@@ -363,8 +379,86 @@ def coupling_decision(system: Any, output: int, k: int, row) -> CouplingDecision
         notes.append(worst.describe(name + ("" if zero else _inputs(rounding, row))))
     notes += [small.describe(name + _inputs([(j, small)], row)) for j, small in ill]
     notes += terms
-    kept = sp.zeros(*row.shape) if zero else cleaned
+    kept = sp.zeros(*row.shape) if zero else cleaned.applyfunc(tidy)
     return CouplingDecision(zero, kept, "; ".join(notes))
+
+
+def _gradient(function, x: np.ndarray) -> np.ndarray:
+    """Central differences of ``x -> float`` (a magnitude, not a value)."""
+    x = np.asarray(x, dtype=float)
+    out = np.empty(x.size)
+    for j in range(x.size):
+        step = _FD_STEP * max(1.0, abs(x[j]))
+        up, down = x.copy(), x.copy()
+        up[j] += step
+        down[j] -= step
+        out[j] = (function(up) - function(down)) / (2.0 * step)
+    return out
+
+
+def numeric_coupling_scale(system: Any, output: int, k: int, x) -> np.ndarray:
+    """The scale of ``L_G L_f^k h_i`` of a numeric model at one state.
+
+    The size of the products summed in its last step: ``sum_l |d(L_f^k
+    h_i)/dx_l| |G_lj|`` for each input ``j``, with the gradient from central
+    differences of :meth:`~zdcontrol.model.base.Model.lie` and ``G(x)`` the
+    ``B`` of :meth:`~zdcontrol.model.base.Model.jacobians` at ``x``. A numeric
+    model hides its numbers, so this is the scale of the numbers seen (it
+    leaves out the rounding of earlier steps: a stricter test than the
+    symbolic one, never a looser one).
+
+    Parameters
+    ----------
+    system : Model
+        A numeric model.
+    output, k : int
+        The output (from 0) and the order.
+    x : numpy.ndarray
+        The state.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+
+    Examples
+    --------
+    >>> import numpy as np, zdcontrol as zd
+    >>> from zdcontrol.model.numeric import LambdifiedModel
+    >>> plant = LambdifiedModel(zd.AffineSystem(["x1", "x2"], ["x2", 0],
+    ...                                         [0, 2], "3*x1 + x2"))
+    >>> numeric_coupling_scale(plant, 0, 0, np.zeros(2)).round(6)
+    array([2.])
+    """
+    x = np.asarray(x, dtype=float)
+    phi = system.lie(output, k)
+    gradient = np.abs(_gradient(lambda z: float(phi(z)), x))
+    G = np.abs(np.array(system.jacobians(x)[1], dtype=float))
+    return gradient @ G
+
+
+def _numeric_decision(system: Any, output: int, k: int, row) -> CouplingDecision:
+    """:func:`coupling_decision` for a numeric model, at its sample states."""
+    points = system.sample_states()
+    with np.errstate(all="ignore"):
+        values = np.array([np.ravel(row(x)) for x in points], dtype=float)
+        scales = np.array(
+            [numeric_coupling_scale(system, output, k, x) for x in points]
+        )
+    name = _term_name(system, output, k)
+    zero, notes = True, []
+    for j in range(values.shape[1]):
+        ok = np.isfinite(values[:, j]) & np.isfinite(scales[:, j])
+        small = smallness(values[ok, j], scales[ok, j])
+        if not np.any(values[ok, j]):
+            continue
+        label = name + _inputs([(j, small)], values[0])
+        if small.zero:
+            notes.append(f"{small.describe(label)} (numeric, at {ok.sum()} states)")
+            continue
+        zero = False
+        if small.ratio < ILL_DETERMINED:
+            notes.append(small.describe(label))
+    return CouplingDecision(zero, row, "; ".join(notes))
 
 
 def _drop_rounding_terms(system: Any, output: int, k: int, j: int, entry: sp.Expr):
@@ -392,22 +486,25 @@ def _inputs(entries: list, row: sp.Matrix) -> str:
     return f" (input{'s' if len(entries) > 1 else ''} {numbers})"
 
 
-def generic_rank(system: Any, degrees, A: sp.Matrix) -> int:
+def generic_rank(system: Any, degrees, A) -> int:
     """The generic rank of the decoupling matrix, relative to its data scale.
 
-    The largest rank over 16 seeded random states, where singular values
+    The largest rank over the model's
+    :meth:`~zdcontrol.model.base.Model.sample_states`, where singular values
     within ``TOLERANCE`` of the spectral norm of the entries' data scales
-    (see :func:`coupling_decision`) count as zero.
+    (see :func:`coupling_decision`; for a numeric model
+    :func:`numeric_coupling_scale`) count as zero.
 
     Parameters
     ----------
-    system : AffineSystem
+    system : Model
         The model.
     degrees : sequence of int
         The relative degrees ``r_i``: row ``i`` of ``A`` is
         ``L_G L_f^(r_i - 1) h_i``.
-    A : sympy.Matrix
-        The ``p x m`` decoupling matrix (parameters symbolic).
+    A : sympy.Matrix or callable
+        The ``p x m`` decoupling matrix (parameters symbolic), or ``x ->
+        array (p, m)`` for a numeric model.
 
     Returns
     -------
@@ -421,17 +518,28 @@ def generic_rank(system: Any, degrees, A: sp.Matrix) -> int:
     >>> generic_rank(arm, vrd.degrees, vrd.decoupling)
     2
     """
-    rng = random.Random(_SEED)
-    points = np.array(
-        [[rng.uniform(-2.0, 2.0) for _ in system.states] for _ in range(16)]
-    )
-    p, m = A.shape
-    values = np.empty((len(points), p, m))
-    scales = np.empty((len(points), p, m))
-    for i in range(p):
-        values[:, i, :], scales[:, i, :] = _entry_scales(
-            system, i, degrees[i] - 1, A.row(i), points
-        )
+    points = system.sample_states()
+    p = len(degrees)
+    if system.symbolic:
+        m = A.shape[1]
+        values = np.empty((len(points), p, m))
+        scales = np.empty((len(points), p, m))
+        for i in range(p):
+            values[:, i, :], scales[:, i, :] = _entry_scales(
+                system, i, degrees[i] - 1, A.row(i), points
+            )
+    else:
+        with np.errstate(all="ignore"):
+            values = np.array([np.atleast_2d(A(x)) for x in points], dtype=float)
+            scales = np.array(
+                [
+                    [
+                        numeric_coupling_scale(system, i, r - 1, x)
+                        for i, r in enumerate(degrees)
+                    ]
+                    for x in points
+                ]
+            )
     best = 0
     for M, S in zip(values, scales, strict=True):
         if np.all(np.isfinite(M)) and np.all(np.isfinite(S)):

@@ -19,6 +19,7 @@ import sympy as sp
 
 from ..symbolic.display import shown
 from ..symbolic.lie import _SEED, is_zero
+from ..symbolic.names import lambdify
 
 __all__ = ["Sample", "sample", "sample_zero"]
 
@@ -151,7 +152,7 @@ def sample(expr: sp.Expr, xs: list, count: int = 500) -> Sample:
     """
     n = len(xs)
     numeric, exact = _points(n, max(count, 300))
-    function = sp.lambdify(xs, expr, modules="numpy")
+    function = lambdify(xs, expr, "numpy")
     with np.errstate(all="ignore"):
         try:
             values = np.asarray(function(*numeric.T), dtype=complex)

@@ -19,6 +19,7 @@ from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
 )
+from .names import lambdify
 from .parsing import MAX_ORDER, check_expression, to_expression
 
 __all__ = ["is_zero", "lie_derivative", "lie_step"]
@@ -288,7 +289,7 @@ def _evaluator(expr: sp.Expr, free: list):
 
         return substituted
     try:
-        function = sp.lambdify(free, expr, modules="mpmath", docstring_limit=0)
+        function = lambdify(free, expr, "mpmath")
     except Exception:
         return None
 

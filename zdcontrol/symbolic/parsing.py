@@ -15,22 +15,23 @@ and builds the sympy expression itself from the syntax tree. Anything else
 comparisons, unknown names) raises :class:`~zdcontrol.exceptions.ExpressionError`
 naming the offending piece and what is allowed.
 
-:func:`check_expression` applies the same trust rules to sympy expressions
-given directly: real, finite, and made only of constructs the code printers
+:func:`check_expression` (from :mod:`zdcontrol.symbolic.checks`) applies the
+same trust rules to sympy expressions given directly: real, finite, with
+constants in double range, and made only of constructs the code printers
 (``lambdify``, the compiled backends) can evaluate.
 """
 
 from __future__ import annotations
 
 import ast
-import math
+import unicodedata
 import warnings
 from collections.abc import Iterable, Mapping
 
-import numpy as np
 import sympy as sp
 
 from ..exceptions import ExpressionError
+from .checks import check_expression
 
 __all__ = [
     "CONSTANTS",
@@ -163,6 +164,25 @@ def _describe(node: ast.AST) -> str:
     return kinds.get(type(node), f"a {type(node).__name__} construct")
 
 
+def _aliases(symbols: Mapping[str, sp.Symbol], what: str) -> dict[str, str]:
+    """Declared names in another Unicode form, keyed by the form ast reads.
+
+    Python's parser reads identifiers in NFKC form (``ℓ`` as ``l``), so a
+    declared ``ℓ`` is reached as ``l``; two declared names with one form
+    cannot both be reached and are refused.
+    """
+    seen: dict[str, str] = {}
+    for key in symbols:
+        normal = unicodedata.normalize("NFKC", key)
+        if normal in seen:
+            raise ExpressionError(
+                f"cannot read {what}: the names {seen[normal]!r} and {key!r} are one "
+                f"name to Python's parser ({normal!r}, Unicode NFKC); rename one"
+            )
+        seen[normal] = key
+    return {normal: key for normal, key in seen.items() if normal != key}
+
+
 class _Builder:
     """Build a sympy expression from a whitelisted syntax tree."""
 
@@ -170,6 +190,7 @@ class _Builder:
         self.text = text
         self.symbols = symbols
         self.what = what
+        self.aliases = _aliases(symbols, what)
 
     def fail(self, problem: str, node: ast.AST | None = None) -> ExpressionError:
         piece = ""
@@ -217,7 +238,9 @@ class _Builder:
         raise self.fail(f"a {type(value).__name__} constant is not allowed", node)
 
     def name(self, node: ast.Name) -> sp.Expr:
-        ident = node.id
+        ident = node.id  # NFKC-normalised by ast
+        if ident in self.aliases:
+            return self.symbols[self.aliases[ident]]
         if ident in self.symbols:
             return self.symbols[ident]
         if ident in CONSTANTS:
@@ -367,144 +390,6 @@ def parse_expression(
     except RecursionError:
         raise builder.fail("it is too deeply nested") from None
     return check_expression(expr, what)
-
-
-# Classes the code printers cannot evaluate, or that are not real functions of
-# real arguments, with the reason given to the user.
-_UNSUPPORTED: tuple[tuple[type, str], ...] = (
-    (sp.Integral, "an unevaluated integral"),
-    (sp.Derivative, "an unevaluated derivative"),
-    (sp.Subs, "an unevaluated substitution"),
-    (sp.Sum, "an unevaluated sum"),
-    (sp.Product, "an unevaluated product"),
-    (sp.Limit, "an unevaluated limit"),
-    (sp.Order, "an order term O(...)"),
-    (sp.Lambda, "a Lambda"),
-    (sp.core.function.AppliedUndef, "an undefined function"),
-    (sp.MatrixExpr, "a matrix expression"),
-    (sp.Indexed, "an indexed object"),
-    (sp.IndexedBase, "an indexed object"),
-    (sp.DiracDelta, "a DiracDelta, which cannot be evaluated numerically"),
-    (sp.gamma, "a gamma function, which the compiled backends cannot print"),
-    (sp.loggamma, "a loggamma function, which the compiled backends cannot print"),
-    (sp.zeta, "a zeta function, which the compiled backends cannot print"),
-    (sp.re, "re(), which has no place in a real model"),
-    (sp.im, "im(), which has no place in a real model"),
-    (sp.arg, "arg(), which has no place in a real model"),
-    (sp.conjugate, "conjugate(), which has no place in a real model"),
-    (sp.Set, "a set"),
-    (sp.Tuple, "a tuple"),
-)
-
-
-def _nodes(expr: sp.Basic):
-    """Every sub-expression, skipping the conditions of a Piecewise."""
-    stack = [expr]
-    while stack:
-        node = stack.pop()
-        yield node
-        if isinstance(node, sp.Piecewise):
-            stack.extend(pair.expr for pair in node.args)
-        elif isinstance(node, sp.Basic):
-            stack.extend(node.args)
-
-
-def _problem(expr: sp.Expr) -> str | None:
-    for node in _nodes(expr):
-        if node.is_Symbol or not isinstance(node, sp.Basic):
-            continue
-        for cls, reason in _UNSUPPORTED:
-            if isinstance(node, cls):
-                return f"{reason}: {str(node)[:100]}"
-        if isinstance(node, sp.logic.boolalg.Boolean | sp.Rel):
-            return f"the relation or boolean {str(node)[:100]}"
-        if isinstance(node, sp.factorial) and not node.is_number:
-            return f"a factorial of a non-constant: {node}"
-        if node in (sp.oo, -sp.oo, sp.zoo) or (node.is_Number and node.is_infinite):
-            return f"an infinite value ({node})"
-        if node is sp.nan:
-            return "NaN"
-        if node is sp.I or (node.is_Number and node.is_real is False):
-            return "the imaginary unit I (zdcontrol models and references are real)"
-        if isinstance(node, sp.Function) and node.is_number:
-            value = node.evalf(15)
-            if value.has(sp.I) or value.is_real is False:
-                return f"the complex value {node} = {value}"
-    return None
-
-
-def check_expression(expr, what: str = "the expression") -> sp.Expr:
-    """Check that a sympy expression is one zdcontrol can use.
-
-    Parameters
-    ----------
-    expr : sympy.Expr, int or float
-        The expression (Python and numpy real numbers are converted).
-    what : str, default "the expression"
-        What it is, for the messages.
-
-    Returns
-    -------
-    sympy.Expr
-
-    Raises
-    ------
-    ExpressionError
-        If ``expr`` is not a sympy scalar expression (a string, a matrix, a
-        relational or boolean, a set...), has a complex, infinite or NaN value,
-        or contains a construct the code printers cannot handle (unevaluated
-        ``Integral``/``Derivative``/``Sum``, ``Lambda``, undefined functions,
-        matrix symbols, ``gamma``, ``DiracDelta``, ``re``/``im``...); the
-        message names the term.
-
-    Examples
-    --------
-    >>> import sympy as sp
-    >>> x = sp.Symbol("x", real=True)
-    >>> check_expression(sp.sin(x) + 1)
-    sin(x) + 1
-    >>> check_expression(sp.I * x)  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.ExpressionError: the expression I*x contains the ...
-    """
-    if isinstance(expr, bool | np.bool_):
-        raise ExpressionError(f"{what} is a boolean ({expr}); give an expression")
-    if isinstance(expr, np.generic):
-        expr = expr.item()
-    if isinstance(expr, complex):
-        raise ExpressionError(f"{what} is complex ({expr}); models are real")
-    if isinstance(expr, int | float):
-        if not math.isfinite(expr):
-            raise ExpressionError(f"{what} is not finite ({expr}); give a finite value")
-        expr = sp.Integer(expr) if isinstance(expr, int) else sp.Float(expr)
-    if isinstance(expr, str):
-        raise ExpressionError(
-            f"{what} is a string where a sympy expression was expected; parse it "
-            "with parse_expression"
-        )
-    if isinstance(expr, sp.MatrixBase | np.ndarray | list | tuple):
-        raise ExpressionError(
-            f"{what} is a matrix or sequence ({type(expr).__name__}); give one "
-            "scalar expression"
-        )
-    if isinstance(expr, sp.logic.boolalg.Boolean | sp.Rel) and not expr.is_Symbol:
-        raise ExpressionError(
-            f"{what} is a relation or boolean ({expr}); give an expression with a "
-            "numeric value"
-        )
-    if not isinstance(expr, sp.Expr):
-        raise ExpressionError(
-            f"{what} must be a sympy expression or a string, got "
-            f"{type(expr).__name__} {str(expr)[:100]!r}"
-        )
-    problem = _problem(expr)
-    if problem:
-        raise ExpressionError(
-            f"{what} {str(expr)[:200]} contains {problem}; zdcontrol models and "
-            "references use real elementary functions of real arguments"
-        )
-    return expr
 
 
 def to_expression(item, symbols: Mapping[str, sp.Symbol], what: str) -> sp.Expr:
