@@ -19,7 +19,10 @@ import scipy.stats
 import sympy as sp
 
 import zdcontrol as zd
+from zdcontrol.blocks.guards import advice
 from zdcontrol.model.cases import classify_decoupling
+from zdcontrol.model.couplings import numeric_coupling_scale
+from zdcontrol.model.numeric import LambdifiedModel
 from zdcontrol.plants import flexible_joint
 from zdcontrol.plants.arms import ARM, _rigid, _symbols
 from zdcontrol.symbolic.scale import (
@@ -445,3 +448,84 @@ def test_a_term_too_large_to_normalise_gets_a_numeric_statement():
     assert (case, dbz) == (None, None)
     assert statement.startswith("= (x1 + x2 + x3 + 2)**30 + 1: numeric")
     assert "at 2" in statement and "not proved" in statement
+
+
+# -- numeric models: the same rule at their sample states ----------------------------
+@pytest.mark.parametrize(("num", "poles"), TRANSFER[:3])
+def test_numeric_twin_of_a_rotated_realization(num, poles):
+    """A numeric model sees only numbers: its couplings are compared with the
+    products of its last step; the degree is the transfer function's."""
+    tf = ct.tf(num, np.poly(poles))
+    twin = LambdifiedModel(affine(rotated(ct.tf2ss(tf), 7)))
+    vrd = twin.vector_relative_degree()
+    assert vrd.degrees == (tf_degree(tf),)
+    if tf_degree(tf) > 1:
+        assert "zero relative to its data scale" in vrd.statement
+        assert "numeric, at 16 states" in vrd.statement
+
+
+def test_numeric_coupling_scale_is_the_size_of_the_products():
+    """C B = 0 in exact numbers; in floats 0.1 + 0.2 - 0.3 = 5.6e-17 with
+    products 0.1, 0.2, 0.3, each moved by C and by B: scale 1.2 (by hand)."""
+    plant = zd.AffineSystem(
+        ["x1", "x2", "x3"],
+        ["x2", "x3", "-x1"],
+        [1.0, 1.0, 1.0],
+        "0.1*x1 + 0.2*x2 - 0.3*x3",
+    )
+    twin = LambdifiedModel(plant)
+    assert numeric_coupling_scale(twin, 0, 0, np.zeros(3)) == pytest.approx([1.2])
+    assert twin.vector_relative_degree().degrees == plant.relative_degree().degrees
+
+
+def test_numeric_rank_relative_to_its_scale():
+    """Two outputs whose rows differ by rounding only: rank 1, not 2."""
+    h2 = "0.1*x1 + 0.2*x1 + 0.3*x2"  # 0.30000000000000004*x1 + 0.3*x2
+    plant = zd.AffineSystem(
+        ["x1", "x2"], [0, 0], [[1.0, 0.0], [0.0, 1.0]], ["0.3*x1 + 0.3*x2", h2]
+    )
+    assert float(plant.lie_coupling(1, 0)[0]) != float(plant.lie_coupling(0, 0)[0])
+    with pytest.raises(zd.RelativeDegreeError, match="rank 1 < 2"):
+        LambdifiedModel(plant).vector_relative_degree()
+
+
+def test_numeric_case_without_a_stated_case_says_numeric():
+    class Unstated(LambdifiedModel):
+        def decoupling_case(self):
+            return None
+
+    vrd = Unstated(zd.plants.two_link_arm()).vector_relative_degree()
+    assert vrd.case is None
+    assert "numeric, not proved" in vrd.statement and "> 0 at all 16" in vrd.statement
+
+
+# -- guards of plants far from unit scale ---------------------------------------------
+def _spacecraft():
+    # J = 2e7 kg m^2, so a = 1/J = 5e-8, written as a float constant
+    return zd.AffineSystem(["th", "om"], ["om", 0], [0, 5e-8], "th", inputs=["M"])
+
+
+def _crane():
+    # a 50 t cart: a = 1/m = 2e-5; a 1 m step asks for ~1e6 N at once
+    return zd.AffineSystem(["p", "v"], ["v", 0], [0, 1 / 5e4], "p", inputs=["F"])
+
+
+@pytest.mark.parametrize("make", [_spacecraft, _crane], ids=["spacecraft", "crane"])
+@pytest.mark.parametrize("twin", [False, True], ids=["symbolic", "numeric"])
+def test_case_one_plants_far_from_unit_scale(make, twin):
+    plant = make()
+    model = LambdifiedModel(plant) if twin else plant
+    vrd = model.vector_relative_degree()
+    assert vrd.degrees == (2,) and vrd.case == 1
+    assert "Case II" not in vrd.statement
+    ctrl = zd.zd_controller(model, [10.0, 10.0])
+    assert ctrl.settings["umax"] == np.inf
+    assert "Case II" not in advice(ctrl.design) and "zgd" not in advice(ctrl.design)
+    t = np.linspace(0, 2, 21)
+    x0 = {plant.state_names[0]: 1.0}
+    loop = zd.closed_loop(model, ctrl, zd.reference(0, 2))
+    resp = zd.simulate(loop, t, X0=x0, backend="control" if twin else "auto")
+    hand = (1 + 10 * t) * np.exp(-10 * t)  # (D + 10)^2 e = 0, e(0) = 1, e'(0) = 0
+    np.testing.assert_allclose(resp.outputs[2], hand, atol=1e-6)
+    command = abs(resp.outputs[3, 0])
+    assert command == pytest.approx(100 / float(plant.G[1]), rel=1e-9)  # by hand

@@ -6,8 +6,11 @@ raises :class:`~zdcontrol.SingularityError` when ``|divisor| < tol`` or when
 a command ``|u_j|`` would exceed ``umax``. The defaults are relative to the
 model's scale (so that the same plant in other units behaves the same):
 
-- ``tol = 1e-6 s_d``, with ``s_d`` the median of ``|divisor|`` over the
-  model's seeded :meth:`~zdcontrol.model.base.Model.sample_states`;
+- ``tol = 1e-6 s_d``, with ``s_d`` the typical size
+  (:func:`~zdcontrol.symbolic.scale.typical_size`, the median magnitude) of
+  the divisor over the model's seeded
+  :meth:`~zdcontrol.model.base.Model.sample_states`, the states at which the
+  structure analysis decides its couplings and rank;
 - ``umax = inf`` in Case I (the divisor never vanishes, so the law cannot
   blow up by division; a large command is not a singularity), else ``umax =
   1e6 s_u``, with ``s_u`` the median over the same states of the largest
@@ -29,6 +32,7 @@ from ..exceptions import DBZWarning
 from ..model.structure import divisor_name
 from ..symbolic.iosys import TIME
 from ..symbolic.names import lambdify
+from ..symbolic.scale import typical_size
 
 __all__ = ["advice", "derived_limits", "warn_dbz"]
 
@@ -101,9 +105,8 @@ def warn_dbz(design, law: str, stacklevel: int = 3) -> None:
     )
 
 
-def _median(values) -> float:
-    finite = [abs(v) for v in values if math.isfinite(v)]
-    value = float(np.median(finite)) if finite else 0.0
+def _size(values) -> float:
+    value = typical_size(values)
     return value if value > 0 and math.isfinite(value) else 1.0
 
 
@@ -164,10 +167,10 @@ def derived_limits(design, tol, umax, samples) -> tuple[float, float]:
         return tol, umax
     data = samples(umax is None)
     if tol is None:
-        tol = TOL_SCALE * _median([d for d, _ in data])
+        tol = TOL_SCALE * _size([d for d, _ in data])
     if umax is None:
         peaks = [max(abs(n / d) for n in nums) for d, nums in data if d and nums]
-        umax = UMAX_SCALE * _median(peaks)
+        umax = UMAX_SCALE * _size(peaks)
     return tol, umax
 
 

@@ -314,20 +314,28 @@ def _numeric_case(system: Any, A) -> tuple[Any, int | None, list | None, str]:
     if np.all(samples > 0) or np.all(samples < 0):
         sign = "> 0" if samples[0] > 0 else "< 0"
         nearest = float(samples[np.argmin(np.abs(samples))])
-        return det, None, None, (
-            f"is {sign} at all {count} sampled states (nearest to 0: "
-            f"{nearest:.3g}; numeric, not proved): undecided; treat it as Case II "
-            "unless you can show it never vanishes"
+        return (
+            det,
+            None,
+            None,
+            (
+                f"is {sign} at all {count} sampled states (nearest to 0: "
+                f"{nearest:.3g}; numeric, not proved): undecided; treat it as Case II "
+                "unless you can show it never vanishes"
+            ),
         )
-    return det, 2, None, (
-        f"changes sign or vanishes between {count} sampled states (numeric "
-        "verdict): Case II"
+    return (
+        det,
+        2,
+        None,
+        (
+            f"changes sign or vanishes between {count} sampled states (numeric "
+            "verdict): Case II"
+        ),
     )
 
 
-def determinant_case(
-    system: Any, A
-) -> tuple[Any, int | None, list | None, str]:
+def determinant_case(system: Any, A) -> tuple[Any, int | None, list | None, str]:
     """What the ZD law divides by, and its Case.
 
     The divisor is ``a = A[0, 0]`` for one input and one output, ``det A``

@@ -31,6 +31,7 @@ from ..symbolic.scale import (
     ILL_DETERMINED,
     STEP,
     TOLERANCE,
+    chain_scale,
     lift_floats,
     perturbations,
     relative_rank,
@@ -399,13 +400,14 @@ def _gradient(function, x: np.ndarray) -> np.ndarray:
 def numeric_coupling_scale(system: Any, output: int, k: int, x) -> np.ndarray:
     """The scale of ``L_G L_f^k h_i`` of a numeric model at one state.
 
-    The size of the products summed in its last step: ``sum_l |d(L_f^k
-    h_i)/dx_l| |G_lj|`` for each input ``j``, with the gradient from central
-    differences of :meth:`~zdcontrol.model.base.Model.lie` and ``G(x)`` the
-    ``B`` of :meth:`~zdcontrol.model.base.Model.jacobians` at ``x``. A numeric
-    model hides its numbers, so this is the scale of the numbers seen (it
-    leaves out the rounding of earlier steps: a stricter test than the
-    symbolic one, never a looser one).
+    A numeric model hides its numbers, so the scale is that of the numbers
+    seen at ``x``: the local linear chain's (see
+    :func:`~zdcontrol.symbolic.scale.chain_scale`), with the rows the
+    gradients of ``L_f^m h_i`` (central differences of
+    :meth:`~zdcontrol.model.base.Model.lie`, ``m = 0..k``) and ``A = df/dx``,
+    ``B = G(x)`` from :meth:`~zdcontrol.model.base.Model.jacobians` at ``x``
+    (zero input). For a linear model it is the symbolic data scale of ``c A^k
+    B`` with respect to the entries of ``A``, ``B`` and ``c``.
 
     Parameters
     ----------
@@ -422,18 +424,22 @@ def numeric_coupling_scale(system: Any, output: int, k: int, x) -> np.ndarray:
 
     Examples
     --------
+    ``C B`` with ``C = (3, 1)``, ``B = (0, 2)``: ``|C| |B| + |C| |B| = 4``:
+
     >>> import numpy as np, zdcontrol as zd
     >>> from zdcontrol.model.numeric import LambdifiedModel
     >>> plant = LambdifiedModel(zd.AffineSystem(["x1", "x2"], ["x2", 0],
     ...                                         [0, 2], "3*x1 + x2"))
     >>> numeric_coupling_scale(plant, 0, 0, np.zeros(2)).round(6)
-    array([2.])
+    array([4.])
     """
     x = np.asarray(x, dtype=float)
-    phi = system.lie(output, k)
-    gradient = np.abs(_gradient(lambda z: float(phi(z)), x))
-    G = np.abs(np.array(system.jacobians(x)[1], dtype=float))
-    return gradient @ G
+    rows = []
+    for m in range(k + 1):
+        phi = system.lie(output, m)
+        rows.append(_gradient(lambda z, phi=phi: float(phi(z)), x))
+    A, B, _ = (np.array(M, dtype=float) for M in system.jacobians(x))
+    return chain_scale(A, B, rows)
 
 
 def _numeric_decision(system: Any, output: int, k: int, row) -> CouplingDecision:

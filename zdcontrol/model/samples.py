@@ -20,6 +20,7 @@ import sympy as sp
 from ..symbolic.display import shown
 from ..symbolic.lie import _SEED, is_zero
 from ..symbolic.names import lambdify
+from ..symbolic.scale import typical_size
 
 __all__ = ["Sample", "sample", "sample_zero"]
 
@@ -164,7 +165,7 @@ def sample(expr: sp.Expr, xs: list, count: int = 500) -> Sample:
     if not ok.any():
         return Sample(0, np.nan, np.nan, (), np.nan, None)
     nearest = int(np.nanargmin(np.abs(real)))
-    typical = float(np.nanmedian(np.abs(real)))
+    typical = typical_size(real)
     zero_at = None
     for i, point in enumerate(exact):
         j = len(numeric) - len(exact) + i

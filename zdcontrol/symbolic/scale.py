@@ -42,12 +42,14 @@ __all__ = [
     "TOLERANCE",
     "ULPS",
     "Smallness",
+    "chain_scale",
     "first_coupling",
     "lift_floats",
     "markov_scale",
     "perturbations",
     "relative_rank",
     "smallness",
+    "typical_size",
 ]
 
 #: One unit in the last place of a float, relative.
@@ -244,6 +246,33 @@ def smallness(values: Sequence[float], scales: Sequence[float]) -> Smallness:
     return Smallness(max(largest, at_value), at_scale, worst, bool(worst <= TOLERANCE))
 
 
+def typical_size(values: Sequence[float]) -> float:
+    """The typical size of a quantity: the median of its finite magnitudes.
+
+    The one notion of a quantity's size over the model's sample states:
+    the guards' defaults (``tol``, ``umax`` of the ZD laws) and the sampled
+    verdicts compare with it.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The quantity at the sample states (non-finite values are left out).
+
+    Returns
+    -------
+    float
+        The median of the finite ``|v|``; 0.0 when there is none.
+
+    Examples
+    --------
+    >>> typical_size([-3.0, 1e-9, float("nan"), 2.0])
+    2.0
+    """
+    finite = np.abs(np.asarray(values, dtype=float).ravel())
+    finite = finite[np.isfinite(finite)]
+    return float(np.median(finite)) if finite.size else 0.0
+
+
 def markov_scale(A, B, c, k: int) -> np.ndarray:
     """The scale of ``c A^k B``: its sensitivities to every entry, summed.
 
@@ -269,14 +298,46 @@ def markov_scale(A, B, c, k: int) -> np.ndarray:
     >>> markov_scale(np.eye(2), np.array([[1.0], [1.0]]), np.array([1.0, -1.0]), 0)
     array([4.])
     """
-    A, B, c = (np.asarray(M, dtype=float) for M in (A, B, c))
-    powers = [np.eye(A.shape[0])]
+    A, c = np.asarray(A, dtype=float), np.asarray(c, dtype=float)
+    rows = [c]
     for _ in range(k):
-        powers.append(powers[-1] @ A)
-    scale = np.abs(c) @ np.abs(powers[k] @ B) + np.abs(c @ powers[k]) @ np.abs(B)
+        rows.append(rows[-1] @ A)
+    return chain_scale(A, B, rows)
+
+
+def chain_scale(A, B, rows) -> np.ndarray:
+    """The scale of ``rows[k] B`` where ``rows[m+1] = rows[m] A``.
+
+    :func:`markov_scale` with the rows ``c A^m`` given: for a nonlinear
+    model, the gradients of ``L_f^m h`` at a state, with ``A``, ``B`` the
+    Jacobians there (the local linear chain).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    rows : sequence of array_like, shape (n,)
+        ``c, c A, ..., c A^k``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> chain_scale(np.eye(2), np.array([[1.0], [1.0]]), [np.array([1.0, -1.0])])
+    array([4.])
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    rows = [np.asarray(r, dtype=float) for r in rows]
+    k = len(rows) - 1
+    right = [B]
+    for _ in range(k):
+        right.append(A @ right[-1])
+    scale = np.abs(rows[0]) @ np.abs(right[k]) + np.abs(rows[k]) @ np.abs(B)
     for m in range(k):
-        right = np.abs(powers[k - 1 - m] @ B)
-        scale = scale + np.abs(c @ powers[m]) @ np.abs(A) @ right
+        scale = scale + np.abs(rows[m]) @ np.abs(A) @ np.abs(right[k - 1 - m])
     return np.atleast_1d(scale)
 
 
