@@ -197,6 +197,28 @@ class ExpressionError(ModelError):
     """
 
 
+class TracingError(ModelError):
+    """A python-control plant's function could not be traced symbolically.
+
+    Raised by :meth:`AffineSystem.from_nlsys
+    <zdcontrol.AffineSystem.from_nlsys>` when an update or output function
+    converts a state to a float (``math.sin``, ``float(x)``), branches on it,
+    uses a function without a symbolic counterpart, depends on time, or has
+    direct feedthrough; the message names what failed.
+
+    Examples
+    --------
+    >>> import math, control as ct, zdcontrol as zd
+    >>> plant = ct.nlsys(lambda t, x, u, p: [math.sin(x[0]) + u[0]], None,
+    ...                  states=1, inputs=1)
+    >>> try:
+    ...     zd.AffineSystem.from_nlsys(plant)
+    ... except zd.TracingError as err:
+    ...     print(str(err)[:52], isinstance(err, ValueError))
+    a traced function converted x0 to a float (math.sin, True
+    """
+
+
 class RelativeDegreeError(ZDControlError, ValueError):
     """The output has no (well-defined) relative degree with respect to the input.
 

@@ -222,6 +222,72 @@ class AffineSystem(Model):
         f, G = affine_split(rhs, us)
         return cls(xs, f, G, h, pars, name, [u.name for u in us], output, outputs)
 
+    @classmethod
+    def from_nlsys(
+        cls, sys, params: Mapping | None = None, name: str | None = None
+    ) -> AffineSystem:
+        """Build an affine system from a python-control plant (``ct.nlsys``).
+
+        The plant's update and output functions are called once with
+        symbolic states, inputs and parameters (:mod:`zdcontrol.model.tracing`:
+        arithmetic and numpy's elementary functions are recorded, nothing is
+        evaluated from strings); the right-hand side must then be affine in
+        the inputs and the outputs functions of the states.
+
+        Parameters
+        ----------
+        sys : control.NonlinearIOSystem
+            A continuous-time plant with states. Its signal names become the
+            model's (``x[0]`` becomes ``x0``), its ``params`` the model's
+            named parameters.
+        params : mapping of str to float, optional
+            Parameter values overriding the plant's ``params``.
+        name : str, optional
+            Model name (default: the plant's).
+
+        Returns
+        -------
+        AffineSystem
+
+        Raises
+        ------
+        TracingError
+            If a function cannot be traced (``math.sin``, ``float(x)``, ``if x
+            > 0``, a function outside numpy's elementary ones), depends on
+            time, or the output depends on the input; the message names what
+            failed.
+        ModelError
+            If the right-hand side is not affine in the inputs, the plant is
+            discrete-time or has no states.
+        ArgumentTypeError
+            If ``sys`` is not a ``ct.NonlinearIOSystem``.
+
+        Examples
+        --------
+        >>> import control as ct, numpy as np, zdcontrol as zd
+        >>> def update(t, x, u, params):
+        ...     g, l = params["g"], params["l"]
+        ...     return [x[1], -g / l * np.sin(x[0]) + u[0]]
+        >>> pend = ct.nlsys(update, lambda t, x, u, params: x[0], states=2,
+        ...                 inputs=["tau"], outputs=["q"], params={"g": 9.81, "l": 1.0})
+        >>> plant = zd.AffineSystem.from_nlsys(pend)
+        >>> plant.f.T, plant.G.T, plant.relative_degree().degree
+        (Matrix([[x1, -g*sin(x0)/l]]), Matrix([[0, 1]]), 2)
+        """
+        from .tracing import trace_nlsys
+
+        traced = trace_nlsys(sys, params)
+        return cls.from_dynamics(
+            traced["states"],
+            traced["F"],
+            traced["inputs"],
+            traced["h"],
+            traced["params"],
+            name or traced["name"],
+            traced["output"],
+            traced["outputs"],
+        )
+
     # -- basic properties -------------------------------------------------
     @property
     def nstates(self) -> int:
