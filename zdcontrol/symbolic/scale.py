@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from numpy.typing import ArrayLike
 
 __all__ = [
     "TOLERANCE",
@@ -246,7 +247,7 @@ def smallness(values: Sequence[float], scales: Sequence[float]) -> Smallness:
     return Smallness(max(largest, at_value), at_scale, worst, bool(worst <= TOLERANCE))
 
 
-def typical_size(values: Sequence[float]) -> float:
+def typical_size(values: ArrayLike) -> float:
     """The typical size of a quantity: the median of its finite magnitudes.
 
     The one notion of a quantity's size over the model's sample states:
@@ -255,7 +256,7 @@ def typical_size(values: Sequence[float]) -> float:
 
     Parameters
     ----------
-    values : sequence of float
+    values : array_like of float
         The quantity at the sample states (non-finite values are left out).
 
     Returns
