@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import zdcontrol as zd
-from zdcontrol.sim.backends import fused
+from zdcontrol.sim import cache, compiled
 
 BACKENDS = ["control", "python", "numba"]
 
@@ -131,9 +131,11 @@ def test_blow_up_reports_true_time_and_state(blow, backend, method):
     resp = zd.simulate(
         blow, T, X0=[1.0], backend=_backend(backend), method=method, on_failure="return"
     )
-    assert resp.outcome.status == "solver failure"
+    # a state grown without bound: diverged, and no method is advised
+    assert resp.outcome.status == "diverged"
     error = resp.outcome.error
-    assert isinstance(error, zd.SimulationError)
+    assert isinstance(error, zd.DivergenceError)
+    assert "grew without bound" in str(error) and "method=" not in str(error)
     # x = 1/(1 - t): the solver stops just before t = 1, with a huge x there
     # (the last state it tried), not at the last sample (0.9) or with x = 0
     assert error.t == pytest.approx(1.0, abs=1e-6)
@@ -210,20 +212,19 @@ def test_plot_without_inputs(fig3, backend):
 
 def test_auto_chooses_python_then_numba(tmp_path, monkeypatch):
     pytest.importorskip("numba")
-    from zdcontrol.sim.backends import fused as zc
-
     # an empty disk cache: numba's code for this loop is not known yet
     monkeypatch.setenv("ZDCONTROL_CACHE_DIR", str(tmp_path))
     loop = scalar_loop("-3*x", "auto-choice")
     T = np.linspace(0, 1, 11)
-    runs = [zd.simulate(loop, T, X0=[1.0]) for _ in range(zc.AUTO_NUMBA_RUNS)]
+    runs = [zd.simulate(loop, T, X0=[1.0]) for _ in range(cache.AUTO_NUMBA_RUNS)]
     assert runs[0].info.backend == "python"
     assert runs[-1].info.backend == "numba"
     assert zd.simulate(loop, T, X0=[1.0]).info.backend == "numba"
-    for resp in runs:  # the same numbers either way: x = exp(-3 t)
-        np.testing.assert_allclose(resp.states.reshape(-1), np.exp(-3 * T), rtol=1e-6)
+    np.testing.assert_allclose(runs[0].states.reshape(-1), np.exp(-3 * T), rtol=1e-6)
+    for resp in runs:  # the same numbers either way, to the last bit
+        np.testing.assert_array_equal(resp.states, runs[0].states)
 
 
 def test_compiled_alias(fig3):
     resp = zd.simulate(fig3, np.linspace(0, 0.5, 6), backend="compiled")
-    assert resp.info.backend == ("numba" if fused.numba_available() else "python")
+    assert resp.info.backend == ("numba" if compiled.numba_available() else "python")

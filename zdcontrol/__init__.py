@@ -84,8 +84,10 @@ if TYPE_CHECKING:
         DesignError,
         DivergenceError,
         ExpressionError,
+        InfeasiblePathError,
         MissingDependencyError,
         ModelError,
+        ModelWarning,
         OutputError,
         OutputExistsError,
         PathRangeWarning,
@@ -106,15 +108,15 @@ if TYPE_CHECKING:
         vector_relative_degree,
     )
     from .model.zero_dynamics import ZeroDynamics, zero_dynamics
-    from .sim.backends.fused import CompiledLoop, FallbackWarning, compile_loop
+    from .sim.backends.choice import FallbackWarning
+    from .sim.cache import compile_loop
+    from .sim.compiled import CompiledLoop
     from .sim.many import simulate_many
     from .sim.montecarlo import monte_carlo, uncertain_params
     from .sim.response import RunInfo
     from .sim.simulate import initial_state, simulate
     from .symbolic.iosys import Guard, SymbolicIOSystem
     from .symbolic.lie import lie_derivative
-
-__version__ = "0.1.0"
 
 __version__ = "0.1.0"
 
@@ -132,12 +134,14 @@ __all__ = [
     "ExpressionError",
     "FallbackWarning",
     "Guard",
+    "InfeasiblePathError",
     "LQRDesign",
     "Linkage",
     "MIMOControllerBlock",
     "MIMODesign",
     "MissingDependencyError",
     "ModelError",
+    "ModelWarning",
     "OutputError",
     "OutputExistsError",
     "PIDDesign",
@@ -295,8 +299,10 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "DesignError",
         "DivergenceError",
         "ExpressionError",
+        "InfeasiblePathError",
         "MissingDependencyError",
         "ModelError",
+        "ModelWarning",
         "OutputError",
         "OutputExistsError",
         "PathRangeWarning",
@@ -320,11 +326,9 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "ZeroDynamics",
         "zero_dynamics",
     ),
-    ".sim.backends.fused": (
-        "CompiledLoop",
-        "FallbackWarning",
-        "compile_loop",
-    ),
+    ".sim.backends.choice": ("FallbackWarning",),
+    ".sim.cache": ("compile_loop",),
+    ".sim.compiled": ("CompiledLoop",),
     ".sim.many": ("simulate_many",),
     ".sim.montecarlo": (
         "monte_carlo",

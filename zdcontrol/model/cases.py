@@ -293,6 +293,9 @@ class NumericDeterminant:
     def __init__(self, A):
         self.A = A
 
+    def __repr__(self) -> str:
+        return f"det of {self.A!r}"
+
     def __call__(self, x) -> float:
         """The determinant at ``x``."""
         value = np.atleast_2d(self.A(x))

@@ -447,6 +447,8 @@ def _numeric_decision(system: Any, output: int, k: int, row) -> CouplingDecision
     points = system.sample_states()
     with np.errstate(all="ignore"):
         values = np.array([np.ravel(row(x)) for x in points], dtype=float)
+        if not np.any(values):  # exact zeros need no scale
+            return CouplingDecision(True, row, "")
         scales = np.array(
             [numeric_coupling_scale(system, output, k, x) for x in points]
         )

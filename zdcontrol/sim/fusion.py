@@ -66,6 +66,7 @@ class GuardSpec:
     expr: sp.Expr
     numerator: sp.Expr
     seen: tuple
+    advice: str = ""
 
 
 @dataclass
@@ -184,6 +185,7 @@ def _symbolic_form(sys_: SymbolicIOSystem, syms: Symbols) -> Form:
             g.expr.xreplace(mapping),
             g.numerator.xreplace(mapping),
             seen,
+            g.advice,
         )
         for g in sys_.guards
     ]
@@ -245,6 +247,7 @@ def _fuse(loop: ct.InterconnectedSystem, syms: Symbols) -> Form:
             substitute(g.expr),
             substitute(g.numerator),
             tuple(substitute(s) for s in g.seen),
+            g.advice,
         )
         for f in forms
         for g in f.guards
