@@ -10,9 +10,13 @@ Case II. :func:`relative_degree` is its one-output view
 (:class:`RelativeDegree`: ``degree``, ``decoupling`` as a scalar, ``dbz_set``,
 ``int()``).
 
-The three numeric decisions are each one small function, so that a better
-decision replaces one function: :func:`coupling_is_zero`,
-:func:`generic_rank` and :func:`decoupling_case`.
+The three numeric decisions are each one function of their own module:
+whether a coupling is zero, relative to the scale of the numbers it came
+from (:func:`~zdcontrol.model.couplings.coupling_decision`), the generic
+rank of ``A`` relative to its entries' scales
+(:func:`~zdcontrol.model.couplings.generic_rank`), and the determinant and
+its Case (:func:`~zdcontrol.model.cases.determinant_case`, normalised and
+bounded). Numeric models go through the same three, at their sample states.
 """
 
 from __future__ import annotations
@@ -29,19 +33,15 @@ from ..exceptions import (
     ModelError,
     RelativeDegreeError,
 )
-from ..symbolic.lie import _exact_floats, _exact_values, is_zero, tidy
-from ..symbolic.names import lambdify
 from .base import is_model
-from .cases import classify_decoupling
+from .cases import determinant_case
+from .couplings import coupling_decision, generic_rank
 from .summary import html_table, structure_rows, summary_text
 
 __all__ = [
     "RelativeDegree",
     "VectorRelativeDegree",
-    "coupling_is_zero",
-    "decoupling_case",
     "divisor_name",
-    "generic_rank",
     "relative_degree",
     "vector_relative_degree",
 ]
@@ -212,28 +212,6 @@ class NumericDecoupling:
         )
 
 
-class NumericDeterminant:
-    """``x -> det A(x)`` (``det(A A^T)`` for ``m > p``) of a numeric ``A``.
-
-    Parameters
-    ----------
-    A : callable
-        ``x -> array (p, m)``.
-    """
-
-    def __init__(self, A):
-        self.A = A
-
-    def __repr__(self) -> str:
-        return f"det of {self.A!r}"
-
-    def __call__(self, x) -> float:
-        """The determinant at ``x``."""
-        value = np.atleast_2d(self.A(x))
-        square = value if value.shape[0] == value.shape[1] else value @ value.T
-        return float(np.linalg.det(square))
-
-
 def divisor_name(degrees, ninputs: int) -> str:
     """What the ZD law divides by, in words.
 
@@ -260,158 +238,6 @@ def divisor_name(degrees, ninputs: int) -> str:
     return "det A" if ninputs == len(degrees) else "det(A A^T)"
 
 
-def _at_values(expr: sp.Expr, values: dict) -> sp.Expr:
-    return tidy(_exact_floats(expr.xreplace(_exact_values(values))))
-
-
-def coupling_is_zero(system, row) -> bool:
-    """The decision "is this coupling ``L_G L_f^k h_i`` zero?".
-
-    Symbolic model: every entry is zero at the model's parameter values by
-    the numeric zero test of :func:`~zdcontrol.symbolic.lie.is_zero` (an
-    entry it cannot evaluate is decided exactly). Numeric model: the
-    callable ``row`` is at most 1e-12 in magnitude at every
-    :meth:`~zdcontrol.model.base.Model.sample_states` (the structural zeros
-    of a numeric model are exact zeros; a scaled test replaces this one
-    function).
-
-    Parameters
-    ----------
-    system : Model
-        The model.
-    row : sympy.Matrix or callable
-        ``L_G L_f^k h_i``.
-
-    Returns
-    -------
-    bool
-
-    Examples
-    --------
-    >>> import sympy as sp, zdcontrol as zd
-    >>> b = sp.Symbol("b", real=True)
-    >>> sys = zd.AffineSystem(["x"], [0], [b], "x", params={b: 0.0})
-    >>> coupling_is_zero(sys, sp.Matrix([[b]]))
-    True
-    """
-    if not system.symbolic:
-        seen = np.array([np.ravel(row(x)) for x in system.sample_states()])
-        return bool(np.max(np.abs(seen), initial=0.0) <= 1e-12)
-    values = dict(system.params)
-    for entry in row:
-        verdict = is_zero(entry, values)
-        if verdict is None:
-            verdict = _at_values(entry, values) == 0
-        if not verdict:
-            return False
-    return True
-
-
-def _numeric_matrix(system, A):
-    """``x -> array`` of a symbolic matrix with the parameter values."""
-    if not system.symbolic:
-        return A
-    function = lambdify(list(system.states), list(system.numeric(A)), "numpy")
-    shape = A.shape
-    return lambda x: np.array(function(*x), dtype=float).reshape(shape)
-
-
-def generic_rank(system, A) -> int:
-    """The decision "the generic rank of ``A``": its largest rank at samples.
-
-    Parameters
-    ----------
-    system : Model
-        The model (its parameter values and sample states are used).
-    A : sympy.Matrix or callable
-        The decoupling matrix.
-
-    Returns
-    -------
-    int
-        The largest rank of ``A`` at the 16 seeded sample states where it is
-        finite.
-
-    Examples
-    --------
-    >>> import sympy as sp, zdcontrol as zd
-    >>> arm = zd.plants.two_link_arm()
-    >>> generic_rank(arm, arm.vector_relative_degree().decoupling)
-    2
-    """
-    function = _numeric_matrix(system, A)
-    best = 0
-    for x in system.sample_states():
-        with np.errstate(all="ignore"):
-            try:
-                value = np.atleast_2d(np.asarray(function(x), dtype=float))
-            except (ArithmeticError, ValueError, TypeError):
-                continue
-        if np.all(np.isfinite(value)):
-            best = max(best, int(np.linalg.matrix_rank(value)))
-    return best
-
-
-def _determinant(A: sp.Matrix) -> sp.Expr:
-    if A.shape == (1, 1):
-        return A[0, 0]
-    return tidy(A.det() if A.shape[0] == A.shape[1] else (A * A.T).det())
-
-
-def decoupling_case(system, A) -> tuple[Any, int | None, list | None, str]:
-    """The decision "the determinant and its case".
-
-    Parameters
-    ----------
-    system : Model
-        The model.
-    A : sympy.Matrix or callable
-        The ``p x m`` decoupling matrix.
-
-    Returns
-    -------
-    determinant : sympy.Expr or callable
-        ``a`` (1 x 1), ``det A`` (square) or ``det(A A^T)``.
-    case : {1, 2, None}
-    singular_set : list or None
-    verdict : str
-        Starting with ``"= <determinant> ..."``; for a numeric model it says
-        that the verdict is numeric.
-
-    Examples
-    --------
-    >>> import sympy as sp, zdcontrol as zd
-    >>> x1, x2 = sp.symbols("x1 x2", real=True)
-    >>> sys = zd.AffineSystem([x1, x2], [0, 0], [[x1, 0], [0, 1]], [x1, x2])
-    >>> decoupling_case(sys, sp.diag(x1, 1))[:3]
-    (x1, 2, [Eq(x1, 0)])
-    """
-    if system.symbolic:
-        det = _determinant(A)
-        case, singular, verdict = classify_decoupling(
-            det, system.states, dict(system.params)
-        )
-        return det, case, singular, verdict
-    numeric_det = NumericDeterminant(A)
-
-    known = system.decoupling_case()
-    if known is not None:
-        case, reason = known
-        label = {1: "I", 2: "II"}.get(case, "undecided")
-        return numeric_det, case, None, f"{reason} (stated by the model): Case {label}"
-    samples = [numeric_det(x) for x in system.sample_states()]
-    count = len(samples)
-    if all(v > 0 for v in samples) or all(v < 0 for v in samples):
-        verdict = (
-            f"keeps one sign at {count} sampled states (a numeric verdict, not a "
-            "proof): undecided; treat it as Case II unless you can show it never "
-            "vanishes"
-        )
-        return numeric_det, None, None, verdict
-    verdict = f"changes sign between {count} sampled states (numeric verdict): Case II"
-    return numeric_det, 2, None, verdict
-
-
 def _no_degree(system, i: int, notes: list) -> RelativeDegreeError:
     n = system.nstates
     extra = f" ({'; '.join(notes)})" if notes else ""
@@ -432,29 +258,12 @@ def _no_degree(system, i: int, notes: list) -> RelativeDegreeError:
     )
 
 
-def _vanished_note(system, i: int, k: int, row) -> str | None:
-    """A note when a coupling is zero only at the model's parameter values."""
-    if not system.symbolic or all(is_zero(e) for e in row):
-        return None
-    values = dict(system.params)
-    used = sorted(set().union(*(e.free_symbols for e in row)) & set(values), key=str)
-    shown = ", ".join(f"{p} = {values[p]!r}" for p in used)
-    term = row.applyfunc(tidy)
-    term = term[0, 0] if term.shape == (1, 1) else term
-    label = "h" if system.noutputs == 1 else f"h_{i + 1}"
-    return f"L_G L_f^{k} {label} = {term} is zero at the parameter values {shown}"
-
-
 def _degree(system, i: int, notes: list) -> tuple[int, Any]:
     for k in range(system.nstates):
-        row = system.lie_coupling(i, k)
-        if not coupling_is_zero(system, row):
-            if system.symbolic:
-                row = row.applyfunc(tidy)
-            return k + 1, row
-        note = _vanished_note(system, i, k, row)
-        if note:
-            notes.append(note)
+        decision = coupling_decision(system, i, k, system.lie_coupling(i, k))
+        notes += [decision.note] if decision.note else []
+        if not decision.zero:
+            return k + 1, decision.row
     raise _no_degree(system, i, notes)
 
 
@@ -511,7 +320,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
     else:
         A = NumericDecoupling(system, degrees)
 
-    rank = generic_rank(system, A)
+    rank = generic_rank(system, degrees, A)
     if rank < p:
         shown = A.tolist() if system.symbolic else "(numeric)"
         raise RelativeDegreeError(
@@ -521,7 +330,7 @@ def vector_relative_degree(system: Any) -> VectorRelativeDegree:
             "relative degree); choose other outputs (e.g. combinations that "
             "separate the inputs) or use dynamic extension"
         )
-    det, case, singular, verdict = decoupling_case(system, A)
+    det, case, singular, verdict = determinant_case(system, A)
     what = divisor_name(degrees, m)
     result = VectorRelativeDegree(
         degrees=degrees,

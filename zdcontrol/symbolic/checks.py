@@ -99,7 +99,7 @@ def _beyond_double(node: sp.Expr) -> bool:
             value = float(node)
         except OverflowError:
             return True
-        return not math.isfinite(value) or (value == 0.0 and node != 0)
+        return not math.isfinite(value) or (value == 0.0 and node.is_zero is False)
     value = node.evalf(15)
     if not value.is_Number:
         return False  # complex or undefined: reported as such

@@ -22,7 +22,7 @@ from ..exceptions import (
 from .names import lambdify
 from .parsing import MAX_ORDER, check_expression, to_expression
 
-__all__ = ["is_zero", "lie_derivative"]
+__all__ = ["is_zero", "lie_derivative", "lie_step"]
 
 _SEED = 20231605
 
@@ -121,6 +121,41 @@ def lie_derivative(expr, field: Sequence, states: Sequence, k: int = 1) -> sp.Ex
     return result
 
 
+def lie_step(expr: sp.Expr, field: Sequence, states: Sequence) -> sp.Expr:
+    """One Lie derivative ``dexpr/dx . field``, expanded when polynomial.
+
+    Polynomial results are expanded (their size stays the number of
+    monomials); rational and transcendental ones are kept as sums of
+    products, since expanding a field like ``M(q)^-1`` blows up.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    field : sequence of sympy.Expr
+        One entry per state.
+    states : sequence of sympy.Symbol
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> lie_step((x1 + x2)**2, [x2, -x1], [x1, x2])
+    -2*x1**2 + 2*x2**2
+    """
+    result = sp.Add(
+        *(
+            sp.diff(expr, x) * fx
+            for x, fx in zip(states, field, strict=True)
+            if fx != 0 and expr.has(x)
+        )
+    )
+    return sp.expand(result) if result.is_polynomial(*states) else result
+
+
 def check_order(k) -> int:
     """Check a derivative order: an integer in ``0 .. MAX_ORDER``.
 
@@ -208,9 +243,8 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
         return True
     fixed = {s: mpmath.mpf(repr(float(v))) for s, v in (values or {}).items()}
     free = sorted(expr.free_symbols, key=lambda s: s.name)
-    try:
-        function = lambdify(free, expr, "mpmath")
-    except Exception:
+    evaluate = _evaluator(expr, free)
+    if evaluate is None:
         return None
     if expr.has(*_PIECEWISE):
         points = max(points, 64)  # may vanish on an open set: look harder
@@ -219,15 +253,10 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     for _ in range(8 * points):
         point = [fixed[s] if s in fixed else _point_value(s, rng) for s in free]
         try:
-            with mpmath.workdps(30):
-                low = mpmath.mpmathify(function(*point))
-            with mpmath.workdps(60):
-                high = mpmath.mpmathify(function(*[mpmath.mpf(p) for p in point]))
+            low, high = evaluate(point, 30), evaluate(point, 60)
         except (ArithmeticError, ValueError, TypeError, OverflowError):
             continue
-        if isinstance(high, mpmath.mpc) and abs(high.imag) > 1e-40 * (1 + abs(high)):
-            continue
-        if not (mpmath.isfinite(low) and mpmath.isfinite(high)):
+        if low is None or high is None:
             continue
         valid += 1
         if high != 0 and abs(low - high) <= 1e-12 * abs(high):
@@ -237,11 +266,51 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     return True if valid else None
 
 
+#: Expressions with more operations are evaluated by substitution, which costs
+#: less than printing and compiling them.
+_COMPILE_OPS = 2000
+
+
+def _evaluator(expr: sp.Expr, free: list):
+    """``evaluate(point, digits)``: the real value of ``expr`` at a point, in
+    that many digits, or None where it is not finite and real."""
+    if sp.count_ops(expr) > _COMPILE_OPS:
+
+        def substituted(point, digits):
+            values = {s: sp.Float(p, digits) for s, p in zip(free, point, strict=True)}
+            value = expr.xreplace(values).evalf(digits)
+            if not value.is_number or value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+                return None
+            real, imag = value.as_real_imag()
+            if abs(imag) > 1e-40 * (1 + abs(real)):
+                return None
+            with mpmath.workdps(digits):
+                return mpmath.mpf(sp.Float(real, digits)._mpf_)
+
+        return substituted
+    try:
+        function = lambdify(free, expr, "mpmath")
+    except Exception:
+        return None
+
+    def compiled(point, digits):
+        with mpmath.workdps(digits):
+            value = mpmath.mpmathify(function(*[mpmath.mpf(p) for p in point]))
+            if isinstance(value, mpmath.mpc):
+                if abs(value.imag) > 1e-40 * (1 + abs(value)):
+                    return None
+                value = value.real
+            return value if mpmath.isfinite(value) else None
+
+    return compiled
+
+
 def tidy(expr: sp.Expr) -> sp.Expr:
     """A compact form of an expression, with bounded effort.
 
     Zero (by :func:`is_zero`) becomes ``0``; small expressions are factored
-    (``sympy.factor``), larger ones are only expanded.
+    (``sympy.factor``), larger ones are returned as they are (expanding or
+    factoring them can take unbounded time).
 
     Parameters
     ----------
@@ -262,20 +331,8 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     if is_zero(expr):
         return sp.S.Zero
     if sp.count_ops(expr) > _TIDY_OPS:
-        return sp.expand(expr)
+        return expr
     try:
         return sp.factor(sp.cancel(expr))
     except (sp.PolynomialError, NotImplementedError):
         return expr
-
-
-def _exact(value: float) -> sp.Rational:
-    return sp.Rational(repr(float(value)))
-
-
-def _exact_values(values: dict) -> dict:
-    return {p: _exact(v) for p, v in values.items()}
-
-
-def _exact_floats(expr: sp.Expr) -> sp.Expr:
-    return expr.xreplace({f: _exact(f) for f in expr.atoms(sp.Float)})
