@@ -29,8 +29,6 @@ def time_limit():
 
 
 def _entry(entry, backend, grid, **kw):
-    if backend == "numba":
-        pytest.importorskip("numba")
     if entry == "simulate":
         return zd.simulate(LOOP, grid, backend=backend, on_failure="return", **kw)
     if entry == "simulate_many":
@@ -41,15 +39,21 @@ def _entry(entry, backend, grid, **kw):
     return run_batch(LOOP, grid, [None], backend=backend, **kw)
 
 
-@pytest.mark.parametrize("entry", ["simulate", "simulate_many", "run_batch"])
-@pytest.mark.parametrize("backend", BACKENDS)
+#: Every entry point with every backend it takes (the engine runs fused loops only).
+ENTRY_BACKENDS = [
+    (entry, backend)
+    for entry in ("simulate", "simulate_many", "run_batch")
+    for backend in BACKENDS
+    if not (entry == "run_batch" and backend == "control")
+]
+
+
+@pytest.mark.parametrize(("entry", "backend"), ENTRY_BACKENDS)
 @pytest.mark.parametrize(
     ("grid", "shortest"),
     [([0.0, 1e-300], "1e-100"), ([1.0, 1.0 + 2.0**-52], "8.88178e-16")],
 )
 def test_intervals_below_the_solvers_reach_are_refused(entry, backend, grid, shortest):
-    if entry == "run_batch" and backend == "control":
-        pytest.skip("the engine runs the fused loop")
     with pytest.raises(
         zd.ArgumentError, match="shorter than the solvers can step"
     ) as e:
