@@ -6,8 +6,15 @@ import numpy as np
 import sympy as sp
 
 from ..base.validation import check_int, check_real
-from ..exceptions import ArgumentError, ArgumentTypeError, ReferenceSignalError
+from ..exceptions import (
+    ArgumentError,
+    ArgumentTypeError,
+    ExpressionError,
+    ReferenceSignalError,
+)
+from ..symbolic.display import shown
 from ..symbolic.iosys import TIME, SymbolicIOSystem
+from ..symbolic.normalise import DERIVATIVE_NODES, derivative_size
 from ..symbolic.parsing import (
     MAX_ORDER,
     REFUSED_NAMES,
@@ -139,7 +146,9 @@ def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     ------
     ExpressionError
         For a string outside the whitelist, a complex value or a construct the
-        code printers cannot handle.
+        code printers cannot handle, or a path whose derivatives up to
+        ``order`` are too large to take symbolically (a product of many
+        factors, for example).
     ReferenceSignalError
         If the path depends on symbols other than ``t``, is not certifiably
         ``order`` times differentiable (the path or one of its derivatives up
@@ -168,9 +177,7 @@ def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     if not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
     path = parse_path(expr)
-    derivs = [path]
-    for _ in range(order):
-        derivs.append(sp.diff(derivs[-1], TIME))
+    derivs = _derivatives(path, order)
     for k, d in enumerate(derivs):
         bad = sorted({type(a).__name__ for a in d.atoms(*_NONSMOOTH)})
         if bad:
@@ -200,6 +207,24 @@ def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     block.path = path
     block.order = order
     return block
+
+
+def _derivatives(path: sp.Expr, order: int) -> list:
+    """``[y_d, y_d', ..., y_d^(order)]``, each derivative measured before it
+    is taken (:func:`~zdcontrol.symbolic.normalise.derivative_size`)."""
+    derivs = [path]
+    for k in range(1, order + 1):
+        size = derivative_size(derivs[-1], TIME)
+        if size > DERIVATIVE_NODES:
+            raise ExpressionError(
+                f"the path {shown(path)} is too large to differentiate {order} "
+                f"times symbolically: its derivative of order {k} would have more "
+                f"than {DERIVATIVE_NODES} terms and operations. Give the path in "
+                "a smaller form (for example a product of sines as a sum of "
+                "cosines, sympy.fu or a fit), or a lower order."
+            )
+        derivs.append(sp.diff(derivs[-1], TIME))
+    return derivs
 
 
 def _multi_reference(paths, orders, name) -> SymbolicIOSystem:

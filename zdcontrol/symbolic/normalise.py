@@ -15,10 +15,12 @@ import sympy as sp
 from sympy.matrices.utilities import dotprodsimp
 
 __all__ = [
+    "DERIVATIVE_NODES",
     "EXPAND_TERMS",
     "NORMAL_OPS",
     "at_values",
     "bounded_determinant",
+    "derivative_size",
     "expansion_size",
     "rational_form",
 ]
@@ -31,6 +33,8 @@ EXPAND_TERMS = 4000
 MAX_DEGREE = 40
 #: Determinants of larger matrices are not taken symbolically.
 MAX_DET_SIZE = 6
+#: Derivatives estimated to have more tree nodes than this are not taken.
+DERIVATIVE_NODES = 6000
 
 
 def at_values(expr: sp.Expr, values: dict) -> sp.Expr:
@@ -109,6 +113,66 @@ def expansion_size(expr: sp.Expr, cap: int = EXPAND_TERMS) -> int:
         return 1
 
     return size(sp.sympify(expr))
+
+
+def derivative_size(
+    expr: sp.Expr, symbol: sp.Symbol, cap: int = DERIVATIVE_NODES
+) -> int:
+    """An estimate of the number of tree nodes of ``diff(expr, symbol)``.
+
+    The product rule makes one term per factor that depends on ``symbol``,
+    each a copy of the other factors; the chain rule copies a function or a
+    power and its argument. The estimate adds these sizes before sympy
+    collects like terms (so it is generous, typically 2 to 4 times the size
+    of the derivative sympy returns) and stops counting at ``cap + 1``: it
+    costs one walk of the expression.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+    symbol : sympy.Symbol
+        The variable of differentiation.
+    cap : int, default DERIVATIVE_NODES
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> t = sp.Symbol("t")
+    >>> derivative_size(sp.sin(t) * sp.cos(2 * t), t) <= 20
+    True
+    >>> product = sp.Mul(*[sp.sin(k * t) for k in range(1, 61)])
+    >>> derivative_size(product, t) > DERIVATIVE_NODES
+    True
+    """
+    limit = cap + 1
+    sizes: dict = {}
+
+    def size(e) -> int:
+        if e not in sizes:
+            sizes[e] = min(limit, 1 + sum(size(a) for a in e.args))
+        return sizes[e]
+
+    def dsize(e) -> int:
+        if not e.has(symbol):
+            return 0
+        if not e.args:
+            return 1
+        if e.is_Add:
+            total = 1 + sum(dsize(a) for a in e.args)
+        elif e.is_Mul:
+            whole = sum(size(a) for a in e.args)
+            total = 1 + sum(
+                2 + dsize(a) + whole - size(a) for a in e.args if a.has(symbol)
+            )
+        else:  # a function or a power: its own size again, times the inner derivatives
+            total = 2 + 2 * size(e) + sum(dsize(a) for a in e.args)
+        return min(limit, total)
+
+    return dsize(sp.sympify(expr))
 
 
 def _degree(poly_expr: sp.Expr) -> int:
