@@ -10,6 +10,7 @@ from scipy.integrate import trapezoid
 
 from ..base.validation import check_real, check_real_array
 from ..exceptions import ArgumentError, ArgumentTypeError
+from .checks import check_response, check_window
 
 __all__ = [
     "TrackingMetrics",
@@ -179,8 +180,9 @@ def tracking_metrics(
         If ``response`` is not a time response or an argument has the wrong
         type.
     ArgumentError
-        If the signals are missing, ``t_transient`` lies beyond the last
-        sample, ``tol`` is not finite and > 0, or the samples are not finite.
+        If the response has no samples, the signals are missing,
+        ``t_transient`` lies beyond the last sample or after ``t_final``,
+        ``tol`` is not finite and > 0, or the samples are not finite.
 
     Examples
     --------
@@ -191,15 +193,9 @@ def tracking_metrics(
     >>> round(tracking_metrics(resp).iae, 4)
     1.0
     """
-    if not all(hasattr(response, a) for a in ("time", "outputs", "output_labels")):
-        raise ArgumentTypeError(
-            f"response must be a control.TimeResponseData (from simulate), got "
-            f"{type(response).__name__}"
-        )
-    t_transient = check_real(t_transient, "t_transient")
+    check_response(response)
+    t_transient, t_final = check_window(t_transient, t_final)
     tol = check_real(tol, "tol", low=0, low_open=True)
-    if t_final is not None:
-        t_final = check_real(t_final, "t_final")
     t = np.asarray(response.time, dtype=float).reshape(-1)
     e = _signal(response, error, "error")
     u = _signal(response, control, "control")

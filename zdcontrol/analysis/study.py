@@ -55,6 +55,7 @@ from ..sim.options import Method
 from ..sim.simulate import simulate
 from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import signal_index
+from .checks import check_named, check_response, check_rise_limits, check_study
 from .metrics import _signal, tracking_metrics
 
 __all__ = [
@@ -258,6 +259,15 @@ class Scenario:
             )
         if not (math.isfinite(self.t_final) and self.t_final > 0):
             raise ModelError(f"scenario {self.name}: t_final must be > 0")
+        if self.t_transient is not None and not (
+            isinstance(self.t_transient, numbers.Real)
+            and 0 <= self.t_transient <= self.t_final
+        ):
+            raise ModelError(
+                f"scenario {self.name}: the metrics window [t_transient, t_final] "
+                f"must lie in the run, got t_transient = {self.t_transient!r} for "
+                f"t_final = {self.t_final}; choose 0 <= t_transient <= t_final"
+            )
         if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ModelError(f"scenario {self.name}: noise_std must be >= 0")
         if self.saturation is not None and not self.saturation > 0:
@@ -737,6 +747,10 @@ def compare(
     ------
     ImportError
         If pandas is not installed.
+    ArgumentTypeError, ArgumentError
+        If ``controllers`` is not a non-empty dict of name to block,
+        ``scenarios`` a non-empty list of Scenario, ``plant`` a model,
+        ``samples_per_second`` a real number > 0 or ``responses`` a dict.
     ModelError
         If a controller cannot be wired to the plant, or a scenario does not
         fit it: a number of paths other than the plant's outputs, of
@@ -765,7 +779,9 @@ def compare(
     (['controller', 'scenario', 'status', 't_end'], ['ok'])
     """
     pd = _pandas()
-    scenarios = list(scenarios)
+    controllers, scenarios, samples_per_second = check_study(
+        controllers, scenarios, plant, samples_per_second, responses, Scenario
+    )
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
@@ -1012,8 +1028,13 @@ def step_table(
 
     Raises
     ------
-    ValueError
-        If ``final_value`` is zero or not finite.
+    ArgumentTypeError
+        If ``responses`` is not a dict of name to response or a number is
+        not a real number.
+    ArgumentError
+        If ``responses`` is empty or a response has no samples or no ``y``,
+        ``final_value`` is zero or not finite, ``settling_threshold`` is not
+        in ``(0, 1]`` or ``rise_limits`` are not ``0 <= low < high <= 1``.
 
     Examples
     --------
@@ -1027,8 +1048,19 @@ def step_table(
     (2.2, 3.91)
     """
     pd = _pandas()
-    if not (math.isfinite(final_value) and final_value != 0):
-        raise ValueError(f"final_value must be finite and non-zero, got {final_value}")
+    responses = check_named(responses, "responses", ct.TimeResponseData, "response")
+    for name, resp in responses.items():
+        check_response(resp, f"responses[{name!r}]")
+    final_value = check_real(final_value, "final_value")
+    if final_value == 0:
+        raise ArgumentError(
+            "final_value must be non-zero (the limits and the band are fractions "
+            "of it); give the step's final value"
+        )
+    settling_threshold = check_real(
+        settling_threshold, "settling_threshold", low=0, low_open=True, high=1
+    )
+    rise_limits = check_rise_limits(rise_limits)
     curves = [(name, resp.time, _signal(resp, "y")) for name, resp in responses.items()]
     if curves:
         first = next(iter(responses.values()))

@@ -44,12 +44,17 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
-from ..base.validation import check_int, check_real
-from ..exceptions import ArgumentError, ArgumentTypeError
+from ..base.validation import check_int, check_real, check_real_array
+from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
 from ..model.functions import PlantFunctions, plant_functions
 
 __all__ = ["ContinuousObserver", "SampledObserver", "extended_observer"]
+
+
+#: Noise levels are between this and its inverse: their squares (the
+#: covariances) are then normal double-precision numbers.
+_LOW = 1e-150
 
 
 def _measured(plant: AffineSystem, measured) -> list[str]:
@@ -268,6 +273,24 @@ class ContinuousObserver(ct.NonlinearIOSystem):
         return (type(self), (self.plant, self.measured, self.gain, self.name))
 
 
+def _gain(design, args, rn: float, qn: float):
+    """python-control's Kalman design, its numerical failures as a DesignError."""
+    with np.errstate(all="ignore"):
+        try:
+            result = design(*args)
+        except (ValueError, ArithmeticError, ct.ControlArgument) as exc:
+            result, cause = None, f"{type(exc).__name__}: {exc}"
+        else:
+            cause = "non-finite gain"
+    if result is None or not all(np.all(np.isfinite(r)) for r in result):
+        raise DesignError(
+            f"the observer gain cannot be computed for measurement_noise = {rn:g} "
+            f"and process_noise = {qn:g} ({cause}); choose noise levels of "
+            "closer magnitudes"
+        )
+    return result
+
+
 def extended_observer(
     plant: AffineSystem,
     measured: Sequence[str] | None = None,
@@ -319,8 +342,13 @@ def extended_observer(
         For a plant that is not a single-input AffineSystem or arguments of
         the wrong type.
     ArgumentError
-        For unknown measured states, non-positive noise levels or ``dt``,
-        or an operating point of the wrong length.
+        For unknown measured states, noise levels outside ``[1e-150, 1e150]``,
+        a non-positive ``dt``,
+        or an operating point of the wrong length or with non-finite,
+        boolean or non-real entries.
+    DesignError
+        If the Kalman gain cannot be computed for the noise levels (the
+        Riccati equation fails).
 
     Examples
     --------
@@ -334,13 +362,17 @@ def extended_observer(
     """
     functions = plant_functions(plant)
     names = _measured(plant, measured)
-    rn = check_real(measurement_noise, "measurement_noise", low=0, low_open=True)
-    qn = check_real(process_noise, "process_noise", low=0, low_open=True)
+    rn = check_real(measurement_noise, "measurement_noise", low=_LOW, high=1 / _LOW)
+    qn = check_real(process_noise, "process_noise", low=_LOW, high=1 / _LOW)
     substeps = check_int(substeps, "substeps", low=1)
     if not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a string, got {type(name).__name__}")
     n = plant.nstates
-    xeq = np.zeros(n) if operating_point is None else np.asarray(operating_point)
+    xeq = (
+        np.zeros(n)
+        if operating_point is None
+        else check_real_array(operating_point, "operating_point")
+    )
     if xeq.shape != (n,):
         raise ArgumentError(
             f"operating_point must have {n} entries (one per state), got shape "
@@ -354,7 +386,7 @@ def extended_observer(
     R = rn**2 * np.eye(len(names))
     if dt is None:
         return ContinuousObserver(
-            plant, names, ct.lqe(A, G, C, Q, R)[0], name, functions
+            plant, names, _gain(ct.lqe, (A, G, C, Q, R), rn, qn)[0], name, functions
         )
     period = check_real(dt, "dt", low=0.0, low_open=True)
     Ad = scipy.linalg.expm(A * period)
@@ -365,6 +397,6 @@ def extended_observer(
     Gd = M[:n, n:]
     # dlqe's gain is the predictor's, A P C' (C P C' + R)^-1; the observer
     # corrects first, with the filter gain P C' (C P C' + R)^-1 of the same P
-    P = np.asarray(ct.dlqe(Ad, Gd, C, Q / period, R)[1])
+    P = np.asarray(_gain(ct.dlqe, (Ad, Gd, C, Q / period, R), rn, qn)[1])
     Ld = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
     return SampledObserver(plant, names, Ld, period, substeps, functions, name)

@@ -109,7 +109,8 @@ def signature_of(loop) -> LoopSignature:
     Raises
     ------
     ArgumentTypeError
-        If ``loop`` is not a python-control system.
+        If ``loop`` is not a python-control system with states (a transfer
+        function), or is discrete-time.
     ModelError
         If the loop's states cannot be mapped to its blocks.
 
@@ -127,6 +128,19 @@ def signature_of(loop) -> LoopSignature:
         raise ArgumentTypeError(
             "loop must be a python-control system (for example the result of "
             f"zd.closed_loop), got {type(loop).__name__}"
+        )
+    if not isinstance(getattr(loop, "nstates", None), int):
+        raise ArgumentTypeError(
+            f"loop must be a system with states (a state-space or nonlinear I/O "
+            f"system), got a {type(loop).__name__} without them; convert it first, "
+            "for example ct.ss(sys) for a transfer function"
+        )
+    if loop.isdtime(strict=True):
+        raise ArgumentTypeError(
+            f"loop {loop.name} is discrete-time (dt = {loop.dt}); simulate "
+            "integrates continuous-time loops: run a sampled controller with "
+            "zd.simulate_sampled, a discrete-time system with "
+            "ct.input_output_response"
         )
     labels = list(loop.state_labels)
     defaults = np.zeros(len(labels))

@@ -309,6 +309,15 @@ class _Builder:
                 node,
             )
         args = [self.build(a, depth + 1) for a in node.args]
+        if ident == "log" and len(args) == 2:
+            base = args[1]
+            if not (base.is_number and base.is_positive and base != 1):
+                raise self.fail(
+                    f"the base of log must be a positive number other than 1, got "
+                    f"{base} (log(x, b) is log(x)/log(b)); give such a base, or "
+                    "write log(x)/log(b) for a base that varies",
+                    node,
+                )
         return function(*args)  # type: ignore[operator]
 
 
