@@ -124,3 +124,62 @@ def test_zero_runs_and_a_closed_client_are_refused(fig4):
         c.close()
         with pytest.raises(zd.ArgumentError, match="Client is closed"):
             zd.simulate_many(fig4, T, [None], executor=c)
+
+
+def test_ctrl_c_on_a_client_cancels_and_raises_once(fig4, client, monkeypatch, capfd):
+    # as on a process pool (test_simulate_many): SIGINT inside a finalizer when
+    # the first chunk is back stops the sweep with one KeyboardInterrupt
+    import signal
+    import weakref
+
+    from zdcontrol.sim import execute as execute_module
+
+    class Finalized:
+        pass
+
+    seen = []
+
+    def update(self, n):
+        seen.append(n)
+        if len(seen) == 1:
+            obj = Finalized()
+            weakref.finalize(obj, os.kill, os.getpid(), signal.SIGINT)
+            del obj
+
+    monkeypatch.setattr(execute_module.Progress, "update", update)
+    starts = [{"x1": 0.001 * k} for k in range(60)]
+    with pytest.raises(KeyboardInterrupt):
+        zd.simulate_many(
+            fig4, T, starts, executor=client, chunksize=1, backend="python"
+        )
+    assert 1 <= len(seen) < 60
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Exception ignored" not in err
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.parametrize("backend", ["python", "control"])
+def test_a_backend_other_than_numba_never_runs_numba_on_a_client(fig4, backend):
+    # a fresh worker process: numba is imported there only if something runs it
+    def numba_loaded() -> bool:  # nested: pickled by value, not by this module
+        import sys
+
+        return "numba" in sys.modules
+
+    with (
+        distributed.LocalCluster(
+            n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        starts = [{"x1": 0.1 * k} for k in range(3)]
+        kw = {"initial_states": starts, "backend": backend, "progress": False}
+        assert set(c.run(numba_loaded).values()) == {False}
+        runs = zd.simulate_many(fig4, T[:51], executor=c, **kw)
+        table = zd.monte_carlo(fig4, T[:51], executor=c, **kw)
+        assert set(c.run(numba_loaded).values()) == {False}
+    serial = zd.simulate_many(fig4, T[:51], **kw)
+    assert {r.info.backend for r in runs} == {backend}
+    for a, b in zip(runs, serial, strict=True):
+        np.testing.assert_array_equal(a.outputs, b.outputs)
+    pd.testing.assert_frame_equal(table, zd.monte_carlo(fig4, T[:51], **kw))

@@ -5,15 +5,19 @@ integrator on both entry points, so the arrays are equal to the last bit),
 and the serial run of the same call (every executor gives its arrays).
 """
 
+import os
+import signal
 import sys
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+import weakref
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import control as ct
 import numpy as np
 import pytest
 
 import zdcontrol as zd
+from zdcontrol.sim import execute as execute_module
 
 
 @pytest.fixture(scope="module")
@@ -133,38 +137,52 @@ def test_bad_arguments(loop, starts):
         zd.simulate_many(loop, T, jit=False, progress=False)
 
 
-def test_ctrl_c_with_a_process_pool_stops_quickly(loop):
-    # SIGINT from a timer thread while 2 workers run 400 chunks of ~30 ms:
-    # the call must end with KeyboardInterrupt well before the runs would.
-    import os
-    import signal
-    import threading
-    import time
+class _Finalized:
+    """An object whose finalizer sends SIGINT to this process."""
 
+
+def _interrupt_inside_a_finalizer():
+    # Python's default handler raises KeyboardInterrupt in the finalizer's
+    # frame, where it is printed as ignored and lost
+    obj = _Finalized()
+    weakref.finalize(obj, os.kill, os.getpid(), signal.SIGINT)
+    del obj
+
+
+@pytest.mark.parametrize("executor", [2, "threads"])
+def test_ctrl_c_on_a_pool_cancels_and_raises_once(loop, executor, monkeypatch, capfd):
+    # SIGINT arrives, deterministically, when the first chunk is back, and
+    # inside a weakref finalizer: the sweep must still stop with one
+    # KeyboardInterrupt, no traceback printed, the pending chunks cancelled
     long_T = np.linspace(0, 20, 201)
-    fired = {}
+    zd.simulate(loop, long_T, backend="python")  # compiled before the pool
+    seen = []
 
-    def interrupt():
-        fired["t"] = time.perf_counter()
-        os.kill(os.getpid(), signal.SIGINT)
+    def update(self, n):
+        seen.append(n)
+        if len(seen) == 1:
+            _interrupt_inside_a_finalizer()
 
-    zd.simulate(loop, long_T, backend="python")  # compile before timing
-    timer = threading.Timer(1.0, interrupt)
-    timer.start()
+    monkeypatch.setattr(execute_module.Progress, "update", update)
+    pool = ThreadPoolExecutor(2) if executor == "threads" else executor
     try:
         with pytest.raises(KeyboardInterrupt):
             zd.simulate_many(
                 loop,
                 long_T,
-                [{"x1": 0.01 * i} for i in range(400)],
-                executor=2,
+                [{"x1": 0.01 * i} for i in range(200)],
+                executor=pool,
                 chunksize=1,
                 backend="python",
                 progress=False,
             )
     finally:
-        timer.cancel()
-    assert time.perf_counter() - fired["t"] < 2.0
+        if executor == "threads":
+            pool.shutdown(cancel_futures=True)
+    assert 1 <= len(seen) < 200
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "Exception ignored" not in err
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_edge_arguments(loop):

@@ -17,12 +17,14 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable
 from concurrent.futures import (
+    FIRST_COMPLETED,
     Executor,
     ProcessPoolExecutor,
     ThreadPoolExecutor,
-    as_completed,
+    wait,
 )
 
 from ..exceptions import ArgumentError
@@ -148,14 +150,61 @@ def _own_pool(n: int, nchunks: int) -> ProcessPoolExecutor:
     )
 
 
+#: Seconds between two looks at a pending interruption while chunks run.
+POLL = 0.05
+
+
+class _Interruption:
+    """Ctrl-C while chunks run elsewhere, noted by a flag and raised once.
+
+    Python raises ``KeyboardInterrupt`` wherever the main thread happens to
+    be when SIGINT arrives; inside a weakref callback or a finalizer it is
+    printed as ignored and lost, so the sweep would go on. While pooled
+    chunks run, the handler only notes the signal; the waiting loop looks at
+    the note every :data:`POLL` seconds, cancels the pending chunks and
+    raises ``KeyboardInterrupt`` once. Only the default handler, in the main
+    thread, is replaced (and restored after).
+    """
+
+    def __init__(self):
+        self.pending = False
+        self.previous = None
+
+    def __enter__(self) -> _Interruption:
+        main = threading.current_thread() is threading.main_thread()
+        if main and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def _note(self, signum, frame) -> None:
+        self.pending = True
+
+    def check(self) -> None:
+        """Raise ``KeyboardInterrupt`` if SIGINT arrived."""
+        if self.pending:
+            self.pending = False
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        if self.pending and exc[0] is None:
+            self.check()
+
+
 def _on_pool(pool, backend, parts, post, progress) -> list:
     futures = {pool.submit(work, backend, c, post): i for i, c in enumerate(parts)}
     results: list = [None] * len(parts)
+    pending = set(futures)
     try:
-        for future in as_completed(futures):
-            i = futures[future]
-            results[i] = future.result()
-            progress(parts[i].size)
+        with _Interruption() as interruption:
+            while pending:
+                done, pending = wait(pending, POLL, FIRST_COMPLETED)
+                for future in done:
+                    i = futures[future]
+                    results[i] = future.result()
+                    progress(parts[i].size)
+                interruption.check()
     except BaseException:
         for future in futures:
             future.cancel()
@@ -164,7 +213,7 @@ def _on_pool(pool, backend, parts, post, progress) -> list:
 
 
 def _on_client(client, backend, parts, post, progress) -> list:
-    from distributed import as_completed as client_completed
+    from distributed import wait as client_wait
 
     try:
         [shared] = client.scatter([backend], broadcast=True, hash=False)
@@ -176,11 +225,20 @@ def _on_client(client, backend, parts, post, progress) -> list:
     futures = [client.submit(work, shared, c, post, pure=False) for c in parts]
     order = {f.key: i for i, f in enumerate(futures)}
     results: list = [None] * len(parts)
+    pending = set(futures)
     try:
-        for future in client_completed(futures):
-            i = order[future.key]
-            results[i] = future.result()
-            progress(parts[i].size)
+        with _Interruption() as interruption:
+            while pending:
+                try:
+                    client_wait(list(pending), POLL, "FIRST_COMPLETED")
+                except TimeoutError:
+                    pass
+                for future in [f for f in pending if f.done()]:
+                    pending.discard(future)
+                    i = order[future.key]
+                    results[i] = future.result()
+                    progress(parts[i].size)
+                interruption.check()
     finally:
         client.cancel([f for f in futures if not f.done()])
     return results
