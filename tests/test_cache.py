@@ -297,3 +297,56 @@ def test_numba_cache_dir_is_never_used_for_zdcontrols_kernels(cache, tmp_path):
     assert not any(elsewhere.rglob("*"))
     assert glob.glob(str(cache / "__pycache__" / "*.nbi"))
     assert config.CACHE_DIR == saved
+
+
+@pytest.mark.parametrize("where", ["pycache", "everywhere"])
+def test_read_only_numba_cache_warns_and_compiles_in_memory(cache, monkeypatch, where):
+    # numba's __pycache__ read-only (numba falls back to another directory)
+    # or no writable directory at all (numba raises RuntimeError "cannot
+    # cache function"): one CacheWarning, the numbers of x' = -a x
+    (cache / "__pycache__").mkdir(parents=True, mode=0o700)
+    fresh(monkeypatch)
+    write = loader._write_verified
+    blocked = {"path": str(cache / "__pycache__") if where == "pycache" else "/"}
+
+    def write_source(path, source):  # zdcontrol's own .py entry is writable
+        saved, blocked["path"] = blocked["path"], str(cache / "__pycache__")
+        try:
+            return write(path, source)
+        finally:
+            blocked["path"] = saved
+
+    monkeypatch.setattr(loader, "_write_verified", write_source)
+    import builtins
+
+    real_os_open, real_open = os.open, builtins.open
+
+    def os_open(path, flags, *args, **kwargs):
+        if _under(path, blocked["path"]) and flags & (
+            os.O_CREAT | os.O_WRONLY | os.O_RDWR
+        ):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_os_open(path, flags, *args, **kwargs)
+
+    def open_(file, mode="r", *args, **kwargs):
+        if _under(file, blocked["path"]) and any(c in mode for c in "wax+"):
+            raise PermissionError(13, "Permission denied", str(file))
+        return real_open(file, mode, *args, **kwargs)
+
+    monkeypatch.setattr(os, "open", os_open)
+    monkeypatch.setattr(builtins, "open", open_)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        run(a=3.25, name=f"readonly_{where}")
+    messages = [str(w.message) for w in caught if w.category is zd.CacheWarning]
+    assert len(messages) == 1, messages
+    assert "numba cannot write its cache" in messages[0]
+    assert "compiling in memory" in messages[0] and "ZDCONTROL_CACHE_DIR" in messages[0]
+    assert not glob.glob(str(cache / "__pycache__" / "*.nbi"))
+
+
+def _under(path, directory: str) -> bool:
+    try:
+        return os.path.abspath(os.fspath(path)).startswith(os.path.abspath(directory))
+    except TypeError:
+        return False

@@ -201,10 +201,23 @@ def _jit(numba, cache: bool, directory: str | None) -> Callable:
         if not cache:
             return numba.njit(**options)(fn)
         with _in_tree_cache(numba):
-            dispatcher = numba.njit(cache=True, **options)(fn)
+            try:
+                dispatcher = numba.njit(cache=True, **options)(fn)
+            except RuntimeError as exc:  # no directory numba can write into
+                if "cannot cache" not in str(exc):
+                    raise
+                dispatcher = None
         where = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None)
-        inside = isinstance(where, str) and os.path.dirname(where) == directory
-        return dispatcher if inside else numba.njit(**options)(fn)
+        if isinstance(where, str) and os.path.dirname(where) == directory:
+            return dispatcher
+        pycache = os.path.join(str(directory), "__pycache__")
+        _warn_once(
+            f"numba cannot write its cache in {pycache!r} (read-only or full); "
+            "compiling in memory (numba then recompiles in "
+            "every process). Make it writable, or set ZDCONTROL_CACHE_DIR to a "
+            "writable directory of your own (mode 0700)."
+        )
+        return numba.njit(**options)(fn)
 
     return jit
 
