@@ -70,7 +70,7 @@ class ArgumentError(ZDControlError, ValueError):
     >>> try:
     ...     zd.simulate(loop, np.linspace(0, 1, 11), rtol=float("nan"))
     ... except zd.ArgumentError as err:
-    ...     print(isinstance(err, ValueError), err)
+    ...     print(isinstance(err, ValueError), str(err).split(" (")[0])
     True rtol must be a finite real number, got nan
     """
 

@@ -74,10 +74,10 @@ def check_real(
     --------
     >>> check_real(1e-8, "rtol", low=0, low_open=True)
     1e-08
-    >>> check_real(float("nan"), "rtol")
+    >>> check_real(float("nan"), "rtol", low=0, low_open=True)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    zdcontrol.exceptions.ArgumentError: rtol must be a finite real number, got nan
+    zdcontrol.exceptions.ArgumentError: rtol ... got nan ...; pass a finite number > 0
     >>> check_real("55", "lambda")
     Traceback (most recent call last):
     ...
@@ -97,7 +97,16 @@ def check_real(
             "at most 1.8e308); give a value in range (or rescale the units)"
         ) from None
     if math.isnan(number) or (math.isinf(number) and not allow_inf):
-        raise ArgumentError(f"{name} must be a finite real number, got {number!r}")
+        bounds = [
+            f"{'>' if low_open else '>='} {low:g}" if low is not None else "",
+            f"{'<' if high_open else '<='} {high:g}" if high is not None else "",
+        ]
+        wanted = " and ".join(b for b in bounds if b)
+        raise ArgumentError(
+            f"{name} must be a finite real number, got {number!r} (a NaN or an "
+            f"infinity, often a failed computation upstream); pass a finite "
+            f"number{' ' + wanted if wanted else ''}"
+        )
     if low is not None and (number < low or (low_open and number == low)):
         sign = ">" if low_open else ">="
         raise ArgumentError(f"{name} must be {sign} {low:g}, got {number:g}")

@@ -9,6 +9,7 @@ state and a detail; :func:`describe` turns them into the
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +22,15 @@ from ..base.outcome import (
     singularity_error,
     solver_error,
 )
+from ..exceptions import DivergenceError, SimulationError, SingularityError
+from ..symbolic.iosys import TIME
+from ..symbolic.names import lambdify
 
-__all__ = ["GuardInfo", "LoopMeta", "Stopped", "describe"]
+__all__ = ["GuardInfo", "LoopMeta", "Stopped", "describe", "explain", "reference_pole"]
+
+#: A reference signal this many times larger at the stop than a little
+#: before it (or not finite there) has a pole there.
+POLE_RATIO = 1e3
 
 
 @dataclass(frozen=True)
@@ -196,3 +204,110 @@ def describe(
         )
         error = solver_error(meta.name, reason, t, float(T[-1]), x, method, size=size)
     return RunOutcome.from_error(error)
+
+
+@functools.lru_cache(maxsize=64)
+def _path_function(outputs: tuple):
+    return lambdify([TIME], list(outputs), "numpy")
+
+
+def _signals(outputs: tuple, t: float) -> np.ndarray:
+    with np.errstate(all="ignore"):
+        try:
+            values = _path_function(outputs)(t)
+        except (ArithmeticError, ValueError, TypeError):
+            return np.full(len(outputs), np.nan)
+        return np.asarray(values, dtype=float).reshape(-1)
+
+
+def reference_pole(references: tuple, t: float, t0: float = 0.0) -> str | None:
+    """Why the run stopped at ``t``, when a reference path has a pole there.
+
+    A signal ``yd[k]`` of a reference that is not finite at ``t``, or
+    :data:`POLE_RATIO` times larger there than a hundredth of the run
+    earlier, while finite there: the path (or one of its derivatives) goes
+    to infinity at ``t``, and so does any law that follows it.
+
+    Parameters
+    ----------
+    references : tuple
+        :attr:`~zdcontrol.sim.signature.LoopSignature.references`.
+    t : float
+        Where the run stopped.
+    t0 : float, default 0.0
+        Where it started.
+
+    Returns
+    -------
+    str or None
+        The sentence naming the reference, the signal and the fix; None when
+        no reference blows up at ``t``.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> from zdcontrol.sim.signature import signature_of
+    >>> sig = signature_of(zd.reference("tan(t)", 1))
+    >>> reference_pole(sig.references, 1.5707) [:40]
+    'the reference ref: its path tan(t) has a'
+    >>> reference_pole(sig.references, 1.0) is None
+    True
+    """
+    if not np.isfinite(t):
+        return None
+    before = t - 0.01 * max(t - t0, 1e-3)
+    for name, path, outputs, labels in references:
+        now, earlier = _signals(outputs, t), _signals(outputs, before)
+        for k, (a, b) in enumerate(zip(now, earlier, strict=True)):
+            if not np.isfinite(b):
+                continue
+            if not np.isfinite(a) or abs(a) > POLE_RATIO * (1.0 + abs(b)):
+                shown = f"{abs(a):.3g}" if np.isfinite(a) else "not finite"
+                return (
+                    f"the reference {name}: its path {path} has a pole at t = "
+                    f"{t:.6g} (|{labels[k]}| is {shown} there, {abs(b):.3g} at "
+                    f"t = {before:.6g}), and any law that follows it grows "
+                    "without bound; end timepts before the pole, or choose a "
+                    "path that is finite on the horizon"
+                )
+    return None
+
+
+def explain(sig, outcome: RunOutcome, t0: float = 0.0) -> RunOutcome:
+    """A failed run's outcome, with the cause when a reference path has a pole.
+
+    A run that blows up because its reference does (``tan(t)`` through
+    ``t = pi/2``) stops as a divergence, a solver failure or a guard's
+    singularity, whose messages point at the gains or the divisor; the
+    outcome then becomes a divergence that names the reference and the pole.
+
+    Parameters
+    ----------
+    sig : LoopSignature
+        The loop's names and references.
+    outcome : RunOutcome
+        How the run ended.
+    t0 : float, default 0.0
+        The start of the run.
+
+    Returns
+    -------
+    RunOutcome
+        ``outcome`` itself when it is ``"ok"`` or the references are finite
+        where it stopped.
+    """
+    error = outcome.error
+    if outcome.ok or not isinstance(error, SimulationError | SingularityError):
+        return outcome
+    cause = reference_pole(sig.references, outcome.t_stop, t0)
+    if cause is None:
+        return outcome
+    x = getattr(error, "x", None)
+    stopped = str(error).split("; ")[0]  # what happened, not its advice
+    return RunOutcome.from_error(
+        DivergenceError(
+            f"{sig.name}: {cause}. The run stopped there: {stopped}",
+            t=outcome.t_stop,
+            x=x,
+        )
+    )

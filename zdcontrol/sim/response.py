@@ -19,6 +19,7 @@ import numpy as np
 
 from ..base.outcome import RunOutcome
 from ..base.validation import check_choice
+from .failures import explain
 
 __all__ = ["RunInfo", "Runs", "check_on_failure", "deliver", "response", "responses"]
 
@@ -285,7 +286,9 @@ def responses(sig, runs: Runs, params, compile_time: float = 0.0) -> list:
     """
     share = runs.integration_time / max(1, len(runs.outcomes))
     out = []
+    start = float(runs.timepts[0]) if runs.timepts.size else 0.0
     for i, outcome in enumerate(runs.outcomes):
+        outcome = explain(sig, outcome, start)
         info = RunInfo(
             runs.backend, compile_time if i == 0 else 0.0, share, runs.methods[i]
         )

@@ -53,6 +53,11 @@ class LoopSignature:
         on top).
     delimiter : str
         python-control's state name delimiter.
+    references : tuple
+        The loop's reference generators (:func:`~zdcontrol.reference`
+        blocks), each ``(name, path, outputs, output_labels)`` with the sympy
+        expressions of ``yd[0] .. yd[r]`` in ``t``: what a failed run's
+        message checks for a pole of the path.
     """
 
     name: str
@@ -65,6 +70,7 @@ class LoopSignature:
     params: tuple
     param_values: dict
     delimiter: str = "_"
+    references: tuple = ()
 
     @property
     def nstates(self) -> int:
@@ -170,6 +176,11 @@ def signature_of(loop) -> LoopSignature:
         params=tuple(sorted(values)),
         param_values=values,
         delimiter=ct.config.defaults.get("iosys.state_name_delim", "_"),
+        references=tuple(
+            (sub.name, str(sub.path), tuple(sub.sym_outputs), tuple(sub.output_labels))
+            for sub in blocks
+            if hasattr(sub, "path") and hasattr(sub, "sym_outputs") and not sub.nstates
+        ),
     )
 
 
