@@ -28,6 +28,7 @@ from ...base.outcome import (
     Code,
     RunOutcome,
     divergence_error,
+    format_state,
     growth,
     nonfinite_error,
     run_size,
@@ -94,10 +95,35 @@ def _pending(blocks) -> SingularityError | None:
     return min(found, key=lambda e: e.t) if found else None
 
 
+class _Malformed(Exception):
+    """A block function returned something other than a real vector."""
+
+
+def _real_vector(value, size: int, what: str) -> np.ndarray:
+    """``value`` as ``size`` real numbers, or :class:`_Malformed` saying why not."""
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        kind = "complex" if array.dtype.kind == "c" else f"non-real ({array.dtype})"
+        raise _Malformed(f"the {what} has {kind} values")
+    if array.size != size:
+        raise _Malformed(
+            f"the {what} has {array.size} values where {size} are expected"
+        )
+    return array.astype(float).reshape(size)
+
+
 def _evaluation_error(sig: LoopSignature, exc: Exception, t: float, x) -> Exception:
     """The run's error for an exception raised by evaluating the blocks."""
     if isinstance(exc, SingularityError):
         return exc
+    if isinstance(exc, _Malformed):
+        return SimulationError(
+            f"{sig.name}: {exc} at t = {t:.6g} (x = {format_state(x)}); an update "
+            "function must return one real number per state, an output function "
+            "one per output: check the functions of the python-control blocks",
+            t=t,
+            x=x,
+        )
     if isinstance(exc, SimulationError):
         return nonfinite_error(sig.name, "state derivative or output", t, x)
     error = SimulationError(
@@ -159,7 +185,7 @@ def run_control(
 
         def fun(t, x):
             try:
-                return run._rhs(t, x, ufun(t))
+                return _real_vector(run._rhs(t, x, ufun(t)), n, "state derivative")
             except Exception as exc:
                 at = getattr(exc, "t", None)
                 raise Stop(
@@ -172,7 +198,8 @@ def run_control(
                 ) from exc
 
         try:
-            run._out(T[0], x0, U[:, 0] if U.shape[0] else np.zeros(0))
+            outputs = run._out(T[0], x0, U[:, 0] if U.shape[0] else np.zeros(0))
+            _real_vector(outputs, len(sig.output_labels), "output")
         except Exception as exc:
             error = _evaluation_error(sig, exc, float(T[0]), x0)
         if error is None:
@@ -244,7 +271,7 @@ def _samples(run, sig, T, X, Y, U, reached, bound, error, blocks):
             break
         u = U[:, k] if U.shape[0] else np.zeros(0)
         try:
-            y = np.asarray(run._out(T[k], X[:, k], u), dtype=float)
+            y = _real_vector(run._out(T[k], X[:, k], u), Y.shape[0], "output")
         except Exception as exc:
             return _earliest(error, _evaluation_error(sig, exc, float(T[k]), X[:, k]))
         Y[:, k] = y
