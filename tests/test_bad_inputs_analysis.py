@@ -197,3 +197,74 @@ def test_sympy_log_base_is_left_to_sympy():
     t = sp.Symbol("t", real=True)
     ref = zd.reference(sp.log(t + 2, 2), 0)
     assert float(ref.output(2.0, [], [])[0]) == pytest.approx(2.0)
+
+
+@pytest.fixture(scope="module")
+def arm_run():
+    plant = zd.plants.flexible_joint()
+    loop = zd.closed_loop(plant, zd.zd_controller(plant, 10), zd.reference("sin(t)", 4))
+    return plant, zd.simulate(loop, T[:21], backend="control")
+
+
+@pytest.mark.parametrize(
+    "kw, error, fragment",
+    [
+        ({"figsize": (0, 1)}, zd.ArgumentError, r"figsize\[0\] must be > 0"),
+        ({"figsize": (-1, 2)}, zd.ArgumentError, r"figsize\[0\] must be > 0"),
+        ({"figsize": (8, math.inf)}, zd.ArgumentError, r"figsize\[1\]"),
+        ({"figsize": "ab"}, zd.ArgumentTypeError, "pair"),
+        ({"figsize": (1, 2, 3)}, zd.ArgumentError, "got 3 values"),
+        ({"traces": ["zz"]}, zd.ArgumentError, r"unknown traces \['zz'\]"),
+    ],
+)
+def test_animation_options(arm_run, kw, error, fragment):
+    plant, resp = arm_run
+    with pytest.raises(error, match=fragment):
+        zd.animate(resp, plant, **kw)
+
+
+def test_explore_panel_size():
+    with pytest.raises(zd.ArgumentError, match=r"panel_size\[0\] must be > 0"):
+        zd.explore(lambda ax, lam=1.0: None, {"lam": [1, 2]}, panel_size=(-1, 2),
+                   interactive=False)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "table, digits, error",
+    [
+        ([1, 2], 4, zd.ArgumentTypeError),
+        (None, 4, zd.ArgumentTypeError),
+        ("frame", -1, zd.ArgumentError),
+        ("frame", 0, zd.ArgumentError),
+        ("frame", 1.5, zd.ArgumentTypeError),
+        ("frame", True, zd.ArgumentTypeError),
+    ],
+)
+def test_markdown_table_arguments(table, digits, error):
+    from zdcontrol.analysis.study import markdown_table
+
+    pd = pytest.importorskip("pandas")
+    if table == "frame":
+        table = pd.DataFrame({"a": [1.23456]})
+    with pytest.raises(error):
+        markdown_table(table, digits)
+
+
+@pytest.mark.parametrize(
+    "responses, error",
+    [([1], zd.ArgumentTypeError), ({}, zd.ArgumentError),
+     ({"a": "x"}, zd.ArgumentTypeError)],
+)  # fmt: skip
+def test_overlay_plot_of_something_else(responses, error):
+    with pytest.raises(error, match="responses"):
+        zd.overlay_plot(responses, "s")
+
+
+def test_convergence_time_needs_increasing_times():
+    with pytest.raises(zd.ArgumentError, match="increase strictly"):
+        zd.convergence_time([1.0, 0.0], [1.0, 1.0], 1e-3)
+    with pytest.raises(zd.ArgumentError, match="increase strictly"):
+        zd.convergence_time([0.0, 0.0, 1.0], [1.0, 1.0, 0.0], 1e-3)
+    # |e| = exp(-t) falls below 0.1 at ln 10, first sample after: t = 3 (by hand)
+    times = np.arange(6.0)
+    assert zd.convergence_time(times, np.exp(-times), 0.1) == 3.0

@@ -25,6 +25,7 @@ from ..base.files import output_directory
 from ..base.validation import check_choice, check_int, check_real
 from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
 from ..symbolic.parsing import parse_expression
+from .checks import check_size
 
 __all__ = ["Linkage", "animate", "linkage_of", "save_animation"]
 
@@ -322,12 +323,16 @@ def _stop_note(resp) -> str:
     return f"  ({outcome.status} at t = {outcome.t_stop:.3g} s)"
 
 
+#: The traces :func:`animate` draws by default (those the response has).
+TRACES = ("e", "u")
+
+
 def animate(
     resp,
     plant=None,
     *,
     linkage: Linkage | None = None,
-    traces: Sequence[str] = ("e", "u"),
+    traces: Sequence[str] = TRACES,
     frames: int = 60,
     interval: float = 80.0,
     figsize: tuple[float, float] = (8.0, 3.4),
@@ -353,9 +358,9 @@ def animate(
     linkage : Linkage, optional
         How to draw the plant; default ``linkage_of(plant)``.
     traces : sequence of str, default ("e", "u")
-        Signals drawn beside the arm (those the response lacks are skipped); a
-        trace whose values span more than three decades is drawn on a symlog
-        scale.
+        Signals drawn beside the arm (the default skips those the response
+        lacks; a name given that the response lacks is refused); a trace
+        whose values span more than three decades is drawn on a symlog scale.
     frames : int, default 60
         Number of frames, evenly spaced over the samples (at most one per
         sample).
@@ -376,7 +381,8 @@ def animate(
     ------
     ArgumentError, ArgumentTypeError
         For a response that is not one, a plant that has no linkage and no
-        ``linkage=``, or bad options.
+        ``linkage=``, unknown traces, or bad options (a figure size that is
+        not two numbers > 0...).
     ExpressionError
         For a linkage angle naming a signal the response does not have.
 
@@ -410,10 +416,18 @@ def animate(
         raise ArgumentTypeError(
             f"linkage must be a zd.Linkage, got {type(linkage).__name__}"
         )
-    traces = [n for n in _strings(traces, "traces") if n in signals]
+    names = _strings(traces, "traces")
+    unknown = [n for n in names if n not in signals]
+    if unknown and names != TRACES:  # the default draws what the loop has
+        raise ArgumentError(
+            f"unknown traces {unknown}: the response has no such signal; choose "
+            f"among {sorted(n for n in signals if n != 't')}"
+        )
+    traces = [n for n in names if n in signals]
     frames = check_int(frames, "frames", low=1)
     interval = check_real(interval, "interval", low=0.0, low_open=True)
     dpi = check_real(dpi, "dpi", low=10.0)
+    figsize = check_size(figsize, "figsize")
     time = signals["t"]
     joints = linkage.points(signals)
     ghost = linkage.ghost(signals)

@@ -22,6 +22,7 @@ __all__ = [
     "check_response",
     "check_rise_limits",
     "check_sequence_of",
+    "check_size",
     "check_study",
     "check_window",
 ]
@@ -313,3 +314,49 @@ def check_study(controllers, scenarios, plant, samples_per_second, responses, ki
             f"responses must be None or a dict to fill, got {type(responses).__name__}"
         )
     return controllers, scenarios, rate
+
+
+def check_size(value, name: str) -> tuple[float, float]:
+    """Check a figure size: two finite real numbers > 0 (inches).
+
+    Parameters
+    ----------
+    value : object
+    name : str
+        The argument's name, for the message.
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    ArgumentTypeError
+        If it is not a pair of real numbers.
+    ArgumentError
+        If a number is not finite and > 0.
+
+    Examples
+    --------
+    >>> check_size([8, 3.5], "figsize")
+    (8.0, 3.5)
+    >>> check_size((0, 3), "figsize")
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentError: figsize[0] must be > 0, got 0
+    """
+    if isinstance(value, str | bytes | Mapping) or not isinstance(
+        value, Sequence | np.ndarray
+    ):
+        raise ArgumentTypeError(
+            f"{name} must be a pair (width, height) in inches, got "
+            f"{type(value).__name__} {value!r}"
+        )
+    if len(value) != 2:
+        raise ArgumentError(
+            f"{name} must be a pair (width, height) in inches, got {len(value)} values"
+        )
+    width, height = (
+        check_real(v, f"{name}[{i}]", low=0, low_open=True) for i, v in enumerate(value)
+    )
+    return width, height

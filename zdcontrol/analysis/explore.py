@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from ..base.validation import check_int
 from ..exceptions import ArgumentError, ArgumentTypeError
+from .checks import check_size
 
 __all__ = ["WIDGETS_VARIABLE", "explore"]
 
@@ -136,6 +137,7 @@ def explore(
 
     rows = _check(draw, controls, static)
     ncols = check_int(ncols, "ncols", low=1)
+    panel_size = check_size(panel_size, "panel_size")
     first = {n: v[0] for n, v in controls.items()}
     if _widgets_wanted(interactive):
         import ipywidgets

@@ -121,7 +121,7 @@ def convergence_time(time, error, tol: float) -> float:
         If an argument is not numeric.
     ArgumentError
         If ``tol`` is not finite and > 0, the arrays are empty, of different
-        lengths or not finite.
+        lengths or not finite, or the times do not increase.
 
     Examples
     --------
@@ -135,6 +135,11 @@ def convergence_time(time, error, tol: float) -> float:
         raise ArgumentError(
             f"time and error must be non-empty and of the same length, got "
             f"{time.size} and {error.size} samples"
+        )
+    if np.any(np.diff(time) <= 0):
+        raise ArgumentError(
+            "time must increase strictly (the samples of one run, in order); sort "
+            "the samples or drop the repeated times"
         )
     above = np.flatnonzero(np.abs(error) > tol)
     if above.size == 0:

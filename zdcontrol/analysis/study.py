@@ -886,6 +886,12 @@ def overlay_plot(
         command ``u`` (before any actuator block); for several outputs, one
         such column per output.
 
+    Raises
+    ------
+    ArgumentTypeError, ArgumentError
+        If ``responses`` is not a non-empty dict of name to response (or
+        None).
+
     Examples
     --------
     >>> import numpy as np, control as ct
@@ -898,6 +904,9 @@ def overlay_plot(
     """
     from matplotlib.figure import Figure
 
+    responses = check_named(
+        responses, "responses", ct.TimeResponseData | type(None), "response or None"
+    )
     notes = dict(notes or {})
     name = getattr(scenario, "name", str(scenario))
     text = getattr(scenario, "description", "")
@@ -1128,6 +1137,11 @@ def markdown_table(table, digits: int = 4) -> str:
     str
         A header row, a separator row and one row per record.
 
+    Raises
+    ------
+    ArgumentTypeError, ArgumentError
+        If ``table`` is not a DataFrame or ``digits`` not an integer >= 1.
+
     Examples
     --------
     >>> import pandas as pd
@@ -1136,6 +1150,11 @@ def markdown_table(table, digits: int = 4) -> str:
     |---|---|
     | a | 0.33 |
     """
+    if not hasattr(table, "columns") or not hasattr(table, "itertuples"):
+        raise ArgumentTypeError(
+            f"table must be a pandas DataFrame, got {type(table).__name__}"
+        )
+    digits = check_int(digits, "digits", low=1)
     cols = list(table.columns)
 
     def fmt(v):
