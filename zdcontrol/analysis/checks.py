@@ -217,6 +217,21 @@ def check_window(
     return t_transient, t_final
 
 
+def _pair(value, name: str, described: str) -> tuple:
+    """``value`` as a 2-tuple, or the error naming what the pair holds."""
+    if isinstance(value, str | bytes | Mapping) or not isinstance(
+        value, Sequence | np.ndarray
+    ):
+        raise ArgumentTypeError(
+            f"{name} must be a pair {described}, got {type(value).__name__} {value!r}"
+        )
+    if len(value) != 2:
+        raise ArgumentError(
+            f"{name} must be a pair {described}, got {len(value)} values"
+        )
+    return tuple(value)
+
+
 def check_rise_limits(rise_limits) -> tuple[float, float]:
     """Check rise-time limits: two fractions ``0 <= low < high <= 1``.
 
@@ -244,19 +259,10 @@ def check_rise_limits(rise_limits) -> tuple[float, float]:
     ...
     zdcontrol.exceptions.ArgumentError: rise_limits must increase (low < high), got (0.9, 0.1); give them as (0.1, 0.9)
     """  # noqa: E501
-    if isinstance(rise_limits, str | bytes | Mapping) or not isinstance(
-        rise_limits, Sequence | np.ndarray
-    ):
-        raise ArgumentTypeError(
-            "rise_limits must be a pair (low, high) of fractions of the final "
-            f"value, got {type(rise_limits).__name__} {rise_limits!r}"
-        )
-    if len(rise_limits) != 2:
-        raise ArgumentError(
-            f"rise_limits must be a pair (low, high), got {len(rise_limits)} "
-            "values; give two fractions of the final value, e.g. (0.1, 0.9)"
-        )
-    low, high = (check_real(v, "rise_limits", low=0, high=1) for v in rise_limits)
+    pair = _pair(
+        rise_limits, "rise_limits", "(low, high) of fractions of the final value"
+    )
+    low, high = (check_real(v, "rise_limits", low=0, high=1) for v in pair)
     if low == high:
         raise ArgumentError(
             f"rise_limits are equal ({low:g}, {high:g}): the rise time would be 0; "
@@ -345,18 +351,8 @@ def check_size(value, name: str) -> tuple[float, float]:
     ...
     zdcontrol.exceptions.ArgumentError: figsize[0] must be > 0, got 0
     """
-    if isinstance(value, str | bytes | Mapping) or not isinstance(
-        value, Sequence | np.ndarray
-    ):
-        raise ArgumentTypeError(
-            f"{name} must be a pair (width, height) in inches, got "
-            f"{type(value).__name__} {value!r}"
-        )
-    if len(value) != 2:
-        raise ArgumentError(
-            f"{name} must be a pair (width, height) in inches, got {len(value)} values"
-        )
+    pair = _pair(value, name, "(width, height) in inches")
     width, height = (
-        check_real(v, f"{name}[{i}]", low=0, low_open=True) for i, v in enumerate(value)
+        check_real(v, f"{name}[{i}]", low=0, low_open=True) for i, v in enumerate(pair)
     )
     return width, height
