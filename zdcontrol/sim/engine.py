@@ -20,10 +20,40 @@ from ..exceptions import ArgumentError, ArgumentTypeError
 from .backends.choice import choose
 from .execute import Progress, chunks, execute
 from .options import MAX_STEPS
-from .plan import RunPlan, alias, make_plan
+from .plan import RunPlan, plan_call
 from .response import Runs
 
-__all__ = ["output_rows", "run_batch", "run_plan"]
+__all__ = ["check_threads", "output_rows", "run_batch", "run_plan"]
+
+
+def check_threads(threads, plan: RunPlan) -> int | None:
+    """The threads for a plan's in-process runs, checked.
+
+    Parameters
+    ----------
+    threads : int or None
+        Threads asked for (>= 1), or None.
+    plan : RunPlan
+        The plan (its executor must be None when threads are given).
+
+    Returns
+    -------
+    int or None
+
+    Raises
+    ------
+    ArgumentError, ArgumentTypeError
+        For a number below 1, not an int, or threads with an executor.
+    """
+    if threads is None:
+        return None
+    threads = check_int(threads, "threads", low=1)
+    if plan.executor is not None:
+        raise ArgumentError(
+            "threads applies to the runs in this process (executor=None); an "
+            "executor's tasks run with one thread each"
+        )
+    return threads
 
 
 def output_rows(labels, outputs) -> np.ndarray | None:
@@ -97,13 +127,7 @@ def run_plan(
     spent : float
         Seconds of compilation.
     """
-    if threads is not None:
-        threads = check_int(threads, "threads", low=1)
-        if plan.executor is not None:
-            raise ArgumentError(
-                "threads applies to the runs in this process (executor=None); an "
-                "executor's tasks run with one thread each"
-            )
+    threads = check_threads(threads, plan)
     backend, plan, spent = choose(plan, loop, stacklevel=3)
     bar = Progress(plan.nruns, progress, desc)
     try:
@@ -181,23 +205,7 @@ def run_batch(
     >>> bool(np.all(np.abs(res.outputs[:, 0, -1]) < 1e-6))
     True
     """
-    plan = make_plan(
-        loop,
-        timepts,
-        inputs=inputs,
-        initial_states=alias("initial_states", initial_states, X0s=X0s),
-        params=params,
-        many=True,
-        backend=backend,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        solver_kwargs=solver_kwargs,
-        divergence_bound=divergence_bound,
-        max_steps=max_steps,
-        executor=executor,
-        chunksize=chunksize,
-    )
+    plan = plan_call(loop, timepts, locals())
     rows = output_rows(plan.signature.output_labels, outputs)
     if not isinstance(store_states, bool):
         raise ArgumentTypeError(

@@ -25,7 +25,7 @@ import numpy as np
 from ..exceptions import ArgumentError, ArgumentTypeError
 from .engine import run_plan
 from .options import MAX_STEPS, Method
-from .plan import alias, make_plan
+from .plan import plan_call
 from .response import deliver, responses
 from .simulate import Backend
 
@@ -194,24 +194,7 @@ def simulate_many(
     >>> [float(r.states[0, 0]) for r in runs], runs[0].outcome.status
     ([0.1, -0.1], 'ok')
     """
-    plan = make_plan(
-        loop,
-        timepts,
-        inputs=inputs,
-        initial_states=alias("initial_states", initial_states, X0s=X0s),
-        params=params,
-        many=True,
-        backend=backend,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        solver_kwargs=solver_kwargs,
-        divergence_bound=divergence_bound,
-        max_steps=max_steps,
-        on_failure=on_failure,
-        executor=executor,
-        chunksize=chunksize,
-    )
+    plan = plan_call(loop, timepts, locals())
     if not isinstance(combine, bool):
         raise ArgumentTypeError(f"combine must be True or False, got {combine!r}")
     runs, plan, spent = run_plan(

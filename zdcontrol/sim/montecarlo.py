@@ -28,12 +28,12 @@ import control as ct
 import numpy as np
 
 from ..base.validation import check_int, check_real, override_values
-from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
+from ..exceptions import ArgumentTypeError, MissingDependencyError
 from .backends.choice import choose
-from .engine import output_rows
+from .engine import check_threads, output_rows
 from .execute import Progress, chunk_of, execute
 from .options import MAX_STEPS, Method
-from .plan import alias, make_plan
+from .plan import plan_call
 from .response import Runs, responses
 from .signature import signature_of, state_index
 from .simulate import Backend
@@ -307,36 +307,13 @@ def monte_carlo(
     keep = check_int(keep, "keep", low=0)
     chunksize = check_int(chunksize, "chunksize", low=1)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
-    states = alias("initial_states", initial_states, X0s=X0s)
-    plan = make_plan(
-        loop,
-        timepts,
-        inputs=inputs,
-        initial_states=states,
-        params=params,
-        many=True,
-        backend=backend,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        solver_kwargs=solver_kwargs,
-        divergence_bound=divergence_bound,
-        max_steps=max_steps,
-        executor=executor,
-        chunksize=chunksize,
-    )
+    plan = plan_call(loop, timepts, locals())
     sig, T = plan.signature, plan.timepts
     rows = output_rows(sig.output_labels, [error, control])
     if t_transient is None:
         t_transient = 0.5 * (T[0] + T[-1])
     t_transient = check_real(t_transient, "t_transient", low=T[0], high=T[-1])
-    if threads is not None:
-        threads = check_int(threads, "threads", low=1)
-        if plan.executor is not None:
-            raise ArgumentError(
-                "threads applies to the runs in this process (executor=None); an "
-                "executor's tasks run with one thread each"
-            )
+    threads = check_threads(threads, plan)
     chosen, plan, _ = choose(plan, loop)
     nruns = plan.nruns
     bounds = [0, min(keep, nruns)] if keep else [0]
@@ -365,7 +342,7 @@ def monte_carlo(
         columns[name] = np.array(
             [p.get(name, sig.param_values[name]) for p in plan.params]
         )
-    for i in _state_columns(sig, states):
+    for i in _state_columns(sig, initial_states if X0s is None else X0s):
         columns[f"{sig.state_labels[i]}(0)"] = plan.initial_states[:, i]
     for key in ("status", "t_stop", "method", "message", *METRICS):
         columns[key] = np.concatenate([part[0][key] for part in results])

@@ -43,11 +43,13 @@ from .signature import (
 __all__ = [
     "ALIASES",
     "BACKENDS",
+    "PLAN_ARGUMENTS",
     "RunPlan",
     "alias",
     "is_client",
     "make_plan",
     "max_workers",
+    "plan_call",
 ]
 
 #: The backends (see :func:`~zdcontrol.simulate`).
@@ -59,6 +61,26 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "initial_state": ("X0",),
     "initial_states": ("X0s",),
 }
+
+
+#: The arguments of an entry point that the run plan checks: each entry point
+#: has, in its explicit signature, the ones it documents.
+PLAN_ARGUMENTS: tuple[str, ...] = (
+    "inputs",
+    "initial_state",
+    "initial_states",
+    "params",
+    "backend",
+    "method",
+    "rtol",
+    "atol",
+    "solver_kwargs",
+    "divergence_bound",
+    "max_steps",
+    "on_failure",
+    "executor",
+    "chunksize",
+)
 
 
 #: ``executor=n`` may ask for at most this many worker processes per core.
@@ -415,3 +437,49 @@ def make_plan(
         where,
         chunksize,
     )
+
+
+def plan_call(loop, timepts, arguments: Mapping[str, object]) -> RunPlan:
+    """Plan a call of an entry point from its arguments by name.
+
+    An entry point keeps its explicit signature (for ``help()``, IDEs, and a
+    misspelled keyword that is Python's ``TypeError``) and hands its
+    arguments here as ``locals()``: this reads those of
+    :data:`PLAN_ARGUMENTS` it has, resolves their :data:`ALIASES`, and
+    plans run tables (``many=True``) when it takes ``initial_states``.
+
+    Parameters
+    ----------
+    loop : control.InputOutputSystem or LoopSignature
+        The loop.
+    timepts : array_like
+        Its sample times.
+    arguments : mapping
+        The entry point's arguments by name (others are ignored).
+
+    Returns
+    -------
+    RunPlan
+
+    Raises
+    ------
+    ArgumentError, ArgumentTypeError
+        As :func:`make_plan`; a value given under a name and its alias.
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> plant = zd.plants.flexible_joint()
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
+    ...                       zd.reference("sin(t)", 4))
+    >>> plan = plan_call(loop, [0, 1], {"initial_states": None,
+    ...                                 "X0s": [{"x1": 0.1}], "rtol": 1e-6})
+    >>> plan.nruns, plan.options.rtol, plan.initial_states[0, 0]
+    (1, 1e-06, np.float64(0.1))
+    """
+    given = {k: arguments[k] for k in PLAN_ARGUMENTS if k in arguments}
+    for name, others in ALIASES.items():
+        if name in given:
+            aliased = {a: arguments[a] for a in others if a in arguments}
+            given[name] = alias(name, given[name], **aliased)
+    return make_plan(loop, timepts, many="initial_states" in given, **given)

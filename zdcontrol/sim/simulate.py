@@ -27,7 +27,7 @@ import numpy as np
 from .backends.choice import choose
 from .execute import chunks, execute
 from .options import MAX_STEPS, Method
-from .plan import BACKENDS, alias, make_plan
+from .plan import BACKENDS, plan_call
 from .response import OnFailure, deliver, responses
 from .signature import signature_of, state_vector
 
@@ -224,21 +224,7 @@ def simulate(
     >>> resp.info.backend in ("python", "numba")
     True
     """
-    plan = make_plan(
-        loop,
-        timepts,
-        inputs=inputs,
-        initial_state=alias("initial_state", initial_state, X0=X0),
-        params=params,
-        backend=backend,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        solver_kwargs=solver_kwargs,
-        divergence_bound=divergence_bound,
-        max_steps=max_steps,
-        on_failure=on_failure,
-    )
+    plan = plan_call(loop, timepts, locals())
     chosen, plan, spent = choose(plan, loop, stacklevel=2)
     [runs] = execute(chosen, chunks(plan, 1))
     return deliver(
