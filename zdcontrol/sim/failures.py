@@ -158,41 +158,35 @@ def describe(
         if 0 <= detail < n and not np.isfinite(x[detail]):
             what = f"state {meta.state_labels[detail]}"
         error = nonfinite_error(meta.name, what, t, x, size=size)
-    elif code == Code.STEP_CAP:
-        error = solver_error(
-            meta.name,
-            f"the step limit ({max_steps} steps) was reached",
-            t,
-            float(T[-1]),
-            x,
-            method,
-            size=size,
-            advice=(
-                "the horizon is long for the loop's time scale (shorten timepts, "
-                "or raise max_steps)"
-                + (
-                    ""
-                    if method in ("LSODA", "Radau", "BDF")
-                    else ", or the loop is stiff (method='LSODA')"
-                )
-            ),
-        )
-    elif code == Code.STIFF:
-        error = solver_error(
-            meta.name,
-            f"{method} gave up: the loop is stiff here",
-            t,
-            float(T[-1]),
-            x,
-            method,
-            size=size,
-            advice="use method='auto' (LSODA for the stiff runs) or 'LSODA'",
-        )
     else:
-        reason = stop.message or (
-            "the solver needed a step below min_step"
-            if detail == 1
-            else "the step size fell below the round-off level of the time"
+        reason, advice = _solver_failure(code, detail, stop.message, method, max_steps)
+        error = solver_error(
+            meta.name, reason, t, float(T[-1]), x, method, advice=advice, size=size
         )
-        error = solver_error(meta.name, reason, t, float(T[-1]), x, method, size=size)
     return RunOutcome.from_error(error)
+
+
+def _solver_failure(code, detail, message, method, max_steps) -> tuple[str, str]:
+    """The reason and the advice of a solver failure."""
+    if code == Code.STEP_CAP:
+        stiff = (
+            ""
+            if method in ("LSODA", "Radau", "BDF")
+            else ", or the loop is stiff (method='LSODA')"
+        )
+        return (
+            f"the step limit ({max_steps} steps) was reached",
+            "the horizon is long for the loop's time scale (shorten timepts, or "
+            "raise max_steps)" + stiff,
+        )
+    if code == Code.STIFF:
+        return (
+            f"{method} gave up: the loop is stiff here",
+            "use method='auto' (LSODA for the stiff runs) or 'LSODA'",
+        )
+    reason = message or (
+        "the solver needed a step below min_step"
+        if detail == 1
+        else "the step size fell below the round-off level of the time"
+    )
+    return reason, ""

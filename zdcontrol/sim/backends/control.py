@@ -285,15 +285,9 @@ class ControlBackend(Backend):
         self.output_labels = list(self.signature.output_labels)
 
     def run(self, chunk: Chunk) -> Runs:
-        """Integrate the runs of a chunk (see :class:`~.base.Backend`).
+        """Integrate the runs of a chunk, each on a private copy of the loop.
 
-        Parameters
-        ----------
-        chunk : Chunk
-
-        Returns
-        -------
-        Runs
+        As :meth:`.base.Backend.run`.
         """
         sig, T = self.signature, chunk.timepts
         sel = self.selected(chunk)

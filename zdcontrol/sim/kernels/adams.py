@@ -18,25 +18,28 @@ The arguments and returns are those of
 
 Examples
 --------
-``dx/dt = -x`` from 1 against ``exp(-t)``:
+The oscillator ``x'' = -x`` from ``x = 1`` (two states) against ``cos t``
+over one period, the smooth kind of problem where a high Adams order takes
+long steps:
 
 >>> import numpy as np
 >>> from zdcontrol.sim.kernels.interface import bind_python
->>> def rhs(t, x, p, T, U, out):
-...     out[0] = -x[0]
+>>> def oscillator(t, x, p, T, U, out):
+...     out[0], out[1] = x[1], -x[0]
 ...     return 0
->>> def outputs(t, x, p, T, U, y):
+>>> def position(t, x, p, T, U, y):
 ...     y[0] = x[0]
 ...     return 0
->>> kernel = bind_python(rhs, outputs)
->>> ts = np.linspace(0.0, 2.0, 5)
->>> X, Y, fail = np.zeros((1, 5)), np.zeros((1, 5)), np.zeros(1)
->>> code, t_stop, detail, steps = kernel["adams_run"](
-...     ts, np.array([1.0]), np.zeros(0), ts, np.zeros((0, 5)), 1e-10, 1e-12,
-...     np.inf, 10_000, 0.0, 0.0, np.inf, True, 1, 0, np.array([0]), X, Y, fail)
->>> int(code), float(t_stop)
-(0, 2.0)
->>> bool(np.allclose(Y[0], np.exp(-ts), rtol=1e-8))
+>>> run = bind_python(oscillator, position)["adams_run"]
+>>> ts = np.linspace(0.0, 2 * np.pi, 9)
+>>> X, Y = np.zeros((2, 9)), np.zeros((1, 9))
+>>> code, t_stop, detail, steps = run(
+...     ts, np.array([1.0, 0.0]), np.zeros(0), ts, np.zeros((0, 9)), 1e-10,
+...     1e-12, np.inf, 10_000, 0.0, 0.0, np.inf, True, 1, 0, np.array([0]), X, Y,
+...     np.zeros(2))
+>>> int(code), bool(np.allclose(Y[0], np.cos(ts), atol=1e-7))
+(0, True)
+>>> bool(np.allclose(X[1], -np.sin(ts), atol=1e-7))
 True
 """
 
