@@ -22,6 +22,9 @@ import importlib
 from difflib import get_close_matches
 from typing import TYPE_CHECKING
 
+# The errors' names are listed once, in their module (which imports nothing).
+from . import exceptions as _exceptions
+
 if TYPE_CHECKING:
     from . import digital as digital
     from . import paper as paper
@@ -291,31 +294,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "sampled",
         "simulate_sampled",
     ),
-    ".exceptions": (
-        "ArgumentError",
-        "ArgumentTypeError",
-        "CacheWarning",
-        "DBZWarning",
-        "DesignError",
-        "DivergenceError",
-        "ExpressionError",
-        "InfeasiblePathError",
-        "MissingDependencyError",
-        "ModelError",
-        "ModelWarning",
-        "OutputError",
-        "OutputExistsError",
-        "PathRangeWarning",
-        "ReferenceSignalError",
-        "RelativeDegreeError",
-        "SimulationError",
-        "SingularityError",
-        "TracingError",
-        "UnknownNameError",
-        "UnsafeDirectoryError",
-        "ZDControlError",
-        "ZeroDynamicsWarning",
-    ),
+    ".exceptions": tuple(_exceptions.__all__),
     ".model.affine": ("AffineSystem",),
     ".model.structure": (
         "RelativeDegree",

@@ -8,8 +8,6 @@ base class or the builtin they already know (``ValueError``,
 
 from __future__ import annotations
 
-import numpy as np
-
 __all__ = [
     "ArgumentError",
     "ArgumentTypeError",
@@ -29,11 +27,20 @@ __all__ = [
     "RelativeDegreeError",
     "SimulationError",
     "SingularityError",
+    "TracingError",
     "UnknownNameError",
     "UnsafeDirectoryError",
     "ZDControlError",
     "ZeroDynamicsWarning",
 ]
+
+
+def _vector(x):
+    """A float copy of a point (numpy imported here: ``import zdcontrol`` reads
+    this module's names and stays free of third-party imports)."""
+    import numpy as np
+
+    return np.asarray(x, dtype=float).copy()
 
 
 class ZDControlError(Exception):
@@ -63,15 +70,14 @@ class ArgumentError(ZDControlError, ValueError):
 
     Examples
     --------
-    >>> import numpy as np, zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
+    A reference needs a derivative order of at least 0:
+
+    >>> import zdcontrol as zd
     >>> try:
-    ...     zd.simulate(loop, np.linspace(0, 1, 11), rtol=float("nan"))
+    ...     zd.reference("sin(t)", -1)
     ... except zd.ArgumentError as err:
     ...     print(isinstance(err, ValueError), err)
-    True rtol must be a finite real number, got nan
+    True order must be >= 0, got -1
     """
 
 
@@ -335,7 +341,7 @@ class InfeasiblePathError(ZDControlError, ValueError):
     def __init__(self, message: str, t: float, point, distance: float):
         super().__init__(message)
         self.t = float(t)
-        self.point = np.asarray(point, dtype=float).copy()
+        self.point = _vector(point)
         self.distance = float(distance)
 
 
@@ -363,7 +369,7 @@ class SimulationError(ZDControlError, RuntimeError):
     def __init__(self, message: str, t: float | None = None, x=None):
         super().__init__(message)
         self.t = None if t is None else float(t)
-        self.x = None if x is None else np.asarray(x, dtype=float).copy()
+        self.x = None if x is None else _vector(x)
 
     def __reduce__(self):
         return (type(self), (str(self), self.t, self.x))
@@ -426,7 +432,7 @@ class SingularityError(ZDControlError, ArithmeticError):
     def __init__(self, message: str, t: float, x, tol: float, value: float):
         super().__init__(message)
         self.t = float(t)
-        self.x = np.asarray(x, dtype=float).copy()
+        self.x = _vector(x)
         self.tol = float(tol)
         self.value = float(value)
 
