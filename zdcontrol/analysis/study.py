@@ -516,18 +516,18 @@ def run_loop(
 
     Examples
     --------
+    A study runs every controller to the end or to its failure, and goes on:
+
     >>> import zdcontrol as zd
     >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> resp = run_loop(loop, np.linspace(0, 1, 101), backend="control")
-    >>> resp.outcome
-    RunOutcome(status='ok', t_stop=1.0, message='', error=None)
-    >>> unstable = zd.closed_loop(plant, zd.pid_controller(plant, kp=300, ki=0, kd=0),
-    ...                           zd.reference("sin(t)", 0))
-    >>> resp = run_loop(unstable, np.linspace(0, 2, 201), backend="control")
-    >>> resp.outcome.status, bool(resp.time[-1] < 2.0)
-    ('diverged', True)
+    >>> T = np.linspace(0, 2, 201)
+    >>> for ctrl, order in [(zd.zd_controller(plant, 10), 4),
+    ...                     (zd.pid_controller(plant, kp=300, ki=0, kd=0), 0)]:
+    ...     loop = zd.closed_loop(plant, ctrl, zd.reference("sin(t)", order))
+    ...     resp = run_loop(loop, T, backend="control")
+    ...     print(resp.outcome.status, bool(resp.time[-1] < 2.0))
+    ok False
+    diverged True
     """
     return simulate(
         loop,

@@ -94,11 +94,11 @@ def uncertain_params(
 
     Examples
     --------
+    The parameters are a block's (a plant's, or a whole loop's):
+
     >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> df = uncertain_params(loop, 1000, names=["K_s", "J_l"], seed=1)
+    >>> plant = zd.plants.flexible_joint().to_iosys()
+    >>> df = uncertain_params(plant, 1000, names=["K_s", "J_l"], seed=1)
     >>> list(df.columns), len(df)
     (['K_s', 'J_l'], 1000)
     >>> bool(df["K_s"].between(0.8 * 1.61, 1.2 * 1.61).all())

@@ -377,14 +377,15 @@ def make_plan(
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> plan = make_plan(loop, [0, 1, 2], initial_states=[{"x1": 0.1}, None],
+    Any python-control system is planned by its names; two runs of an
+    oscillator, one from its default state:
+
+    >>> import control as ct
+    >>> osc = ct.ss([[0, 1], [-1, 0]], [[0], [1]], [[1, 0]], 0, name="osc")
+    >>> plan = make_plan(osc, [0, 1, 2], initial_states=[{"x[0]": 0.1}, None],
     ...                  many=True, method="auto")
-    >>> plan.nruns, plan.initial_states[:, 0].tolist()
-    (2, [0.1, 0.0])
+    >>> plan.nruns, plan.initial_states[:, 0].tolist(), plan.options.method
+    (2, [0.1, 0.0], 'auto')
     """
     sig = loop if isinstance(loop, LoopSignature) else signature_of(loop)
     chosen = check_choice(backend, "backend", BACKENDS)
@@ -468,14 +469,16 @@ def plan_call(loop, timepts, arguments: Mapping[str, object]) -> RunPlan:
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> plan = plan_call(loop, [0, 1], {"initial_states": None,
-    ...                                 "X0s": [{"x1": 0.1}], "rtol": 1e-6})
-    >>> plan.nruns, plan.options.rtol, plan.initial_states[0, 0]
-    (1, 1e-06, np.float64(0.1))
+    An entry point's arguments, its runs given under the alias ``X0s``:
+
+    >>> import control as ct
+    >>> lag = ct.nlsys(lambda t, x, u, p: -p["a"] * x + u, None, inputs="u",
+    ...                states="x1", outputs="x1", params={"a": 2.0})
+    >>> def entry(loop, timepts, initial_states=None, *, X0s=None, rtol=1e-8):
+    ...     return plan_call(loop, timepts, locals())
+    >>> plan = entry(lag, [0, 1], X0s=[[0.5], [1.0]], rtol=1e-6)
+    >>> plan.nruns, plan.options.rtol, plan.initial_states[:, 0].tolist()
+    (2, 1e-06, [0.5, 1.0])
     """
     given = {k: arguments[k] for k in PLAN_ARGUMENTS if k in arguments}
     for name, others in ALIASES.items():

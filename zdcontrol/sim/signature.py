@@ -115,13 +115,17 @@ def signature_of(loop) -> LoopSignature:
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> sig = signature_of(loop)
-    >>> sig.state_labels[:2], sig.short["x1"]
-    (('plant_x1', 'plant_x2'), [0])
+    An interconnection names its states after its blocks; the signature
+    also knows them by their blocks' own names:
+
+    >>> import control as ct
+    >>> lag = ct.nlsys(lambda t, x, u, p: -p["a"] * x + u, None, inputs="u",
+    ...                states="x1", outputs="x1", params={"a": 2.0}, name="lag")
+    >>> gain = ct.nlsys(None, lambda t, x, u, p: -3.0 * u, inputs="x1",
+    ...                 outputs="u", name="gain")
+    >>> sig = signature_of(ct.interconnect([lag, gain], inputs=[], outputs="x1"))
+    >>> sig.state_labels, sig.short["x1"], sig.param_values
+    (('lag_x1',), [0], {'a': 2.0})
     """
     if not isinstance(loop, ct.InputOutputSystem):
         raise ArgumentTypeError(

@@ -61,13 +61,17 @@ def private_copy(sys_: ct.InputOutputSystem) -> ct.InputOutputSystem:
 
     Examples
     --------
-    >>> import zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
-    >>> run, plant_block = private_copy(loop), loop.syslist[0]
-    >>> run.syslist[0] is plant_block, run.syslist[0].params == plant_block.params
+    A run's parameters are its own (equal, never the same dictionary):
+
+    >>> import control as ct
+    >>> lag = ct.nlsys(lambda t, x, u, p: -p["a"] * x + u, None, inputs="u",
+    ...                states="x1", outputs="y", params={"a": 2.0})
+    >>> loop = ct.interconnect([lag], inputs="u", outputs="y")
+    >>> run = private_copy(loop)
+    >>> run.syslist[0] is lag, run.syslist[0].params == lag.params
     (False, True)
+    >>> run.syslist[0].params is lag.params
+    False
     """
     clone = copy.copy(sys_)
     for attr in ("params", "_current_params"):
