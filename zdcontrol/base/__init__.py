@@ -1,1 +1,1 @@
-"""Shared by every layer: argument checks and run outcomes."""
+"""Shared by every layer: argument checks, run outcomes, shared docstring parts."""

@@ -21,6 +21,7 @@ from ..exceptions import (
     SimulationError,
     SingularityError,
 )
+from .docstrings import shared
 
 __all__ = [
     "RUNAWAY_GROWTH",
@@ -299,6 +300,14 @@ def growth(x, size: float) -> float:
     return ratio if ratio > RUNAWAY_GROWTH else 0.0
 
 
+# The parameter and the return value of the errors that may be a divergence.
+_SIZE = """size : float, default nan
+    The run's size at its start (:func:`run_size`): a state far beyond it
+    makes the error a :class:`~zdcontrol.DivergenceError` (no method helps)."""
+_RUNAWAY = """SimulationError
+    A :class:`~zdcontrol.DivergenceError` when the state grew without bound."""
+
+
 def runaway_error(name: str, event: str, t: float, x, factor: float) -> DivergenceError:
     """The error of a run whose state grew without bound (no divergence bound set).
 
@@ -342,6 +351,7 @@ the step size collapsed at t = 3.6 (x = [20000.])'
     )
 
 
+@shared(size=_SIZE, runaway=_RUNAWAY)
 def nonfinite_error(
     name: str, what: str, t: float, x, cause: str = "", size: float = math.nan
 ) -> SimulationError:
@@ -360,15 +370,11 @@ def nonfinite_error(
     cause : str, default ""
         What made it non-finite, when known (the sentence replaces the
         generic advice).
-    size : float, default nan
-        The run's size at its start (:func:`run_size`): a state far beyond it makes
-        the error a :class:`~zdcontrol.DivergenceError`.
+    %(size)s
 
     Returns
     -------
-    SimulationError
-        A :class:`~zdcontrol.DivergenceError` when the state grew without
-        bound.
+    %(runaway)s
 
     Examples
     --------
@@ -399,6 +405,7 @@ def nonfinite_error(
     )
 
 
+@shared(size=_SIZE, runaway=_RUNAWAY)
 def solver_error(
     name: str,
     reason: str,
@@ -425,15 +432,11 @@ def solver_error(
         The integration method in use (the advice never suggests it).
     advice : str, default ""
         A sentence replacing the generic advice.
-    size : float, default nan
-        The run's size at its start (:func:`run_size`): a state far beyond it makes
-        the error a :class:`~zdcontrol.DivergenceError` (no method helps).
+    %(size)s
 
     Returns
     -------
-    SimulationError
-        A :class:`~zdcontrol.DivergenceError` when the state grew without
-        bound.
+    %(runaway)s
 
     Examples
     --------

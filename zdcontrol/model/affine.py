@@ -342,18 +342,8 @@ class AffineSystem(Model):
         >>> flexible_joint().with_output("x1").relative_degree().degree
         2
         """
-        if isinstance(h, str | sp.Expr | int | float):
-            default = self.output_name if self.noutputs == 1 else "y"
-            return AffineSystem(
-                self.states,
-                self.f,
-                self.G,
-                h,
-                self.params,
-                self.name,
-                self.inputs,
-                output or default,
-            )
+        one = isinstance(h, str | sp.Expr | int | float)
+        default = self.output_name if one and self.noutputs == 1 else "y"
         return AffineSystem(
             self.states,
             self.f,
@@ -362,8 +352,8 @@ class AffineSystem(Model):
             self.params,
             self.name,
             self.inputs,
-            output or "y",
-            outputs=outputs,
+            output or default,
+            outputs=None if one else outputs,
         )
 
     def with_params(self, values: Mapping | None = None, **kwargs) -> AffineSystem:

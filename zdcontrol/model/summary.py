@@ -13,6 +13,9 @@ from __future__ import annotations
 import html
 from collections.abc import Sequence
 
+from ..base.docstrings import shared
+from ..symbolic.display import cut
+
 __all__ = ["html_table", "numbers", "shorten", "structure_rows", "summary_text"]
 
 #: The longest expression written out in full in a summary.
@@ -20,7 +23,9 @@ MAX_EXPRESSION = 240
 
 
 def shorten(value, limit: int = MAX_EXPRESSION) -> str:
-    """``str(value)``, cut to ``limit`` characters with a marker.
+    """``str(value)``, cut to about ``limit`` characters.
+
+    The text of :func:`~zdcontrol.symbolic.display.cut`.
 
     Parameters
     ----------
@@ -36,12 +41,9 @@ def shorten(value, limit: int = MAX_EXPRESSION) -> str:
     Examples
     --------
     >>> shorten("x" * 10, 6)
-    'xxx...  (10 characters)'
+    'xxx ... (10 characters)'
     """
-    text = str(value)
-    if len(text) <= limit:
-        return text
-    return f"{text[: limit // 2]}...  ({len(text)} characters)"
+    return cut(str(value), limit)
 
 
 def numbers(values: Sequence) -> str:
@@ -105,6 +107,16 @@ def structure_rows(structure) -> list[tuple[str, str]]:
     return rows
 
 
+# The rows of a summary, and what a summary returns.
+_ROWS = """rows : sequence of (str, str)
+    Label and value.
+
+Returns
+-------
+str"""
+
+
+@shared(rows=_ROWS)
 def summary_text(title: str, rows: Sequence[tuple[str, str]]) -> str:
     """A title line, then one indented ``label: value`` line per row.
 
@@ -112,12 +124,7 @@ def summary_text(title: str, rows: Sequence[tuple[str, str]]) -> str:
     ----------
     title : str
         The first line.
-    rows : sequence of (str, str)
-        Label and value.
-
-    Returns
-    -------
-    str
+    %(rows)s
 
     Examples
     --------
@@ -129,6 +136,7 @@ def summary_text(title: str, rows: Sequence[tuple[str, str]]) -> str:
     return "\n".join([title, *(f"  {label}: {value}" for label, value in rows)])
 
 
+@shared(rows=_ROWS)
 def html_table(title: str, rows: Sequence[tuple[str, str]]) -> str:
     """The rows as an HTML table with a caption (for Jupyter's display).
 
@@ -139,12 +147,7 @@ def html_table(title: str, rows: Sequence[tuple[str, str]]) -> str:
     ----------
     title : str
         The caption.
-    rows : sequence of (str, str)
-        Label and value.
-
-    Returns
-    -------
-    str
+    %(rows)s
 
     Examples
     --------

@@ -461,6 +461,7 @@ def plan_call(loop, timepts, arguments: Mapping[str, object]) -> RunPlan:
     Returns
     -------
     RunPlan
+        The plan of the call, as :func:`make_plan` makes it.
 
     Raises
     ------

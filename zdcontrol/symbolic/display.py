@@ -4,12 +4,40 @@ from __future__ import annotations
 
 import sympy as sp
 
-__all__ = ["shown"]
+__all__ = ["cut", "shown"]
 
 #: Expressions longer than this are shown to 4 digits, then cut.
 SHOWN = 200
 #: Exact numbers with more characters than this are shown to 4 digits.
 DIGITS = 12
+
+
+def cut(text: str, limit: int) -> str:
+    """A text of at most about ``limit`` characters: cut, with its full length.
+
+    The one way zdcontrol shortens what it shows (statements, summaries).
+
+    Parameters
+    ----------
+    text : str
+    limit : int
+        The longest text kept whole.
+
+    Returns
+    -------
+    str
+        ``text``, or its first ``limit // 2`` characters and its length.
+
+    Examples
+    --------
+    >>> cut("x" * 10, 6)
+    'xxx ... (10 characters)'
+    >>> cut("short", 6)
+    'short'
+    """
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit // 2]} ... ({len(text)} characters)"
 
 
 def _numbers(expr) -> list[str]:
@@ -47,6 +75,4 @@ def shown(expr) -> str:
         text = str([sp.N(e, 4) for e in expr])
     else:
         text = str(sp.N(expr, 4))
-    if len(text) <= SHOWN:
-        return text
-    return f"{text[: SHOWN - 40]} ... ({len(text)} characters)"
+    return cut(text, SHOWN)
