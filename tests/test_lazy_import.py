@@ -112,7 +112,7 @@ def test_a_misspelled_name_names_the_close_matches():
 
 
 def test_type_checkers_see_every_name():
-    """The ``if TYPE_CHECKING:`` imports hold exactly the lazy table."""
+    """The ``if TYPE_CHECKING:`` imports are the lazy table and ``__all__``."""
     tree = ast.parse(Path(zd.__file__).read_text())
     guard = next(
         n
@@ -127,4 +127,6 @@ def test_type_checkers_see_every_name():
     }
     table = dict(zd._HOME) | {name: "." + name for name in zd._SUBPACKAGES}
     assert seen == table
+    # every imported name is public, but for the two applications
+    assert set(seen) - set(zd.__all__) == {"digital", "paper"}
     assert set(zd.__all__) <= set(seen)

@@ -22,9 +22,6 @@ import importlib
 from difflib import get_close_matches
 from typing import TYPE_CHECKING
 
-# The errors' names are listed once, in their module (which imports nothing).
-from . import exceptions as _exceptions
-
 if TYPE_CHECKING:
     from . import digital as digital
     from . import paper as paper
@@ -220,113 +217,40 @@ __all__ = [
     "zgd_controller",
 ]
 
-# Where each public name lives, relative to this package.
-_MODULES: dict[str, tuple[str, ...]] = {
-    ".analysis.animate": (
-        "Linkage",
-        "animate",
-        "linkage_of",
-        "save_animation",
-    ),
-    ".analysis.explore": ("explore",),
-    ".analysis.metrics": (
-        "TrackingMetrics",
-        "convergence_time",
-        "per_output_metrics",
-        "tracking_metrics",
-    ),
-    ".analysis.study": (
-        "Scenario",
-        "compare",
-        "overlay_plot",
-        "run_loop",
-        "step_table",
-    ),
-    ".base.outcome": ("RunOutcome",),
-    ".blocks.baselines": (
-        "LQRDesign",
-        "PIDDesign",
-        "decentralized_pid",
-        "flat_reference_map",
-        "linearize",
-        "lqr_tracker",
-        "mimo_lqr_tracker",
-        "operating_point",
-        "pid_controller",
-    ),
-    ".blocks.controllers": (
-        "ControllerBlock",
-        "ControllerDesign",
-        "MIMOControllerBlock",
-        "controller_block",
-        "gd_controller",
-        "zd_controller",
-        "zgd_controller",
-    ),
-    ".blocks.loop": (
-        "closed_loop",
-        "plant_block",
-    ),
-    ".blocks.reference": (
-        "reference",
-        "smooth_step",
-    ),
-    ".blocks.robust": (
-        "error_stages",
-        "integral_zgd_controller",
-        "regularized_zd_controller",
-        "zg_controller",
-    ),
-    ".blocks.saturation": ("saturation",),
-    ".design.activations": ("finite_time_bound",),
-    ".design.lambdas": ("zd_coefficients",),
-    ".design.record": (
-        "MIMODesign",
-        "ZDDesign",
-        "mimo_design",
-        "zd_design",
-    ),
-    ".digital": (
-        "SampledController",
-        "SampledObserver",
-        "export_c",
-        "extended_observer",
-        "sampled",
-        "simulate_sampled",
-    ),
-    ".exceptions": tuple(_exceptions.__all__),
-    ".model.affine": ("AffineSystem",),
-    ".model.structure": (
-        "RelativeDegree",
-        "VectorRelativeDegree",
-        "vector_relative_degree",
-    ),
-    ".model.zero_dynamics": (
-        "ZeroDynamics",
-        "zero_dynamics",
-    ),
-    ".sim.backends.choice": ("FallbackWarning",),
-    ".sim.cache": ("compile_loop",),
-    ".sim.compiled": ("CompiledLoop",),
-    ".sim.many": ("simulate_many",),
-    ".sim.montecarlo": (
-        "monte_carlo",
-        "uncertain_params",
-    ),
-    ".sim.response": ("RunInfo",),
-    ".sim.simulate": (
-        "initial_state",
-        "simulate",
-    ),
-    ".symbolic.iosys": (
-        "Guard",
-        "SymbolicIOSystem",
-    ),
-    ".symbolic.lie": ("lie_derivative",),
-}
-_HOME = {name: module for module, names in _MODULES.items() for name in names}
-# Subpackages reachable as attributes (``zd.plants``, ``zd.paper``, ``zd.digital``).
-_SUBPACKAGES = ("digital", "paper", "plants")
+
+def _where() -> tuple[dict[str, str], tuple[str, ...]]:
+    """Where each public name lives, read from the ``if TYPE_CHECKING:`` imports.
+
+    Those imports are the one list of the namespace: type checkers read them
+    as imports, and this reads them (from this module's source, as the test
+    of the layers does) so that :func:`__getattr__` imports a name from its
+    module the first time it is used.
+    """
+    import ast
+    from pathlib import Path
+
+    tree = ast.parse(Path(__file__).read_text(encoding="utf-8"))
+    guard = next(
+        node
+        for node in tree.body
+        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING"
+    )
+    imports = [node for node in guard.body if isinstance(node, ast.ImportFrom)]
+    home = {
+        a.asname or a.name: "." + node.module
+        for node in imports
+        if node.module is not None
+        for a in node.names
+    }
+    subpackages = [
+        a.name for node in imports if node.module is None for a in node.names
+    ]
+    return home, tuple(subpackages)
+
+
+# Where each public name lives, relative to this package, and the subpackages
+# reachable as attributes (``zd.plants``, ``zd.paper``, ``zd.digital``).
+_HOME, _SUBPACKAGES = _where()
 
 
 # Hidden from type checkers, which see the names through the imports above and

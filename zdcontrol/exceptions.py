@@ -8,6 +8,8 @@ base class or the builtin they already know (``ValueError``,
 
 from __future__ import annotations
 
+import numpy as np
+
 __all__ = [
     "ArgumentError",
     "ArgumentTypeError",
@@ -33,14 +35,6 @@ __all__ = [
     "ZDControlError",
     "ZeroDynamicsWarning",
 ]
-
-
-def _vector(x):
-    """A float copy of a point (numpy imported here: ``import zdcontrol`` reads
-    this module's names and stays free of third-party imports)."""
-    import numpy as np
-
-    return np.asarray(x, dtype=float).copy()
 
 
 class ZDControlError(Exception):
@@ -341,7 +335,7 @@ class InfeasiblePathError(ZDControlError, ValueError):
     def __init__(self, message: str, t: float, point, distance: float):
         super().__init__(message)
         self.t = float(t)
-        self.point = _vector(point)
+        self.point = np.asarray(point, dtype=float).copy()
         self.distance = float(distance)
 
 
@@ -369,7 +363,7 @@ class SimulationError(ZDControlError, RuntimeError):
     def __init__(self, message: str, t: float | None = None, x=None):
         super().__init__(message)
         self.t = None if t is None else float(t)
-        self.x = None if x is None else _vector(x)
+        self.x = None if x is None else np.asarray(x, dtype=float).copy()
 
     def __reduce__(self):
         return (type(self), (str(self), self.t, self.x))
@@ -432,7 +426,7 @@ class SingularityError(ZDControlError, ArithmeticError):
     def __init__(self, message: str, t: float, x, tol: float, value: float):
         super().__init__(message)
         self.t = float(t)
-        self.x = _vector(x)
+        self.x = np.asarray(x, dtype=float).copy()
         self.tol = float(tol)
         self.value = float(value)
 

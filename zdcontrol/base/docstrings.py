@@ -19,7 +19,7 @@ F = TypeVar("F", bound=Callable)
 
 
 def _filled(doc: str, parts: dict[str, str]) -> str:
-    lines = []
+    lines: list[str] = []
     for line in doc.splitlines():
         text = line.strip()
         if text.startswith("%(") and text.endswith(")s"):
