@@ -300,11 +300,15 @@ def growth(x, size: float) -> float:
     return ratio if ratio > RUNAWAY_GROWTH else 0.0
 
 
-# The parameter and the return value of the errors that may be a divergence.
-_SIZE = """size : float, default nan
+# The last parameter and the return value of the errors that may be a
+# divergence.
+_RUNAWAY = """size : float, default nan
     The run's size at its start (:func:`run_size`): a state far beyond it
-    makes the error a :class:`~zdcontrol.DivergenceError` (no method helps)."""
-_RUNAWAY = """SimulationError
+    makes the error a :class:`~zdcontrol.DivergenceError` (no method helps).
+
+Returns
+-------
+SimulationError
     A :class:`~zdcontrol.DivergenceError` when the state grew without bound."""
 
 
@@ -351,7 +355,7 @@ the step size collapsed at t = 3.6 (x = [20000.])'
     )
 
 
-@shared(size=_SIZE, runaway=_RUNAWAY)
+@shared(runaway=_RUNAWAY)
 def nonfinite_error(
     name: str, what: str, t: float, x, cause: str = "", size: float = math.nan
 ) -> SimulationError:
@@ -370,10 +374,6 @@ def nonfinite_error(
     cause : str, default ""
         What made it non-finite, when known (the sentence replaces the
         generic advice).
-    %(size)s
-
-    Returns
-    -------
     %(runaway)s
 
     Examples
@@ -405,7 +405,7 @@ def nonfinite_error(
     )
 
 
-@shared(size=_SIZE, runaway=_RUNAWAY)
+@shared(runaway=_RUNAWAY)
 def solver_error(
     name: str,
     reason: str,
@@ -432,10 +432,6 @@ def solver_error(
         The integration method in use (the advice never suggests it).
     advice : str, default ""
         A sentence replacing the generic advice.
-    %(size)s
-
-    Returns
-    -------
     %(runaway)s
 
     Examples

@@ -104,10 +104,8 @@ def run_plan(
 
     Parameters
     ----------
-    plan : RunPlan
-        The checked plan.
-    loop : control.InputOutputSystem
-        Its loop.
+    plan, loop
+        As :func:`~zdcontrol.sim.backends.choice.choose`.
     outputs : numpy.ndarray of int, optional
         The output rows to keep (None: all).
     store_states : bool, default True
@@ -122,10 +120,8 @@ def run_plan(
     Returns
     -------
     runs : Runs
-    plan : RunPlan
-        The plan that ran (``method="auto"`` resolved for python-control).
-    spent : float
-        Seconds of compilation.
+    plan, spent
+        As :func:`~zdcontrol.sim.backends.choice.choose`.
     """
     threads = check_threads(threads, plan)
     backend, plan, spent = choose(plan, loop, stacklevel=3)

@@ -231,26 +231,20 @@ def state_vector(
     sig : LoopSignature
         The loop.
     value : dict, pandas.Series, array_like or None
-        None: the defaults. A dict (or a Series with state names as labels)
-        maps state names to values, full loop names (``plant_x1``) or, when
-        unambiguous, a block's own (``x1``); missing states take their
-        default; one state given twice (``x1`` and ``plant_x1``) is refused.
-        Else a 1-D vector with one real number per state.
+        As ``X0`` of :func:`~zdcontrol.initial_state` (which documents this
+        function's rules).
     what : str, default "the initial state"
         How to name it in messages.
 
     Returns
     -------
     numpy.ndarray
+        The ``(nstates,)`` state.
 
     Raises
     ------
-    ArgumentError
-        For an unknown, ambiguous or repeated state, a vector of the wrong
-        shape, or a NaN/inf value.
-    ArgumentTypeError
-        For values that are not real numbers (booleans and strings
-        included).
+    ArgumentError, ArgumentTypeError
+        As :func:`~zdcontrol.initial_state` (strings refused too).
     """
     x = np.array(sig.defaults, dtype=float)
     if value is None:

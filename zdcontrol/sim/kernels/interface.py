@@ -145,14 +145,20 @@ def bind_python(rhs: Callable, outputs: Callable, jac=None, guards=None) -> dict
 
     Examples
     --------
-    >>> def rhs(t, x, p, T, U, out):
-    ...     out[0] = -x[0]
+    Python's arithmetic errors become the non-finite code, as numba's IEEE
+    arithmetic gives there:
+
+    >>> import math, numpy as np
+    >>> from zdcontrol.sim.codegen import RHS_NONFINITE
+    >>> def root(t, x, p, T, U, out):
+    ...     out[0] = -math.sqrt(x[0])
     ...     return 0
-    >>> def outputs(t, x, p, T, U, y):
-    ...     y[0] = x[0]
-    ...     return 0
-    >>> sorted(k for k in bind_python(rhs, outputs) if k.endswith("_run"))
+    >>> kernel = bind_python(root, lambda t, x, p, T, U, y: 0)
+    >>> sorted(k for k in kernel if k.endswith("_run"))
     ['adams_run', 'dopri_run']
+    >>> code = kernel["call_rhs"](0.0, np.array([-1.0]), None, None, None, [0.0])
+    >>> code == RHS_NONFINITE
+    True
     """
     namespace: dict = {
         "__name__": "zdcontrol_kernel_python",
