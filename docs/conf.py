@@ -175,6 +175,7 @@ PAPER_MODULES = (
     "scenarios",
     "runner",
     "analysis",
+    "feasibility",
     "report",
     "figures",
     "reproduce",

@@ -34,7 +34,8 @@ from ..design.record import ZDDesign, zd_design
 from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.base import is_model
 from ..model.structure import vector_relative_degree
-from .block import ControllerBlock, ControllerDesign, check_name, controller_block
+from .block import ControllerBlock, check_name, controller_block
+from .controller_design import ControllerDesign
 from .guards import warn_dbz
 
 __all__ = [

@@ -17,7 +17,7 @@ from ..model.affine import AffineSystem
 from ..model.base import require_siso
 from ..symbolic.names import lambdify
 from ..symbolic.signals import reference_signal_names, signal_index
-from .block import ControllerDesign
+from .controller_design import ControllerDesign
 
 __all__ = ["ControllerLaw", "controller_law", "reference_values"]
 

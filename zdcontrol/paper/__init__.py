@@ -10,8 +10,9 @@ never imports this package), as python-control keeps ``flatsys`` and
 - :mod:`.runner`: :func:`run_controller`, one controller on one scenario,
   ending in a :class:`~zdcontrol.RunOutcome` (:class:`Run`);
 - :mod:`.analysis`: numbers and verdict codes of each figure
-  (:class:`FigureAnalysis`), the feasibility of a path
-  (:func:`infeasible_intervals`), Theorems 2 and 3;
+  (:class:`FigureAnalysis`), Theorems 2 and 3;
+- :mod:`.feasibility`: where a path is out of the output's reach
+  (:func:`infeasible_intervals`);
 - :mod:`.report`: the wording (``why``, summaries, ``report.md``,
   ``comparison.md``);
 - :mod:`.figures`: the paper-style figures;
@@ -23,13 +24,7 @@ never imports this package), as python-control keeps ``flatsys`` and
 - :mod:`.cli`: the ``zdcontrol`` command line.
 """
 
-from .analysis import (
-    FigureAnalysis,
-    feasibility,
-    infeasible_intervals,
-    output_lower_bound,
-    path_function,
-)
+from .analysis import FigureAnalysis
 from .comparison import (
     ETA,
     LAMBDA,
@@ -38,6 +33,12 @@ from .comparison import (
     default_controllers,
     default_scenarios,
     run_comparison,
+)
+from .feasibility import (
+    feasibility,
+    infeasible_intervals,
+    output_lower_bound,
+    path_function,
 )
 from .reproduce import FIGURES, parse_figures, reproduce
 from .runner import Run, run_controller
