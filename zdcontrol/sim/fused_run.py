@@ -268,10 +268,8 @@ def run_kernels(
 
     Parameters
     ----------
-    ns : dict
-        The loop's loaded module.
-    meta : LoopMeta
-        Its names and guards.
+    ns, meta
+        As :func:`run_scipy`.
     method : {"adams", "dopri5", "auto"}
         The integrator; ``"auto"``: Adams, and LSODA for the runs it finds
         stiff or that reach the step limit.
