@@ -179,7 +179,7 @@ def test_simulate_of_a_state_space_system_is_its_solution():
         ({"operating_point": [np.nan, 0, 0, 0]}, zd.ArgumentError, "operating_point"),
         ({"operating_point": ["a", 0, 0, 0]}, zd.ArgumentTypeError, "operating_point"),
         ({"operating_point": [0, 0]}, zd.ArgumentError, "4 entries"),
-        ({"measurement_noise": 1e-300}, zd.ArgumentError, "must be >= 1e-150"),
+        ({"measurement_noise": 1e-300}, zd.ArgumentError, "is below 1e-150"),
         ({"process_noise": 1e300}, zd.ArgumentError, "must be <= 1e"),
         ({"measurement_noise": 0.0, "dt": 1e-3}, zd.ArgumentError, "noise"),
         ({"measurement_noise": 1e-150}, zd.DesignError, "closer magnitudes"),

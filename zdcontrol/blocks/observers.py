@@ -57,6 +57,17 @@ __all__ = ["ContinuousObserver", "SampledObserver", "extended_observer"]
 _LOW = 1e-150
 
 
+def _noise(value, name: str) -> float:
+    """A noise level > 0 whose square is a normal double-precision number."""
+    level = check_real(value, name, low=0, low_open=True, high=1 / _LOW)
+    if level < _LOW:
+        raise ArgumentError(
+            f"{name} = {level:g} is below {_LOW:g}: its square (the covariance) "
+            f"underflows; give a level of at least {_LOW:g}"
+        )
+    return level
+
+
 def _measured(plant: AffineSystem, measured) -> list[str]:
     if measured is None:
         names = [s.name for s in plant.states if s in plant.h.free_symbols]
@@ -362,8 +373,8 @@ def extended_observer(
     """
     functions = plant_functions(plant)
     names = _measured(plant, measured)
-    rn = check_real(measurement_noise, "measurement_noise", low=_LOW, high=1 / _LOW)
-    qn = check_real(process_noise, "process_noise", low=_LOW, high=1 / _LOW)
+    rn = _noise(measurement_noise, "measurement_noise")
+    qn = _noise(process_noise, "process_noise")
     substeps = check_int(substeps, "substeps", low=1)
     if not isinstance(name, str):
         raise ArgumentTypeError(f"name must be a string, got {type(name).__name__}")
