@@ -12,6 +12,7 @@ numbers (the ``measured`` entry of ``results.json``) and a verdict code.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -313,6 +314,19 @@ def analyse_linear(scenario: FigureScenario, runs: dict) -> FigureAnalysis:
 # -- Figure 4: convergence time vs lambda ------------------------------------
 
 
+@functools.lru_cache(maxsize=16)
+def _error_derivatives(system: AffineSystem, path: str) -> tuple:
+    """The plant's states, ``L_f^k h`` (numeric) and ``yd^{(k)}(0)``, ``k < r``."""
+    r = system.relative_degree().degree
+    _, expr = path_function(path)
+    lie = [system.numeric(system.lie_f(k)) for k in range(r)]
+    return (
+        tuple(system.states),
+        tuple(lie),
+        tuple(float(sp.diff(expr, TIME, k).subs(TIME, 0)) for k in range(r)),
+    )
+
+
 def closed_form_error(scenario: FigureScenario, lam: float, x0: dict):
     """Theorem 2: ``e(t) = exp(-lam t) p(t)`` with ``p`` a polynomial.
 
@@ -344,15 +358,10 @@ def closed_form_error(scenario: FigureScenario, lam: float, x0: dict):
     >>> round(float(e(0.0)), 6), bool(abs(e(5.0)) < 1e-15)
     (-0.785398, True)
     """
-    system = scenario.plant()
-    r = system.relative_degree().degree
-    values = {s: x0.get(s.name, 0.0) for s in system.states}
-    _, path = path_function(scenario.path)
-    d = [
-        float(system.numeric(system.lie_f(k)).subs(values))
-        - float(sp.diff(path, TIME, k).subs(TIME, 0))
-        for k in range(r)
-    ]
+    states, lie, path0 = _error_derivatives(scenario.plant(), scenario.path)
+    r = len(lie)
+    values = {s: x0.get(s.name, 0.0) for s in states}
+    d = [float(lie[k].subs(values)) - path0[k] for k in range(r)]
     p = [
         sum(math.comb(k, j) * lam ** (k - j) * d[j] for j in range(k + 1))
         for k in range(r)

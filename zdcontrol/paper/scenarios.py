@@ -11,6 +11,7 @@ runs them.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -150,6 +151,31 @@ class ControllerSpec:
         return make(system, self.lambdas, eta=self.eta, u0=self.u0, name=name)
 
 
+def _wired(system: AffineSystem, ctrl: ControllerBlock, path: str):
+    """``ctrl`` on ``system`` following ``path`` (range warnings left to the report)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PathRangeWarning)
+        return closed_loop(system, ctrl, reference(path, ctrl.design.degree))
+
+
+@functools.lru_cache(maxsize=8)
+def _shared_plant(output: str) -> AffineSystem:
+    """The flexible-joint model with ``output``, built once."""
+    return flexible_joint(output=output)
+
+
+@functools.lru_cache(maxsize=64)
+def _shared_design(output: str, spec: ControllerSpec) -> ControllerBlock:
+    """The controller of ``spec`` on the plant with ``output``, derived once."""
+    return spec.build(_shared_plant(output))
+
+
+@functools.lru_cache(maxsize=64)
+def _shared_loop(output: str, path: str, spec: ControllerSpec):
+    """The loop of ``spec`` on ``output`` following ``path``, built once."""
+    return _wired(_shared_plant(output), _shared_design(output, spec), path)
+
+
 @dataclass(frozen=True)
 class FigureScenario:
     """Everything one of the paper's figures needs.
@@ -236,11 +262,14 @@ class FigureScenario:
     def plant(self) -> AffineSystem:
         """The flexible-joint manipulator with this scenario's output.
 
+        One model per output in a process (its derivations, such as the
+        relative degree, are then made once): treat it as read-only.
+
         Returns
         -------
         AffineSystem
         """
-        return flexible_joint(output=self.output)
+        return _shared_plant(self.output)
 
     def reference(self, order: int):
         """The desired path as a reference block of a given order.
@@ -259,6 +288,10 @@ class FigureScenario:
     def loop(self, spec: ControllerSpec, system: AffineSystem | None = None):
         """The closed loop of one controller on this scenario.
 
+        Without ``system``, the loop is built once per output, path and
+        controller in a process and shared (its design is derived once):
+        treat it as read-only.
+
         Parameters
         ----------
         spec : ControllerSpec
@@ -270,9 +303,9 @@ class FigureScenario:
         -------
         control.InterconnectedSystem
         """
-        system = system or self.plant()
-        ctrl = spec.build(system)
-        return self.closed_loop(system, ctrl)
+        if system is None:
+            return _shared_loop(self.output, self.path, spec)
+        return self.closed_loop(system, spec.build(system))
 
     def closed_loop(self, system, ctrl) -> ct.InterconnectedSystem:
         """The loop of ``ctrl`` on ``system`` with this scenario's path.
@@ -293,9 +326,7 @@ class FigureScenario:
         -------
         control.InterconnectedSystem
         """
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", PathRangeWarning)
-            return closed_loop(system, ctrl, self.reference(ctrl.design.degree))
+        return _wired(system, ctrl, self.path)
 
     def timepts(self, horizon: float | None = None) -> np.ndarray:
         """Output sample times ``0, dt, ..., horizon``.
