@@ -38,6 +38,35 @@ _DESIRED = {"color": "tab:blue", "ls": "--", "lw": 1.4}
 _FLOOR = 1e-16
 
 
+#: Margins of every figure in inches: left, right, bottom, top (suptitle and
+#: panel titles), and the gaps between columns and rows. Fixed margins instead
+#: of a layout engine: the layout's extra passes over every text were a third
+#: of the cost of writing a figure.
+_MARGINS = (0.8, 0.2, 0.55, 0.75, 1.05, 0.8)
+
+
+def _panels(width: float, height: float, rows: int, cols: int):
+    """A figure of ``rows x cols`` panels with the fixed :data:`_MARGINS`."""
+    left, right, bottom, top, wgap, hgap = _MARGINS
+    fig = Figure(figsize=(width, height))
+    axes_w = (width - left - right - (cols - 1) * wgap) / cols
+    axes_h = (height - bottom - top - (rows - 1) * hgap) / rows
+    axes = fig.subplots(
+        rows,
+        cols,
+        squeeze=False,
+        gridspec_kw={
+            "left": left / width,
+            "right": 1 - right / width,
+            "bottom": bottom / height,
+            "top": 1 - top / height,
+            "wspace": wgap / axes_w,
+            "hspace": hgap / axes_h,
+        },
+    )
+    return fig, axes
+
+
 def _name(scenario) -> str:
     """ "Figure 3" for the scenario keyed ``figure3``: no internal key in a title."""
     return scenario.key.replace("figure", "Figure ")
@@ -154,8 +183,7 @@ def figure_linear(data: dict) -> Figure:
     '(a) ZD: actual $y_1$ and desired path'
     """
     zd, gd, sc = data["zd"], data["gd"], data["scenario"]
-    fig = Figure(figsize=(14, 7.5), layout="constrained")
-    axes = fig.subplots(2, 3)
+    fig, axes = _panels(14, 7.5, 2, 3)
     a, b, c, d, e, f = axes.ravel()
     for ax, run, name in ((a, zd, "ZD"), (e, gd, "GD")):
         ax.plot(
@@ -225,8 +253,7 @@ def figure_convergence(data: dict) -> Figure:
     ['$\\\\lambda$ = 5', '$\\\\lambda$ = 10']
     """
     sc, runs, per = data["scenario"], data["runs"], data["per_lambda"]
-    fig = Figure(figsize=(12, 8), layout="constrained")
-    axes = fig.subplots(2, 2)
+    fig, axes = _panels(12, 8, 2, 2)
     (a, b), (c, d) = axes
     cmap = matplotlib.colormaps["viridis"]
     starts = [run.signals["x1"][0] for lam_runs in runs.values() for run in lam_runs]
@@ -329,9 +356,8 @@ def figure_zd_failure(data: dict) -> Figure:
     ['(a)', '(b)', '(c)']
     """
     run, sc, feas = data["zd"], data["scenario"], data["feasibility"]
-    fig = Figure(figsize=(15, 4.5), layout="constrained")
-    axes = fig.subplots(1, 3)
-    a, b, c = axes
+    fig, axes = _panels(15, 4.5, 1, 3)
+    a, b, c = axes[0]
     t_end = min(sc.horizon, max(run.t_stop * 2.5, 8.0))
     tt = np.linspace(0, t_end, 1001)
     yd = path_function(sc.path)[0](tt)
@@ -398,8 +424,7 @@ def figure_zgd(data: dict) -> Figure:
     vrun, vsc, th = data["variant"], data["variant_scenario"], data["theorem3"]
     tt = np.linspace(0, sc.horizon, 2001)
     yd = path_function(sc.path)[0](tt)
-    fig = Figure(figsize=(15, 8), layout="constrained")
-    axes = fig.subplots(2, 3)
+    fig, axes = _panels(15, 8, 2, 3)
     a, b, c, d, e, f = axes.ravel()
     for ax in (a, c, d):
         _shade(ax, feas, label=ax is a)
@@ -459,7 +484,7 @@ FIGURE_MAKERS = {
 
 
 def save(
-    fig: Figure, out: str | os.PathLike | OutputDirectory, name: str, dpi: int = 110
+    fig: Figure, out: str | os.PathLike | OutputDirectory, name: str, dpi: int = 90
 ) -> Path:
     """Write a figure to a PNG file in a directory, through the safe writer.
 
@@ -473,8 +498,8 @@ def save(
         write).
     name : str
         The file name (``"figure3.png"``).
-    dpi : int, default 110
-        Resolution.
+    dpi : int, default 90
+        Resolution (the paper's figures are 14-15 in wide: 1260-1350 pixels).
 
     Returns
     -------
