@@ -1,7 +1,8 @@
 """Python source for a fused loop: one dialect of status-returning functions.
 
 :func:`generate` prints a :class:`~zdcontrol.sim.fusion.Form` as a module of
-five functions, which numba compiles or Python runs as they are, and which
+five functions (the Jacobian by :func:`jacobian`, appended when a method
+needs it), which numba compiles or Python runs as they are, and which
 every integrator of zdcontrol calls (the scipy drivers through
 :mod:`zdcontrol.sim.kernels.interface`, the batch kernels directly):
 
@@ -43,7 +44,14 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from .fusion import Form
 
-__all__ = ["INTERP_SOURCE", "RHS_NONFINITE", "Printer", "generate"]
+__all__ = [
+    "INTERP_SOURCE",
+    "RHS_NONFINITE",
+    "Printer",
+    "generate",
+    "jacobian",
+    "jacobian_printable",
+]
 
 #: The code of a non-finite value (a guard trip is ``guard index + 1``).
 RHS_NONFINITE = -1
@@ -200,7 +208,12 @@ def _guard_check(value: str, numerator: str, gi: int, guard) -> list[str]:
 
 
 def generate(form: Form, param_syms: list, stamp: str = "") -> str:
-    """Python source of a fused loop's functions.
+    """Python source of a fused loop's functions, all but the Jacobian.
+
+    The Jacobian is the costliest part to derive and only implicit methods
+    need it (LSODA in its stiff phase, BDF, Radau): :func:`jacobian` prints
+    it, to be appended to this source (``generate(...) + jacobian(...)`` is
+    the complete module).
 
     Parameters
     ----------
@@ -216,8 +229,8 @@ def generate(form: Form, param_syms: list, stamp: str = "") -> str:
     Returns
     -------
     str
-        A module defining ``_interp``, ``rhs``, ``jac``, ``outputs``,
-        ``guards`` and ``seen`` (see the module docstring).
+        A module defining ``_interp``, ``rhs``, ``outputs``, ``guards`` and
+        ``seen`` (see the module docstring).
 
     Examples
     --------
@@ -227,12 +240,13 @@ def generate(form: Form, param_syms: list, stamp: str = "") -> str:
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
     ...                       zd.reference("sin(t)", 4))
     >>> syms = Symbols()
-    >>> source = generate(form_of(loop, syms), list(syms.params.values()))
+    >>> form, params = form_of(loop, syms), list(syms.params.values())
+    >>> source = generate(form, params) + jacobian(form, params)
     >>> [line for line in source.splitlines() if line.startswith("def ")]
     ... # doctest: +NORMALIZE_WHITESPACE
     ['def _interp(t, T, row):', 'def rhs(t, x, p, T, U, out):',
-     'def jac(t, x, p, T, U, out):', 'def outputs(t, x, p, T, U, y):',
-     'def guards(t, x, p, T, U, g):', 'def seen(t, x, p, T, U, s):']
+     'def outputs(t, x, p, T, U, y):', 'def guards(t, x, p, T, U, g):',
+     'def seen(t, x, p, T, U, s):', 'def jac(t, x, p, T, U, out):']
     """
     printer = Printer({"fully_qualified_modules": True, "strict": True})
     n = len(form.states)
@@ -255,28 +269,6 @@ def generate(form: Form, param_syms: list, stamp: str = "") -> str:
     src += [f"    out[{i}] = {e}" for i, e in enumerate(red[len(guard_exprs) :])]
     src += [*_finite_check("out", str(n)), "    return 0"]
 
-    # Jacobian. A non-smooth right-hand side (sign, Abs, Heaviside: finite-time
-    # activations, saturations) differentiates into DiracDelta terms, which no
-    # code printer knows. They vanish away from the switching surface (a set
-    # of measure zero, which the solver's Newton iterations never need), so
-    # the Jacobian keeps the derivative of each smooth piece.
-    jac = [
-        sp.diff(f, x).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
-        for f in form.dynamics
-        for x in form.states
-    ]
-    lines, red, _ = cse_lines(printer, jac)
-    src += ["", "", "def jac(t, x, p, T, U, out):"]
-    src += unpack(jac) + lines
-    src += [f"    out[{k // n}, {k % n}] = {e}" for k, e in enumerate(red)]
-    src += [
-        f"    for i in range({n}):",
-        f"        for j in range({n}):",
-        "            if not math.isfinite(out[i, j]):",
-        f"                return {RHS_NONFINITE}",
-        "    return 0",
-    ]
-
     # outputs, guard values and what each guard's block sees, at one point
     seen = [e for g in form.guards for e in g.seen]
     for fname, arg, exprs in (
@@ -294,4 +286,89 @@ def generate(form: Form, param_syms: list, stamp: str = "") -> str:
             for gi, g in enumerate(form.guards):
                 src += _guard_check(f"g[{2 * gi}]", f"g[{2 * gi + 1}]", gi, g)
         src.append("    return 0")
+    return "\n".join(src) + "\n"
+
+
+#: Functions whose derivatives are printed by :class:`Printer` (elementary
+#: functions, and the pieces of ``Max``, ``Min``, ``Heaviside``,
+#: ``Piecewise``); ``sign`` and ``Abs`` are not among them (``sign``'s
+#: derivative has no code).
+_PRINTABLE_DERIVATIVES = (
+    sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.sinh, sp.cosh, sp.tanh,
+    sp.asin, sp.acos, sp.atan, sp.atan2, sp.Max, sp.Min, sp.Heaviside,
+    sp.Piecewise,
+)  # fmt: skip
+
+
+def jacobian_printable(form: Form) -> bool:
+    """Whether :func:`jacobian` is known to print, without deriving it.
+
+    True when the dynamics are built of powers and the functions of
+    :data:`_PRINTABLE_DERIVATIVES` only: the Jacobian can then be derived
+    when a method first needs it, and a loop is refused or accepted exactly
+    as it would be with its Jacobian derived at once.
+
+    Parameters
+    ----------
+    form : zdcontrol.sim.fusion.Form
+        The fused loop.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from zdcontrol.sim.fusion import Form
+    >>> x = sp.Symbol("x", real=True)
+    >>> jacobian_printable(Form([x], [], [sp.sin(x) * x**2], [x], []))
+    True
+    >>> jacobian_printable(Form([x], [], [sp.sign(x)], [x], []))
+    False
+    """
+    heads = {type(f) for e in form.dynamics for f in sp.sympify(e).atoms(sp.Function)}
+    return all(issubclass(h, _PRINTABLE_DERIVATIVES) for h in heads)
+
+
+def jacobian(form: Form, param_syms: list) -> str:
+    """Python source of a fused loop's analytic Jacobian ``jac``.
+
+    Appended to :func:`generate`'s source, in the same dialect.
+
+    Parameters
+    ----------
+    form : zdcontrol.sim.fusion.Form
+        The fused loop.
+    param_syms : list of sympy.Symbol
+        The parameter symbols, in the order of the parameter vector.
+
+    Returns
+    -------
+    str
+        The definition of ``jac(t, x, p, T, U, out) -> int`` (see the
+        module docstring), after two blank lines.
+    """
+    printer = Printer({"fully_qualified_modules": True, "strict": True})
+    n = len(form.states)
+    # A non-smooth right-hand side (sign, Abs, Heaviside: finite-time
+    # activations, saturations) differentiates into DiracDelta terms, which no
+    # code printer knows. They vanish away from the switching surface (a set
+    # of measure zero, which the solver's Newton iterations never need), so
+    # the Jacobian keeps the derivative of each smooth piece.
+    jac = [
+        sp.diff(f, x).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
+        for f in form.dynamics
+        for x in form.states
+    ]
+    lines, red, _ = cse_lines(printer, jac)
+    src = ["", "", "def jac(t, x, p, T, U, out):"]
+    src += unpack_lines(form, param_syms, jac) + lines
+    src += [f"    out[{k // n}, {k % n}] = {e}" for k, e in enumerate(red)]
+    src += [
+        f"    for i in range({n}):",
+        f"        for j in range({n}):",
+        "            if not math.isfinite(out[i, j]):",
+        f"                return {RHS_NONFINITE}",
+        "    return 0",
+    ]
     return "\n".join(src) + "\n"

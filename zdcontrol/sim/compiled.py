@@ -24,7 +24,7 @@ from ..base.outcome import RunOutcome
 from ..base.validation import check_real_array, override_values
 from ..exceptions import ArgumentError
 from . import loader
-from .codegen import generate
+from .codegen import generate, jacobian, jacobian_printable
 from .failures import GuardInfo, LoopMeta
 from .fused_run import run_kernels, run_scipy
 from .fusion import Symbols, Unfusable, form_of
@@ -135,12 +135,16 @@ class CompiledLoop:
         How the functions are compiled.
     fuse_time : float
         Seconds spent in sympy: composing the blocks, deriving the Jacobian,
-        eliminating common subexpressions and printing the source.
+        eliminating common subexpressions and printing the source. With the
+        ``"python"`` backend the Jacobian is derived when a method first
+        needs it (LSODA's stiff phase, BDF, Radau), and its seconds are added
+        then.
     build_time : float
         Seconds spent loading the source and compiling it (numba, or loading
         numba's disk cache).
     source : str
-        The generated Python source.
+        The generated Python source (reading it derives the Jacobian if it
+        is not yet).
 
     Examples
     --------
@@ -184,18 +188,37 @@ class CompiledLoop:
                 for g in form.guards
             ),
         )
+        params = list(syms.params.values())
+        self._jac: str | None = None
+        self._jac_form: tuple | None = (form, params)
+        self.fuse_time = 0.0
         try:
-            self.source = generate(
-                form, list(syms.params.values()), stamp=f"kernels {interface.digest()}"
-            )
+            self._base = generate(form, params, stamp=f"kernels {interface.digest()}")
+            if jit or not jacobian_printable(form):
+                self._jacobian()
         except NotImplementedError as exc:
             raise Unfusable(
                 loop.name, f"has an expression with no code printer: {exc}"
             ) from exc
-        self.fuse_time = time.perf_counter() - start
+        self.fuse_time += time.perf_counter() - start
         self.backend = "numba" if jit else "python"
         self._ns: dict | None = None
         self.build_time = self._build()
+
+    def _jacobian(self) -> str:
+        """The source of ``jac``, derived at the first need (seconds in fuse_time)."""
+        if self._jac is None:
+            assert self._jac_form is not None
+            start = time.perf_counter()
+            self._jac = jacobian(*self._jac_form)
+            self._jac_form = None
+            self.fuse_time += time.perf_counter() - start
+        return self._jac
+
+    @property
+    def source(self) -> str:
+        """The generated Python source, the Jacobian included."""
+        return self._base + self._jacobian()
 
     # -- names -----------------------------------------------------------------
 
@@ -237,6 +260,7 @@ class CompiledLoop:
     # -- the generated module ------------------------------------------------------
 
     def __getstate__(self):
+        self._jacobian()  # a worker gets source text, not sympy expressions
         state = dict(self.__dict__)
         state["_ns"] = None
         return state
@@ -283,7 +307,10 @@ class CompiledLoop:
         dict
         """
         if self._ns is None:
-            self._ns = loader.load(self.source, self.backend == "numba")
+            if self.backend == "numba" or self._jac is not None:
+                self._ns = loader.load(self.source, self.backend == "numba")
+            else:
+                self._ns = loader.load(self._base, False, self._jacobian)
         return self._ns
 
     def _warm_up(self):

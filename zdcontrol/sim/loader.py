@@ -209,7 +209,25 @@ def _jit(numba, cache: bool, directory: str | None) -> Callable:
     return jit
 
 
-def _namespace(source: str, modname: str, jit: bool) -> dict:
+def _deferred_jacobian(namespace: dict, make: Callable[[], str], filename: str):
+    """A ``jac`` that prints, compiles and runs the real one at its first call."""
+    real: list = []
+
+    def jac(t, x, p, T, U, out):
+        if not real:
+            with _LOCK:
+                if not real:
+                    code = compile(make(), filename, "exec")
+                    exec(code, namespace)  # generated in this process, never read
+                    real.append(namespace["jac"])
+        return real[0](t, x, p, T, U, out)
+
+    return jac
+
+
+def _namespace(
+    source: str, modname: str, jit: bool, jacobian: Callable[[], str] | None = None
+) -> dict:
     """Execute the freshly generated ``source`` (never a file's content)."""
     path = None
     directory = cache_dir() if jit else None
@@ -225,6 +243,10 @@ def _namespace(source: str, modname: str, jit: bool) -> dict:
     code = compile(source, filename, "exec")
     namespace = vars(module)
     exec(code, namespace)  # the source generated in this process, not a file
+    if "jac" not in namespace:
+        if jit or jacobian is None:
+            raise RuntimeError(f"{modname} has no Jacobian and none to generate")
+        namespace["jac"] = _deferred_jacobian(namespace, jacobian, filename)
     decorator = None
     if jit:
         import numba
@@ -253,15 +275,20 @@ def module_name(source: str) -> str:
     return "_zdcontrol_loop_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
 
 
-def load(source: str, jit: bool) -> dict:
+def load(source: str, jit: bool, jacobian: Callable[[], str] | None = None) -> dict:
     """The namespace of a loop's generated module, its integrators bound.
 
     Parameters
     ----------
     source : str
-        The generated source (:func:`zdcontrol.sim.codegen.generate`).
+        The generated source (:func:`zdcontrol.sim.codegen.generate`, with
+        :func:`~zdcontrol.sim.codegen.jacobian` appended for numba).
     jit : bool
         Compile with numba (at the first call of each function).
+    jacobian : callable, optional
+        Plain Python only, for a ``source`` without ``jac``: returns the
+        source of ``jac``, which is then generated and compiled at the first
+        call of ``jac`` (explicit methods never pay for it).
 
     Returns
     -------
@@ -274,7 +301,7 @@ def load(source: str, jit: bool) -> dict:
     key = (module_name(source), jit)
     with _LOCK:
         if key not in _LOADED:
-            _LOADED[key] = _namespace(source, key[0], jit)
+            _LOADED[key] = _namespace(source, key[0], jit, jacobian)
         return _LOADED[key]
 
 
