@@ -1,4 +1,4 @@
-"""Whole-process cost of ``zdcontrol reproduce --quick``, cold and warm.
+"""Whole-process cost of ``zdcontrol reproduce``, cold and warm.
 
 Each run is a fresh interpreter (``python -c "from zdcontrol.cli import
 main; ..."``, what the ``zdcontrol`` console script does) writing into a new
@@ -7,8 +7,11 @@ code on disk: every compilation happens in the process); a *warm* run reuses
 the cache a cold run has just filled. ```import control`` in a fresh process is
 the baseline measured in the same session, so that the ratios hold when the
 machine's load changes; the rows alternate for the same reason.
+``--full`` runs the whole reproduction (the README's command) instead of
+``--quick``; ``--core`` hides numba from the child processes, as on the
+README's install (``pip install .``: no optional extras).
 
-    python benchmarks/bench_reproduce.py [--repeats 3] [--figures 3 4]
+    python benchmarks/bench_reproduce.py [--repeats 3] [--figures 3 4] [--full] [--core]
 """
 
 from __future__ import annotations
@@ -46,17 +49,25 @@ def _process(code: str, cache: str) -> tuple[float, float]:
     return time.perf_counter() - start, _cpu() - cpu
 
 
-def _reproduce_code(out: str, figures: list[str]) -> str:
-    argv = ["reproduce", "--quick", "--out", out]
+#: Run first in a ``--core`` child: numba cannot be imported (nor found).
+HIDE_NUMBA = 'sys.modules["numba"] = None\n'
+
+
+def _reproduce_code(out: str, figures: list[str], full: bool, core: bool) -> str:
+    argv = ["reproduce", "--out", out] + ([] if full else ["--quick"])
     if figures:
         argv += ["--figures", *figures]
-    return f"import sys\nfrom zdcontrol.cli import main\nsys.exit(main({argv!r}))\n"
+    hide = HIDE_NUMBA if core else ""
+    run = f"from zdcontrol.cli import main\nsys.exit(main({argv!r}))\n"
+    return f"import sys\n{hide}{run}"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--figures", nargs="*", default=[])
+    parser.add_argument("--full", action="store_true", help="not --quick")
+    parser.add_argument("--core", action="store_true", help="numba hidden")
     args = parser.parse_args()
     kinds = ("import control", "cold", "warm")
     times: dict[str, list[float]] = {kind: [] for kind in kinds}
@@ -69,7 +80,7 @@ def main() -> None:
                 code = (
                     "import control"
                     if kind == "import control"
-                    else _reproduce_code(out, args.figures)
+                    else _reproduce_code(out, args.figures, args.full, args.core)
                 )
                 wall, cpu = _process(code, cache)
                 times[kind].append(wall)
@@ -77,7 +88,9 @@ def main() -> None:
     base = statistics.median(times["import control"])
     base_cpu = statistics.median(cpus["import control"])
     figures = " ".join(args.figures) or "all"
-    print(f"zdcontrol reproduce --quick (figures: {figures}), fresh processes,")
+    mode = "" if args.full else " --quick"
+    install = ", numba hidden" if args.core else ""
+    print(f"zdcontrol reproduce{mode} (figures: {figures}{install}), fresh processes,")
     print(f"median of {args.repeats}; CPU = user + system of the process")
     ratio = "vs control"
     print(f"{'run':<16s} {'wall s':>8s} {ratio:>11s} {'CPU s':>8s} {ratio:>11s}")
