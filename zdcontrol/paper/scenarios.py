@@ -151,11 +151,18 @@ class ControllerSpec:
         return make(system, self.lambdas, eta=self.eta, u0=self.u0, name=name)
 
 
+@functools.lru_cache(maxsize=32)
+def _shared_reference(path: str, order: int):
+    """The reference block of ``path`` up to derivative ``order``, built once."""
+    return reference(path, order)
+
+
 def _wired(system: AffineSystem, ctrl: ControllerBlock, path: str):
     """``ctrl`` on ``system`` following ``path`` (range warnings left to the report)."""
+    ref = _shared_reference(path, ctrl.design.degree)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PathRangeWarning)
-        return closed_loop(system, ctrl, reference(path, ctrl.design.degree))
+        return closed_loop(system, ctrl, ref)
 
 
 @functools.lru_cache(maxsize=8)
