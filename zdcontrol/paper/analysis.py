@@ -23,6 +23,7 @@ import sympy as sp
 
 from ..analysis.metrics import convergence_time, tracking_metrics
 from ..exceptions import DesignError
+from ..model.affine import AffineSystem
 from ..symbolic.iosys import TIME
 from .feasibility import (
     feasibility,
