@@ -104,6 +104,37 @@ for _ in range(3):
 assert z_arm.dimension == 0
 assert vrd.degrees == (2, 2) and fvrd.degrees == (4, 4)
 """,
+    "09_robot_arms": """
+# ZD: each error follows e'' + 2 lam e' + lam^2 e = 0 (the arm starts at rest)
+out = responses["ZD"].outputs
+err0 = np.array([out[f"e{i}"][0] for i in (1, 2, 3)])
+rate = -0.1 * np.pi * np.array([-np.sin(phi0), np.cos(phi0), 0.0])
+for i in range(3):
+    cf = (err0[i] + (rate[i] + 10 * err0[i]) * T) * np.exp(-10 * T)
+    assert np.max(np.abs(out[f"e{i + 1}"] - cf)) < 1e-7
+assert worst["ZD"] < 1e-4 and min(worst["PID"], worst["LQR"]) > 1e-2
+# the stretched-elbow radius from the UR5's link lengths, checked on the URDF
+R_ = np.hypot(0.425 + 0.39225, 0.13585 - 0.1197)
+S_ = np.array([0.0, 0.0, 0.089159])
+assert abs(np.linalg.norm(arm.output(arm.state([0.3, -0.7, 0.0])) - S_) - R_) < 1e-12
+ts = np.linspace(0, 1, 100001)
+ang = np.pi * ts + phi0
+xy = np.hypot(c2[0] + 0.1 * np.cos(ang), c2[1] + 0.1 * np.sin(ang))
+dist = np.hypot(xy, c2[2] - S_[2])
+assert abs(dist.max() - R_) < 1e-9  # the pushed circle touches the sphere
+assert runs["ZD"].outcome.status == "singular"
+assert abs(failure.t - ts[np.argmax(dist)]) < 1e-3 and abs(failure.x[2]) < 1e-3
+assert arm.conditioning(failure.x).singular_values[-1] < 1e-3 * sigma_min["ZD"][0]
+for label, bound in (("ZGD", 1e-2), ("ZG", 1e-4)):
+    o = runs[label].outputs
+    assert runs[label].outcome.status == "ok"
+    assert max(np.abs(o[n]).max() for n in arm.inputs) < 150  # the UR5's limits
+    assert max(np.abs(o[f"e{i}"]).max() for i in (1, 2, 3)) < bound
+# exercise 1: cos(pi t + phi0 - psi) = (R^2 - |c2 - S|^2 - r^2) / (2 r |c2_xy|)
+psi, d2 = np.arctan2(c2[1], c2[0]), np.sum((c2 - S_) ** 2)
+ratio = (R_**2 - d2 - 0.12**2) / (2 * 0.12 * np.hypot(c2[0], c2[1]))
+assert abs(t1 - (psi - phi0 - np.arccos(ratio)) / np.pi) < 1e-9
+""",
 }
 
 
@@ -183,6 +214,7 @@ def test_the_notebooks_are_there():
         "06",
         "07",
         "08",
+        "09",
     ]
 
 
