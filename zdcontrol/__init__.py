@@ -34,6 +34,7 @@ if TYPE_CHECKING:
         per_output_metrics,
         tracking_metrics,
     )
+    from .analysis.robot_study import panda_study
     from .analysis.study import Scenario, compare, overlay_plot, run_loop, step_table
     from .base.outcome import RunOutcome
     from .blocks.baselines import (
@@ -191,6 +192,7 @@ __all__ = [
     "monte_carlo",
     "operating_point",
     "overlay_plot",
+    "panda_study",
     "per_output_metrics",
     "pid_controller",
     "plant_block",
@@ -232,6 +234,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
         "per_output_metrics",
         "tracking_metrics",
     ),
+    ".analysis.robot_study": ("panda_study",),
     ".analysis.study": (
         "Scenario",
         "compare",

@@ -49,7 +49,7 @@ from ..exceptions import (
     ModelError,
     ReferenceSignalError,
 )
-from ..model.affine import AffineSystem
+from ..model.base import Model
 from ..sim.hybrid import simulate_sampled
 from ..sim.options import Method
 from ..sim.simulate import simulate
@@ -166,6 +166,10 @@ class Scenario:
         only).
     delay : {0, 1}, default 0
         One-sample computation delay (sampled-data runs only).
+    initial_state : mapping of str to float, optional
+        The loop's initial state by name (plant states, e.g. a robot's joint
+        positions; see :func:`~zdcontrol.initial_state`); default zeros
+        (continuous runs only).
 
     Raises
     ------
@@ -230,6 +234,7 @@ class Scenario:
     measured: Sequence[str] | None = None
     observer: bool = False
     delay: int = 0
+    initial_state: Mapping[str, float] | None = None
 
     def __post_init__(self):
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
@@ -266,6 +271,13 @@ class Scenario:
 
     def _check_sampling(self) -> None:
         where = f"scenario {self.name}"
+        if self.initial_state is not None and not isinstance(
+            self.initial_state, Mapping
+        ):
+            raise ArgumentTypeError(
+                f"{where}: initial_state must map state names to values, got "
+                f"{type(self.initial_state).__name__}"
+            )
         if self.measured is not None:
             if isinstance(self.measured, str) or not all(
                 isinstance(m, str) for m in self.measured
@@ -290,6 +302,11 @@ class Scenario:
                     "give sample_time too (or drop them)"
                 )
             return
+        if self.initial_state is not None:
+            raise ArgumentError(
+                f"{where}: initial_state is for continuous runs; a sampled-data run "
+                "starts at zero (drop initial_state or sample_time)"
+            )
         check_real(self.sample_time, f"{where}: sample_time", low=0.0, low_open=True)
         check_choice(self.hold, f"{where}: hold", METHODS)
         if self.encoder_counts is not None:
@@ -563,6 +580,7 @@ def _run(plant, controller, scenario, samples_per_second, bound, backend, solver
         loop,
         timepts,
         inputs=_inputs(loop, scenario, timepts),
+        X0=None if scenario.initial_state is None else dict(scenario.initial_state),
         divergence_bound=bound,
         backend=backend,
         method=solver[0],
@@ -647,7 +665,7 @@ def _metrics(resp, scenario: Scenario, tol: float, plant) -> dict:
 def compare(
     controllers: Mapping[str, ct.InputOutputSystem],
     scenarios: Sequence[Scenario],
-    plant: AffineSystem,
+    plant: Model,
     *,
     samples_per_second: float = 100.0,
     tol: float = 1e-3,
@@ -670,8 +688,9 @@ def compare(
         :func:`~zdcontrol.closed_loop`).
     scenarios : sequence of Scenario
         The test conditions.
-    plant : AffineSystem
-        The nonlinear plant.
+    plant : Model
+        The nonlinear plant (an :class:`~zdcontrol.AffineSystem`, a robot
+        from :func:`~zdcontrol.plants.from_urdf`...).
     samples_per_second : float, default 100.0
         Output sampling rate (the solver's steps are adaptive).
     tol : float, default 1e-3

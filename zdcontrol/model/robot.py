@@ -38,7 +38,12 @@ import numpy as np
 import sympy as sp
 from scipy.linalg import lapack
 
-from ..base.validation import check_choice, check_real, check_real_array
+from ..base.validation import (
+    check_choice,
+    check_real,
+    check_real_array,
+    override_values,
+)
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
@@ -53,7 +58,17 @@ from .robot_reach import PathReach, check_path, path_reach
 from .structure import VectorRelativeDegree, vector_relative_degree
 from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
 
-__all__ = ["REDUNDANCY", "DecouplingConditioning", "DesignTerms", "RobotModel"]
+__all__ = [
+    "PAYLOAD",
+    "REDUNDANCY",
+    "DecouplingConditioning",
+    "DesignTerms",
+    "RobotModel",
+]
+
+#: The one parameter of a robot model: a point mass (kg) carried at its
+#: payload frame (see :class:`RobotModel`), 0 by default.
+PAYLOAD = sp.Symbol("payload", real=True)
 
 #: The solutions of the task-space ZD equation of a redundant arm
 #: (see :meth:`RobotModel.inverse_dynamics`).
@@ -167,11 +182,23 @@ class RobotModel(Model):
     null_damping : float, default 1.0
         ``k >= 0`` (1/s): the damping of a redundant arm's self-motion in
         the exact solve of its laws (see :meth:`exact_torque`).
+    payload_frame : str, optional
+        Where the payload sits: a point mass at this frame's origin, added
+        to the inertia of the link that carries the frame. Default the
+        output frame, or for joint outputs the child link of the last joint.
+    payload : float, default 0.0
+        The payload's mass (kg, ``>= 0``): the model's one parameter
+        ``payload`` (:data:`PAYLOAD`), so that a plant can carry another
+        one than the model its controllers were designed on
+        (``to_iosys(params={"payload": 1.0})``, :meth:`with_params`, the
+        ``plant_params`` of a :class:`~zdcontrol.Scenario`).
 
     Raises
     ------
     ArgumentError
-        If ``frame`` is not a frame of the robot (the nearest names are listed).
+        If ``frame`` or ``payload_frame`` is not a frame of the robot (the
+        nearest names are listed), ``payload_frame`` is on the fixed base,
+        or ``payload`` is negative.
     RelativeDegreeError
         If ``frame`` does not move with the kept joints (its Jacobian is zero
         at every sampled configuration): its position has no relative degree.
@@ -193,6 +220,8 @@ class RobotModel(Model):
         frame: str | None = None,
         name: str | None = None,
         null_damping: float = 1.0,
+        payload_frame: str | None = None,
+        payload: float = 0.0,
     ):
         pin = self._pin = pinocchio()
         self.description = description
@@ -213,8 +242,14 @@ class RobotModel(Model):
         self.states = tuple(sp.Symbol(n, real=True) for n in self._names.states)
         self.inputs = self._names.inputs
         self.output_names = output_names(p)
-        self.params: dict = {}
         self.null_damping = check_real(null_damping, "null_damping", low=0.0)
+        mass = check_real(payload, "payload", low=0.0)
+        self.params: dict = {PAYLOAD: mass}
+        payload_id = self._find_payload_frame(payload_frame)
+        self.payload_frame = str(self.pin_model.frames[payload_id].name)
+        if mass:
+            self.pin_model = _carrying(self.pin_model, payload_id, mass)
+            self._local = threading.local()  # no Data of the unloaded model
 
     # -- the model interface --------------------------------------------------
     @property
@@ -436,6 +471,80 @@ class RobotModel(Model):
                 f"one of {moving[-4:]}"
             )
         return fid
+
+    def _find_payload_frame(self, frame) -> int:
+        if frame is None:
+            if self._frame_id is not None:
+                return self._frame_id
+            last = self.pin_model.njoints - 1
+            bodies = [
+                k
+                for k, f in enumerate(self.pin_model.frames)
+                if f.parentJoint == last and f.type == self._pin.FrameType.BODY
+            ]
+            return bodies[0]
+        if not isinstance(frame, str):
+            raise ArgumentTypeError(
+                "payload_frame must be a frame name (str), got "
+                f"{type(frame).__name__} {frame!r}"
+            )
+        names = [f.name for f in self.pin_model.frames]
+        if frame not in names:
+            raise ArgumentError(
+                f"{self.description.source!r} has no frame {frame!r} to carry the "
+                "payload; " + near_names(frame, names, "frames")
+            )
+        fid = int(self.pin_model.getFrameId(frame))
+        if self.pin_model.frames[fid].parentJoint == 0:
+            raise ArgumentError(
+                f"payload_frame {frame!r} is on the fixed base of "
+                f"{self.description.source!r} (or on a locked part before the first "
+                "kept joint), where a payload changes nothing; choose a frame on a "
+                "moving link, e.g. the flange"
+            )
+        return fid
+
+    def with_params(self, params) -> RobotModel:
+        """The same robot with other parameter values (the payload).
+
+        Parameters
+        ----------
+        params : mapping of str to float
+            ``{"payload": mass}`` (kg, ``>= 0``).
+
+        Returns
+        -------
+        RobotModel
+            The URDF's arm carrying that payload at :attr:`payload_frame`
+            (the payload of this model is replaced, not added to).
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For an unknown name, or a value that is not a finite real ``>= 0``.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> heavy = arm.with_params({"payload": 2.0})
+        >>> heavy.param_values, heavy.payload_frame
+        ({'payload': 2.0}, 'wrist_3_link')
+        >>> bool(heavy.gravity_torque(heavy.state())[1] < arm.gravity_torque(
+        ...     arm.state())[1])
+        True
+        """
+        values = override_values(
+            self.param_values, params, f"the parameters of {self.name}"
+        )
+        return RobotModel(
+            self.description,
+            frame=self.frame,
+            name=self.name,
+            null_damping=self.null_damping,
+            payload_frame=self.payload_frame,
+            payload=values[PAYLOAD.name],
+        )
 
     def _sample_states(self, count: int) -> list[np.ndarray]:
         rng = np.random.default_rng(_SEED)
@@ -1108,8 +1217,9 @@ class RobotModel(Model):
         ueq : array_like, optional
             The torques (default the torque that holds ``xeq`` with zero
             acceleration, ``RNEA(q, v, 0) + D v``: an equilibrium when ``v = 0``).
-        params : None
-            A robot model has no parameters (any override is refused).
+        params : mapping of str to float, optional
+            ``{"payload": mass}``: the Jacobians of the arm carrying that
+            payload (see :meth:`with_params`).
 
         Returns
         -------
@@ -1124,7 +1234,8 @@ class RobotModel(Model):
         >>> A.shape, B.shape, C.shape
         ((12, 12), (12, 6), (6, 12))
         """
-        _no_params(params)
+        if params:
+            return self.with_params(params).jacobians(xeq, ueq)
         pin = self._pin
         x = self.state() if xeq is None else self._check_state(xeq, "xeq")
         q, v = self._split(x)
@@ -1200,8 +1311,9 @@ class RobotModel(Model):
 
         Parameters
         ----------
-        params : None
-            A robot model has no parameters (any override is refused).
+        params : mapping of str to float, optional
+            ``{"payload": mass}``: the block of the arm carrying that payload
+            (see :meth:`with_params`); the model itself is unchanged.
         name : str, optional
             Block name (default the model name).
 
@@ -1222,9 +1334,10 @@ class RobotModel(Model):
         >>> bool(np.allclose(resp.states[:, -1], x0, atol=1e-8))
         True
         """
-        _no_params(params)
         if name is not None and not isinstance(name, str):
             raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
+        if params:
+            return self.with_params(params).to_iosys(name=name or self.name)
 
         def update(t, x, u, params):
             return self._rhs(x, u)
@@ -1252,14 +1365,18 @@ class RobotModel(Model):
                 self.frame,
                 self.name,
                 self.null_damping,
+                self.payload_frame,
+                self.param_values[PAYLOAD.name],
             ),
         )
 
     def __repr__(self) -> str:
         output = "joint positions" if self.frame is None else f"frame {self.frame!r}"
+        mass = self.param_values[PAYLOAD.name]
+        carried = f", payload={mass:g} kg at {self.payload_frame!r}" if mass else ""
         return (
             f"RobotModel(name={self.name!r}, joints={list(self.joints)}, "
-            f"nq={self.nq}, nv={self.nv}, output={output})"
+            f"nq={self.nq}, nv={self.nv}, output={output}{carried})"
         )
 
 
@@ -1267,12 +1384,15 @@ def _float(x) -> np.ndarray:
     return np.asarray(x, dtype=float).ravel()
 
 
-def _no_params(params) -> None:
-    if params:
-        raise ArgumentError(
-            f"a robot model has no parameters to override, got {dict(params)!r}; "
-            "build another model with from_urdf (gravity=, damping=, joints=)"
-        )
+def _carrying(model, fid: int, mass: float):
+    """A copy of a Pinocchio model whose link at frame ``fid`` carries a point
+    mass at the frame's origin (Pinocchio's spatial inertias add)."""
+    pin = pinocchio()
+    frame = model.frames[fid]
+    loaded = model.copy()
+    point = pin.Inertia(mass, frame.placement.translation.copy(), np.zeros((3, 3)))
+    loaded.inertias[frame.parentJoint] = loaded.inertias[frame.parentJoint] + point
+    return loaded
 
 
 def _given(limits) -> np.ndarray:
@@ -1282,9 +1402,23 @@ def _given(limits) -> np.ndarray:
 
 
 def _rebuild(
-    text: str, source: str, options: dict, frame, name, null_damping: float
+    text: str,
+    source: str,
+    options: dict,
+    frame,
+    name,
+    null_damping: float,
+    payload_frame: str,
+    payload: float,
 ) -> RobotModel:
     with warnings.catch_warnings():  # warned when the model was first built
         warnings.simplefilter("ignore", ModelWarning)
         description = describe_robot(text, source, **options)
-    return RobotModel(description, frame=frame, name=name, null_damping=null_damping)
+    return RobotModel(
+        description,
+        frame=frame,
+        name=name,
+        null_damping=null_damping,
+        payload_frame=payload_frame,
+        payload=payload,
+    )

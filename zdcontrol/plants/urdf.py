@@ -121,6 +121,8 @@ def from_urdf(
     damping=None,
     name: str | None = None,
     null_damping: float = 1.0,
+    payload_frame: str | None = None,
+    payload: float = 0.0,
 ) -> RobotModel:
     """A robot arm from its URDF, evaluated numerically by Pinocchio.
 
@@ -162,6 +164,15 @@ def from_urdf(
         of a redundant arm (the joint motions that do not move the frame, its
         zero dynamics) at this rate (see
         :meth:`~zdcontrol.model.robot.RobotModel.exact_torque`).
+    payload_frame : str, optional
+        The frame at whose origin the payload sits (a point mass added to
+        the link that carries it, e.g. the flange); default the output
+        frame, or for joint outputs the child link of the last kept joint.
+    payload : float, default 0.0
+        The payload's mass (kg): the model's parameter ``payload``, which a
+        plant may override (``plant_params={"payload": 1.0}`` of a
+        :class:`~zdcontrol.Scenario`, ``to_iosys(params=...)``) while its
+        controllers keep the model's value.
 
     Returns
     -------
@@ -174,7 +185,8 @@ def from_urdf(
         extra).
     ArgumentError, ArgumentTypeError
         For a missing file, an unknown joint or frame name (the nearest names
-        are listed), a bad ``gravity``, ``damping`` or ``lock_positions``.
+        are listed), a bad ``gravity``, ``damping``, ``lock_positions`` or
+        ``payload``, a ``payload_frame`` on the fixed base.
     ModelError
         For a malformed URDF, a floating-base or branching robot, a mimic or
         a passive joint.
@@ -198,7 +210,14 @@ def from_urdf(
     array([87., 87., 87., 87., 12., 12., 12.])
     """
     description = _described(path, name, joints, lock_positions, gravity, damping)
-    return RobotModel(description, frame=frame, name=name, null_damping=null_damping)
+    return RobotModel(
+        description,
+        frame=frame,
+        name=name,
+        null_damping=null_damping,
+        payload_frame=payload_frame,
+        payload=payload,
+    )
 
 
 def _described(path, name, joints, lock_positions, gravity, damping):
