@@ -20,7 +20,12 @@ three things it gives them beyond the numbers of its design terms:
   ZG laws and the gradient of ZGD and GD are the laws' own, on the matrix
   ``A`` (torque space; they leave the self-motion of a redundant arm to the
   plant);
-- :func:`decoupling_case`, the Case of ``A`` from the physics.
+- :func:`decoupling_case`, the Case of ``A`` from the physics;
+- :class:`RobotDesignInterface`, the base of
+  :class:`~zdcontrol.model.robot.RobotModel` that answers the design core:
+  the terms ``L_f^k h_i`` and ``L_G L_f^k h_i`` as functions of the state,
+  all of them at once (:meth:`~RobotDesignInterface.design_values`), the
+  algebra and its exact solve, the structure and the reach of a path.
 """
 
 from __future__ import annotations
@@ -29,10 +34,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import SingularityError
+from ..exceptions import ArgumentError, ArgumentTypeError, SingularityError
 from .algebra import NumericAlgebra
+from .robot_dynamics import PinocchioDynamics
+from .robot_reach import PathReach, check_path, path_reach
+from .structure import VectorRelativeDegree, vector_relative_degree
 
-__all__ = ["RobotAlgebra", "RobotDecoupling", "decoupling_case"]
+__all__ = [
+    "RobotAlgebra",
+    "RobotDecoupling",
+    "RobotDesignInterface",
+    "decoupling_case",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,3 +171,226 @@ def decoupling_case(model) -> tuple[int, str] | None:
         "(kinematic singularities; an arm of revolute joints has them: at its "
         "farthest reach p^T J = 0)",
     )
+
+
+class RobotDesignInterface(PinocchioDynamics):
+    """What the one design core reads of a robot model (a base class).
+
+    Every output has relative degree 2; the terms are computed by the
+    model's Pinocchio evaluations
+    (:class:`~zdcontrol.model.robot_dynamics.PinocchioDynamics`).
+    """
+
+    null_damping: float
+
+    def lie(self, i: int, k: int):
+        """``x -> L_f^k h_i(x)`` for ``k = 0, 1, 2`` (see :meth:`Model.lie
+        <zdcontrol.model.base.Model.lie>`): ``y_i``, ``dy_i/dt``, the drift.
+
+        Parameters
+        ----------
+        i, k : int
+            The output (from 0) and the order (every output has degree 2).
+
+        Returns
+        -------
+        callable
+        """
+        self._check_term(i, k, 2)
+        if k == 2:
+            return lambda x: float(self._terms(_float(x)).drift[i])
+        return lambda x: float(self._chain(_float(x))[k][i])
+
+    def lie_coupling(self, i: int, k: int):
+        """``x -> L_G L_f^k h_i(x)``: zero for ``k = 0``, row ``i`` of ``A`` for 1.
+
+        Parameters
+        ----------
+        i, k : int
+            The output (from 0) and the order ``k < 2``.
+
+        Returns
+        -------
+        callable
+            ``x -> array (m,)``.
+        """
+        self._check_term(i, k, 1)
+        if k == 0:
+            return lambda x: np.zeros(self.nv)
+        return lambda x: self._terms(_float(x)).decoupling[i].copy()
+
+    def output_function(self, i: int):
+        """``x -> h_i(x)``: a joint position or a frame coordinate.
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+
+        Returns
+        -------
+        callable
+        """
+        self._check_term(i, 0, 0)
+        return lambda x: float(self._output(_float(x))[i])
+
+    def _check_term(self, i, k, top: int) -> None:
+        for value, what, bound in ((i, "i", len(self.output_names) - 1), (k, "k", top)):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                raise ArgumentTypeError(f"{what} must be an int, got {value!r}")
+            if not 0 <= value <= bound:
+                raise ArgumentError(
+                    f"{what} = {value} is outside 0..{bound} for {self.name} "
+                    "(outputs from 0; every output has relative degree 2)"
+                )
+
+    def design_values(self, x, degrees):
+        """Every design term at one state in one Pinocchio pass.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The state ``[q, v]``.
+        degrees : tuple of int
+            The relative degrees (2 for every output).
+
+        Returns
+        -------
+        outputs, chains, drift, A
+            As :meth:`Model.design_values
+            <zdcontrol.model.base.Model.design_values>`; ``A`` is a
+            :class:`~zdcontrol.model.robot_design.RobotDecoupling` (numpy
+            reads it as the matrix).
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> y, chains, drift, A = arm.design_values(arm.state([0, -1, 1, 0, 1, 0]),
+        ...                                         (2, 2, 2))
+        >>> y.shape, len(chains), np.asarray(A).shape
+        ((3,), 3, (3, 6))
+        """
+        state = _float(x)
+        terms = self._terms(state)
+        chain = terms.chain
+        A = RobotDecoupling(terms.decoupling, state, terms.drift)
+        return chain[:, 0], tuple(chain), terms.drift, A
+
+    def algebra(self) -> RobotAlgebra:
+        """The algebra of the laws: the exact solve is the inverse dynamics.
+
+        Returns
+        -------
+        RobotAlgebra
+        """
+        return RobotAlgebra(self)
+
+    def exact_torque(self, x, acceleration) -> np.ndarray:
+        """The torque of the laws' exact solve: ``inverse_dynamics`` unchecked.
+
+        Joint outputs the computed torque; a frame the minimum-norm joint
+        acceleration with the self-motion damped at the rate
+        :attr:`null_damping` (``redundancy="acceleration"``).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The state (float, not checked).
+        acceleration : numpy.ndarray
+            The wanted ``d2y/dt2``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Raises
+        ------
+        SingularityError
+            At a kinematic singularity (``t`` NaN).
+        """
+        return self._inverse_dynamics(
+            x, acceleration, "acceleration", self.null_damping
+        )
+
+    def decoupling_case(self) -> tuple[int, str] | None:
+        """The Case from the physics (see :mod:`zdcontrol.model.robot_design`).
+
+        Returns
+        -------
+        tuple of (int, str) or None
+        """
+        return decoupling_case(self)
+
+    def vector_relative_degree(self) -> VectorRelativeDegree:
+        """The structure: degree 2 per output, ``A`` numeric.
+
+        Returns
+        -------
+        VectorRelativeDegree
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> vrd = arm.vector_relative_degree()
+        >>> vrd.degrees, vrd.rank, vrd.case
+        ((2, 2, 2), 3, 2)
+        """
+        return vector_relative_degree(self)
+
+    def path_reach(self, times, points, *, tol: float = 1e-6, seeds: int = 8):
+        """How far a sampled path is from the frame's workspace.
+
+        See :func:`~zdcontrol.model.robot_reach.path_reach` (numeric: bounded
+        inverse kinematics from seeded starts).
+
+        Parameters
+        ----------
+        times : array_like
+            Sampled times.
+        points : array_like
+            ``3 x len(times)`` positions (m).
+        tol : float, default 1e-6
+            Distance (m) above which a point is out of reach.
+        seeds : int, default 8
+            Seeded starting configurations.
+
+        Returns
+        -------
+        PathReach
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> far = np.array([[0.5, 2.0], [0.0, 0.0], [0.3, 0.3]])
+        >>> arm.path_reach([0.0, 1.0], far).infeasible_intervals
+        [(1.0, 1.0)]
+        """
+        return path_reach(self, times, points, tol=tol, seeds=seeds)
+
+    def check_path(
+        self, times, points, *, tol: float = 1e-6, seeds: int = 8
+    ) -> PathReach:
+        """Check that the frame can reach a sampled path (see :meth:`path_reach`).
+
+        Parameters
+        ----------
+        times, points, tol, seeds
+            As :meth:`path_reach`.
+
+        Returns
+        -------
+        PathReach
+
+        Raises
+        ------
+        InfeasiblePathError
+            At the first sampled time out of reach.
+        """
+        return check_path(self, times, points, tol=tol, seeds=seeds)
+
+
+def _float(x) -> np.ndarray:
+    return np.asarray(x, dtype=float).ravel()

@@ -1,0 +1,471 @@
+"""The rigid-body dynamics of a robot model, evaluated by Pinocchio.
+
+:class:`PinocchioDynamics` (a base of
+:class:`~zdcontrol.model.robot.RobotModel`) holds every evaluation of the
+model: the forward dynamics (ABA), the inverse dynamics (RNEA) and the exact
+solve of the laws (computed torque; for a frame the minimum-norm joint
+acceleration with the self-motion damped), the mass matrix and ``M^-1``, the
+gravity torque, the frame's kinematics (position, ``J v``, ``Jdot v``, ``J``)
+and the conditioning of the decoupling matrix. The private methods take float
+states and check nothing; the public ones check their arguments.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.linalg import lapack
+
+from ..base.validation import (
+    check_choice,
+    check_real,
+)
+from ..exceptions import (
+    SingularityError,
+)
+from .robot_coordinates import RobotCoordinates
+from .robot_records import DecouplingConditioning, DesignTerms, FrameKinematics
+
+__all__ = ["REDUNDANCY", "PinocchioDynamics"]
+
+#: The solutions of the task-space ZD equation of a redundant arm
+#: (see :meth:`~zdcontrol.model.robot.RobotModel.inverse_dynamics`).
+REDUNDANCY = ("acceleration", "torque")
+
+_EPS = float(np.finfo(float).eps)
+
+
+class PinocchioDynamics(RobotCoordinates):
+    """The Pinocchio evaluations of a robot model (a base class).
+
+    Reads ``_pin``, ``pin_model``, ``_local``, ``_damping``, ``_damped``,
+    ``_zero``, ``_world``, ``_frame_id`` and ``frame`` of the model; its
+    coordinates are those of its base
+    :class:`~zdcontrol.model.robot_coordinates.RobotCoordinates`.
+    """
+
+    _pin: Any
+    pin_model: Any
+    _local: Any
+    _damping: np.ndarray
+    _damped: bool
+    _zero: np.ndarray
+    _world: Any
+    _frame_id: int | None
+    frame: str | None
+
+    def _data(self):
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self.pin_model.createData()
+        return data
+
+    # -- numeric evaluation (no argument checks) ------------------------------
+    def _qdd0(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        tau = -self._damping * v if self._damped else self._zero
+        return self._pin.aba(self.pin_model, self._data(), q, v, tau).copy()
+
+    def _minv(self, q: np.ndarray) -> np.ndarray:
+        return self._pin.computeMinverse(self.pin_model, self._data(), q).copy()
+
+    def _kinematics(self, x: np.ndarray) -> FrameKinematics:
+        """The frame's position, ``J v``, ``Jdot v`` and ``J`` at ``x``.
+
+        One pass of Pinocchio's forward kinematics (with zero acceleration, so
+        that the frame's classical acceleration is ``Jdot v``) and one frame
+        Jacobian; the last state's result is kept per thread, so the chain
+        and the solve of one law evaluation share it.
+        """
+        key = x.tobytes()
+        local = self._local
+        if getattr(local, "key", None) == key:
+            return local.kinematics
+        pin, model, data = self._pin, self.pin_model, self._data()
+        fid, world = self._frame_id, self._world
+        q, v = self._split(x)
+        pin.forwardKinematics(model, data, q, v, self._zero)
+        position = pin.updateFramePlacement(model, data, fid).translation.copy()
+        velocity = pin.getFrameVelocity(model, data, fid, world).linear
+        bias = pin.getFrameClassicalAcceleration(model, data, fid, world).linear
+        J = pin.computeFrameJacobian(model, data, q, fid, world)[:3]
+        kinematics = FrameKinematics(q.copy(), v.copy(), position, velocity, bias, J)
+        local.key, local.kinematics = key, kinematics
+        return kinematics
+
+    def _rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        q, v = self._split(x)
+        tau = u - self._damping * v if self._damped else u
+        acc = self._pin.aba(self.pin_model, self._data(), q, v, tau)
+        out = np.empty(self.nq + self.nv)
+        out[: self.nq] = self._qdot(x, v)
+        out[self.nq :] = acc
+        return out
+
+    def _output(self, x: np.ndarray) -> np.ndarray:
+        if self._frame_id is None:
+            q, _ = self._split(x)
+            return self._angles(q)
+        return self._kinematics(x).position
+
+    def _chain(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(y, dy/dt)``."""
+        if self._frame_id is None:
+            q, v = self._split(x)
+            return self._angles(q), v
+        kinematics = self._kinematics(x)
+        return kinematics.position, kinematics.velocity
+
+    def _terms(self, x: np.ndarray) -> DesignTerms:
+        q, v = self._split(x)
+        qdd0 = self._qdd0(q, v)
+        minv = self._minv(q)
+        if self._frame_id is None:
+            return DesignTerms(np.column_stack(self._chain(x)), qdd0, minv)
+        kinematics = self._kinematics(x)
+        J = kinematics.jacobian
+        drift = J @ qdd0 + kinematics.bias
+        return DesignTerms(np.column_stack(self._chain(x)), drift, J @ minv)
+
+    def _singular(self, x) -> SingularityError:
+        return SingularityError(
+            f"the decoupling matrix J M^-1 of frame {self.frame!r} has lost rank at "
+            "this state (a kinematic singularity of the arm: stretched elbow, wrist "
+            "over the base axis...), so no torque gives the requested frame "
+            "acceleration; model.conditioning(x) gives its singular values. Use a "
+            "regularized law (ZGD, regularized ZD) to pass through",
+            t=math.nan,
+            x=x,
+            tol=0.0,
+            value=0.0,
+        )
+
+    def _minimum_norm(self, A: np.ndarray, rhs: np.ndarray, x) -> np.ndarray:
+        """``A^T (A A^T)^-1 rhs``: the minimum-norm solution of ``A w = rhs``.
+
+        ``A A^T`` is solved by LAPACK's Cholesky (``dposv``). Refused
+        (:class:`SingularityError`) when ``A`` is numerically rank deficient:
+        a Cholesky pivot at most ``p eps`` times the trace of ``A A^T``
+        (``sigma_min / sigma_max`` below about ``1e-8``).
+        """
+        S = A @ A.T
+        factor, w, info = lapack.dposv(S, rhs)
+        p = rhs.size
+        if info != 0:
+            raise self._singular(x)
+        pivot = min(factor[i, i] for i in range(p)) ** 2
+        if pivot <= p * _EPS * sum(S[i, i] for i in range(p)):
+            raise self._singular(x)
+        return A.T @ w
+
+    def _inverse_dynamics(
+        self, x, acceleration, redundancy: str, null_damping: float
+    ) -> np.ndarray:
+        pin, model, data = self._pin, self.pin_model, self._data()
+        k = null_damping
+        if self._frame_id is None:
+            q, v = self._split(x)
+            tau = pin.rnea(model, data, q, v, acceleration)
+            return tau + self._damping * v if self._damped else tau
+        kinematics = self._kinematics(x)
+        q, v, J = kinematics.q, kinematics.v, kinematics.jacobian
+        if redundancy == "acceleration":
+            rhs = acceleration - kinematics.bias
+            if k:
+                rhs = rhs + k * kinematics.velocity
+            qdd = self._minimum_norm(J, rhs, x)
+            if k:
+                qdd = qdd - k * v
+            tau = pin.rnea(model, data, q, v, qdd)
+            return tau + self._damping * v if self._damped else tau
+        A = J @ self._minv(q)
+        rhs = acceleration - (J @ self._qdd0(q, v) + kinematics.bias)
+        if not k:
+            return self._minimum_norm(A, rhs, x)
+        base = -k * (pin.crba(model, data, q) @ v)
+        return self._minimum_norm(A, rhs + k * kinematics.velocity, x) + base
+
+    # -- public evaluation ----------------------------------------------------
+    def dynamics(self, x, u) -> np.ndarray:
+        """The right-hand side ``dx/dt = f(x) + G(x) u`` (Pinocchio's ABA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+        u : array_like
+            Joint torques, one per joint.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``[dq/dt, dv/dt]``.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For a wrong length or a non-finite entry.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> x = arm.state([0, -1, 1, 0, 0, 0])
+        >>> hold = arm.inverse_dynamics(x, np.zeros(6))  # gravity torque
+        >>> bool(np.allclose(arm.dynamics(x, hold), 0, atol=1e-9))
+        True
+        """
+        state = self._check_state(x)
+        torque = self._check_vector(u, "u", self.nv)
+        return self._rhs(state, torque)
+
+    def output(self, x) -> np.ndarray:
+        """The outputs ``y = h(x)``: joint positions or the frame's world position.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> arm.output(arm.state()).round(4)
+        array([ 0.8173,  0.1914, -0.0055])
+        """
+        return self._output(self._check_state(x))
+
+    def mass_matrix(self, x) -> np.ndarray:
+        """The joint-space inertia matrix ``M(q)`` (Pinocchio's CRBA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]`` (``v`` is not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``nv x nv``, symmetric positive definite.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> M = arm.mass_matrix(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> bool(np.all(np.linalg.eigvalsh(M) > 0))
+        True
+        """
+        pin = self._pin
+        q, _ = self._split(self._check_state(x))
+        M = pin.crba(self.pin_model, self._data(), q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def gravity_torque(self, x) -> np.ndarray:
+        """The torque ``g(q)`` that holds the arm still against gravity (RNEA).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]`` (``v`` is not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            One torque per joint.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        >>> arm.gravity_torque(arm.state()).round(3)[:3]
+        array([  0.   , -59.171, -15.684])
+        """
+        pin = self._pin
+        q, _ = self._split(self._check_state(x))
+        return pin.computeGeneralizedGravity(self.pin_model, self._data(), q).copy()
+
+    def chain(self, x) -> np.ndarray:
+        """The outputs and their rates at a state: ``[y, dy/dt]``, ``p x 2``.
+
+        The first two terms of :meth:`design_terms`, without the drift and
+        the decoupling matrix (cheaper: forward kinematics and ``J v`` only).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
+        >>> bool(np.array_equal(arm.chain(x), arm.design_terms(x).chain))
+        True
+        """
+        return np.column_stack(self._chain(self._check_state(x)))
+
+    def design_terms(self, x) -> DesignTerms:
+        """The chain, drift and decoupling matrix at a state (see :class:`DesignTerms`).
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        DesignTerms
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> terms = arm.design_terms(arm.state([0, -1, 1, 0, 1, 0]))
+        >>> terms.chain.shape, terms.drift.shape, terms.decoupling.shape
+        ((3, 2), (3,), (3, 6))
+        """
+        return self._terms(self._check_state(x))
+
+    def inverse_dynamics(
+        self,
+        x,
+        acceleration,
+        *,
+        redundancy: str = "acceleration",
+        null_damping: float = 1.0,
+    ) -> np.ndarray:
+        """The torque that gives the outputs a chosen second derivative.
+
+        An exact solution ``u`` of ``drift + A u = acceleration`` (the ZD
+        equation solved for ``u``). Joint outputs (``A = M^-1``, one solution):
+        computed torque ``u = RNEA(q, v, acceleration) + D v``.
+
+        A frame (``A = J M^-1``, ``3 x nv``): a redundant arm (``nv > 3``) has
+        many solutions, which differ by torques in the null space of ``A``;
+        they give the frame the same acceleration and differ in the joint
+        motions that do not move the frame (the self-motion: the zero
+        dynamics). ``redundancy`` chooses one, with the gain ``k =
+        null_damping`` (1/s):
+
+        - ``"acceleration"`` (default): the minimum-norm joint acceleration
+          plus a damping of the self-motion, ``dv/dt = J^+ (acceleration -
+          Jdot v) - (I - J^+ J) k v`` (``J^+ = J^T (J J^T)^-1``), then
+          ``u = RNEA(q, v, dv/dt) + D v``. The null-space part decelerates
+          the self-motion at the rate ``k``; with ``k = 0`` its speed is kept.
+        - ``"torque"``: the minimum-norm torque ``u = A^T (A A^T)^-1
+          (acceleration - drift)`` plus the projection onto the null space of
+          ``A`` of ``-k M v``. Known to make the self-motion unstable
+          (Hollerbach and Suh, IEEE J. Robot. Autom. 3(4), 1987): on the Panda,
+          holding the hand still from a 0.7 rad/s self-motion, the joint speed
+          grows past 30 rad/s within 0.25 s, with ``k = 0`` or ``k = 1``
+          (tested). Provided because it is the textbook minimum-norm solution.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+        acceleration : array_like
+            The wanted ``d2y/dt2``, one per output.
+        redundancy : {"acceleration", "torque"}, default "acceleration"
+            The solution chosen for a frame output (ignored for joint outputs).
+        null_damping : float, default 1.0
+            ``k >= 0`` (1/s), frame outputs only.
+
+        Returns
+        -------
+        numpy.ndarray
+            One torque per joint.
+
+        Raises
+        ------
+        SingularityError
+            If ``J`` has lost rank at ``x`` (a kinematic singularity); its
+            ``t`` is NaN (no simulation time here) and ``x`` the state.
+        ArgumentError, ArgumentTypeError
+            For a wrong length, a non-finite entry, an unknown ``redundancy``
+            or a negative ``null_damping``.
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
+        >>> terms = arm.design_terms(x)
+        >>> for how in ("acceleration", "torque"):
+        ...     u = arm.inverse_dynamics(x, [0.5, 0.0, -0.2], redundancy=how)
+        ...     print(np.allclose(terms.drift + terms.decoupling @ u, [0.5, 0, -0.2]))
+        True
+        True
+        """
+        state = self._check_state(x)
+        wanted = self._check_vector(
+            acceleration, "acceleration", len(self.output_names)
+        )
+        how = check_choice(redundancy, "redundancy", REDUNDANCY)
+        k = check_real(null_damping, "null_damping", low=0.0)
+        return self._inverse_dynamics(state, wanted, how, k)
+
+    def conditioning(self, x) -> DecouplingConditioning:
+        """Rank, singular values and condition number of ``A`` at a state.
+
+        ``A = M^-1`` (joint outputs: positive definite, full rank at every
+        state) or ``J M^-1`` (a frame: rank drops exactly where the frame
+        Jacobian ``J`` does, at the arm's kinematic singularities). The
+        verdict is numeric, at this state only.
+
+        Parameters
+        ----------
+        x : array_like
+            State ``[q, v]``.
+
+        Returns
+        -------
+        DecouplingConditioning
+
+        Examples
+        --------
+        The UR5's first three joints (wrist locked) moving the wrist:
+
+        >>> import zdcontrol as zd
+        >>> arm = zd.plants.from_urdf(
+        ...     zd.plants.example_urdf("ur5"), frame="wrist_1_link",
+        ...     joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"])
+        >>> arm.conditioning(arm.state([0, -1, 1])).rank
+        3
+        >>> arm.conditioning(arm.state([0, -1, 0])).rank  # elbow stretched
+        2
+        """
+        state = self._check_state(x)
+        q, _ = self._split(state)
+        minv = self._minv(q)
+        A = minv if self._frame_id is None else self._kinematics(state).jacobian @ minv
+        sigma = np.linalg.svd(A, compute_uv=False)
+        tol = float(sigma[0] * max(A.shape) * np.finfo(float).eps)
+        rank = int(np.sum(sigma > tol))
+        smallest = float(sigma[-1])
+        condition = math.inf if smallest <= tol else float(sigma[0] / smallest)
+        what = "M^-1" if self._frame_id is None else f"J M^-1 of frame {self.frame!r}"
+        verdict = (
+            f"full rank {rank}"
+            if rank == min(A.shape)
+            else f"rank {rank} < {min(A.shape)}: a kinematic singularity"
+        )
+        statement = (
+            f"numeric, at this state only: the decoupling matrix {what} "
+            f"({A.shape[0]} x {A.shape[1]}) has {verdict}, singular values "
+            f"{np.array2string(sigma, precision=4)}, condition number {condition:.4g} "
+            f"(rank tolerance {tol:.3g})"
+        )
+        return DecouplingConditioning(rank, sigma, condition, tol, statement)
