@@ -206,8 +206,14 @@ def _operating_inputs(system, xeq, ueq, params) -> tuple[np.ndarray, np.ndarray]
     return x, u
 
 
-def _feedforward(system, F, orders, x, u, params, xd, ud, name) -> SymbolicIOSystem:
-    """``[xd; ud] = [x; u] + F (yd - [y_eq, 0, ..])`` as a block on the paths."""
+def _feedforward(
+    system, F, orders, x, u, params, xd, ud, name, x_design=None
+) -> SymbolicIOSystem:
+    """``[xd; ud] = [x; u] + F (yd - [y_eq, 0, ..])`` as a block on the paths.
+
+    ``x_design``: the operating point in the design's coordinates (default
+    ``x``; the tangent coordinates of a robot with continuous joints).
+    """
     syms = reference_symbols(list(orders))
     flat = [s for group in syms for s in group]
     block = plant_block(system, params=params)
@@ -215,7 +221,10 @@ def _feedforward(system, F, orders, x, u, params, xd, ud, name) -> SymbolicIOSys
     shift = [
         y0[i] if k == 0 else 0.0 for i, g in enumerate(syms) for k in range(len(g))
     ]
-    refs = sp.Matrix(np.r_[x, u]) + sp.Matrix(F) * (sp.Matrix(flat) - sp.Matrix(shift))
+    origin = x if x_design is None else x_design
+    refs = sp.Matrix(np.r_[origin, u]) + sp.Matrix(F) * (
+        sp.Matrix(flat) - sp.Matrix(shift)
+    )
     return SymbolicIOSystem(
         states=[],
         inputs=flat,
@@ -305,6 +314,14 @@ def lqr_tracker(
     so that the result has the same inputs as a ZD controller. One output or
     several (one integral per output).
 
+    A robot with continuous joints (:func:`~zdcontrol.plants.from_urdf`,
+    ``nq > nv``) is designed in its tangent coordinates (``2 nv`` states:
+    the joint angles and velocities, ``model.jacobians(...,
+    coordinates="tangent")``): the controller reads the robot's states
+    through the model's ``tangent_chart`` block (angles by Pinocchio's
+    ``difference`` from the operating point), whose outputs ``t[k]`` are
+    the states of ``design.linearization``.
+
     Parameters
     ----------
     system : Model
@@ -373,11 +390,17 @@ def lqr_tracker(
     check_equilibrium(system, x, u, params)
     A, B, C = system_jacobians(system, x, u, params)
     check_outputs(system, x, u, params, A, B, C)
-    n, m, p = system.nstates, system.ninputs, system.noutputs
+    # a robot with continuous joints: the design in tangent coordinates
+    chart = system.tangent_chart(x) if hasattr(system, "tangent_chart") else None
+    names, x_design = system.state_names, x
+    if chart is not None:
+        A, B, C = system.jacobians(x, u, params, coordinates="tangent")
+        names = chart.output_labels
+        x_design = np.asarray(chart.output(0.0, [], x), dtype=float)
+    n, m, p = len(names), system.ninputs, system.noutputs
     degrees = linear_degrees(A, B, C)
     if mode == "auto":
         mode = "flat" if degrees and sum(degrees) == n and m == p else "static"
-    names = system.state_names
     model = ct.ss(
         A, B, np.eye(n), 0, inputs=list(system.inputs), outputs=names, states=names
     )
@@ -414,10 +437,10 @@ def lqr_tracker(
         F, orders = _static_map(A, B, C), (0,) * p
     else:
         F, orders = np.zeros((n + m, p)), (0,) * p
-    ff = _feedforward(system, F, orders, x, u, params, xd, ud, name)
+    ff = _feedforward(system, F, orders, x, u, params, xd, ud, name, x_design)
     ctrl = ct.interconnect(
-        [ff, feedback],
-        inputs=[*names, *ff.input_labels],
+        [ff, feedback] if chart is None else [chart, ff, feedback],
+        inputs=[*system.state_names, *ff.input_labels],
         outputs=list(system.inputs),
         name=name,
     )

@@ -75,11 +75,21 @@ class RobotCoordinates:
         self._cont_v = np.array(cont_v, int)
 
     def _split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(q, v)`` of a float state, the ``(cos, sin)`` pairs normalized."""
+        """``(q, v)`` of a float state, the ``(cos, sin)`` pairs normalized.
+
+        A pair ``(0, 0)`` holds no angle. A block reading the plant's states
+        as inputs gets zeros in python-control's first pass through an
+        interconnection (before the signals propagate, their values then
+        discarded): read as angle 0 here, so that the pass stays finite. The
+        plant's own state is checked by :meth:`_check_plant_state`.
+        """
         if not self._cos_q.size:
             return x[: self.nq], x[self.nq :]
         q = x[: self.nq].copy()
         norm = np.hypot(q[self._cos_q], q[self._sin_q])
+        blank = norm == 0
+        if np.any(blank):
+            q[self._cos_q[blank]] = norm[blank] = 1.0
         q[self._cos_q] /= norm
         q[self._sin_q] /= norm
         return q, x[self.nq :]
@@ -111,13 +121,26 @@ class RobotCoordinates:
         if self._cos_q.size:
             bad = np.hypot(state[self._cos_q], state[self._sin_q]) == 0
             if np.any(bad):
-                joint = self.joints[int(self._continuous_joints()[bad][0])]
-                raise ArgumentError(
-                    f"{what} holds (cos, sin) = (0, 0) for the continuous joint "
-                    f"{joint!r}; give (cos theta, sin theta), e.g. with "
-                    "model.state(positions, velocities)"
-                )
+                raise self._no_angle(bad, what)
         return state
+
+    def _check_plant_state(self, x: np.ndarray) -> None:
+        """Refuse a plant state with a pair ``(0, 0)`` (zeros, the default
+        initial state of a simulation): it would stay there, at no angle."""
+        if self._cos_q.size:
+            bad = np.hypot(x[self._cos_q], x[self._sin_q]) == 0
+            if np.any(bad):
+                raise self._no_angle(bad, "the plant's state")
+
+    def _no_angle(self, bad: np.ndarray, what: str) -> ArgumentError:
+        joint = self.joints[int(self._continuous_joints()[bad][0])]
+        return ArgumentError(
+            f"{what} holds (cos, sin) = (0, 0) for the continuous joint {joint!r} "
+            f"of {self.name}, which is no angle (zeros are not a state of this "
+            "robot: give the initial state or the operating point explicitly); "
+            "give (cos theta, sin theta), e.g. with model.state(positions, "
+            "velocities)"
+        )
 
     def _continuous_joints(self) -> np.ndarray:
         return np.array(
