@@ -29,6 +29,7 @@ __all__ = [
     "RelativeDegreeError",
     "SimulationError",
     "SingularityError",
+    "TracingError",
     "UnknownNameError",
     "UnsafeDirectoryError",
     "ZDControlError",
@@ -63,15 +64,14 @@ class ArgumentError(ZDControlError, ValueError):
 
     Examples
     --------
-    >>> import numpy as np, zdcontrol as zd
-    >>> plant = zd.plants.flexible_joint()
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, 10),
-    ...                       zd.reference("sin(t)", 4))
+    A reference needs a derivative order of at least 0:
+
+    >>> import zdcontrol as zd
     >>> try:
-    ...     zd.simulate(loop, np.linspace(0, 1, 11), rtol=float("nan"))
+    ...     zd.reference("sin(t)", -1)
     ... except zd.ArgumentError as err:
     ...     print(isinstance(err, ValueError), err)
-    True rtol must be a finite real number, got nan
+    True order must be >= 0, got -1
     """
 
 
