@@ -204,20 +204,24 @@ class RobotModel(RobotDesignInterface, PinocchioDynamics, RobotCoordinates, Mode
         return _given(self.pin_model.velocityLimit)
 
     # -- frames ---------------------------------------------------------------
-    def _find_frame(self, frame) -> int:
+    def _named_frame(self, frame, what: str) -> int:
+        """The id of the frame named ``frame`` (the argument ``what``)."""
         if not isinstance(frame, str):
             raise ArgumentTypeError(
-                "frame must be a frame name (str), got "
+                f"{what} must be a frame name (str), got "
                 f"{type(frame).__name__} {frame!r}"
             )
         names = [f.name for f in self.pin_model.frames]
         if frame not in names:
             raise ArgumentError(
-                f"{self.description.source!r} has no frame {frame!r}; "
+                f"{self.description.source!r} has no frame {frame!r} ({what}); "
                 + near_names(frame, names, "frames")
                 + " (links and joints of the URDF are frames)"
             )
-        fid = int(self.pin_model.getFrameId(frame))
+        return int(self.pin_model.getFrameId(frame))
+
+    def _find_frame(self, frame) -> int:
+        fid = self._named_frame(frame, "frame")
         if self._frame_is_fixed(fid):
             moving = [f.name for f in self.pin_model.frames if f.parentJoint == self.nv]
             raise RelativeDegreeError(
@@ -241,18 +245,7 @@ class RobotModel(RobotDesignInterface, PinocchioDynamics, RobotCoordinates, Mode
                 if f.parentJoint == last and f.type == self._pin.FrameType.BODY
             ]
             return bodies[0]
-        if not isinstance(frame, str):
-            raise ArgumentTypeError(
-                "payload_frame must be a frame name (str), got "
-                f"{type(frame).__name__} {frame!r}"
-            )
-        names = [f.name for f in self.pin_model.frames]
-        if frame not in names:
-            raise ArgumentError(
-                f"{self.description.source!r} has no frame {frame!r} to carry the "
-                "payload; " + near_names(frame, names, "frames")
-            )
-        fid = int(self.pin_model.getFrameId(frame))
+        fid = self._named_frame(frame, "payload_frame")
         if self.pin_model.frames[fid].parentJoint == 0:
             raise ArgumentError(
                 f"payload_frame {frame!r} is on the fixed base of "
