@@ -44,7 +44,7 @@ from ..exceptions import (
     ArgumentTypeError,
     ModelError,
 )
-from ..model.affine import AffineSystem
+from ..model.base import Model
 from ..sim.hybrid import simulate_sampled
 from ..sim.options import Method
 from ..sim.simulate import simulate
@@ -185,6 +185,7 @@ def _run(plant, controller, scenario, samples_per_second, bound, backend, solver
         loop,
         timepts,
         inputs=_inputs(loop, scenario, timepts),
+        X0=None if scenario.initial_state is None else dict(scenario.initial_state),
         divergence_bound=bound,
         backend=backend,
         method=solver[0],
@@ -269,7 +270,7 @@ def _metrics(resp, scenario: Scenario, tol: float, plant) -> dict:
 def compare(
     controllers: Mapping[str, ct.InputOutputSystem],
     scenarios: Sequence[Scenario],
-    plant: AffineSystem,
+    plant: Model,
     *,
     samples_per_second: float = 100.0,
     tol: float = 1e-3,
@@ -292,8 +293,9 @@ def compare(
         :func:`~zdcontrol.closed_loop`).
     scenarios : sequence of Scenario
         The test conditions.
-    plant : AffineSystem
-        The nonlinear plant.
+    plant : Model
+        The nonlinear plant (an :class:`~zdcontrol.AffineSystem`, a robot
+        from :func:`~zdcontrol.plants.from_urdf`...).
     samples_per_second : float, default 100.0
         Output sampling rate (the solver's steps are adaptive).
     tol : float, default 1e-3
