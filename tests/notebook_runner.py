@@ -5,7 +5,7 @@ student sees the figures on the repository's web page. After changing a
 notebook (or code whose numbers it prints), refresh them from the
 repository's root::
 
-    python -m tests.notebook_runner            # all eight
+    python -m tests.notebook_runner            # all nine
     python -m tests.notebook_runner 03 07      # the ones whose name starts so
 
 Each notebook runs in a fresh kernel with ``ZDCONTROL_WIDGETS=off`` (the
