@@ -380,6 +380,8 @@ class CompiledLoop:
         Returns
         -------
         numpy.ndarray
+            One float per parameter, in :attr:`param_defaults`' order: the
+            override where given, else the default.
 
         Raises
         ------
@@ -424,6 +426,7 @@ class CompiledLoop:
         Returns
         -------
         numpy.ndarray
+            Shape ``(ninputs, len(timepts))``, float, C-contiguous.
 
         Raises
         ------

@@ -271,6 +271,8 @@ def module_name(source: str) -> str:
     Returns
     -------
     str
+        ``"_zdcontrol_loop_"`` and the first 24 hex digits of the source's
+        SHA-256: equal sources share one module (and one numba cache entry).
     """
     return "_zdcontrol_loop_" + hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
 

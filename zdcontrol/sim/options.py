@@ -194,6 +194,7 @@ def real_array(value, name: str, *, ndim: int | None = None) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        ``value`` as a float64 array, every entry finite.
 
     Raises
     ------
@@ -259,6 +260,7 @@ def check_timepts(timepts) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        The times as a 1-D float64 array, unchanged in value.
 
     Raises
     ------

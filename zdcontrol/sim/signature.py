@@ -299,6 +299,8 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        Shape ``(sig.ninputs, len(timepts))``: row i is input i at each
+        sample time.
 
     Raises
     ------

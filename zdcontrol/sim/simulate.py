@@ -54,6 +54,7 @@ def initial_state(loop: ct.InputOutputSystem, X0=None) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        One float per state of ``loop``, in ``loop.state_labels``' order.
 
     Raises
     ------

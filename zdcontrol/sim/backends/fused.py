@@ -38,16 +38,7 @@ class FusedBackend(Backend):
         self.output_labels = compiled.output_labels
 
     def run(self, chunk: Chunk) -> Runs:
-        """Integrate the runs of a chunk (see :class:`~.base.Backend`).
-
-        Parameters
-        ----------
-        chunk : Chunk
-
-        Returns
-        -------
-        Runs
-        """
+        """Integrate a chunk's runs with the fused loop: see :meth:`.Backend.run`."""
         c = self.compiled
         T, U, options = chunk.timepts, chunk.inputs, chunk.options
         sel = self.selected(chunk)
