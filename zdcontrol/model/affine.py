@@ -369,6 +369,8 @@ class AffineSystem(Model):
         Returns
         -------
         AffineSystem
+            A new system with the same f, G, h and the changed defaults; this
+            one is left as it was.
 
         Raises
         ------

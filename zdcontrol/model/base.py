@@ -309,10 +309,13 @@ def is_model(obj: object) -> bool:
     Parameters
     ----------
     obj : object
+        Anything.
 
     Returns
     -------
     bool
+        True for an instance of :class:`Model` or a subclass
+        (:class:`~zdcontrol.AffineSystem`, the robot and lambdified models).
 
     Examples
     --------

@@ -325,6 +325,8 @@ def symbolic_robot(
     Returns
     -------
     AffineSystem
+        ``x = (q, dq)`` for a rigid chain, ``(q, dq, th, dth)`` (link, then motor
+        angles) for a flexible one; M(q), C(q, dq) and g(q) in closed form.
 
     Raises
     ------

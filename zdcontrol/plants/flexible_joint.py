@@ -84,6 +84,8 @@ def flexible_joint(
     Returns
     -------
     AffineSystem
+        The four-state plant with Table 1's parameters as its defaults
+        (overridable per run through ``params=``).
 
     Raises
     ------

@@ -184,10 +184,13 @@ def is_client(obj) -> bool:
     Parameters
     ----------
     obj : object
+        Anything (an executor, an int, a Client...).
 
     Returns
     -------
     bool
+        True when ``obj``'s class is ``distributed.Client`` or a subclass;
+        dask is not imported to find out.
 
     Examples
     --------
