@@ -337,10 +337,8 @@ def jacobian(form: Form, param_syms: list) -> str:
 
     Parameters
     ----------
-    form : zdcontrol.sim.fusion.Form
-        The fused loop.
-    param_syms : list of sympy.Symbol
-        The parameter symbols, in the order of the parameter vector.
+    form, param_syms
+        As given to :func:`generate` for the same loop.
 
     Returns
     -------

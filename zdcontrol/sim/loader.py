@@ -337,7 +337,8 @@ def numba_cached(source: str) -> bool:
     Parameters
     ----------
     source : str
-        The generated source.
+        The complete generated module, Jacobian included (what
+        :func:`load` compiles for numba).
 
     Returns
     -------
