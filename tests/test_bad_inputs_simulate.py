@@ -138,8 +138,6 @@ CASES = [
     ids=[case[0] for case in CASES],
 )
 def test_refused_on_every_backend(loop, backend, call, error, fragment):
-    if backend == "numba":
-        pytest.importorskip("numba")
     with pytest.raises(error) as info:
         call(loop, backend)
     if error is not TypeError:

@@ -70,7 +70,6 @@ def test_figure3_matches_control_and_closed_form(fig3):
 
 
 def test_figure3_numba_matches_control(fig3):
-    pytest.importorskip("numba")
     T = np.linspace(0, 2, 201)
     ref = zd.simulate(fig3, T, backend="control", rtol=1e-9, atol=1e-11)
     new = zd.simulate(fig3, T, backend="numba", rtol=1e-9, atol=1e-11)
@@ -197,7 +196,8 @@ def test_pure_linear_loop_closed_form():
 
 
 def test_pid_and_lqr_loops(fj_linear):
-    linear = pytest.importorskip("zdcontrol.blocks.baselines")
+    from zdcontrol.blocks import baselines as linear
+
     T = np.linspace(0, 1, 101)
     pid = linear.pid_controller(fj_linear)
     both(zd.closed_loop(fj_linear, pid, zd.reference("0.2*sin(t)", 0)), T)
@@ -256,8 +256,6 @@ def test_algebraic_loop_is_a_model_error():
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_singularity_at_start(fj_nonlinear, backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", zd.DBZWarning)
         ctrl = zd.zd_controller(fj_nonlinear, [5, 5])

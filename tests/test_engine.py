@@ -13,8 +13,6 @@ import pytest
 import zdcontrol as zd
 from zdcontrol.sim.engine import run_batch
 
-pytest.importorskip("numba")
-
 T4 = np.linspace(0, 10, 1001)
 INTEGRATORS = pytest.mark.parametrize("method", ["adams", "dopri5"])
 

@@ -10,8 +10,6 @@ import pytest
 
 import zdcontrol as zd
 
-pytest.importorskip("numba")
-
 T4 = np.linspace(0, 10, 1001)
 
 
@@ -153,7 +151,6 @@ def test_executor_chunks_equal_the_serial_table(fig4):
 def test_a_process_pool_after_a_batch_kernel_ran_here(fig4):
     # the kernels ran in this process on threads (no OpenMP runtime), so a
     # forked pool's workers run them too and give the serial table
-    pytest.importorskip("numba")
     X0 = np.random.default_rng(5).uniform(-0.5, 0.5, (6, 4))
     serial = zd.monte_carlo(fig4, T4, X0, backend="numba", threads=2)
     with ProcessPoolExecutor(2) as pool:

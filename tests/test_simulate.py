@@ -18,12 +18,6 @@ from zdcontrol.sim import cache, compiled
 BACKENDS = ["control", "python", "numba"]
 
 
-def _backend(backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    return backend
-
-
 def scalar_loop(rhs: str, name: str, x: str = "x", output: str = "x"):
     """A one-state plant ``x' = rhs``, ``y = output``, input ``u = 0 * y``."""
     blk = zd.AffineSystem([x], [rhs], [1], output).to_iosys(name="p")
@@ -57,7 +51,7 @@ def fig3(fj_linear):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_ok_run_has_outcome_and_info(fig3, backend):
     T = np.linspace(0, 2, 21)
-    resp = zd.simulate(fig3, T, backend=_backend(backend))
+    resp = zd.simulate(fig3, T, backend=backend)
     assert resp.outcome == zd.RunOutcome("ok", 2.0)
     assert resp.info.backend == backend
     assert resp.info.integration_time > 0
@@ -83,7 +77,7 @@ def test_divergence_same_on_every_backend(grow, backend):
         grow,
         T,
         X0=[1.0],
-        backend=_backend(backend),
+        backend=backend,
         divergence_bound=100.0,
         on_failure="return",
     )
@@ -111,7 +105,7 @@ def test_output_beyond_the_bound_at_a_sample(backend):
         loop,
         T,
         X0=[1.0],
-        backend=_backend(backend),
+        backend=backend,
         divergence_bound=100.0,
         on_failure="return",
     )
@@ -129,7 +123,7 @@ def test_output_beyond_the_bound_at_a_sample(backend):
 def test_blow_up_reports_true_time_and_state(blow, backend, method):
     T = np.linspace(0, 2, 21)
     resp = zd.simulate(
-        blow, T, X0=[1.0], backend=_backend(backend), method=method, on_failure="return"
+        blow, T, X0=[1.0], backend=backend, method=method, on_failure="return"
     )
     # a state grown without bound: diverged, and no method is advised
     assert resp.outcome.status == "diverged"
@@ -157,7 +151,7 @@ def test_singularity_returned_or_raised(fj_nonlinear, backend):
     loop = zd.closed_loop(fj_nonlinear, ctrl, zd.reference("0.3 + 0.1*sin(t)", 2))
     T = np.linspace(0, 1, 11)
     x0 = {"x1": 0.3, "x3": 0.3}  # the divisor a(x) ~ x1 - x3 is zero
-    resp = zd.simulate(loop, T, X0=x0, backend=_backend(backend), on_failure="return")
+    resp = zd.simulate(loop, T, X0=x0, backend=backend, on_failure="return")
     assert resp.outcome.status == "singular"
     assert resp.outcome.t_stop == 0.0
     assert resp.time.size == 1
@@ -173,7 +167,7 @@ def test_sqrt_and_log_loops_run_where_control_runs(fj_linear, backend):
     T = np.linspace(0, 1, 11)
     ref = zd.reference("sqrt(1.2 - t)", 4)
     loop = zd.closed_loop(fj_linear, zd.zd_controller(fj_linear, 10), ref)
-    resp = zd.simulate(loop, T, backend=_backend(backend))
+    resp = zd.simulate(loop, T, backend=backend)
     assert resp.outcome.ok
     log_loop = scalar_loop("-log(x)", "log-loop")
     resp = zd.simulate(log_loop, T, X0=[1.0], backend=backend)
@@ -193,7 +187,7 @@ def test_nan_input_and_nan_initial_state_are_named(fj_linear, backend):
     with pytest.raises(zd.ArgumentError, match=r"inputs\['d'\] has 5 NaN"):
         zd.simulate(loop, T, inputs={"d": lambda t: np.where(t > 0.5, np.nan, 0)})
     with pytest.raises(zd.ArgumentError, match="initial state of 'x1'"):
-        zd.simulate(loop, T, X0={"x1": float("nan")}, backend=_backend(backend))
+        zd.simulate(loop, T, X0={"x1": float("nan")}, backend=backend)
     with pytest.raises(zd.ArgumentError, match="the initial state has 1 NaN"):
         zd.simulate(loop, T, X0=[0, np.nan, 0, 0], backend=backend)
 
@@ -211,7 +205,6 @@ def test_plot_without_inputs(fig3, backend):
 
 
 def test_auto_chooses_python_then_numba(tmp_path, monkeypatch):
-    pytest.importorskip("numba")
     # an empty disk cache: numba's code for this loop is not known yet
     monkeypatch.setenv("ZDCONTROL_CACHE_DIR", str(tmp_path))
     loop = scalar_loop("-3*x", "auto-choice")

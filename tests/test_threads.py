@@ -18,12 +18,6 @@ BACKENDS = ["control", "python", "numba"]
 T = np.linspace(0, 1, 51)
 
 
-def _backend(backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    return backend
-
-
 @pytest.fixture(scope="module")
 def fig3(fj_linear):
     ctrl = zd.zd_controller(fj_linear, 10)
@@ -56,7 +50,7 @@ def same(a, b):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_simulate_from_threads_equals_serial(fig3, singular, backend):
-    backend = _backend(backend)
+    backend = backend
     work = calls(fig3, singular)
 
     def one(args):
@@ -75,7 +69,7 @@ def test_simulate_from_threads_equals_serial(fig3, singular, backend):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_simulate_many_on_threads_equals_serial(fig3, singular, backend):
-    backend = _backend(backend)
+    backend = backend
     method = "LSODA" if backend == "control" else "auto"
     for loop, starts in (
         (fig3, [{"x1": 0.1 * k} for k in range(6)]),
