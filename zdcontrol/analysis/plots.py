@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 import control as ct
 import numpy as np
 
+from .checks import check_named
 from .metrics import _signal
 
 __all__ = ["overlay_plot"]
@@ -49,6 +50,12 @@ def overlay_plot(
         command ``u`` (before any actuator block); for several outputs, one
         such column per output.
 
+    Raises
+    ------
+    ArgumentTypeError, ArgumentError
+        If ``responses`` is not a non-empty dict of name to response (or
+        None).
+
     Examples
     --------
     >>> import numpy as np, control as ct
@@ -61,6 +68,9 @@ def overlay_plot(
     """
     from matplotlib.figure import Figure
 
+    responses = check_named(
+        responses, "responses", ct.TimeResponseData | type(None), "response or None"
+    )
     notes = dict(notes or {})
     name = getattr(scenario, "name", str(scenario))
     text = getattr(scenario, "description", "")

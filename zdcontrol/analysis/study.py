@@ -48,6 +48,7 @@ from ..model.base import Model
 from ..sim.hybrid import simulate_sampled
 from ..sim.options import Method
 from ..sim.simulate import simulate
+from .checks import check_study
 from .metrics import tracking_metrics
 from .plots import overlay_plot
 from .scenarios import Scenario, _check_scenario, _inputs, _reference_order
@@ -361,6 +362,10 @@ def compare(
     ------
     ImportError
         If pandas is not installed.
+    ArgumentTypeError, ArgumentError
+        If ``controllers`` is not a non-empty dict of name to block,
+        ``scenarios`` a non-empty list of Scenario, ``plant`` a model,
+        ``samples_per_second`` a real number > 0 or ``responses`` a dict.
     ModelError
         If a controller cannot be wired to the plant, or a scenario does not
         fit it: a number of paths other than the plant's outputs, of
@@ -389,7 +394,9 @@ def compare(
     (['controller', 'scenario', 'status', 't_end'], ['ok'])
     """
     pd = _pandas()
-    scenarios = list(scenarios)
+    controllers, scenarios, samples_per_second = check_study(
+        controllers, scenarios, plant, samples_per_second, responses, Scenario
+    )
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")

@@ -12,9 +12,9 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 
-from ..exceptions import (
-    MissingDependencyError,
-)
+from ..base.validation import check_int, check_real
+from ..exceptions import ArgumentError, ArgumentTypeError, MissingDependencyError
+from .checks import check_named, check_response, check_rise_limits
 from .metrics import _signal
 
 __all__ = ["markdown_table", "step_table"]
@@ -64,8 +64,13 @@ def step_table(
 
     Raises
     ------
-    ValueError
-        If ``final_value`` is zero or not finite.
+    ArgumentTypeError
+        If ``responses`` is not a dict of name to response or a number is
+        not a real number.
+    ArgumentError
+        If ``responses`` is empty or a response has no samples or no ``y``,
+        ``final_value`` is zero or not finite, ``settling_threshold`` is not
+        in ``(0, 1]`` or ``rise_limits`` are not ``0 <= low < high <= 1``.
 
     Examples
     --------
@@ -79,8 +84,19 @@ def step_table(
     (2.2, 3.91)
     """
     pd = _pandas()
-    if not (math.isfinite(final_value) and final_value != 0):
-        raise ValueError(f"final_value must be finite and non-zero, got {final_value}")
+    responses = check_named(responses, "responses", ct.TimeResponseData, "response")
+    for name, resp in responses.items():
+        check_response(resp, f"responses[{name!r}]")
+    final_value = check_real(final_value, "final_value")
+    if final_value == 0:
+        raise ArgumentError(
+            "final_value must be non-zero (the limits and the band are fractions "
+            "of it); give the step's final value"
+        )
+    settling_threshold = check_real(
+        settling_threshold, "settling_threshold", low=0, low_open=True, high=1
+    )
+    rise_limits = check_rise_limits(rise_limits)
     curves = [(name, resp.time, _signal(resp, "y")) for name, resp in responses.items()]
     if curves:
         first = next(iter(responses.values()))
@@ -148,6 +164,11 @@ def markdown_table(table, digits: int = 4) -> str:
     str
         A header row, a separator row and one row per record.
 
+    Raises
+    ------
+    ArgumentTypeError, ArgumentError
+        If ``table`` is not a DataFrame or ``digits`` not an integer >= 1.
+
     Examples
     --------
     >>> import pandas as pd
@@ -156,6 +177,11 @@ def markdown_table(table, digits: int = 4) -> str:
     |---|---|
     | a | 0.33 |
     """
+    if not hasattr(table, "columns") or not hasattr(table, "itertuples"):
+        raise ArgumentTypeError(
+            f"table must be a pandas DataFrame, got {type(table).__name__}"
+        )
+    digits = check_int(digits, "digits", low=1)
     cols = list(table.columns)
 
     def fmt(v):

@@ -53,6 +53,11 @@ class LoopSignature:
         on top).
     delimiter : str
         python-control's state name delimiter.
+    references : tuple
+        The loop's reference generators (:func:`~zdcontrol.reference`
+        blocks), each ``(name, path, outputs, output_labels)`` with the sympy
+        expressions of ``yd[0] .. yd[r]`` in ``t``: what a failed run's
+        message checks for a pole of the path.
     """
 
     name: str
@@ -65,6 +70,7 @@ class LoopSignature:
     params: tuple
     param_values: dict
     delimiter: str = "_"
+    references: tuple = ()
 
     @property
     def nstates(self) -> int:
@@ -109,7 +115,8 @@ def signature_of(loop) -> LoopSignature:
     Raises
     ------
     ArgumentTypeError
-        If ``loop`` is not a python-control system.
+        If ``loop`` is not a python-control system with states (a transfer
+        function), or is discrete-time.
     ModelError
         If the loop's states cannot be mapped to its blocks.
 
@@ -131,6 +138,19 @@ def signature_of(loop) -> LoopSignature:
         raise ArgumentTypeError(
             "loop must be a python-control system (for example the result of "
             f"zd.closed_loop), got {type(loop).__name__}"
+        )
+    if not isinstance(getattr(loop, "nstates", None), int):
+        raise ArgumentTypeError(
+            f"loop must be a system with states (a state-space or nonlinear I/O "
+            f"system), got a {type(loop).__name__} without them; convert it first, "
+            "for example ct.ss(sys) for a transfer function"
+        )
+    if loop.isdtime(strict=True):
+        raise ArgumentTypeError(
+            f"loop {loop.name} is discrete-time (dt = {loop.dt}); simulate "
+            "integrates continuous-time loops: run a sampled controller with "
+            "zd.simulate_sampled, a discrete-time system with "
+            "ct.input_output_response"
         )
     labels = list(loop.state_labels)
     defaults = np.zeros(len(labels))
@@ -160,6 +180,11 @@ def signature_of(loop) -> LoopSignature:
         params=tuple(sorted(values)),
         param_values=values,
         delimiter=ct.config.defaults.get("iosys.state_name_delim", "_"),
+        references=tuple(
+            (sub.name, str(sub.path), tuple(sub.sym_outputs), tuple(sub.output_labels))
+            for sub in blocks
+            if hasattr(sub, "path") and hasattr(sub, "sym_outputs") and not sub.nstates
+        ),
     )
 
 
