@@ -241,9 +241,10 @@ def test_explore_panel_size():
     ],
 )
 def test_markdown_table_arguments(table, digits, error):
+    import pandas as pd
+
     from zdcontrol.analysis.study import markdown_table
 
-    pd = pytest.importorskip("pandas")
     if table == "frame":
         table = pd.DataFrame({"a": [1.23456]})
     with pytest.raises(error):

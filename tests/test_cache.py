@@ -10,14 +10,13 @@ import stat
 import warnings
 
 import control as ct
+import numba
 import numpy as np
 import pytest
 import sympy as sp
 
 import zdcontrol as zd
 from zdcontrol.sim import loader
-
-numba = pytest.importorskip("numba")
 
 T = np.linspace(0, 1, 11)
 
@@ -283,7 +282,6 @@ def test_damaged_numba_entry_is_rebuilt_with_one_warning(cache, monkeypatch, suf
 def test_numba_cache_dir_is_never_used_for_zdcontrols_kernels(cache, tmp_path):
     # NUMBA_CACHE_DIR (numba's config) points elsewhere: zdcontrol's machine
     # code and the index files numba unpickles stay in the verified directory
-    import numba
 
     elsewhere = tmp_path / "numba-cache"
     elsewhere.mkdir()

@@ -6,6 +6,7 @@ must give their arrays to the last bit).
 
 import os
 
+import distributed
 import numpy as np
 import pandas as pd
 import pytest
@@ -15,9 +16,6 @@ from zdcontrol.sim.backends.base import Backend
 from zdcontrol.sim.engine import run_batch
 from zdcontrol.sim.execute import chunk_of, execute
 from zdcontrol.sim.plan import make_plan
-
-pytest.importorskip("numba")
-distributed = pytest.importorskip("distributed")
 
 T = np.linspace(0, 5, 501)
 

@@ -116,7 +116,8 @@ def test_bad_controls_are_refused_before_drawing(controls, static, error, words)
 
 
 def test_the_environment_variable_is_what_turns_the_sliders_off(monkeypatch):
-    ipywidgets = pytest.importorskip("ipywidgets")
+    import ipywidgets
+
     monkeypatch.delenv(WIDGETS_VARIABLE, raising=False)
     draw, _ = recorder()
     widget = zd.explore(draw, {"lam": [1.0, 3.0]})

@@ -57,7 +57,6 @@ def test_three_processes_equal_serial_runs(loop, starts):
 
 
 def test_int_executor_and_numba(loop, starts):
-    pytest.importorskip("numba")
     serial = zd.simulate_many(
         loop, T, X0s=starts[:3], progress=False, backend="numba", method="LSODA"
     )
@@ -202,8 +201,6 @@ def test_edge_arguments(loop):
 
 @pytest.mark.parametrize("backend", ["python", "numba"])
 def test_the_executor_never_changes_the_numbers(loop, starts, backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
     from concurrent.futures import ThreadPoolExecutor
 
     def runs(executor):
@@ -230,7 +227,6 @@ def test_the_executor_never_changes_the_numbers(loop, starts, backend):
 
 
 def test_python_and_numba_kernels_agree_to_the_last_bit(loop, starts):
-    pytest.importorskip("numba")
     for method in ("adams", "dopri5"):
         a, b = (
             zd.simulate_many(
