@@ -25,6 +25,7 @@ __all__ = [
     "check_mapping",
     "check_real",
     "check_real_array",
+    "has_bool",
     "override_values",
 ]
 
@@ -203,6 +204,37 @@ def check_choice(value, name: str, options: Iterable[str]) -> str:
     return value
 
 
+def has_bool(value) -> bool:
+    """Whether ``value`` is, or holds, a boolean (Python's, numpy's, pandas').
+
+    Parameters
+    ----------
+    value : object
+        A number, a sequence or an array.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> has_bool([0.0, True]), has_bool(np.zeros(3)), has_bool(np.array([True]))
+    (True, False, True)
+    """
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, list | tuple):
+        return any(has_bool(v) for v in value)
+    dtype = getattr(value, "dtype", None)
+    if dtype is None:
+        return False
+    if dtype.kind == "b" or str(dtype) == "boolean":
+        return True
+    if dtype.kind == "O":
+        return any(isinstance(v, bool | np.bool_) for v in np.ravel(np.asarray(value)))
+    return False
+
+
 def check_real_array(
     value, name: str, *, ndim: int | None = None, allow_inf: bool = False
 ) -> np.ndarray:
@@ -235,15 +267,20 @@ def check_real_array(
     --------
     >>> check_real_array([0, 1, 2], "timepts", ndim=1)
     array([0., 1., 2.])
-    >>> check_real_array([True, False], "x0")  # doctest: +ELLIPSIS
+    >>> check_real_array([True, 0.0, 0.0], "x0")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    zdcontrol.exceptions.ArgumentTypeError: x0 must be an array of real numbers, ...
+    zdcontrol.exceptions.ArgumentTypeError: x0 must be real numbers, not booleans ...
     >>> check_real_array([0, float("nan")], "timepts")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     zdcontrol.exceptions.ArgumentError: timepts has 1 NaN or infinite entries ...
     """
+    if has_bool(value):
+        raise ArgumentTypeError(
+            f"{name} must be real numbers, not booleans (True/False would be read "
+            "as 1/0); give floats"
+        )
     try:
         raw = np.asarray(value)
     except Exception as exc:

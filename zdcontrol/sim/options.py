@@ -44,8 +44,6 @@ __all__ = [
     "Method",
     "SolverOptions",
     "check_timepts",
-    "has_bool",
-    "real_array",
     "solver_options",
 ]
 
@@ -179,76 +177,6 @@ def solver_options(
     return SolverOptions(method, rtol, atol, extra, bound, max_steps)
 
 
-def real_array(value, name: str, *, ndim: int | None = None) -> np.ndarray:
-    """A finite float array from real numbers (bools, strings, complex refused).
-
-    Parameters
-    ----------
-    value : array_like
-        The numbers.
-    name : str
-        The argument's name, for the message.
-    ndim : int, optional
-        The required number of dimensions.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``value`` as a float64 array, every entry finite.
-
-    Raises
-    ------
-    ArgumentTypeError
-        For booleans, strings, complex numbers or objects.
-    ArgumentError
-        For a wrong dimension or a NaN/inf entry.
-
-    Examples
-    --------
-    >>> real_array([True, False], "timepts")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    zdcontrol.exceptions.ArgumentTypeError: timepts must be real numbers, not ...
-    """
-    if has_bool(value):
-        raise ArgumentTypeError(
-            f"{name} must be real numbers, not booleans (True/False would be read "
-            "as 1/0); give floats"
-        )
-    return check_real_array(value, name, ndim=ndim)
-
-
-def has_bool(value) -> bool:
-    """Whether ``value`` is, or holds, a boolean (Python's, numpy's, pandas').
-
-    Parameters
-    ----------
-    value : object
-        A number, a sequence or an array.
-
-    Returns
-    -------
-    bool
-
-    Examples
-    --------
-    >>> has_bool([0.0, True]), has_bool(np.zeros(3)), has_bool(np.array([True]))
-    (True, False, True)
-    """
-    if isinstance(value, bool | np.bool_):
-        return True
-    if isinstance(value, list | tuple):
-        return any(has_bool(v) for v in value)
-    dtype = getattr(value, "dtype", None)
-    if dtype is None:
-        return False
-    if dtype.kind == "b" or str(dtype) == "boolean":
-        return True
-    if dtype.kind == "O":
-        return any(isinstance(v, bool | np.bool_) for v in np.ravel(np.asarray(value)))
-    return False
-
-
 def check_timepts(timepts) -> np.ndarray:
     """Sample times as a float array: 1-D, finite, >= 2 strictly increasing.
 
@@ -286,7 +214,7 @@ def check_timepts(timepts) -> np.ndarray:
             "timepts must be an array of increasing times, e.g. "
             f"np.linspace(0, 10, 1001), got {type(timepts).__name__}"
         )
-    T = real_array(timepts, "timepts", ndim=1)
+    T = check_real_array(timepts, "timepts", ndim=1)
     if T.size < 2:
         raise ArgumentError(
             f"timepts must hold at least 2 times, got {T.size}; pass e.g. "

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from ..base.validation import check_real
+from ..base.validation import check_real, check_real_array, has_bool
 from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
-from .options import has_bool, real_array
 
 __all__ = [
     "LoopSignature",
@@ -281,7 +280,7 @@ def state_vector(
                 f"{what} must be a dict of state names or a vector of {sig.nstates} "
                 f"numbers, got a string {value!r}"
             )
-        vec = real_array(value, what)
+        vec = check_real_array(value, what)
         if vec.ndim != 1 or vec.size != sig.nstates:
             raise ArgumentError(
                 f"{what} has shape {vec.shape} but the loop has {sig.nstates} states "
@@ -345,7 +344,7 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
                     f"unknown input {key!r}; the loop's inputs are {labels}"
                 )
             row = value(timepts) if callable(value) else value
-            row = real_array(row, f"inputs[{key!r}]")
+            row = check_real_array(row, f"inputs[{key!r}]")
             try:
                 U[labels.index(key)] = np.broadcast_to(row, (N,))
             except ValueError:
@@ -359,7 +358,7 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
             "inputs must be a number, an array or a dict of input name to values "
             f"(callables go in the dict), got {type(inputs).__name__}"
         )
-    U = real_array(inputs, "inputs")
+    U = check_real_array(inputs, "inputs")
     if m == 0:
         if U.size == 0 or (U.ndim == 0 and U == 0):
             return np.zeros((0, N))
