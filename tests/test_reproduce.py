@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from zdcontrol import ArgumentError, ArgumentTypeError
+from zdcontrol import ArgumentError, ArgumentTypeError, FigureError
 from zdcontrol.cli import main
 from zdcontrol.paper import cli as paper_cli
 from zdcontrol.paper import parse_figures, reproduce
-from zdcontrol.paper.reproduce import output_files
+from zdcontrol.paper.reproduce import FIGURE_COST, output_files
 from zdcontrol.paper.runner import FIGURE_RUNS
 
 KEYS = [f"figure{n}" for n in range(3, 9)]
@@ -36,9 +36,62 @@ REPO = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "results"
-    status = main(["reproduce", "--quick", "--out", str(out)])
+    status = main(["reproduce", "--quick", "--jobs", "2", "--out", str(out)])
     assert status == 0
     return out, json.loads((out / "results.json").read_text())
+
+
+def _without_seconds(results: dict) -> dict:
+    return {key: {**entry, "seconds": None} for key, entry in results.items()}
+
+
+def test_one_process_gives_the_same_files_as_two(quick_run, tmp_path, capsys):
+    out, results = quick_run
+    serial = tmp_path / "serial"
+    assert main(["reproduce", "--quick", "--jobs", "1", "--out", str(serial)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(line.startswith("  [6/6] figure") for line in lines)
+    again = json.loads((serial / "results.json").read_text())
+    assert _without_seconds(again) == _without_seconds(results)
+    for key in KEYS:
+        assert (serial / f"{key}.png").read_bytes() == (out / f"{key}.png").read_bytes()
+
+
+def test_every_figure_has_a_cost():
+    assert sorted(FIGURE_COST) == KEYS
+
+
+def _boom(scenario, quick):
+    raise ValueError("boom")
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_failing_figure_is_named(jobs, tmp_path, monkeypatch, capsys):
+    # the workers are forked, so they see the patched figure (where the
+    # platform forks; elsewhere the figure runs unpatched and this is skipped)
+    if jobs > 1 and "fork" not in __import__("multiprocessing").get_all_start_methods():
+        pytest.skip("needs forked workers")
+    monkeypatch.setitem(FIGURE_RUNS, "figure6", _boom)
+    with pytest.raises(FigureError, match="figure6 failed: ValueError: boom"):
+        reproduce(tmp_path / "o", figures=[3, 6], quick=True, jobs=jobs)
+    status = main(
+        [
+            "reproduce",
+            "--quick",
+            "--figures",
+            "6,3",
+            "--jobs",
+            str(jobs),
+            "--out",
+            str(tmp_path / "cli"),
+        ]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 1
+    assert err == [
+        "zdcontrol reproduce: error: figure6 failed: ValueError: boom; run it alone "
+        "with 'zdcontrol reproduce --figures 6 --jobs 1' to see the traceback"
+    ]
 
 
 def test_writes_every_promised_file(quick_run):
@@ -189,6 +242,10 @@ BAD_ARGUMENTS = [
     (["--out", "a\0b"], "not a usable path"),
     (["--quick=yes"], "ignored explicit argument"),
     (["--force=no"], "ignored explicit argument"),
+    (["--jobs", "0"], "--jobs must be a positive integer, got '0'"),
+    (["--jobs", "-2"], "--jobs must be a positive integer, got '-2'"),
+    (["--jobs", "1.5"], "--jobs must be a positive integer, got '1.5'"),
+    (["--jobs", "２"], "--jobs must be a positive integer, got '２'"),
 ]
 
 
@@ -221,6 +278,9 @@ def _fail_if_called(*args, **kwargs):  # pragma: no cover - fails the test
         ({"figures": [9]}, ArgumentError, "unknown figure(s) [9]"),
         ({"figures": "3,²"}, ArgumentError, "unknown figure '²'"),
         ({"quick": "no"}, ArgumentTypeError, "quick must be True or False"),
+        ({"jobs": 0}, ArgumentError, "jobs must be at least 1, got 0"),
+        ({"jobs": 2.0}, ArgumentTypeError, "got float 2.0"),
+        ({"jobs": True}, ArgumentTypeError, "got bool True"),
     ],
 )
 def test_reproduce_refuses_bad_arguments_before_running(

@@ -18,6 +18,7 @@ __all__ = [
     "DesignError",
     "DivergenceError",
     "ExpressionError",
+    "FigureError",
     "InfeasiblePathError",
     "MissingDependencyError",
     "ModelError",
@@ -367,6 +368,24 @@ class SimulationError(ZDControlError, RuntimeError):
 
     def __reduce__(self):
         return (type(self), (str(self), self.t, self.x))
+
+
+class FigureError(ZDControlError, RuntimeError):
+    """One of the paper's figures could not be made.
+
+    Raised by :func:`zdcontrol.paper.reproduce` (whether the figures run in
+    this process or in worker processes) when making a figure raises; the
+    message names the figure and the original error, which is kept as the
+    ``__cause__`` when the figure ran in this process.
+
+    Examples
+    --------
+    >>> import pickle
+    >>> err = FigureError("figure7 failed: ValueError: bad; rerun with --jobs 1")
+    >>> copy = pickle.loads(pickle.dumps(err))
+    >>> str(copy).startswith("figure7"), isinstance(copy, RuntimeError)
+    (True, True)
+    """
 
 
 class DivergenceError(SimulationError):

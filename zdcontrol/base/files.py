@@ -46,7 +46,7 @@ from ..exceptions import (
     UnsafeDirectoryError,
 )
 
-__all__ = ["MANIFEST", "OutputDirectory", "output_directory"]
+__all__ = ["MANIFEST", "OutputDirectory", "figure_bytes", "output_directory"]
 
 #: The manifest's name in every directory zdcontrol writes into.
 MANIFEST = ".zdcontrol-manifest.json"
@@ -495,9 +495,37 @@ class OutputDirectory:
             As :meth:`write_bytes`.
         """
         name = _check_file_name(name)
-        buffer = io.BytesIO()
-        figure.savefig(buffer, format=Path(name).suffix[1:] or "png", dpi=dpi)
-        return self.write_bytes(name, buffer.getvalue())
+        return self.write_bytes(name, figure_bytes(figure, name, dpi=dpi))
+
+
+def figure_bytes(figure, name: str, *, dpi: int = 110) -> bytes:
+    """A matplotlib figure rendered in the format of a file name's suffix.
+
+    What :meth:`OutputDirectory.save_figure` writes, for a figure drawn in one
+    process and written by another.
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+        The figure.
+    name : str
+        A file name ending in ``.png``, ``.pdf``, ``.svg``... (no suffix: PNG).
+    dpi : int, default 110
+        Resolution.
+
+    Returns
+    -------
+    bytes
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> figure_bytes(Figure(figsize=(1, 1)), "plot.png", dpi=20)[:4]
+    b'\\x89PNG'
+    """
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=Path(name).suffix[1:] or "png", dpi=dpi)
+    return buffer.getvalue()
 
 
 def _trusted(info: os.stat_result, data: bytes) -> tuple[dict | None, str | None]:

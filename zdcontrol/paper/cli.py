@@ -52,6 +52,16 @@ class _Parser(argparse.ArgumentParser):
         )
 
 
+def _jobs(text: str) -> int:
+    """``--jobs``: a positive integer."""
+    if not (text.isascii() and text.isdigit()) or int(text) < 1:
+        raise argparse.ArgumentTypeError(
+            f"--jobs must be a positive integer, got {text!r}; use 1 to make "
+            "the figures one after the other"
+        )
+    return int(text)
+
+
 def _checked_out(args: argparse.Namespace, names: list[str]) -> OutputDirectory:
     """The ``--out`` directory, every file checked before anything runs."""
     try:
@@ -66,7 +76,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
     figures = parse_figures(args.figures)
     out = _checked_out(args, output_files(figures))
     start = time.perf_counter()
-    results = reproduce(out, figures, args.quick, progress=sys.stdout)
+    results = reproduce(out, figures, args.quick, progress=sys.stdout, jobs=args.jobs)
     total = time.perf_counter() - start
     width = max(len(k) for k in results)
     print()
@@ -142,6 +152,17 @@ _COMMANDS = {
                     "action": "store_true",
                     "help": "shorter horizons and fewer runs (a quick check, "
                     "as in the tests)",
+                },
+            ),
+            (
+                "--jobs",
+                {
+                    "type": _jobs,
+                    "default": None,
+                    "metavar": "N",
+                    "help": "processes making the figures (default: the cores; "
+                    "1: one after the other in this process; the numbers "
+                    "are the same)",
                 },
             ),
             _FORCE,

@@ -25,6 +25,7 @@ from ..base.files import OutputDirectory, output_directory
 from .analysis import path_function
 
 __all__ = [
+    "DPI",
     "FIGURE_MAKERS",
     "figure_convergence",
     "figure_linear",
@@ -32,6 +33,10 @@ __all__ = [
     "figure_zgd",
     "save",
 ]
+
+#: Resolution of the written figures (the paper's figures are 14-15 in wide:
+#: 1260-1350 pixels).
+DPI = 90
 
 _ACTUAL = {"color": "tab:red", "lw": 1.4}
 _DESIRED = {"color": "tab:blue", "ls": "--", "lw": 1.4}
@@ -484,7 +489,7 @@ FIGURE_MAKERS = {
 
 
 def save(
-    fig: Figure, out: str | os.PathLike | OutputDirectory, name: str, dpi: int = 90
+    fig: Figure, out: str | os.PathLike | OutputDirectory, name: str, dpi: int = DPI
 ) -> Path:
     """Write a figure to a PNG file in a directory, through the safe writer.
 
@@ -498,8 +503,8 @@ def save(
         write).
     name : str
         The file name (``"figure3.png"``).
-    dpi : int, default 90
-        Resolution (the paper's figures are 14-15 in wide: 1260-1350 pixels).
+    dpi : int, default :data:`DPI`
+        Resolution.
 
     Returns
     -------

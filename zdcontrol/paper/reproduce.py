@@ -30,19 +30,39 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ..base.files import OutputDirectory
-from ..exceptions import ArgumentError, ArgumentTypeError, DBZWarning
+from ..base.files import OutputDirectory, figure_bytes
+from ..exceptions import ArgumentError, ArgumentTypeError, DBZWarning, FigureError
+from ..sim.execute import pool_context, quiet_worker
 from .analysis import ANALYSES, FigureAnalysis
-from .figures import FIGURE_MAKERS, save
+from .figures import DPI, FIGURE_MAKERS
 from .output import prepare_out
 from .report import WHY, errata, report_markdown, summary, variant_entry
 from .runner import BACKEND, FIGURE_RUNS
 from .scenarios import SCENARIOS, FigureScenario
 
-__all__ = ["FIGURES", "output_files", "parse_figures", "reproduce"]
+__all__ = [
+    "FIGURES",
+    "FIGURE_COST",
+    "default_jobs",
+    "output_files",
+    "parse_figures",
+    "reproduce",
+]
 
 #: The figures ``zdcontrol reproduce`` can make.
 FIGURES = tuple(int(k.removeprefix("figure")) for k in SCENARIOS)
+
+#: CPU seconds of each figure of a full run, one after the other in one
+#: process (core install, no numba): worker processes take the figures in
+#: decreasing order of this cost, so that the longest do not come last.
+FIGURE_COST = {
+    "figure3": 3.3,
+    "figure4": 2.7,
+    "figure5": 2.1,
+    "figure6": 1.4,
+    "figure7": 6.2,
+    "figure8": 7.7,
+}
 
 
 def _num(value):
@@ -190,6 +210,111 @@ def _figure_data(scenario, runs: dict, analysis: FigureAnalysis) -> dict:
     return data
 
 
+def default_jobs() -> int:
+    """The processes :func:`reproduce` uses by default: the cores it may use.
+
+    Returns
+    -------
+    int
+        The cores this process may run on (at least 1).
+
+    Examples
+    --------
+    >>> default_jobs() >= 1
+    True
+    """
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def _jobs(jobs) -> int:
+    """``jobs`` checked: None (the cores) or a positive integer."""
+    if jobs is None:
+        return default_jobs()
+    if isinstance(jobs, bool | np.bool_) or not isinstance(jobs, int | np.integer):
+        raise ArgumentTypeError(
+            f"jobs must be a positive integer or None, got {type(jobs).__name__} "
+            f"{jobs!r}"
+        )
+    if jobs < 1:
+        raise ArgumentError(
+            f"jobs must be at least 1, got {jobs}; use 1 to make the figures "
+            "one after the other in this process"
+        )
+    return int(jobs)
+
+
+def _entry(key: str, quick: bool) -> tuple[dict, bytes]:
+    """One figure: its ``results.json`` entry and its PNG."""
+    scenario = SCENARIOS[key].quick() if quick else SCENARIOS[key]
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DBZWarning)
+        runs = FIGURE_RUNS[key](scenario, quick)
+        analysis = ANALYSES[key](scenario, runs)
+    png = f"{key}.png"
+    drawn = FIGURE_MAKERS[key](_figure_data(scenario, runs, analysis))
+    data = figure_bytes(drawn, png, dpi=DPI)
+    entry = {
+        "title": scenario.title,
+        "in_paper": True,
+        "claim": scenario.claim,
+        "measured": analysis.measured,
+        "verdict": analysis.verdict,
+        "why": WHY[key](scenario, analysis),
+    }
+    if analysis.feasibility is not None:
+        entry["feasibility"] = analysis.feasibility
+    if analysis.variant is not None:
+        entry["feasible_variant"] = variant_entry(analysis.variant)
+    entry.update(
+        scenario=_scenario_dict(scenario, quick),
+        errata=errata(scenario),
+        png=png,
+        seconds=time.perf_counter() - t0,
+    )
+    entry["summary"] = summary(key, entry)
+    return _clean(entry), data
+
+
+def _made(job: tuple[str, bool]) -> tuple[str, dict, bytes]:
+    """:func:`_entry` for ``job = (key, quick)``, a failure naming the figure."""
+    key, quick = job
+    try:
+        return (key, *_entry(key, quick))
+    except Exception as exc:
+        raise FigureError(
+            f"{key} failed: {type(exc).__name__}: {exc}; run it alone with "
+            f"'zdcontrol reproduce --figures {key.removeprefix('figure')} --jobs 1' "
+            "to see the traceback"
+        ) from exc
+
+
+def _each_figure(keys: list[str], quick: bool, jobs: int, progress):
+    """``(key, entry, png)`` of every figure, as each one is finished.
+
+    With ``jobs > 1`` (and more than one figure), on a pool of that many
+    processes, the costliest figures first (:data:`FIGURE_COST`); leaving
+    (Ctrl-C, a failure) terminates the pool.
+    """
+    jobs = min(jobs, len(keys))
+    if jobs == 1:
+        for n, key in enumerate(keys, start=1):
+            if progress:
+                print(
+                    f"[{n}/{len(keys)}] {key}: {SCENARIOS[key].title} ...",
+                    file=progress,
+                )
+            yield _made((key, quick))
+        return
+    if progress:
+        print(f"making {len(keys)} figures on {jobs} processes ...", file=progress)
+    order = sorted(keys, key=lambda key: -FIGURE_COST[key])
+    with pool_context().Pool(jobs, initializer=quiet_worker) as pool:
+        yield from pool.imap_unordered(_made, [(key, quick) for key in order])
+
+
 def reproduce(
     out: str | os.PathLike | OutputDirectory = "zdcontrol-results",
     figures=None,
@@ -197,13 +322,16 @@ def reproduce(
     progress=None,
     *,
     overwrite: bool = False,
+    jobs: int | None = None,
 ) -> dict:
     """Run the paper's figures and write the PNGs, ``results.json``, ``report.md``.
 
     The files are written through
     :class:`~zdcontrol.base.files.OutputDirectory`: never through a link,
     never into a directory others can write into, and replacing only files
-    zdcontrol wrote there before (all checked before anything runs).
+    zdcontrol wrote there before (all checked before anything runs). The
+    figures are made on ``jobs`` processes; the numbers do not depend on how
+    many.
 
     Parameters
     ----------
@@ -215,10 +343,14 @@ def reproduce(
     quick : bool, default False
         Shorter horizons and fewer runs (see :meth:`FigureScenario.quick`).
     progress : file-like, optional
-        Where to print progress lines (default: none).
+        Where to print progress lines (default: none): one as each figure is
+        finished, with the time since the start.
     overwrite : bool, default False
         Replace files in ``out`` that zdcontrol did not write (``--force``
         on the command line).
+    jobs : int, optional
+        How many processes make the figures (default: :func:`default_jobs`,
+        the cores); 1 makes them one after the other in this process.
 
     Returns
     -------
@@ -228,9 +360,12 @@ def reproduce(
     Raises
     ------
     ArgumentError
-        For an unknown figure.
+        For an unknown figure, or ``jobs`` below 1.
     ArgumentTypeError
-        For figures that are not integers, or a ``quick`` that is not a bool.
+        For figures that are not integers, a ``quick`` that is not a bool or
+        a ``jobs`` that is not an integer.
+    FigureError
+        If making a figure raised (the message names the figure).
     OutputError
         If ``out`` cannot be created or written.
     OutputExistsError
@@ -260,46 +395,22 @@ def reproduce(
     figures = _figures(figures)
     if not isinstance(quick, bool | np.bool_):
         raise ArgumentTypeError(f"quick must be True or False, got {quick!r}")
+    jobs = _jobs(jobs)
     directory = prepare_out(out, output_files(figures), overwrite=overwrite)
-    results, start = {}, time.perf_counter()
-    for n, fig in enumerate(figures, start=1):
-        key = f"figure{fig}"
-        scenario = SCENARIOS[key].quick() if quick else SCENARIOS[key]
-        if progress:
-            print(f"[{n}/{len(figures)}] {key}: {scenario.title} ...", file=progress)
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DBZWarning)
-            runs = FIGURE_RUNS[key](scenario, quick)
-            analysis = ANALYSES[key](scenario, runs)
-        png = f"{key}.png"
-        save(FIGURE_MAKERS[key](_figure_data(scenario, runs, analysis)), directory, png)
-        entry = {
-            "title": scenario.title,
-            "in_paper": True,
-            "claim": scenario.claim,
-            "measured": analysis.measured,
-            "verdict": analysis.verdict,
-            "why": WHY[key](scenario, analysis),
-        }
-        if analysis.feasibility is not None:
-            entry["feasibility"] = analysis.feasibility
-        if analysis.variant is not None:
-            entry["feasible_variant"] = variant_entry(analysis.variant)
-        entry.update(
-            scenario=_scenario_dict(scenario, quick),
-            errata=errata(scenario),
-            png=png,
-            seconds=time.perf_counter() - t0,
-        )
-        entry["summary"] = summary(key, entry)
-        results[key] = _clean(entry)
+    keys = [f"figure{fig}" for fig in figures]
+    made, start = {}, time.perf_counter()
+    for key, entry, png in _each_figure(keys, bool(quick), jobs, progress):
+        directory.write_bytes(entry["png"], png)
+        made[key] = entry
         if progress:
             print(
-                f"      {entry['verdict']}: {entry['summary']} "
-                f"({entry['seconds']:.1f} s)",
+                f"  [{len(made)}/{len(keys)}] {key} {entry['verdict']}: "
+                f"{entry['summary']} ({entry['seconds']:.1f} s; "
+                f"{time.perf_counter() - start:.1f} s elapsed)",
                 file=progress,
+                flush=True,
             )
+    results = {key: made[key] for key in keys}
     seconds = time.perf_counter() - start
     directory.write_text("results.json", json.dumps(results, indent=2) + "\n")
     directory.write_text("report.md", report_markdown(results, quick, seconds, BACKEND))

@@ -29,7 +29,7 @@ from ..exceptions import ArgumentError
 from .backends.base import Backend, Chunk
 from .plan import RunPlan, is_client
 
-__all__ = ["Progress", "chunks", "execute"]
+__all__ = ["Progress", "chunks", "execute", "pool_context", "quiet_worker"]
 
 
 class Progress:
@@ -133,18 +133,38 @@ def work(backend: Backend, chunk: Chunk, post: Callable | None = None):
     return runs if post is None else post(runs, chunk)
 
 
-def _quiet_worker():
-    # Ctrl-C goes to the parent, which cancels the pending chunks; a worker
-    # that received it too would print its traceback
+def quiet_worker() -> None:
+    """Initialise a pool's worker process: Ctrl-C is left to the parent.
+
+    The parent cancels or terminates the pending work; a worker that received
+    the interrupt too would print its traceback.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _own_pool(n: int, nchunks: int) -> ProcessPoolExecutor:
-    context = None
+def pool_context() -> multiprocessing.context.BaseContext:
+    """The start method of zdcontrol's own process pools.
+
+    ``"fork"`` where the platform has it (the workers inherit the parent's
+    imports instead of paying for them again), else the platform's default.
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
+
+    Examples
+    --------
+    >>> pool_context().get_start_method() in ("fork", "spawn", "forkserver")
+    True
+    """
     if "fork" in multiprocessing.get_all_start_methods() and os.name != "nt":
-        context = multiprocessing.get_context("fork")
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context()
+
+
+def _own_pool(n: int, nchunks: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(
-        min(n, nchunks), mp_context=context, initializer=_quiet_worker
+        min(n, nchunks), mp_context=pool_context(), initializer=quiet_worker
     )
 
 
