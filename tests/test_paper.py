@@ -3,6 +3,7 @@ the paths, figure numbers against closed forms, the comparison study, the
 command line, and its separation from the toolbox."""
 
 import ast
+import importlib
 import math
 import sys
 import warnings
@@ -27,8 +28,11 @@ from zdcontrol.paper import (
     output_lower_bound,
     runner,
 )
-from zdcontrol.paper import cli as paper_cli
 from zdcontrol.plants import flexible_joint
+
+# The command line imports what a command needs when it runs: patch the
+# functions in their modules.
+reproduce_module = importlib.import_module("zdcontrol.paper.reproduce")
 
 PI = math.pi
 
@@ -269,7 +273,7 @@ def _fail_if_called(*args, **kwargs):
 
 
 def test_compare_checks_out_before_running(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(paper_cli, "run_comparison", _fail_if_called)
+    monkeypatch.setattr(comparison, "run_comparison", _fail_if_called)
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
     status = main(["compare", "--quick", "--out", str(blocker / "sub")])
@@ -280,7 +284,7 @@ def test_compare_checks_out_before_running(tmp_path, capsys, monkeypatch):
 
 
 def test_compare_without_pandas_says_so_before_running(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(paper_cli, "run_comparison", _fail_if_called)
+    monkeypatch.setattr(comparison, "run_comparison", _fail_if_called)
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now fails
     status = main(["compare", "--quick", "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip()
@@ -300,7 +304,8 @@ def test_cli_usage_errors_are_one_line_with_status_2(command, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("command", "target"), [("reproduce", "reproduce"), ("compare", "run_comparison")]
+    ("command", "target"),
+    [("reproduce", "reproduce"), ("compare", "run_comparison")],
 )
 def test_cli_failures_while_running_are_one_line_with_status_1(
     command, target, tmp_path, capsys, monkeypatch
@@ -308,7 +313,8 @@ def test_cli_failures_while_running_are_one_line_with_status_1(
     def fail(*args, **kwargs):
         raise zd.SimulationError("the solver stopped at t = 1; lower rtol")
 
-    monkeypatch.setattr(paper_cli, target, fail)
+    module = reproduce_module if command == "reproduce" else comparison
+    monkeypatch.setattr(module, target, fail)
     status = main([command, "--quick", "--out", str(tmp_path)])
     err = capsys.readouterr().err.strip()
     assert status == 1
@@ -373,6 +379,6 @@ def test_cli_interrupt_is_one_line_with_status_130(tmp_path, capsys, monkeypatch
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(paper_cli, "reproduce", interrupt)
+    monkeypatch.setattr(reproduce_module, "reproduce", interrupt)
     assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 130
     assert capsys.readouterr().err.strip() == "zdcontrol reproduce: interrupted"

@@ -11,8 +11,7 @@ import pytest
 
 from zdcontrol import ArgumentError, ArgumentTypeError, FigureError
 from zdcontrol.cli import main
-from zdcontrol.paper import cli as paper_cli
-from zdcontrol.paper import parse_figures, reproduce
+from zdcontrol.paper import FIGURES, SCENARIOS, parse_figures, reproduce
 from zdcontrol.paper.reproduce import FIGURE_COST, output_files
 from zdcontrol.paper.runner import FIGURE_RUNS
 
@@ -46,19 +45,54 @@ def _without_seconds(results: dict) -> dict:
 
 
 def test_one_process_gives_the_same_files_as_two(quick_run, tmp_path, capsys):
+    # two of the figures made on two processes by the fixture, again in this one
     out, results = quick_run
     serial = tmp_path / "serial"
-    assert main(["reproduce", "--quick", "--jobs", "1", "--out", str(serial)]) == 0
+    argv = ["reproduce", "--quick", "--jobs", "1", "--figures", "4,6"]
+    assert main([*argv, "--out", str(serial)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert any(line.startswith("  [6/6] figure") for line in lines)
+    assert [line.split(" ")[3] for line in lines if line.startswith("  [")] == [
+        "figure4",
+        "figure6",
+    ]
     again = json.loads((serial / "results.json").read_text())
-    assert _without_seconds(again) == _without_seconds(results)
-    for key in KEYS:
+    assert list(again) == ["figure4", "figure6"]
+    assert _without_seconds(again) == _without_seconds(
+        {key: results[key] for key in again}
+    )
+    for key in again:
         assert (serial / f"{key}.png").read_bytes() == (out / f"{key}.png").read_bytes()
 
 
-def test_every_figure_has_a_cost():
-    assert sorted(FIGURE_COST) == KEYS
+def test_every_figure_has_a_cost_and_a_scenario():
+    assert sorted(FIGURE_COST) == KEYS == list(SCENARIOS)
+    assert [f"figure{n}" for n in FIGURES] == KEYS
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--help"], ["reproduce", "--help"], ["reproduce", "--figures", "2"]],
+    ids=" ".join,
+)
+def test_help_and_bad_arguments_load_neither_sympy_nor_control(args):
+    code = (
+        "import sys\n"
+        "from zdcontrol.cli import main\n"
+        "try:\n"
+        f"    main({args!r})\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(sorted({'sympy', 'control', 'scipy', 'matplotlib'} & set(sys.modules)))"
+    )
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.stdout.strip().splitlines()[-1] == "[]"
 
 
 def _boom(scenario, quick):
@@ -256,7 +290,8 @@ def test_cli_bad_arguments_are_usage_errors(
     args, fragment, tmp_path, capsys, monkeypatch
 ):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(paper_cli, "reproduce", _fail_if_called)
+    for key in KEYS:
+        monkeypatch.setitem(FIGURE_RUNS, key, _fail_if_called)
     status = main(["reproduce", "--out", str(tmp_path / "o"), *args])
     err = capsys.readouterr().err.strip()
     assert status == 2

@@ -18,9 +18,9 @@ python-control, sympy nor the optional extras until a name needs them.
 
 from __future__ import annotations
 
-import importlib
-from difflib import get_close_matches
 from typing import TYPE_CHECKING
+
+from .base.namespace import lazy_namespace, type_checking_homes
 
 if TYPE_CHECKING:
     from . import digital as digital
@@ -220,76 +220,11 @@ __all__ = [
 ]
 
 
-def _where() -> tuple[dict[str, str], tuple[str, ...]]:
-    """Where each public name lives, read from the ``if TYPE_CHECKING:`` imports.
-
-    Those imports are the one list of the namespace: type checkers read them
-    as imports, and this reads them (from this module's source, as the test
-    of the layers does) so that :func:`__getattr__` imports a name from its
-    module the first time it is used.
-    """
-    import ast
-    from pathlib import Path
-
-    tree = ast.parse(Path(__file__).read_text(encoding="utf-8"))
-    guard = next(
-        node
-        for node in tree.body
-        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING"
-    )
-    imports = [node for node in guard.body if isinstance(node, ast.ImportFrom)]
-    home = {
-        a.asname or a.name: "." + node.module
-        for node in imports
-        if node.module is not None
-        for a in node.names
-    }
-    subpackages = [
-        a.name for node in imports if node.module is None for a in node.names
-    ]
-    return home, tuple(subpackages)
-
-
 # Where each public name lives, relative to this package, and the subpackages
 # reachable as attributes (``zd.plants``, ``zd.paper``, ``zd.digital``).
-_HOME, _SUBPACKAGES = _where()
-
+_HOME, _SUBPACKAGES = type_checking_homes(__file__)
 
 # Hidden from type checkers, which see the names through the imports above and
 # so still report a misspelled ``zd.name``.
 if not TYPE_CHECKING:
-
-    def __getattr__(name: str) -> object:
-        """Import a public name, or a subpackage, the first time it is used."""
-        if name in _HOME:
-            value = getattr(importlib.import_module(_HOME[name], __name__), name)
-        elif name in _SUBPACKAGES:
-            value = importlib.import_module(f".{name}", __name__)
-        else:
-            raise _unknown(name)
-        globals()[name] = value
-        return value
-
-
-def __dir__() -> list[str]:
-    """The public names (``__all__``), the subpackages and the module's own."""
-    return sorted({*globals(), *__all__, *_SUBPACKAGES})
-
-
-def _unknown(name: str) -> AttributeError:
-    """The error for a name zdcontrol does not have, with the close matches."""
-    from .exceptions import UnknownNameError
-
-    # A dunder is a protocol probe (``__wrapped__``, ...), never a misspelling.
-    dunder = name.startswith("__") and name.endswith("__")
-    close = [] if dunder else get_close_matches(name, [*__all__, *_SUBPACKAGES], n=3)
-    if close:
-        *most, last = (repr(c) for c in close)
-        hint = f"did you mean {', '.join(most) + ' or ' if most else ''}{last}?"
-    else:
-        hint = "dir(zdcontrol) lists the public names"
-    return UnknownNameError(
-        f"module {__name__!r} has no attribute {name!r}; {hint}",
-        name=name,
-        obj=None,
-    )
+    __getattr__, __dir__ = lazy_namespace(__name__, _HOME, _SUBPACKAGES, __all__)

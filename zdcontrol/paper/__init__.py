@@ -22,34 +22,45 @@ never imports this package), as python-control keeps ``flatsys`` and
   :func:`arm_controllers`, :func:`arm_scenarios`, :func:`run_comparison`),
   behind ``zdcontrol compare``;
 - :mod:`.cli`: the ``zdcontrol`` command line.
+
+Importing the package is cheap: a name is imported from its module the first
+time it is used (:pep:`562`), so that ``zdcontrol --help`` and a bad argument
+are answered before sympy and python-control are loaded.
 """
 
-from .analysis import FigureAnalysis
-from .comparison import (
-    ETA,
-    LAMBDA,
-    arm_controllers,
-    arm_scenarios,
-    default_controllers,
-    default_scenarios,
-    run_comparison,
-)
-from .feasibility import (
-    feasibility,
-    infeasible_intervals,
-    output_lower_bound,
-    path_function,
-)
-from .reproduce import FIGURES, parse_figures, reproduce
-from .runner import Run, run_controller
-from .scenarios import (
-    PATHS,
-    SCENARIOS,
-    ControllerSpec,
-    FigureScenario,
-    SolverSettings,
-    feasible_variant,
-)
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..base.namespace import lazy_namespace, type_checking_homes
+
+if TYPE_CHECKING:
+    from .analysis import FigureAnalysis
+    from .comparison import (
+        ETA,
+        LAMBDA,
+        arm_controllers,
+        arm_scenarios,
+        default_controllers,
+        default_scenarios,
+        run_comparison,
+    )
+    from .feasibility import (
+        feasibility,
+        infeasible_intervals,
+        output_lower_bound,
+        path_function,
+    )
+    from .reproduce import FIGURES, parse_figures, reproduce
+    from .runner import Run, run_controller
+    from .scenarios import (
+        PATHS,
+        SCENARIOS,
+        ControllerSpec,
+        FigureScenario,
+        SolverSettings,
+        feasible_variant,
+    )
 
 __all__ = [
     "ETA",
@@ -76,3 +87,10 @@ __all__ = [
     "run_comparison",
     "run_controller",
 ]
+
+
+# The names' modules, read from the ``if TYPE_CHECKING:`` imports above.
+_HOME, _SUBPACKAGES = type_checking_homes(__file__)
+
+if not TYPE_CHECKING:
+    __getattr__, __dir__ = lazy_namespace(__name__, _HOME, _SUBPACKAGES, __all__)

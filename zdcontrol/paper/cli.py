@@ -11,14 +11,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, NoReturn
 
 from ..base.files import OutputDirectory
 from ..exceptions import ArgumentError, ZDControlError
-from ..sim.simulate import BACKENDS
-from .comparison import comparison_files, run_comparison
-from .reproduce import output_files, parse_figures, reproduce
+from .selection import output_files, parse_figures
 
 __all__ = ["EXIT_CODES", "EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
 
@@ -75,6 +73,8 @@ def _checked_out(args: argparse.Namespace, names: list[str]) -> OutputDirectory:
 def _run_reproduce(args: argparse.Namespace) -> int:
     figures = parse_figures(args.figures)
     out = _checked_out(args, output_files(figures))
+    from .reproduce import reproduce
+
     start = time.perf_counter()
     results = reproduce(out, figures, args.quick, progress=sys.stdout, jobs=args.jobs)
     total = time.perf_counter() - start
@@ -91,6 +91,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
 
 def _run_compare(args: argparse.Namespace) -> int:
     from ..analysis.study import _pandas, markdown_table
+    from .comparison import comparison_files, run_comparison
 
     out = _checked_out(args, comparison_files(args.quick))
     _pandas()  # the tables need pandas: say so before anything is simulated
@@ -103,6 +104,22 @@ def _run_compare(args: argparse.Namespace) -> int:
         "arm_comparison.csv and PNGs"
     )
     return EXIT_OK
+
+
+class _Backends:
+    """The simulation backends, imported when ``--backend`` is checked or
+    shown (not before: the simulation layer imports python-control)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from ..sim.plan import BACKENDS
+
+        return BACKENDS
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
 
 
 class _Command(NamedTuple):
@@ -184,8 +201,9 @@ _COMMANDS = {
                 "--backend",
                 {
                     "default": "auto",
-                    "choices": BACKENDS,
-                    "help": "simulation backend (default: %(default)s)",
+                    "choices": _Backends(),
+                    "metavar": "NAME",
+                    "help": "simulation backend: %(choices)s (default: %(default)s)",
                 },
             ),
             _FORCE,

@@ -26,7 +26,6 @@ import math
 import os
 import time
 import warnings
-from collections.abc import Iterable
 
 import numpy as np
 
@@ -39,6 +38,13 @@ from .output import prepare_out
 from .report import WHY, errata, report_markdown, summary, variant_entry
 from .runner import BACKEND, FIGURE_RUNS
 from .scenarios import SCENARIOS, FigureScenario
+from .selection import (
+    FIGURE_COST,
+    FIGURES,
+    checked_figures,
+    output_files,
+    parse_figures,
+)
 
 __all__ = [
     "FIGURES",
@@ -48,21 +54,6 @@ __all__ = [
     "parse_figures",
     "reproduce",
 ]
-
-#: The figures ``zdcontrol reproduce`` can make.
-FIGURES = tuple(int(k.removeprefix("figure")) for k in SCENARIOS)
-
-#: CPU seconds of each figure of a full run, one after the other in one
-#: process (core install, no numba): worker processes take the figures in
-#: decreasing order of this cost, so that the longest do not come last.
-FIGURE_COST = {
-    "figure3": 3.3,
-    "figure4": 2.7,
-    "figure5": 2.1,
-    "figure6": 1.4,
-    "figure7": 6.2,
-    "figure8": 7.7,
-}
 
 
 def _num(value):
@@ -113,92 +104,6 @@ def _scenario_dict(scenario: FigureScenario, quick: bool) -> dict:
         "quick": quick,
         "reasons": dict(scenario.reasons),
     }
-
-
-def parse_figures(text: str | None) -> list[int]:
-    """Parse ``--figures`` (``"3,4,8"``); None means all.
-
-    Parameters
-    ----------
-    text : str or None
-        Comma-separated figure numbers.
-
-    Returns
-    -------
-    list of int
-        Sorted, without duplicates.
-
-    Raises
-    ------
-    ArgumentError
-        For anything that is not one of the figures 3-8.
-
-    Examples
-    --------
-    >>> parse_figures("8, 3,3")
-    [3, 8]
-    """
-    if text is None:
-        return list(FIGURES)
-    if not isinstance(text, str):
-        raise ArgumentTypeError(
-            f"figures must be a str such as '3,4,8', got {type(text).__name__}"
-        )
-    out = set()
-    for item in text.split(","):
-        item = item.strip().removeprefix("figure")
-        # ASCII digits only: '²' and '３' pass str.isdigit()
-        if not (item.isascii() and item.isdigit()) or int(item) not in FIGURES:
-            raise ArgumentError(
-                f"unknown figure {item!r}; choose from {', '.join(map(str, FIGURES))}"
-            )
-        out.add(int(item))
-    return sorted(out)
-
-
-def _figures(figures) -> list[int]:
-    """The figures to make: None (all), a str for :func:`parse_figures`, or
-    integers."""
-    if figures is None or isinstance(figures, str):
-        return parse_figures(figures)
-    if not isinstance(figures, Iterable):
-        raise ArgumentTypeError(
-            f"figures must be a list of figure numbers, got {type(figures).__name__}"
-        )
-    figures = list(figures)
-    for fig in figures:
-        if isinstance(fig, bool | np.bool_) or not isinstance(fig, int | np.integer):
-            raise ArgumentTypeError(
-                f"figures must be integers from {list(FIGURES)}, got "
-                f"{type(fig).__name__} {fig!r}"
-            )
-    unknown = sorted({int(f) for f in figures} - set(FIGURES))
-    if unknown:
-        raise ArgumentError(f"unknown figure(s) {unknown}; choose from {list(FIGURES)}")
-    return sorted({int(f) for f in figures})
-
-
-def output_files(figures) -> list[str]:
-    """The files :func:`reproduce` writes for ``figures``.
-
-    Parameters
-    ----------
-    figures : iterable of int or str, optional
-        As for :func:`reproduce`.
-
-    Returns
-    -------
-    list of str
-
-    Examples
-    --------
-    >>> output_files([3, 8])
-    ['figure3.png', 'figure8.png', 'results.json', 'report.md']
-    """
-    return [f"figure{fig}.png" for fig in _figures(figures)] + [
-        "results.json",
-        "report.md",
-    ]
 
 
 def _figure_data(scenario, runs: dict, analysis: FigureAnalysis) -> dict:
@@ -392,7 +297,7 @@ def reproduce(
     ...
     zdcontrol.exceptions.ArgumentError: unknown figure(s) [9]; choose from [3, ...]
     """
-    figures = _figures(figures)
+    figures = checked_figures(figures)
     if not isinstance(quick, bool | np.bool_):
         raise ArgumentTypeError(f"quick must be True or False, got {quick!r}")
     jobs = _jobs(jobs)
