@@ -31,7 +31,7 @@ from .feasibility import (
     output_lower_bound,
     path_function,
 )
-from .runner import Run
+from .runner import BDF_CHECK_TOLERANCES, Run
 from .scenarios import ControllerSpec, FigureScenario
 
 __all__ = [
@@ -503,6 +503,8 @@ def analyse_zgd(scenario: FigureScenario, runs: dict) -> FigureAnalysis:
         numbers["bdf_check"] = {
             "status": runs["bdf"].status,
             "t_stop": runs["bdf"].t_stop,
+            "rtol": BDF_CHECK_TOLERANCES[0],
+            "atol": BDF_CHECK_TOLERANCES[1],
         }
     sweep = {k: _zgd_numbers(r, scenario, feas) for k, r in runs["sweep"].items()}
     variant, vrun = runs["variant_scenario"], runs["variant"]

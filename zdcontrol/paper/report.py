@@ -225,8 +225,9 @@ def why_zgd(scenario: FigureScenario, analysis: FigureAnalysis) -> str:
         if "bdf_check" in numbers:
             bdf = numbers["bdf_check"]
             why += (
-                f" BDF (implicit, analytic Jacobian) gives the same: {bdf['status']} "
-                f"at t = {bdf['t_stop']:.3g} s, so this is the loop, not the solver."
+                " BDF (implicit, analytic Jacobian, rtol "
+                f"{bdf['rtol']:g}) gives the same: {bdf['status']} at "
+                f"t = {bdf['t_stop']:.3g} s, so this is the loop, not the solver."
             )
         if res is not None:
             why += (

@@ -25,15 +25,16 @@ __all__ = [
 FIGURES = (3, 4, 5, 6, 7, 8)
 
 #: CPU seconds of each figure of a full run, one after the other in one
-#: process (core install, no numba): worker processes take the figures in
-#: decreasing order of this cost, so that the longest do not come last.
+#: process (core install, no numba; measured, approximate): worker processes
+#: take the figures in decreasing order of this cost, so that the longest do
+#: not come last. Only the order matters.
 FIGURE_COST = {
     "figure3": 3.3,
     "figure4": 2.7,
     "figure5": 2.1,
     "figure6": 1.4,
-    "figure7": 6.2,
-    "figure8": 7.7,
+    "figure7": 5.7,
+    "figure8": 6.5,
 }
 
 
