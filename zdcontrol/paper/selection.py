@@ -90,7 +90,7 @@ def checked_figures(figures) -> list[int]:
     Returns
     -------
     list of int
-        Sorted, without duplicates.
+        As :func:`parse_figures` returns them.
 
     Raises
     ------
