@@ -101,6 +101,10 @@ class Scenario:
         only).
     delay : {0, 1}, default 0
         One-sample computation delay (sampled-data runs only).
+    initial_state : mapping of str to float, optional
+        The loop's initial state by name (plant states, e.g. a robot's joint
+        positions; see :func:`~zdcontrol.initial_state`); default zeros
+        (continuous runs only).
 
     Raises
     ------
@@ -165,6 +169,7 @@ class Scenario:
     measured: Sequence[str] | None = None
     observer: bool = False
     delay: int = 0
+    initial_state: Mapping[str, float] | None = None
 
     def __post_init__(self):
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
@@ -193,6 +198,15 @@ class Scenario:
             )
         if not (math.isfinite(self.t_final) and self.t_final > 0):
             raise ModelError(f"scenario {self.name}: t_final must be > 0")
+        if self.t_transient is not None and not (
+            isinstance(self.t_transient, numbers.Real)
+            and 0 <= self.t_transient <= self.t_final
+        ):
+            raise ModelError(
+                f"scenario {self.name}: the metrics window [t_transient, t_final] "
+                f"must lie in the run, got t_transient = {self.t_transient!r} for "
+                f"t_final = {self.t_final}; choose 0 <= t_transient <= t_final"
+            )
         if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ModelError(f"scenario {self.name}: noise_std must be >= 0")
         if self.saturation is not None and not self.saturation > 0:
@@ -201,6 +215,13 @@ class Scenario:
 
     def _check_sampling(self) -> None:
         where = f"scenario {self.name}"
+        if self.initial_state is not None and not isinstance(
+            self.initial_state, Mapping
+        ):
+            raise ArgumentTypeError(
+                f"{where}: initial_state must map state names to values, got "
+                f"{type(self.initial_state).__name__}"
+            )
         if self.measured is not None:
             if isinstance(self.measured, str) or not all(
                 isinstance(m, str) for m in self.measured
@@ -225,6 +246,11 @@ class Scenario:
                     "give sample_time too (or drop them)"
                 )
             return
+        if self.initial_state is not None:
+            raise ArgumentError(
+                f"{where}: initial_state is for continuous runs; a sampled-data run "
+                "starts at zero (drop initial_state or sample_time)"
+            )
         check_real(self.sample_time, f"{where}: sample_time", low=0.0, low_open=True)
         check_choice(self.hold, f"{where}: hold", METHODS)
         if self.encoder_counts is not None:

@@ -44,10 +44,11 @@ from ..exceptions import (
     ArgumentTypeError,
     ModelError,
 )
-from ..model.affine import AffineSystem
+from ..model.base import Model
 from ..sim.hybrid import simulate_sampled
 from ..sim.options import Method
 from ..sim.simulate import simulate
+from .checks import check_study
 from .metrics import tracking_metrics
 from .plots import overlay_plot
 from .scenarios import Scenario, _check_scenario, _inputs, _reference_order
@@ -185,6 +186,7 @@ def _run(plant, controller, scenario, samples_per_second, bound, backend, solver
         loop,
         timepts,
         inputs=_inputs(loop, scenario, timepts),
+        X0=None if scenario.initial_state is None else dict(scenario.initial_state),
         divergence_bound=bound,
         backend=backend,
         method=solver[0],
@@ -269,7 +271,7 @@ def _metrics(resp, scenario: Scenario, tol: float, plant) -> dict:
 def compare(
     controllers: Mapping[str, ct.InputOutputSystem],
     scenarios: Sequence[Scenario],
-    plant: AffineSystem,
+    plant: Model,
     *,
     samples_per_second: float = 100.0,
     tol: float = 1e-3,
@@ -292,8 +294,9 @@ def compare(
         :func:`~zdcontrol.closed_loop`).
     scenarios : sequence of Scenario
         The test conditions.
-    plant : AffineSystem
-        The nonlinear plant.
+    plant : Model
+        The nonlinear plant (an :class:`~zdcontrol.AffineSystem`, a robot
+        from :func:`~zdcontrol.plants.from_urdf`...).
     samples_per_second : float, default 100.0
         Output sampling rate (the solver's steps are adaptive).
     tol : float, default 1e-3
@@ -359,6 +362,10 @@ def compare(
     ------
     ImportError
         If pandas is not installed.
+    ArgumentTypeError, ArgumentError
+        If ``controllers`` is not a non-empty dict of name to block,
+        ``scenarios`` a non-empty list of Scenario, ``plant`` a model,
+        ``samples_per_second`` a real number > 0 or ``responses`` a dict.
     ModelError
         If a controller cannot be wired to the plant, or a scenario does not
         fit it: a number of paths other than the plant's outputs, of
@@ -387,7 +394,9 @@ def compare(
     (['controller', 'scenario', 'status', 't_end'], ['ok'])
     """
     pd = _pandas()
-    scenarios = list(scenarios)
+    controllers, scenarios, samples_per_second = check_study(
+        controllers, scenarios, plant, samples_per_second, responses, Scenario
+    )
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ModelError(f"scenario names must be distinct, got {names}")
