@@ -11,14 +11,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple, NoReturn
 
 from ..base.files import OutputDirectory
 from ..exceptions import ArgumentError, ZDControlError
-from ..sim.simulate import BACKENDS
-from .comparison import comparison_files, run_comparison
-from .reproduce import output_files, parse_figures, reproduce
+from .selection import output_files, parse_figures
 
 __all__ = ["EXIT_CODES", "EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "main"]
 
@@ -52,6 +50,16 @@ class _Parser(argparse.ArgumentParser):
         )
 
 
+def _jobs(text: str) -> int:
+    """``--jobs``: a positive integer."""
+    if not (text.isascii() and text.isdigit()) or int(text) < 1:
+        raise argparse.ArgumentTypeError(
+            f"--jobs must be a positive integer, got {text!r}; use 1 to make "
+            "the figures one after the other"
+        )
+    return int(text)
+
+
 def _checked_out(args: argparse.Namespace, names: list[str]) -> OutputDirectory:
     """The ``--out`` directory, every file checked before anything runs."""
     try:
@@ -65,8 +73,10 @@ def _checked_out(args: argparse.Namespace, names: list[str]) -> OutputDirectory:
 def _run_reproduce(args: argparse.Namespace) -> int:
     figures = parse_figures(args.figures)
     out = _checked_out(args, output_files(figures))
+    from .reproduce import reproduce
+
     start = time.perf_counter()
-    results = reproduce(out, figures, args.quick, progress=sys.stdout)
+    results = reproduce(out, figures, args.quick, progress=sys.stdout, jobs=args.jobs)
     total = time.perf_counter() - start
     width = max(len(k) for k in results)
     print()
@@ -81,6 +91,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
 
 def _run_compare(args: argparse.Namespace) -> int:
     from ..analysis.study import _pandas, markdown_table
+    from .comparison import comparison_files, run_comparison
 
     out = _checked_out(args, comparison_files(args.quick))
     _pandas()  # the tables need pandas: say so before anything is simulated
@@ -93,6 +104,22 @@ def _run_compare(args: argparse.Namespace) -> int:
         "arm_comparison.csv and PNGs"
     )
     return EXIT_OK
+
+
+class _Backends:
+    """The simulation backends, imported when ``--backend`` is checked or
+    shown (not before: the simulation layer imports python-control)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from ..sim.plan import BACKENDS
+
+        return BACKENDS
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
 
 
 class _Command(NamedTuple):
@@ -144,6 +171,17 @@ _COMMANDS = {
                     "as in the tests)",
                 },
             ),
+            (
+                "--jobs",
+                {
+                    "type": _jobs,
+                    "default": None,
+                    "metavar": "N",
+                    "help": "processes making the figures (default: the cores; "
+                    "1: one after the other in this process; the numbers "
+                    "are the same)",
+                },
+            ),
             _FORCE,
         ),
         run=_run_reproduce,
@@ -163,8 +201,9 @@ _COMMANDS = {
                 "--backend",
                 {
                     "default": "auto",
-                    "choices": BACKENDS,
-                    "help": "simulation backend (default: %(default)s)",
+                    "choices": _Backends(),
+                    "metavar": "NAME",
+                    "help": "simulation backend: %(choices)s (default: %(default)s)",
                 },
             ),
             _FORCE,
