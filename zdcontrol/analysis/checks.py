@@ -242,6 +242,8 @@ def check_rise_limits(rise_limits) -> tuple[float, float]:
     Returns
     -------
     tuple of float
+        ``(low, high)``, the fractions of the final value between which the
+        rise time is measured.
 
     Raises
     ------
@@ -334,6 +336,7 @@ def check_size(value, name: str) -> tuple[float, float]:
     Returns
     -------
     tuple of float
+        ``(width, height)`` in inches, as matplotlib's ``figsize`` takes it.
 
     Raises
     ------

@@ -81,6 +81,8 @@ def expansion_size(expr: sp.Expr, cap: int = EXPAND_TERMS) -> int:
     Returns
     -------
     int
+        At least the number of terms of ``sympy.expand(expr)``, or
+        ``cap + 1`` when that is more than ``cap``.
 
     Examples
     --------
@@ -137,6 +139,7 @@ def derivative_size(
     Returns
     -------
     int
+        The estimated node count, at most ``cap + 1`` (read: too large).
 
     Examples
     --------
