@@ -141,6 +141,7 @@ def check_sequence_of(value, name: str, kind: type, described: str) -> list:
     Returns
     -------
     list
+        The items, in their order.
 
     Raises
     ------

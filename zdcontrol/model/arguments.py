@@ -77,6 +77,8 @@ def as_sequence(items, what: str) -> list:
     Returns
     -------
     list
+        A new list of the entries (a sympy matrix read row by row, a 2-D
+        array as its rows).
 
     Raises
     ------
