@@ -127,6 +127,17 @@ def test_the_task_space_study_follows_the_closed_form():
     assert np.max(np.abs(payload[2])) > 1e-3  # the hand sags under 1 kg
 
 
+def test_the_regularized_zd_holds_the_panda_in_task_space():
+    # before the torque-space laws damped the self-motion, these runs diverged
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", zd.FallbackWarning)
+        table = zd.panda_study("task", controllers=["RZD"], t_final=1.0)
+    assert table.status.tolist() == ["ok"] * 4
+    error = table.set_index("scenario")["max_error"]
+    # epsilon = 1e-3 lets the hand off by eps (A A^T + eps I)^-1 drift: < 1 mm
+    assert error["hold"] < 1e-3 and error["path"] < 1e-3
+
+
 def test_a_payload_adds_its_weight_to_the_gravity_torque():
     arm = panda_model()
     heavy = arm.with_params({"payload": 1.5})

@@ -208,9 +208,10 @@ def gradient_law(design, terms: Terms, algebra, *, eta, gd=False, integral=False
             J + integral_sum(o, [xi])
             for o, J, xi in zip(design.outputs, Js, xis, strict=True)
         ]
-    du = _gradient(terms, algebra, eta, algebra.column(u), algebra.column(Js))
+    state = algebra.column(u)
+    du = _gradient(terms, algebra, eta, state, algebra.column(Js))
     return LawValue(
-        command=tuple(u),
+        command=tuple(algebra.entries(algebra.command(terms.A, state))),
         dynamics=(*algebra.entries(du), *(_errors(terms) if integral else ())),
     )
 
@@ -277,7 +278,7 @@ def zg_law(design, terms: Terms, algebra, *, eta, delta):
     w = algebra.apply(smooth_weight, algebra.gram_det(A) / d2 ** len(design.outputs))
     u = w * algebra.damped_solve(A, -J, (1 - w) * d2) + (1 - w) * v
     return LawValue(
-        command=tuple(algebra.entries(u)),
+        command=tuple(algebra.entries(algebra.command(A, u))),
         dynamics=tuple(algebra.entries(_gradient(terms, algebra, eta, v, J))),
     )
 
@@ -299,4 +300,6 @@ def regularized_law(design, terms: Terms, algebra, *, epsilon):
     """
     J = algebra.column(residual(design.outputs, terms))
     u = -algebra.damped_solve(terms.A, J, algebra.number(epsilon))
-    return LawValue(command=tuple(algebra.entries(u)), dynamics=())
+    return LawValue(
+        command=tuple(algebra.entries(algebra.command(terms.A, u))), dynamics=()
+    )

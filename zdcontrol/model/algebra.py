@@ -91,6 +91,15 @@ class Algebra:
         """``A^T v``."""
         return A.T * v
 
+    def command(self, A, u) -> Any:
+        """The command of a torque-space law (ZGD, GD, ZG, regularized ZD).
+
+        ``u`` itself; a model whose ``A`` has a null space it acts on (a
+        redundant robot's self-motion) overrides it with a command that ``A``
+        maps to the same output acceleration.
+        """
+        return u
+
     def apply(self, build, value) -> Any:
         """``build(value)``, where ``build`` makes a sympy expression of one.
 

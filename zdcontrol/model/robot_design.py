@@ -18,8 +18,9 @@ three things it gives them beyond the numbers of its design terms:
   :meth:`~zdcontrol.model.robot.RobotModel.inverse_dynamics`,
   ``redundancy="acceleration"``). The damped solves of the regularized and
   ZG laws and the gradient of ZGD and GD are the laws' own, on the matrix
-  ``A`` (torque space; they leave the self-motion of a redundant arm to the
-  plant);
+  ``A`` (torque space); their command goes through
+  :meth:`RobotAlgebra.command`, which adds the torque in the null space of
+  ``A`` that damps the self-motion of a redundant arm at the same rate;
 - :func:`decoupling_case`, the Case of ``A`` from the physics;
 - :class:`RobotDesignInterface`, the base of
   :class:`~zdcontrol.model.robot.RobotModel` that answers the design core:
@@ -129,6 +130,48 @@ class RobotAlgebra(NumericAlgebra):
             return model.exact_torque(A.state, acceleration)
         except SingularityError:
             return np.linalg.lstsq(A.matrix, b, rcond=None)[0]
+
+    def command(self, A, u) -> np.ndarray:
+        """A torque-space law's command with the self-motion damped.
+
+        On a redundant arm with a frame output, ``u`` plus the torque in the
+        null space of ``A`` that makes the joint acceleration's null-space
+        part ``-(I - J^+ J) k v`` with ``k = model.null_damping``, as the
+        exact solve's (:meth:`solve`): ``A`` maps ``u`` and the command to
+        the same output acceleration, so the law's output equations and its
+        own states are unchanged; only the zero dynamics (the self-motion)
+        are damped. Else ``u``.
+
+        Parameters
+        ----------
+        A : RobotDecoupling or array_like
+            From :meth:`RobotModel.design_values`; a plain matrix keeps
+            ``u``.
+        u : numpy.ndarray
+            One torque per joint.
+
+        Returns
+        -------
+        numpy.ndarray
+
+        Examples
+        --------
+        >>> import numpy as np, zdcontrol as zd
+        >>> panda = zd.plants.from_urdf(
+        ...     zd.plants.example_urdf("panda"), frame="panda_link8",
+        ...     joints=[f"panda_joint{k}" for k in range(1, 8)])
+        >>> x = panda.state(None, [0.3] * 7)
+        >>> _, _, drift, A = panda.design_values(x, (2, 2, 2))
+        >>> u = np.ones(7)
+        >>> damped = RobotAlgebra(panda).command(A, u)
+        >>> bool(np.allclose(np.asarray(A) @ damped, np.asarray(A) @ u))
+        True
+        """
+        u = np.asarray(u, dtype=float)
+        if not isinstance(A, RobotDecoupling):
+            return u
+        model = self.model
+        return model._damp_self_motion(A.state, u, model.null_damping)
 
 
 def decoupling_case(model) -> tuple[int, str] | None:

@@ -28,13 +28,34 @@ from ..exceptions import (
 from .robot_coordinates import RobotCoordinates
 from .robot_records import DecouplingConditioning, DesignTerms, FrameKinematics
 
-__all__ = ["REDUNDANCY", "PinocchioDynamics"]
+__all__ = ["REDUNDANCY", "PinocchioDynamics", "rank_tolerance"]
 
 #: The solutions of the task-space ZD equation of a redundant arm
 #: (see :meth:`~zdcontrol.model.robot.RobotModel.inverse_dynamics`).
 REDUNDANCY = ("acceleration", "torque")
 
 _EPS = float(np.finfo(float).eps)
+
+
+def rank_tolerance(A: np.ndarray) -> float:
+    """The singular value of ``A`` (``p x m``) at or below which it counts as zero.
+
+    ``sqrt(p eps) ||A||_F``, relative to ``A``'s own size (the same arm in
+    other units reads the same): about ``2.6e-8 ||A||_F`` for a frame's
+    three outputs. Below it the solve of ``A A^T`` (condition number
+    ``sigma_max^2 / sigma_min^2``) keeps no digit of a fraction ``p eps``
+    of its trace, which is where the exact solve refuses (a Cholesky pivot
+    at most ``p eps`` times the trace of ``A A^T``; a pivot bounds
+    ``sigma_min`` from above, so every refused state reads as rank
+    deficient).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(float(rank_tolerance(np.eye(3)) / np.sqrt(np.finfo(float).eps)), 9)
+    3.0
+    """
+    return math.sqrt(A.shape[0] * _EPS) * float(np.linalg.norm(A))
 
 
 class PinocchioDynamics(RobotCoordinates):
@@ -185,6 +206,29 @@ class PinocchioDynamics(RobotCoordinates):
             return self._minimum_norm(A, rhs, x)
         base = -k * (pin.crba(model, data, q) @ v)
         return self._minimum_norm(A, rhs + k * kinematics.velocity, x) + base
+
+    def _damp_self_motion(self, x, u: np.ndarray, k: float) -> np.ndarray:
+        """``u`` with the self-motion of a redundant arm damped at the rate ``k``.
+
+        With ``a`` the joint acceleration ``u`` gives (ABA) and ``P`` the
+        orthogonal projector onto the null space of the frame Jacobian
+        ``J`` (from its SVD, rank by :func:`rank_tolerance`), the torque of
+        the acceleration ``a - P (a + k v)``: its null-space part is ``-P k
+        v`` (the ZD law's, ``redundancy="acceleration"``), its frame part
+        ``J a`` unchanged, so ``A`` maps both torques to the same output
+        acceleration. Joint outputs and non-redundant arms keep ``u``.
+        """
+        if self._frame_id is None or self.nv <= 3:
+            return u
+        kinematics = self._kinematics(x)
+        J = kinematics.jacobian
+        _, sigma, vt = np.linalg.svd(J)
+        null = vt[int(np.sum(sigma > rank_tolerance(J))) :]
+        q, v = kinematics.q, kinematics.v
+        a = self._rhs(x, u)[self.nq :]
+        qdd = a - null.T @ (null @ (a + k * v))
+        tau = self._pin.rnea(self.pin_model, self._data(), q, v, qdd)
+        return tau + self._damping * v if self._damped else tau.copy()
 
     # -- public evaluation ----------------------------------------------------
     def dynamics(self, x, u) -> np.ndarray:
@@ -422,8 +466,11 @@ class PinocchioDynamics(RobotCoordinates):
 
         ``A = M^-1`` (joint outputs: positive definite, full rank at every
         state) or ``J M^-1`` (a frame: rank drops exactly where the frame
-        Jacobian ``J`` does, at the arm's kinematic singularities). The
-        verdict is numeric, at this state only.
+        Jacobian ``J`` does, at the arm's kinematic singularities). A
+        singular value at most :func:`rank_tolerance` (``sqrt(p eps)
+        ||A||_F``, relative to ``A``'s size: the level at which the exact
+        solve refuses) counts as zero. The verdict is numeric, at this state
+        only.
 
         Parameters
         ----------
@@ -452,7 +499,7 @@ class PinocchioDynamics(RobotCoordinates):
         minv = self._minv(q)
         A = minv if self._frame_id is None else self._kinematics(state).jacobian @ minv
         sigma = np.linalg.svd(A, compute_uv=False)
-        tol = float(sigma[0] * max(A.shape) * np.finfo(float).eps)
+        tol = rank_tolerance(A)
         rank = int(np.sum(sigma > tol))
         smallest = float(sigma[-1])
         condition = math.inf if smallest <= tol else float(sigma[0] / smallest)

@@ -70,7 +70,8 @@ class DecouplingConditioning:
     condition_number : float
         Largest over smallest singular value (``inf`` at a singular state).
     tol : float
-        numpy's rank tolerance ``sigma_max * max(p, m) * eps``.
+        The rank tolerance ``sqrt(p eps) ||A||_F`` (see
+        :func:`~zdcontrol.model.robot_dynamics.rank_tolerance`).
     statement : str
         The verdict in words.
 
