@@ -156,6 +156,25 @@ def elbow():
     return model, path
 
 
+def test_the_rank_verdict_is_relative_and_matches_where_the_exact_solve_refuses(
+    elbow,
+):
+    model, _ = elbow
+    # the smallest singular value of J falls as sin(elbow angle): 1e-11 is not rank 3
+    for angle, rank in [(1e-3, 3), (1e-6, 3), (1e-9, 2), (1e-11, 2), (0.0, 2)]:
+        x = model.state([0.0, -1.0, angle])
+        verdict = model.conditioning(x)
+        assert verdict.rank == rank, angle
+        try:
+            model.inverse_dynamics(x, np.zeros(3))
+            refused = False
+        except zd.SingularityError:
+            refused = True
+        assert refused == (rank == 2), angle
+    x = model.state([0.0, -1.0, 1e-11])
+    assert "rank 2 < 3" in model.conditioning(x).statement
+
+
 def test_a_path_through_the_stretched_elbow_trips_zd_with_time_and_state(elbow):
     model, path = elbow
     with pytest.warns(zd.DBZWarning):

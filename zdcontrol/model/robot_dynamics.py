@@ -466,11 +466,13 @@ class PinocchioDynamics(RobotCoordinates):
 
         ``A = M^-1`` (joint outputs: positive definite, full rank at every
         state) or ``J M^-1`` (a frame: rank drops exactly where the frame
-        Jacobian ``J`` does, at the arm's kinematic singularities). A
-        singular value at most :func:`rank_tolerance` (``sqrt(p eps)
-        ||A||_F``, relative to ``A``'s size: the level at which the exact
-        solve refuses) counts as zero. The verdict is numeric, at this state
-        only.
+        Jacobian ``J`` does, at the arm's kinematic singularities). The rank
+        is decided on ``M^-1``, or on ``J`` for a frame (``M^-1`` is
+        invertible, so ``rank A = rank J``; the exact solve decides on
+        ``J`` too): a singular value at most :func:`rank_tolerance`
+        (``sqrt(p eps) ||J||_F``, relative to its size; every state where
+        the exact solve refuses reads as rank deficient) counts as zero.
+        The verdict is numeric, at this state only.
 
         Parameters
         ----------
@@ -497,22 +499,25 @@ class PinocchioDynamics(RobotCoordinates):
         state = self._check_state(x)
         q, _ = self._split(state)
         minv = self._minv(q)
-        A = minv if self._frame_id is None else self._kinematics(state).jacobian @ minv
+        decided = minv if self._frame_id is None else self._kinematics(state).jacobian
+        A = minv if self._frame_id is None else decided @ minv
         sigma = np.linalg.svd(A, compute_uv=False)
-        tol = rank_tolerance(A)
-        rank = int(np.sum(sigma > tol))
+        tol = rank_tolerance(decided)
+        rank = int(np.sum(np.linalg.svd(decided, compute_uv=False) > tol))
         smallest = float(sigma[-1])
-        condition = math.inf if smallest <= tol else float(sigma[0] / smallest)
+        full = rank == min(A.shape)
+        condition = float(sigma[0] / smallest) if full else math.inf
         what = "M^-1" if self._frame_id is None else f"J M^-1 of frame {self.frame!r}"
         verdict = (
             f"full rank {rank}"
-            if rank == min(A.shape)
+            if full
             else f"rank {rank} < {min(A.shape)}: a kinematic singularity"
         )
         statement = (
             f"numeric, at this state only: the decoupling matrix {what} "
             f"({A.shape[0]} x {A.shape[1]}) has {verdict}, singular values "
             f"{np.array2string(sigma, precision=4)}, condition number {condition:.4g} "
-            f"(rank tolerance {tol:.3g})"
+            f"(rank tolerance {tol:.3g} on the singular values of "
+            f"{'M^-1' if self._frame_id is None else 'J (rank A = rank J)'})"
         )
         return DecouplingConditioning(rank, sigma, condition, tol, statement)

@@ -64,14 +64,16 @@ class DecouplingConditioning:
     Parameters
     ----------
     rank : int
-        The numeric rank: singular values above ``tol``.
+        The numeric rank: the singular values of ``B`` (see ``tol``) above
+        ``tol``.
     singular_values : numpy.ndarray
         In decreasing order (``min(p, m)`` of them).
     condition_number : float
         Largest over smallest singular value (``inf`` at a singular state).
     tol : float
-        The rank tolerance ``sqrt(p eps) ||A||_F`` (see
-        :func:`~zdcontrol.model.robot_dynamics.rank_tolerance`).
+        The rank tolerance ``sqrt(p eps) ||B||_F`` on the singular values
+        of ``B = M^-1``, or of the frame Jacobian ``B = J`` (``rank A = rank
+        J``; see :func:`~zdcontrol.model.robot_dynamics.rank_tolerance`).
     statement : str
         The verdict in words.
 
