@@ -329,6 +329,24 @@ CASES = {
         "R must be a positive",
     ),
     "lqr R shape": (lambda: zd.lqr_tracker(FJ, R=np.eye(2)), DesignError, "R must be"),
+    "lqr Q not symmetric": (
+        lambda: zd.lqr_tracker(FJ, Q=np.eye(5) + 1e-9 * np.eye(5, k=1)),
+        DesignError,
+        "Q must be symmetric, but its largest |Q - Q^T| is 1e-09: pass (Q + Q.T) / 2",
+    ),
+    "lqr R not symmetric": (
+        lambda: zd.lqr_tracker(
+            zd.plants.two_link_arm(), R=np.array([[1.0, 0.1], [0.0, 1.0]])
+        ),
+        DesignError,
+        "R must be symmetric, but its largest |R - R^T| is 0.1: pass (R + R.T) / 2",
+    ),
+    "lqr feedforward none": (
+        lambda: zd.lqr_tracker(FJ, feedforward="none"),
+        DesignError,
+        'feedforward="none" cannot track: with x_ref = xeq and u_ref = ueq the LQR '
+        "never reads yd",
+    ),
     "lqr feedforward": (
         lambda: zd.lqr_tracker(FJ, feedforward="flatt"),
         ArgumentError,

@@ -184,15 +184,32 @@ def _check_weights(Q, R, nq: int, n: int, m: int, integral_action: bool) -> None
             + (" + the integral states" if integral_action else "")
             + f"), got shape {Q.shape}"
         )
-    if not (np.allclose(Q, Q.T) and np.min(np.linalg.eigvalsh(Q)) >= -1e-12):
-        raise DesignError("Q must be symmetric positive semidefinite")
-    if (
-        R.shape != (m, m)
-        or not np.allclose(R, R.T)
-        or not np.min(np.linalg.eigvalsh(R)) > 0
-    ):
+    _check_symmetric(Q, "Q")
+    if np.min(np.linalg.eigvalsh(Q)) < -1e-12:
+        raise DesignError(
+            f"Q must be positive semidefinite, its smallest eigenvalue is "
+            f"{np.min(np.linalg.eigvalsh(Q)):.3g}; raise its diagonal"
+        )
+    if R.shape == (m, m):
+        _check_symmetric(R, "R")
+    if R.shape != (m, m) or not np.min(np.linalg.eigvalsh(R)) > 0:
         what = "a positive scalar (1 x 1)" if m == 1 else f"{m} x {m} positive definite"
         raise DesignError(f"R must be {what}, got {R.tolist()}")
+
+
+def _check_symmetric(W: np.ndarray, what: str) -> None:
+    """Refuse a weight that python-control's ``lqr`` would not read as symmetric.
+
+    ``control.lqr`` takes a weight as symmetric when ``W - W^T < eps``
+    entrywise; the cost ``x^T W x`` reads only the symmetric part.
+    """
+    gap = float(np.max(np.abs(W - W.T)))
+    if gap >= np.finfo(float).eps:
+        raise DesignError(
+            f"{what} must be symmetric, but its largest |{what} - {what}^T| is "
+            f"{gap:.3g}: pass ({what} + {what}.T) / 2, which has the same cost "
+            f"(the quadratic form reads only the symmetric part)"
+        )
 
 
 def _operating_inputs(system, xeq, ueq, params) -> tuple[np.ndarray, np.ndarray]:
@@ -345,9 +362,11 @@ def lqr_tracker(
         ``"flat"``: the full state reference from the paths and their
         derivatives (:func:`flat_reference_map`, needs linear relative
         degrees adding up to ``n``); ``"static"``: the steady state for
-        ``yd[0]`` only; ``"none"``: no feed-forward (``x_ref = xeq``, ``u_ref
-        = ueq``, integral action must then remove the error). ``"auto"``
-        takes ``"flat"`` when possible, else ``"static"``.
+        ``yd[0]`` only; ``"none"`` is refused (with ``x_ref = xeq`` and
+        ``u_ref = ueq`` the controller would never read ``yd``: its
+        integrators integrate ``C (x - xeq)``, so it regulates to the
+        operating point instead of tracking). ``"auto"`` takes ``"flat"``
+        when possible, else ``"static"``.
     params : mapping, optional
         Parameter overrides of the design model, by name.
     name : str, default "lqr"
@@ -368,7 +387,8 @@ def lqr_tracker(
     DesignError
         If the operating point is not an equilibrium, an output has a zero
         gradient there (e.g. ``x1**2 + x3**2`` at the origin), the weights
-        have wrong shapes, or the requested feed-forward is impossible.
+        have wrong shapes or are not symmetric, the requested feed-forward
+        is impossible, or ``feedforward="none"``.
 
     Examples
     --------
@@ -385,6 +405,13 @@ def lqr_tracker(
         )
     integral_action = check_bool(integral_action, "integral_action")
     mode = check_choice(feedforward, "feedforward", ["auto", "flat", "static", "none"])
+    if mode == "none":
+        raise DesignError(
+            'feedforward="none" cannot track: with x_ref = xeq and u_ref = ueq '
+            "the LQR never reads yd (its integrators integrate C (x - xeq)), so it "
+            'holds the operating point; use feedforward="static" (the steady '
+            'state for yd) or "flat" (yd and its derivatives), or "auto"'
+        )
     name = check_name(name)
     x, u = _operating_inputs(system, xeq, ueq, params)
     check_equilibrium(system, x, u, params)
@@ -433,10 +460,8 @@ def lqr_tracker(
     )
     if mode == "flat":
         F, orders = _flat_map(A, B, C), degrees
-    elif mode == "static":
-        F, orders = _static_map(A, B, C), (0,) * p
     else:
-        F, orders = np.zeros((n + m, p)), (0,) * p
+        F, orders = _static_map(A, B, C), (0,) * p
     ff = _feedforward(system, F, orders, x, u, params, xd, ud, name, x_design)
     ctrl = ct.interconnect(
         [ff, feedback] if chart is None else [chart, ff, feedback],
