@@ -153,6 +153,7 @@ class RobotAlgebra(NumericAlgebra):
         Returns
         -------
         numpy.ndarray
+            The command, one torque per joint.
 
         Examples
         --------
