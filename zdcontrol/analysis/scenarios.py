@@ -198,6 +198,15 @@ class Scenario:
             )
         if not (math.isfinite(self.t_final) and self.t_final > 0):
             raise ModelError(f"scenario {self.name}: t_final must be > 0")
+        if self.t_transient is not None and not (
+            isinstance(self.t_transient, numbers.Real)
+            and 0 <= self.t_transient <= self.t_final
+        ):
+            raise ModelError(
+                f"scenario {self.name}: the metrics window [t_transient, t_final] "
+                f"must lie in the run, got t_transient = {self.t_transient!r} for "
+                f"t_final = {self.t_final}; choose 0 <= t_transient <= t_final"
+            )
         if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ModelError(f"scenario {self.name}: noise_std must be >= 0")
         if self.saturation is not None and not self.saturation > 0:

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from ..base.validation import check_real
+from ..base.validation import check_real, check_real_array, has_bool
 from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
-from .options import has_bool, real_array
 
 __all__ = [
     "LoopSignature",
@@ -53,6 +52,11 @@ class LoopSignature:
         on top).
     delimiter : str
         python-control's state name delimiter.
+    references : tuple
+        The loop's reference generators (:func:`~zdcontrol.reference`
+        blocks), each ``(name, path, outputs, output_labels)`` with the sympy
+        expressions of ``yd[0] .. yd[r]`` in ``t``: what a failed run's
+        message checks for a pole of the path.
     """
 
     name: str
@@ -65,6 +69,7 @@ class LoopSignature:
     params: tuple
     param_values: dict
     delimiter: str = "_"
+    references: tuple = ()
 
     @property
     def nstates(self) -> int:
@@ -109,7 +114,8 @@ def signature_of(loop) -> LoopSignature:
     Raises
     ------
     ArgumentTypeError
-        If ``loop`` is not a python-control system.
+        If ``loop`` is not a python-control system with states (a transfer
+        function), or is discrete-time.
     ModelError
         If the loop's states cannot be mapped to its blocks.
 
@@ -131,6 +137,19 @@ def signature_of(loop) -> LoopSignature:
         raise ArgumentTypeError(
             "loop must be a python-control system (for example the result of "
             f"zd.closed_loop), got {type(loop).__name__}"
+        )
+    if not isinstance(getattr(loop, "nstates", None), int):
+        raise ArgumentTypeError(
+            f"loop must be a system with states (a state-space or nonlinear I/O "
+            f"system), got a {type(loop).__name__} without them; convert it first, "
+            "for example ct.ss(sys) for a transfer function"
+        )
+    if loop.isdtime(strict=True):
+        raise ArgumentTypeError(
+            f"loop {loop.name} is discrete-time (dt = {loop.dt}); simulate "
+            "integrates continuous-time loops: run a sampled controller with "
+            "zd.simulate_sampled, a discrete-time system with "
+            "ct.input_output_response"
         )
     labels = list(loop.state_labels)
     defaults = np.zeros(len(labels))
@@ -160,6 +179,11 @@ def signature_of(loop) -> LoopSignature:
         params=tuple(sorted(values)),
         param_values=values,
         delimiter=ct.config.defaults.get("iosys.state_name_delim", "_"),
+        references=tuple(
+            (sub.name, str(sub.path), tuple(sub.sym_outputs), tuple(sub.output_labels))
+            for sub in blocks
+            if hasattr(sub, "path") and hasattr(sub, "sym_outputs") and not sub.nstates
+        ),
     )
 
 
@@ -256,7 +280,7 @@ def state_vector(
                 f"{what} must be a dict of state names or a vector of {sig.nstates} "
                 f"numbers, got a string {value!r}"
             )
-        vec = real_array(value, what)
+        vec = check_real_array(value, what)
         if vec.ndim != 1 or vec.size != sig.nstates:
             raise ArgumentError(
                 f"{what} has shape {vec.shape} but the loop has {sig.nstates} states "
@@ -299,6 +323,8 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+        Shape ``(sig.ninputs, len(timepts))``: row i is input i at each
+        sample time.
 
     Raises
     ------
@@ -318,7 +344,7 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
                     f"unknown input {key!r}; the loop's inputs are {labels}"
                 )
             row = value(timepts) if callable(value) else value
-            row = real_array(row, f"inputs[{key!r}]")
+            row = check_real_array(row, f"inputs[{key!r}]")
             try:
                 U[labels.index(key)] = np.broadcast_to(row, (N,))
             except ValueError:
@@ -332,7 +358,7 @@ def input_array(sig: LoopSignature, timepts: np.ndarray, inputs) -> np.ndarray:
             "inputs must be a number, an array or a dict of input name to values "
             f"(callables go in the dict), got {type(inputs).__name__}"
         )
-    U = real_array(inputs, "inputs")
+    U = check_real_array(inputs, "inputs")
     if m == 0:
         if U.size == 0 or (U.ndim == 0 and U == 0):
             return np.zeros((0, N))
