@@ -354,7 +354,7 @@ def test_bad_inverse_dynamics_arguments(spatial_model):
         spatial_model.inverse_dynamics(x, [0, 0, 0], damping=1.0)
     with pytest.raises(zd.ArgumentError, match="u needs 3 entries"):
         spatial_model.dynamics(x, [1.0])
-    with pytest.raises(zd.ArgumentTypeError, match="u must be an array of real"):
+    with pytest.raises(zd.ArgumentTypeError, match="u must be real numbers, not booleans"):
         spatial_model.dynamics(x, [True, True, False])
     with pytest.raises(zd.ArgumentError, match="positions needs 3 entries"):
         spatial_model.state([0.1])
