@@ -131,20 +131,6 @@ def _odeint(ns, T, x0, p, U, options: SolverOptions):
         if not (reached and before and np.all(np.isfinite(X[:, valid]))):
             break
         valid += 1
-    # max_steps bounds the whole run, as on every other path: ODEPACK's
-    # mxstep bounds one interval, so the run is cut after the interval in
-    # which the steps taken so far pass the limit
-    over = np.flatnonzero(nst[: valid - 1] > options.max_steps)
-    if over.size and not (stopped and st[ST_T] <= T[over[0]]):
-        k = int(over[0])
-        X[:, k + 1 :] = np.nan
-        return (
-            X,
-            k + 1,
-            Stopped(
-                int(Code.STEP_CAP), float(T[k]), X[:, k].copy(), -1, "", final=True
-            ),
-        )
     failed_row = X[:, valid].copy() if valid < N else None
     X[:, valid:] = np.nan
     if stopped:

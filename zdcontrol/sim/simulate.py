@@ -172,11 +172,10 @@ def simulate(
         solver's interpolant, as an event) or an output does at a sample
         time.
     max_steps : int, default 100000
-        The step limit of the whole run, on every backend and method (with
-        ODEPACK's LSODA the run is cut at the sample interval in which the
-        limit is passed): a run that needs more stops as a solver failure
-        instead of running on (a horizon far too long for the loop's time
-        scale, or a stiff loop on an explicit method).
+        The step limit of the run (of each sample interval for ODEPACK's
+        LSODA): a run that needs more stops as a solver failure instead of
+        running on (a horizon far too long for the loop's time scale, or a
+        stiff loop on an explicit method).
     on_failure : {"raise", "return"}, default "raise"
         On a failed run, raise its error, or return the response truncated
         to the samples before the failure, with ``resp.outcome`` saying what
