@@ -86,6 +86,12 @@ def _measured(plant: AffineSystem, measured) -> list[str]:
     return names
 
 
+def _signals(plant: AffineSystem, measured: list[str]) -> dict:
+    """An observer's signal names: the measured states and ``u`` in, ``xhat[i]`` out."""
+    estimate = [f"xhat[{i}]" for i in range(plant.nstates)]
+    return {"inputs": [*measured, "u"], "outputs": estimate, "states": estimate}
+
+
 class SampledObserver(ct.NonlinearIOSystem):
     """A sampled constant-gain extended Kalman observer (``dt = T``).
 
@@ -134,15 +140,8 @@ class SampledObserver(ct.NonlinearIOSystem):
         self.substeps = substeps
         self._fun = functions
         self._idx = [plant.state_names.index(m) for m in measured]
-        n = plant.nstates
         super().__init__(
-            self._update,
-            self._output,
-            inputs=[*measured, "u"],
-            outputs=[f"xhat[{i}]" for i in range(n)],
-            states=[f"xhat[{i}]" for i in range(n)],
-            dt=dt,
-            name=name,
+            self._update, self._output, **_signals(plant, measured), dt=dt, name=name
         )
 
     def initial_estimate(self, measurement) -> np.ndarray:
@@ -262,14 +261,8 @@ class ContinuousObserver(ct.NonlinearIOSystem):
         self.gain = np.asarray(gain, dtype=float)
         self._fun = (functions or plant_functions(plant)).rhs
         self._idx = [plant.state_names.index(m) for m in measured]
-        n = plant.nstates
         super().__init__(
-            self._update,
-            self._output,
-            inputs=[*measured, "u"],
-            outputs=[f"xhat[{i}]" for i in range(n)],
-            states=[f"xhat[{i}]" for i in range(n)],
-            name=name,
+            self._update, self._output, **_signals(plant, measured), name=name
         )
 
     def _update(self, t, x, inputs, params=None):
