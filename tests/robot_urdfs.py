@@ -79,6 +79,24 @@ def robot(name: str, *parts: str) -> str:
     )
 
 
+#: Inertia of the links of :func:`yaw_pitch_roll` (at the COM).
+_YPR_INERTIA = (0.02, 0.001, 0.0, 0.03, 0.002, 0.025)
+
+
+def yaw_pitch_roll() -> str:
+    """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3."""
+    return robot(
+        "yaw_pitch_roll",
+        link("base"),
+        link("turret", 2.0, (0.01, 0.0, 0.1), _YPR_INERTIA),
+        link("upper", 1.5, (0.2, 0.01, 0.0), _YPR_INERTIA),
+        link("hand", 0.8, (0.05, 0.02, 0.01), _YPR_INERTIA),
+        joint("yaw", "continuous", "base", "turret", limit=None),
+        joint("pitch", "revolute", "turret", "upper", xyz=(0, 0, 0.2), axis=(0, 1, 0)),
+        joint("roll", "continuous", "upper", "hand", xyz=(0.4, 0, 0), axis=(1, 0, 0)),
+    )
+
+
 def planar_two_link(params=None, axis=(0, -1, 0)) -> str:
     """The arm of ``zd.plants.two_link_arm``: joints ``q1, q2`` about ``axis``.
 

@@ -14,27 +14,16 @@ import warnings
 import control as ct
 import numpy as np
 import pytest
-from robot_urdfs import joint, link, robot, write
+from robot_urdfs import write, yaw_pitch_roll
 
 import zdcontrol as zd
 
 LAM = 8.0
-INERTIA = (0.02, 0.001, 0.0, 0.03, 0.002, 0.025)
 
 
 @pytest.fixture(scope="module")
 def arm(tmp_path_factory):
-    text = robot(
-        "yaw_pitch_roll",
-        link("base"),
-        link("turret", 2.0, (0.01, 0.0, 0.1), INERTIA),
-        link("upper", 1.5, (0.2, 0.01, 0.0), INERTIA),
-        link("hand", 0.8, (0.05, 0.02, 0.01), INERTIA),
-        joint("yaw", "continuous", "base", "turret", limit=None),
-        joint("pitch", "revolute", "turret", "upper", xyz=(0, 0, 0.2), axis=(0, 1, 0)),
-        joint("roll", "continuous", "upper", "hand", xyz=(0.4, 0, 0), axis=(1, 0, 0)),
-    )
-    path = write(tmp_path_factory.mktemp("urdf"), "ypr", text)
+    path = write(tmp_path_factory.mktemp("urdf"), "ypr", yaw_pitch_roll())
     return zd.plants.from_urdf(path), zd.plants.from_urdf(path, frame="hand")
 
 

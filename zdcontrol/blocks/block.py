@@ -26,7 +26,7 @@ import sympy as sp
 from ..base.validation import check_mapping, check_real
 from ..design.laws import Law
 from ..design.record import ZDDesign
-from ..design.terms import Terms, model_terms
+from ..design.terms import model_terms, numeric_terms
 from ..exceptions import ArgumentTypeError, DesignError, ModelError
 from ..model.algebra import NumericAlgebra, SymbolicAlgebra
 from ..model.structure import divisor_name
@@ -229,9 +229,8 @@ def _numeric_evaluator(design: ControllerDesign):
         key = (x.tobytes(), u.tobytes())
         value = memo.get(key)
         if value is None:
-            outputs, chains, drift, A = system.design_values(u[:n], degrees)
             refs = tuple(tuple(u[a:b]) for a, b in pairwise(cuts))
-            terms = Terms(outputs, chains, drift, A, refs, tuple(x))
+            terms = numeric_terms(system, u[:n], degrees, refs, tuple(x))
             value = design.program(design, terms, algebra)
             if len(memo) >= _MEMO:
                 del memo[next(iter(memo))]

@@ -27,7 +27,7 @@ import warnings
 import numpy as np
 import sympy as sp
 
-from ..design.terms import Terms
+from ..design.terms import numeric_terms
 from ..exceptions import DBZWarning
 from ..model.structure import divisor_name
 from ..symbolic.iosys import TIME
@@ -143,9 +143,8 @@ def _numeric_samples(design, program, algebra, nstates: int, commands: bool) -> 
     system = design.system
     out = []
     for x in system.sample_states():
-        outputs, chains, drift, A = system.design_values(x, design.degrees)
         refs = tuple(tuple(0.0 for _ in range(o.degree + 1)) for o in design.outputs)
-        terms = Terms(outputs, chains, drift, A, refs, (0.0,) * nstates)
+        terms = numeric_terms(system, x, design.degrees, refs, (0.0,) * nstates)
         with np.errstate(all="ignore"):
             value = program(design, terms, algebra)
         nums = [float(v) for v in value.numerators] if commands else []

@@ -9,6 +9,12 @@ wired by name, and named once for every loop:
   is ``u``): a controller's outputs are named like the plant's inputs;
 - then the plant states.
 
+The errors are the plant model's
+(:meth:`~zdcontrol.model.base.Model.output_error`): for an output that wraps
+modulo ``2 pi`` (a continuous joint's angle) a block ``errors`` computes the
+wrapped difference, which the loop outputs and a controller input ``e``
+receive; for every other output the error is the plain difference.
+
 Sign convention: the loop's tracking error is the paper's ``e = y - yd``
 (output ``e``, and the signal a controller input named ``e`` receives by
 default). python-control's examples write linear controllers for ``e = r -
@@ -23,6 +29,7 @@ from typing import Literal
 
 import control as ct
 import numpy as np
+import sympy as sp
 
 from ..base.validation import (
     check_choice,
@@ -40,7 +47,7 @@ from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import signal_index
 from .ranges import check_path_range
 
-__all__ = ["LoopSignals", "closed_loop", "loop_signals", "plant_block"]
+__all__ = ["LoopSignals", "closed_loop", "error_block", "loop_signals", "plant_block"]
 
 
 def plant_block(
@@ -221,7 +228,9 @@ def _orders(labels, prefix: str) -> list[int]:
     return [k for k in (signal_index(n, prefix) for n in labels) if k is not None]
 
 
-def _check_names(pblock, sig: LoopSignals, controller, reference, actuator) -> None:
+def _check_names(
+    pblock, sig: LoopSignals, controller, reference, actuator, errors
+) -> None:
     signals = {*sig.loop_outputs, *sig.references, *sig.errors, *sig.inputs}
     signals |= {*sig.outputs, "y", "yd", "e"}
     clash = sorted({*pblock.state_labels} & signals)
@@ -237,8 +246,7 @@ def _check_names(pblock, sig: LoopSignals, controller, reference, actuator) -> N
             f"plant {pblock.name} has repeated output names {pblock.output_labels}"
         )
     names = [pblock.name, controller.name, reference.name]
-    if actuator is not None:
-        names.append(actuator.name)
+    names += [b.name for b in (actuator, errors) if b is not None]
     if len(set(names)) != len(names):
         raise ModelError(f"block names must be distinct, got {names}")
     missing = [s for s in sig.first if s not in reference.output_labels]
@@ -271,7 +279,55 @@ def _check_names(pblock, sig: LoopSignals, controller, reference, actuator) -> N
             )
 
 
-def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
+#: The name of the loop's error block (:func:`error_block`).
+ERRORS = "errors"
+
+
+def error_block(system, sig: LoopSignals) -> SymbolicIOSystem | None:
+    """The block of the tracking errors of a model with wrapped outputs.
+
+    Parameters
+    ----------
+    system : Model
+        The plant model.
+    sig : LoopSignals
+        Its loop's names.
+
+    Returns
+    -------
+    SymbolicIOSystem or None
+        Inputs the outputs then the references (loop names), outputs the
+        errors, each :meth:`~zdcontrol.model.base.Model.output_error` of
+        its pair; None when no output wraps (the loop subtracts).
+
+    Examples
+    --------
+    >>> import zdcontrol as zd
+    >>> kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
+    >>> block = error_block(kinova, loop_signals(kinova.output_names, kinova.inputs))
+    >>> block.name, block.input_labels[:2], block.output_labels[:2]
+    ('errors', ['y1', 'y2'], ['e1', 'e2'])
+    >>> block.sym_outputs[0]
+    atan2(sin(y1 - yd1), cos(y1 - yd1))
+    """
+    if not any(system.wrapped_outputs):
+        return None
+    names = [*sig.loop_outputs, *sig.references]
+    symbols = [sp.Symbol(n, real=True) for n in names]
+    p = len(sig.errors)
+    errors = [system.output_error(i, symbols[i], symbols[p + i]) for i in range(p)]
+    return SymbolicIOSystem(
+        states=[],
+        inputs=symbols,
+        dynamics=[],
+        outputs=errors,
+        input_names=names,
+        output_names=list(sig.errors),
+        name=ERRORS,
+    )
+
+
+def _wire(pblock, sig, controller, reference, actuator, options, sign, name, errors):
     disturbance, noise = options
     P, C, R = pblock.name, controller.name, reference.name
     plant_outputs = set(pblock.output_labels)
@@ -279,6 +335,14 @@ def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
     ys = [f"{P}.{y}" for y in sig.outputs]
     yd0 = [f"{R}.{s}" for s in sig.first]
     connections, measured = [], []
+    if errors is None:
+        es = [[y, f"-{r}"] for y, r in zip(ys, yd0, strict=True)]
+    else:
+        es = [[f"{ERRORS}.{e}"] for e in sig.errors]
+        for names, signals in ((sig.loop_outputs, ys), (sig.references, yd0)):
+            connections += [
+                [f"{ERRORS}.{n}", s] for n, s in zip(names, signals, strict=True)
+            ]
     for label in controller.input_labels:
         if label in plant_outputs:
             connections.append([f"{C}.{label}", f"{P}.{label}"])
@@ -291,7 +355,7 @@ def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
             connections.append([f"{C}.{label}", f"{R}.{label}"])
         elif label in sig.errors:
             i = sig.errors.index(label)
-            terms = [ys[i], f"-{yd0[i]}"] if sign > 0 else [f"-{ys[i]}", yd0[i]]
+            terms = es[i] if sign > 0 else [_negated(t) for t in es[i]]
             connections.append([f"{C}.{label}", *terms])
             measured.append(label)
         else:
@@ -325,13 +389,15 @@ def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
     outlist = [
         *ys,
         *yd0,
-        *([y, f"-{r}"] for y, r in zip(ys, yd0, strict=True)),
+        *es,
         *(f"{C}.{u}" for u in sig.inputs),
         *(f"{P}.{s}" for s in states),
     ]
     syslist = [pblock, reference, controller]
     if actuator is not None:
         syslist.append(actuator)
+    if errors is not None:
+        syslist.append(errors)
     return ct.interconnect(
         syslist,
         connections=connections,
@@ -348,6 +414,10 @@ def _wire(pblock, sig, controller, reference, actuator, options, sign, name):
         name=name or f"{C}-loop",
         check_unused=False,
     )
+
+
+def _negated(signal: str) -> str:
+    return signal[1:] if signal.startswith("-") else f"-{signal}"
 
 
 def _unstable(loop) -> bool | None:
@@ -516,15 +586,16 @@ def closed_loop(
             f"({len(sig.inputs)}: a single-input single-output block for a "
             f"single-input plant), got {actuator.ninputs}"
         )
-    _check_names(pblock, sig, controller, reference, actuator)
+    errors = error_block(plant, sig) if is_model(plant) else None
+    _check_names(pblock, sig, controller, reference, actuator, errors)
     if is_model(plant):
         check_path_range(plant, reference)
     args = (pblock, sig, controller, reference, actuator, (disturbance, noise))
-    loop = _wire(*args, error_sign or 1, name)
+    loop = _wire(*args, error_sign or 1, name, errors)
     reads = any(e in controller.input_labels for e in sig.errors)
     linear = isinstance(controller, ct.LTI) and reads
     if error_sign is None and linear and _unstable(loop):
-        if _unstable(_wire(*args, -1, name)) is False:
+        if _unstable(_wire(*args, -1, name, errors)) is False:
             raise DesignError(
                 f"controller {controller.name} stabilizes the linearized loop only "
                 "with error_sign=-1; it reads e as python-control's r - y, while "

@@ -121,7 +121,8 @@ def error_stages(design: ZDDesign, integrals: Sequence[sp.Expr] = ()) -> tuple:
                 f"{m} integral(s) of the error as its base, got {len(group)}"
             )
         chain = [system.lie(i, k) for k in range(o.degree)]
-        stages.append(error_stages_of(o, chain, o.reference_symbols, group))
+        refs = o.reference_symbols
+        stages.append(error_stages_of(o, chain, refs, o.error, group))
     return stages[0] if p == 1 else tuple(stages)
 
 

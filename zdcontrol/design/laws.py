@@ -118,12 +118,6 @@ class Law:
         return self.function(design, terms, algebra, **dict(self.options))
 
 
-def _errors(terms: Terms) -> tuple:
-    return tuple(
-        h - yd[0] for h, yd in zip(terms.outputs, terms.references, strict=True)
-    )
-
-
 def zd_law(design, terms: Terms, algebra, *, activation=None, integral=False):
     """The ZD law, with an activated last stage and/or integral states.
 
@@ -157,16 +151,15 @@ def zd_law(design, terms: Terms, algebra, *, activation=None, integral=False):
         integrals = [xis[i]] if integral else []
         N = J + integral_sum(o, integrals)
         if activation is not None:
-            last = error_stages_of(o, terms.chains[i], terms.references[i], integrals)[
-                -1
-            ]
+            chain, refs, e = terms.chains[i], terms.references[i], terms.errors[i]
+            last = error_stages_of(o, chain, refs, e, integrals)[-1]
             lam = o.lambdas[-1]
             N = N - lam * last + lam * algebra.apply(activation, last)
         numerators.append(N)
     command, parts, divisor = algebra.command_parts(terms.A, algebra.column(numerators))
     return LawValue(
         command=tuple(algebra.entries(command)),
-        dynamics=_errors(terms) if integral else (),
+        dynamics=terms.errors if integral else (),
         divisor=divisor,
         numerators=tuple(algebra.entries(parts)),
     )
@@ -212,7 +205,7 @@ def gradient_law(design, terms: Terms, algebra, *, eta, gd=False, integral=False
     du = _gradient(terms, algebra, eta, state, algebra.column(Js))
     return LawValue(
         command=tuple(algebra.entries(algebra.command(terms.A, state))),
-        dynamics=(*algebra.entries(du), *(_errors(terms) if integral else ())),
+        dynamics=(*algebra.entries(du), *(terms.errors if integral else ())),
     )
 
 

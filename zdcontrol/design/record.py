@@ -416,8 +416,8 @@ def zd_design(system, lambdas, *, order=None) -> ZDDesign:
         terms = model_terms(system, degrees, symbols, vrd.decoupling)
         Js = residual(partial, terms)
         partial = [
-            replace(o, error=h - yd[0], J=J)
-            for o, h, yd, J in zip(partial, terms.outputs, symbols, Js, strict=True)
+            replace(o, error=e, J=J)
+            for o, e, J in zip(partial, terms.errors, Js, strict=True)
         ]
         A = sp.ImmutableMatrix(vrd.decoupling)
     else:

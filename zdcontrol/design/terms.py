@@ -7,8 +7,13 @@ yd_i^{(k)}`` for ``k < r_i`` and ``e_i^{(r_i)} = L_f^{r_i} h_i + (A u)_i -
 yd_i^{(r_i)}``, so the ZD equation ``e_i^{(r_i)} + c_1 e_i^{(r_i-1)} + ... +
 c_{r_i} e_i = 0`` reads ``(A u)_i + J_i = 0`` with :func:`residual`'s
 
-    J_i = L_f^{r_i} h_i + sum_k c_k L_f^{r_i-k} h_i
-          - (yd_i^{(r_i)} + sum_k c_k yd_i^{(r_i-k)})
+    J_i = L_f^{r_i} h_i + sum_{k<r_i} c_k L_f^{r_i-k} h_i
+          - (yd_i^{(r_i)} + sum_{k<r_i} c_k yd_i^{(r_i-k)}) + c_{r_i} e_i
+
+The error ``e_i`` itself is the model's
+(:meth:`~zdcontrol.model.base.Model.output_error`): ``h_i - yd_i``, or for
+an angle read modulo ``2 pi`` the wrapped difference, whose derivatives are
+those of ``h_i - yd_i``.
 
 :class:`Terms` holds these values for one evaluation: sympy expressions of a
 symbolic model (:func:`model_terms`, built once into the design record), or
@@ -25,7 +30,14 @@ import sympy as sp
 
 from .lambdas import zd_coefficients
 
-__all__ = ["Terms", "error_stages_of", "integral_sum", "model_terms", "residual"]
+__all__ = [
+    "Terms",
+    "error_stages_of",
+    "integral_sum",
+    "model_terms",
+    "numeric_terms",
+    "residual",
+]
 
 
 @dataclass(frozen=True)
@@ -44,6 +56,10 @@ class Terms:
         The ``p x m`` decoupling matrix.
     references : tuple of tuple
         Per output, ``yd_i^{(0)} .. yd_i^{(r_i)}``.
+    errors : tuple
+        ``e_i`` per output (the model's
+        :meth:`~zdcontrol.model.base.Model.output_error` of ``h_i`` and
+        ``yd_i^{(0)}``).
     states : tuple, default ()
         The law's own states.
     """
@@ -53,6 +69,7 @@ class Terms:
     drift: tuple
     A: Any
     references: tuple
+    errors: tuple
     states: tuple = ()
 
     def without_path_derivatives(self) -> Terms:
@@ -88,15 +105,49 @@ def model_terms(system, degrees, references, A, states=()) -> Terms:
     -------
     Terms
     """
+    outputs = tuple(system.output_function(i) for i in range(len(degrees)))
     return Terms(
-        outputs=tuple(system.output_function(i) for i in range(len(degrees))),
+        outputs=outputs,
         chains=tuple(
             tuple(system.lie(i, k) for k in range(r)) for i, r in enumerate(degrees)
         ),
         drift=tuple(system.lie(i, r) for i, r in enumerate(degrees)),
         A=sp.Matrix(A),
         references=tuple(references),
+        errors=_errors(system, outputs, references),
         states=tuple(states),
+    )
+
+
+def numeric_terms(system, x, degrees, references, states=()) -> Terms:
+    """The terms of a numeric model at one state.
+
+    Parameters
+    ----------
+    system : Model
+        A numeric model (its :meth:`~zdcontrol.model.base.Model.design_values`).
+    x : numpy.ndarray
+        The plant state, shape ``(n,)``.
+    degrees : tuple of int
+        The relative degrees.
+    references : tuple of tuple of float
+        Per output, ``yd_i^{(0)} .. yd_i^{(r_i)}``.
+    states : tuple of float, optional
+        The law's own states.
+
+    Returns
+    -------
+    Terms
+    """
+    outputs, chains, drift, A = system.design_values(x, degrees)
+    errors = _errors(system, tuple(float(h) for h in outputs), references)
+    return Terms(outputs, chains, drift, A, references, errors, tuple(states))
+
+
+def _errors(system, outputs, references) -> tuple:
+    return tuple(
+        system.output_error(i, h, yd[0])
+        for i, (h, yd) in enumerate(zip(outputs, references, strict=True))
     )
 
 
@@ -115,13 +166,13 @@ def residual(outputs: Sequence, terms: Terms) -> list:
         One ``J_i`` per output, in the algebra of ``terms``.
     """
     out = []
-    for o, chain, drift, yd in zip(
-        outputs, terms.chains, terms.drift, terms.references, strict=True
+    for o, chain, drift, yd, e in zip(
+        outputs, terms.chains, terms.drift, terms.references, terms.errors, strict=True
     ):
         r, c = o.degree, o.coefficients
-        plant = drift + sum(ck * chain[r - k] for k, ck in enumerate(c[:r], start=1))
-        ref = yd[r] + sum(ck * yd[r - k] for k, ck in enumerate(c[:r], start=1))
-        out.append(plant - ref)
+        inner = enumerate(c[: r - 1], start=1)
+        rates = sum(ck * (chain[r - k] - yd[r - k]) for k, ck in inner)
+        out.append(drift - yd[r] + rates + c[r - 1] * e)
     return out
 
 
@@ -146,7 +197,7 @@ def integral_sum(output, integrals: Sequence) -> Any:
     )
 
 
-def error_stages_of(output, chain, references, integrals) -> tuple:
+def error_stages_of(output, chain, references, error, integrals) -> tuple:
     """The first-order stages ``e_1 .. e_n`` of one output (see ``error_stages``).
 
     Parameters
@@ -157,6 +208,9 @@ def error_stages_of(output, chain, references, integrals) -> tuple:
         ``L_f^k h`` for ``k < r``.
     references : sequence
         ``yd^{(k)}`` for ``k <= r``.
+    error : object
+        ``e`` (the model's ``output_error``; ``chain[0] - references[0]``
+        but for a wrapped angle).
     integrals : sequence
         ``xi_1 .. xi_m`` with ``m = order - degree``.
 
@@ -166,7 +220,8 @@ def error_stages_of(output, chain, references, integrals) -> tuple:
     """
     r, n = output.degree, output.order
     # d^j z / dt^j for j = 0 .. n-1, with z the innermost integral
-    derivs = [*reversed(list(integrals)), *(chain[j] - references[j] for j in range(r))]
+    rates = (chain[j] - references[j] for j in range(1, r))
+    derivs = [*reversed(list(integrals)), error, *rates]
     stages = []
     for k in range(1, n + 1):
         b = (1, *zd_coefficients(output.lambdas[: k - 1])) if k > 1 else (1,)

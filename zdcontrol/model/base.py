@@ -30,6 +30,17 @@ C)`` at an operating point (the linear baselines use them).
   ``k < r_i - 1`` and row ``i`` of the decoupling matrix for ``k = r_i - 1``;
 - ``output_function(i)``: ``h_i`` itself.
 
+**The tracking error.** ``output_error(i, y, yd)``: the error ``e_i`` of
+output ``i`` at the output value ``y`` and the reference value ``yd``, by
+default ``y - yd``. An output that is an angle read modulo ``2 pi`` (a
+continuous joint's ``atan2``) is named in ``wrapped_outputs``; its error is
+the wrapped difference ``atan2(sin(y - yd), cos(y - yd))`` in ``[-pi, pi]``,
+so that a reference crossing ``+-pi`` leaves the error continuous. Every law
+(through :class:`~zdcontrol.design.terms.Terms`), the error stages, the
+integral states and the loop's error signals (``e``, ``e1`` ..) take the
+error from this one hook, with numbers or with sympy expressions (the
+compiled backends fuse the latter).
+
 A *symbolic* model (``symbolic = True``, :class:`~zdcontrol.AffineSystem`)
 returns sympy expressions in ``states`` and the parameter symbols: the
 structure is decided exactly and the laws are sympy expressions that the
@@ -54,6 +65,8 @@ algebra at every call. A numeric model may also override
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import sympy as sp
@@ -95,6 +108,54 @@ class Model:
     output_names: tuple
     params: dict
     symbolic: bool = True
+
+    @property
+    def wrapped_outputs(self) -> tuple[bool, ...]:
+        """Per output, whether it is an angle whose error wraps modulo ``2 pi``.
+
+        False for every output by default; a model whose output is read
+        with ``atan2`` (a continuous joint) overrides it.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> zd.plants.two_link_arm().wrapped_outputs
+        (False, False)
+        """
+        return (False,) * self.noutputs
+
+    def output_error(self, i: int, y, yd):
+        """The tracking error ``e_i`` of output ``i`` (module docstring).
+
+        Parameters
+        ----------
+        i : int
+            The output, from 0.
+        y, yd : float or sympy.Expr
+            The output's value and the reference's (both numbers, or
+            either a sympy expression).
+
+        Returns
+        -------
+        float or sympy.Expr
+            ``y - yd``; for a wrapped output ``atan2(sin(y - yd), cos(y -
+            yd))``, in ``[-pi, pi]``, in the kind of the arguments.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> zd.plants.pendulum().output_error(0, 3.0, -3.0)
+        6.0
+        >>> kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
+        >>> round(kinova.output_error(0, 3.0, -3.0), 12)  # 6 - 2 pi
+        -0.28318530718
+        """
+        difference = y - yd
+        if not self.wrapped_outputs[i]:
+            return difference
+        if isinstance(difference, sp.Basic):
+            return sp.atan2(sp.sin(difference), sp.cos(difference))
+        return math.atan2(math.sin(difference), math.cos(difference))
 
     @property
     def nstates(self) -> int:

@@ -185,6 +185,26 @@ class RobotModel(RobotDesignInterface, PinocchioDynamics, RobotCoordinates, Mode
         return len(self.output_names)
 
     @property
+    def wrapped_outputs(self) -> tuple[bool, ...]:
+        """Per output, whether its error wraps modulo ``2 pi``.
+
+        True for the angle of a continuous joint (read with ``atan2`` from
+        its ``(cos, sin)`` pair, so it lives in ``[-pi, pi]``): its error is
+        the wrapped difference (:meth:`~zdcontrol.model.base.Model.output_error`),
+        so that a path through ``+-pi`` is tracked the short way round.
+        False for revolute and prismatic joints and for frame coordinates.
+
+        Examples
+        --------
+        >>> import zdcontrol as zd
+        >>> zd.plants.from_urdf(zd.plants.example_urdf("kinova")).wrapped_outputs
+        (True, False, False, True, False, True)
+        """
+        if self._frame_id is not None:
+            return (False,) * self.noutputs
+        return tuple(bool(c) for c in self.description.continuous)
+
+    @property
     def damping(self) -> np.ndarray:
         """The viscous joint damping ``D`` (diagonal), one value per joint."""
         return self._damping.copy()

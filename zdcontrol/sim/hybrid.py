@@ -196,8 +196,9 @@ def simulate_sampled(
     Returns
     -------
     control.TimeResponseData
-        Outputs ``y``, ``yd``, ``e`` (``y - yd``), ``u`` (the held command,
-        after the delay, before the saturation) and the plant states, as
+        Outputs ``y``, ``yd``, ``e`` (the plant's ``output_error``: ``y -
+        yd``, or wrapped for an angle), ``u`` (the held command, after the
+        delay, before the saturation) and the plant states, as
         :func:`~zdcontrol.closed_loop` and :func:`~zdcontrol.simulate` name
         them; with an observer also ``xhat[i]`` (the estimate held since the
         last sample). ``resp.outcome`` and ``resp.info`` as
@@ -374,7 +375,11 @@ def simulate_sampled(
         x = single.X[:, -1]
     cost = (time.perf_counter() - start) / max(1, done)
     y = Yp[0]
-    outputs = [y, yd_out, y - yd_out, U, *X]
+    e = [
+        plant.output_error(0, float(a), float(b))
+        for a, b in zip(y, yd_out, strict=True)
+    ]
+    outputs = [y, yd_out, np.array(e, dtype=float), U, *X]
     labels = ["y", "yd", "e", "u", *plant.state_names]
     if XH is not None:
         outputs += list(XH)
