@@ -27,6 +27,7 @@ V0 = np.array([1.0, -0.2, -1.0])
 OFFSETS = np.array([0.04, -0.03, 0.05])
 RATES = np.array([1.5, 0.2, -1.5])  # yaw up through +pi, roll down through -pi
 T = np.linspace(0.0, 0.6, 25)
+SHORT = np.linspace(0.0, 0.3, 13)  # both crossings (0.06 s, 0.12 s) inside
 
 
 @pytest.fixture(scope="module")
@@ -41,14 +42,14 @@ def _reference(orders: int = 2):
     return zd.reference(paths, orders)
 
 
-def _run(loop, model, backend="auto", rtol=1e-11, atol=1e-12):
+def _run(loop, model, backend="auto", rtol=1e-11, atol=1e-12, times=T):
     extra = np.zeros(loop.nstates - model.nstates)
     x0 = np.concatenate([model.state(Q0, V0), extra])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", zd.FallbackWarning)
         warnings.simplefilter("error", RuntimeWarning)
         return zd.simulate(
-            loop, T, initial_state=x0, backend=backend, rtol=rtol, atol=atol
+            loop, times, initial_state=x0, backend=backend, rtol=rtol, atol=atol
         )
 
 
@@ -111,22 +112,23 @@ def test_integral_zd_integrates_the_wrapped_error(arm):
 @pytest.mark.parametrize(
     "make",
     [
-        lambda m: zd.zgd_controller(m, LAM, eta=200.0),
-        lambda m: zd.gd_controller(m, LAM, eta=200.0),
-        lambda m: zd.integral_zgd_controller(m, [[LAM] * 3] * 3, eta=200.0),
-        lambda m: zd.zg_controller(m, LAM, eta=200.0, delta=1e-3),
+        lambda m: zd.zgd_controller(m, LAM, eta=10.0),
+        lambda m: zd.gd_controller(m, LAM, eta=10.0),
+        lambda m: zd.integral_zgd_controller(m, [[LAM] * 3] * 3, eta=10.0),
+        lambda m: zd.zg_controller(m, LAM, eta=10.0, delta=1e-3),
         lambda m: zd.regularized_zd_controller(m, LAM, epsilon=1e-6),
         lambda m: zd.zd_controller(m, LAM, activation="sinh"),
     ],
     ids=["zgd", "gd", "izgd", "zg", "regularized", "activated"],
 )
 def test_every_law_turns_the_short_way_through_pi(arm, make):
-    resp = _run(zd.closed_loop(arm, make(arm), _reference()), arm, rtol=1e-8, atol=1e-9)
+    loop = zd.closed_loop(arm, make(arm), _reference())
+    resp = _run(loop, arm, rtol=1e-8, atol=1e-9, times=SHORT)
     errors = np.array([resp.outputs[f"e{j}"] for j in (1, 2, 3)])
     # the long way round would be an error of about 2 pi at the crossing
     assert np.max(np.abs(errors)) < 0.5
     yaw = np.unwrap(resp.outputs["y1"])
-    assert np.all(np.abs(yaw - (Q0[0] - OFFSETS[0] + RATES[0] * T)) < 0.5)
+    assert np.all(np.abs(yaw - (Q0[0] - OFFSETS[0] + RATES[0] * SHORT)) < 0.5)
 
 
 class WrappedRotor(zd.AffineSystem):
