@@ -34,9 +34,11 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
+from ..base.files import OutputDirectory
 from ..base.validation import check_choice, check_real
 from ..blocks.baselines import decentralized_pid, lqr_tracker
 from ..blocks.controllers import zd_controller, zgd_controller
@@ -265,6 +267,8 @@ def panda_study(
     samples_per_second: float = 50.0,
     responses: dict | None = None,
     progress: bool = False,
+    plot_dir: str | Path | OutputDirectory | None = None,
+    plot_prefix: str = "",
 ):
     """Compare ZD, ZGD and the linear baselines on the Panda.
 
@@ -286,6 +290,9 @@ def panda_study(
         Filled as :func:`~zdcontrol.compare` fills it.
     progress : bool, default False
         One line per run on standard error.
+    plot_dir, plot_prefix
+        As :func:`~zdcontrol.compare`: one overlay plot per scenario,
+        ``<plot_prefix><scenario>.png``.
 
     Returns
     -------
@@ -332,4 +339,6 @@ def panda_study(
         backend="control",
         responses=responses,
         progress=progress,
+        plot_dir=plot_dir,
+        plot_prefix=plot_prefix,
     )

@@ -1,6 +1,6 @@
-"""The ``zdcontrol`` command line: ``reproduce`` and ``compare``.
+"""The ``zdcontrol`` command line: ``reproduce``, ``compare`` and ``panda``.
 
-Both sub-commands check their arguments and their output directory before
+Every sub-command checks their arguments and their output directory before
 simulating anything, print errors as one line (``zdcontrol <command>: error:
 <problem>; <fix>``) without a traceback, and share the exit status of
 :data:`EXIT_CODES`.
@@ -103,6 +103,47 @@ def _run_compare(args: argparse.Namespace) -> int:
         f"\nwrote {out.path / 'comparison.csv'}, comparison.md, step_info.csv, "
         "arm_comparison.csv and PNGs"
     )
+    return EXIT_OK
+
+
+def _positive(text: str) -> float:
+    """``--t-final``: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(
+            f"--t-final must be a positive number of seconds, got {text!r}"
+        )
+    return value
+
+
+def _names(text: str) -> list[str]:
+    """``--controllers``: comma-separated names."""
+    names = [n.strip() for n in text.split(",")]
+    if not all(names):
+        raise argparse.ArgumentTypeError(
+            f"--controllers must be comma-separated names such as ZD,ZGD, got {text!r}"
+        )
+    return names
+
+
+def _run_panda(args: argparse.Namespace) -> int:
+    from ..analysis.tables import markdown_table
+    from .panda import panda_files, run_panda, summary
+
+    table = run_panda(
+        _checked_out(args, panda_files(args.space)),
+        args.space,
+        t_final=args.t_final,
+        controllers=args.controllers,
+        progress=True,
+        overwrite=args.force,
+    )
+    print(markdown_table(summary(table)))
+    prefix = f"panda_{args.space}"
+    print(f"\nwrote {prefix}.csv, {prefix}.md and PNGs in {args.out}")
     return EXIT_OK
 
 
@@ -210,6 +251,46 @@ _COMMANDS = {
         ),
         run=_run_compare,
     ),
+    "panda": _Command(
+        help="compare ZD/ZGD with PID/LQR on the Franka Panda (robots extra)",
+        description="Run zd.panda_study on the Franka Panda of "
+        "example-robot-data (hold, path, payload +1 kg, torque step) and write "
+        "panda_<space>.csv, panda_<space>.md and one PNG per scenario. Needs "
+        "the robots and tables extras.",
+        arguments=(
+            ("--out", {"required": True, "help": "output directory"}),
+            (
+                "--space",
+                {
+                    "default": "joint",
+                    "choices": ("joint", "task"),
+                    "help": "outputs: the joint positions or the hand's position "
+                    "(default: %(default)s)",
+                },
+            ),
+            (
+                "--t-final",
+                {
+                    "type": _positive,
+                    "default": 2.0,
+                    "metavar": "S",
+                    "help": "horizon of every scenario, s (default: %(default)s)",
+                },
+            ),
+            (
+                "--controllers",
+                {
+                    "type": _names,
+                    "default": None,
+                    "metavar": "NAMES",
+                    "help": "comma-separated subset of ZD,ZGD,PID,LQR (joint) or "
+                    "ZD,ZGD,RZD,LQR (task); default all",
+                },
+            ),
+            _FORCE,
+        ),
+        run=_run_panda,
+    ),
 }
 
 
@@ -225,6 +306,9 @@ def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
     >>> args = parser.parse_args(["compare", "--out", "results", "--quick"])
     >>> args.out, args.quick, args.backend, args.force, args.run is _run_compare
     ('results', True, 'auto', False, True)
+    >>> args = parser.parse_args(["panda", "--out", "r", "--controllers", "ZD,LQR"])
+    >>> args.space, args.t_final, args.controllers, args.run is _run_panda
+    ('joint', 2.0, ['ZD', 'LQR'], True)
     """
     common: dict = {
         "epilog": EXIT_CODES,
@@ -233,7 +317,7 @@ def _parsers() -> tuple[_Parser, dict[str, _Parser]]:
     parser = _Parser(
         prog="zdcontrol",
         description="Zeroing-dynamics tracking control: paper reproduction and "
-        "comparative studies.",
+        "comparative studies (the paper's plants, the Franka Panda).",
         **common,
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
