@@ -114,3 +114,27 @@ def test_a_self_motion_on_a_hold_decays_at_the_null_damping_rate(panda, law):
         [resp.outputs[loop.output_labels.index(f"e{i}")] for i in (1, 2, 3)]
     )
     assert np.abs(errors).max() < {"zd": 1e-9, "zgd": 1e-5, "rzd": 1e-3}[law]
+
+
+def test_the_normal_equations_and_the_svd_give_the_same_damped_torque(
+    panda, monkeypatch
+):
+    """The projector's two solves agree where both apply (well conditioned ``J``)."""
+    from zdcontrol.model import robot_dynamics
+
+    arm, home = panda
+    rng = np.random.default_rng(11)
+    states = [
+        arm.state(home + rng.uniform(-1.0, 1.0, 7), rng.uniform(-1.0, 1.0, 7))
+        for _ in range(20)
+    ]
+    torques = [rng.uniform(-20.0, 20.0, 7) for _ in states]
+
+    def damped(well):
+        monkeypatch.setattr(robot_dynamics, "_WELL", well)
+        return [
+            arm._damp_self_motion(x, u, K) for x, u in zip(states, torques, strict=True)
+        ]
+
+    for cholesky, svd in zip(damped(0.0), damped(np.inf), strict=True):
+        np.testing.assert_allclose(cholesky, svd, rtol=1e-12, atol=1e-11)

@@ -35,6 +35,9 @@ __all__ = ["REDUNDANCY", "PinocchioDynamics", "rank_tolerance"]
 REDUNDANCY = ("acceleration", "torque")
 
 _EPS = float(np.finfo(float).eps)
+#: The smallest Cholesky pivot of ``J J^T``, relative to its trace, at which
+#: the self-motion projector is solved from the normal equations.
+_WELL = 1e-8
 
 
 def rank_tolerance(A: np.ndarray) -> float:
@@ -217,16 +220,29 @@ class PinocchioDynamics(RobotCoordinates):
         v`` (the ZD law's, ``redundancy="acceleration"``), its frame part
         ``J a`` unchanged, so ``A`` maps both torques to the same output
         acceleration. Joint outputs and non-redundant arms keep ``u``.
+
+        Where ``J`` is well conditioned (every squared Cholesky pivot of
+        ``J J^T`` above :data:`_WELL` times its trace: ``cond(J J^T)``
+        below about ``1e8``, so the solve's relative error stays below about
+        ``1e-8``), ``a - P (a + k v) = J^T (J J^T)^-1 J (a + k v) - k v``
+        is solved by LAPACK's Cholesky (``dposv``), a third of the SVD's
+        cost; near a singularity by the SVD.
         """
         if self._frame_id is None or self.nv <= 3:
             return u
         kinematics = self._kinematics(x)
         J = kinematics.jacobian
-        _, sigma, vt = np.linalg.svd(J)
-        null = vt[int(np.sum(sigma > rank_tolerance(J))) :]
         q, v = kinematics.q, kinematics.v
         a = self._rhs(x, u)[self.nq :]
-        qdd = a - null.T @ (null @ (a + k * v))
+        w = a + k * v
+        S = J @ J.T
+        factor, y, info = lapack.dposv(S, J @ w)
+        if info == 0 and np.min(np.diag(factor)) ** 2 > _WELL * np.trace(S):
+            qdd = J.T @ y - k * v
+        else:
+            _, sigma, vt = np.linalg.svd(J)
+            null = vt[int(np.sum(sigma > rank_tolerance(J))) :]
+            qdd = a - null.T @ (null @ w)
         tau = self._pin.rnea(self.pin_model, self._data(), q, v, qdd)
         return tau + self._damping * v if self._damped else tau.copy()
 
