@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Mapping, Sequence
-from dataclasses import fields
+from dataclasses import fields, replace
 from itertools import pairwise
 
 import numpy as np
@@ -212,29 +212,42 @@ def _guard_values(value) -> list:
 _MEMO = 2
 
 
+def _remember(memo: dict, key, value):
+    if len(memo) >= _MEMO:
+        del memo[next(iter(memo))]
+    memo[key] = value
+    return value
+
+
 def _numeric_evaluator(design: ControllerDesign):
     """``(t, x, u) -> LawValue`` of a numeric model's block, last calls cached.
 
     A law reads the time only through its inputs (the reference signals), so
-    the cache is keyed by the block's state and inputs.
+    the cache is keyed by the block's state and inputs; the model's design
+    terms, which read the inputs only, are cached by the inputs (a block
+    with states meets the same unpropagated inputs at every step, with
+    another state of its own).
     """
     system = design.system
     algebra = system.algebra() or NumericAlgebra()
     n, degrees = system.nstates, design.degrees
     cuts = np.cumsum([n, *(r + 1 for r in degrees)])
     memo: dict = {}
+    terms_memo: dict = {}
 
     def evaluate(t, x, u):
         x, u = np.ravel(x), np.asarray(u, dtype=float).ravel()
-        key = (x.tobytes(), u.tobytes())
+        inputs = u.tobytes()
+        key = (x.tobytes(), inputs)
         value = memo.get(key)
         if value is None:
-            refs = tuple(tuple(u[a:b]) for a, b in pairwise(cuts))
-            terms = numeric_terms(system, u[:n], degrees, refs, tuple(x))
-            value = design.program(design, terms, algebra)
-            if len(memo) >= _MEMO:
-                del memo[next(iter(memo))]
-            memo[key] = value
+            terms = terms_memo.get(inputs)
+            if terms is None:
+                refs = tuple(tuple(u[a:b]) for a, b in pairwise(cuts))
+                terms = numeric_terms(system, u[:n], degrees, refs)
+                _remember(terms_memo, inputs, terms)
+            own = replace(terms, states=tuple(x))
+            value = _remember(memo, key, design.program(design, own, algebra))
         return value
 
     return evaluate
