@@ -23,6 +23,7 @@ Two concerns meet here:
 from __future__ import annotations
 
 import keyword
+import linecache
 import unicodedata
 from collections.abc import Callable, Iterable, Sequence
 
@@ -249,7 +250,10 @@ def lambdify(args, exprs, modules: str | Sequence, *, cse: bool = False) -> Call
     Returns
     -------
     callable
-        Called like ``sympy.lambdify(args, exprs, modules)`` would be.
+        Called like ``sympy.lambdify(args, exprs, modules)`` would be; its
+        generated source is not kept in :mod:`linecache` (so a garbage
+        collection can never remove an entry while ``linecache.checkcache``
+        walks them).
 
     Examples
     --------
@@ -266,6 +270,12 @@ def lambdify(args, exprs, modules: str | Sequence, *, cse: bool = False) -> Call
     many = isinstance(exprs, list | tuple)
     items = list(exprs) if many else [exprs]
     printed = [sp.sympify(e, strict=True).xreplace(mapping) for e in items]
-    return sp.lambdify(
+    function = sp.lambdify(
         _renamed(args, mapping), printed if many else printed[0], modules, cse=cse
     )
+    # sympy files the generated source in linecache and deletes it when the
+    # function is garbage-collected; a collection inside linecache.checkcache()
+    # (pdb and doctest call it, looping over every entry) then makes it raise
+    # KeyError. Without the entry there is nothing to delete mid-loop.
+    linecache.cache.pop(function.__code__.co_filename, None)
+    return function
