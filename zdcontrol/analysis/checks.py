@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import control as ct
 import numpy as np
 
-from ..base.validation import check_real
+from ..base.validation import check_names, check_real
 from ..exceptions import ArgumentError, ArgumentTypeError
 from ..model.base import Model
 
@@ -113,11 +113,8 @@ def check_named(value, name: str, kind: type, described: str) -> dict:
         )
     if not value:
         raise ArgumentError(f"{name} is empty; give at least one name: {described}")
+    check_names(value, f"the names of {name}")
     for key, item in value.items():
-        if not isinstance(key, str):
-            raise ArgumentTypeError(
-                f"the names of {name} must be strings, got {type(key).__name__} {key!r}"
-            )
         if not isinstance(item, kind):
             raise ArgumentTypeError(
                 f"{name}[{key!r}] must be a {described}, got {type(item).__name__}"

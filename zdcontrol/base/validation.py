@@ -23,6 +23,7 @@ __all__ = [
     "check_choice",
     "check_int",
     "check_mapping",
+    "check_names",
     "check_real",
     "check_real_array",
     "has_bool",
@@ -132,6 +133,7 @@ def check_int(value, name: str, *, low: int | None = None) -> int:
     Returns
     -------
     int
+        ``value`` as a Python int.
 
     Raises
     ------
@@ -176,6 +178,7 @@ def check_choice(value, name: str, options: Iterable[str]) -> str:
     Returns
     -------
     str
+        ``value``, one of ``options``.
 
     Raises
     ------
@@ -307,6 +310,39 @@ def check_real_array(
     return array
 
 
+def check_names(names: Iterable, what: str) -> None:
+    """Check that every name is a string.
+
+    The one check (and message) for names given by the user: dict keys,
+    joint names, the names of a mapping of results.
+
+    Parameters
+    ----------
+    names : iterable
+        The names as given.
+    what : str
+        What the names are, for the message (``"the params keys"``).
+
+    Raises
+    ------
+    ArgumentTypeError
+        For a name that is not a string.
+
+    Examples
+    --------
+    >>> check_names(["K_s", "J_h"], "the params keys")
+    >>> check_names(["K_s", 2], "the params keys")
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.ArgumentTypeError: the params keys must be strings, got int 2
+    """
+    for name in names:
+        if not isinstance(name, str):
+            raise ArgumentTypeError(
+                f"{what} must be strings, got {type(name).__name__} {name!r}"
+            )
+
+
 def check_mapping(value, name: str, *, allowed: Iterable[str] | None = None) -> dict:
     """Check that ``value`` is a mapping with string keys from ``allowed``.
 
@@ -347,11 +383,7 @@ def check_mapping(value, name: str, *, allowed: Iterable[str] | None = None) -> 
             f"{name} must be a dict (name -> value), got {type(value).__name__}"
         )
     result = dict(value)
-    for key in result:
-        if not isinstance(key, str):
-            raise ArgumentTypeError(
-                f"{name} keys must be strings, got {type(key).__name__} {key!r}"
-            )
+    check_names(result, f"the keys of {name}")
     if allowed is not None:
         known = sorted(set(allowed))
         for key in result:
@@ -408,12 +440,9 @@ def override_values(defaults: Mapping[str, float], overrides, what: str) -> dict
             f"overrides of {what} must be a dict (name -> value), got "
             f"{type(overrides).__name__}"
         )
+    check_names([getattr(k, "name", k) for k in overrides], f"the names in {what}")
     for key, value in overrides.items():
         name = getattr(key, "name", key)
-        if not isinstance(name, str):
-            raise ArgumentTypeError(
-                f"names in {what} must be strings, got {type(key).__name__} {key!r}"
-            )
         if name not in values:
             raise ArgumentError(
                 f"unknown name {name!r} in {what}; known: {sorted(values)}"

@@ -32,6 +32,7 @@ from ..design.activations import ActivationName
 from ..design.laws import Law, gradient_law, zd_law
 from ..design.record import ZDDesign, zd_design
 from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
+from ..model.arguments import indexed_names
 from ..model.base import is_model
 from ..model.structure import vector_relative_degree
 from .block import ControllerBlock, check_name, controller_block
@@ -141,21 +142,6 @@ def own_symbols(base: str, name: str, count: int) -> list[sp.Symbol]:
     if count == 1:
         return [sp.Symbol(f"{base}_{tag(name)}", real=True)]
     return [sp.Symbol(f"{base}_{tag(name)}_{j}", real=True) for j in range(count)]
-
-
-def integral_names(p: int) -> list[str]:
-    """Signal names of the error integrals: ``xi``, or ``xi1 .. xip``.
-
-    Parameters
-    ----------
-    p : int
-        Number of outputs.
-
-    Returns
-    -------
-    list of str
-    """
-    return ["xi"] if p == 1 else [f"xi{i + 1}" for i in range(p)]
 
 
 def integral_design(system, lambdas, integral) -> ZDDesign:
@@ -319,7 +305,7 @@ def zd_controller(
         design,
         law,
         states=states,
-        state_names=integral_names(p_out) if integral else None,
+        state_names=list(indexed_names("xi", p_out)) if integral else None,
         kind=kind,
         name=name,
         settings={} if act.p is None else {"p": act.p},
@@ -369,7 +355,7 @@ def gradient_controller(
         design,
         law,
         states=[*own_symbols("u", name, m), *xis],
-        state_names=[*names, *(integral_names(p_out) if integral else [])],
+        state_names=[*names, *(list(indexed_names("xi", p_out)) if integral else [])],
         x0=dict(zip(names, start, strict=True)),
         kind=kind,
         name=name,

@@ -98,10 +98,12 @@ class ControllerLaw:
         Parameters
         ----------
         expr : sympy.Expr
+            An expression in the model's states and parameter symbols.
 
         Returns
         -------
         sympy.Expr
+            The expression with the default parameter values as numbers.
         """
         return self.system.numeric(expr)
 

@@ -90,6 +90,7 @@ def parse_path(expr) -> sp.Expr:
     Returns
     -------
     sympy.Expr
+        The path as a function of the time symbol ``t`` alone.
 
     Raises
     ------

@@ -24,6 +24,7 @@ __all__ = [
     "check_output_names",
     "check_params",
     "check_signal_names",
+    "indexed_names",
 ]
 
 
@@ -173,6 +174,28 @@ def check_params(params) -> dict[sp.Symbol, float]:
     return out
 
 
+def indexed_names(base: str, count: int) -> tuple[str, ...]:
+    """Signal names for ``count`` signals of one kind: ``base``, or numbered.
+
+    Parameters
+    ----------
+    base : str
+        The name of a single signal (``"y"``, ``"xi"``).
+    count : int
+        How many signals; above one they are numbered from 1.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> indexed_names("y", 1), indexed_names("xi", 3)
+    (('y',), ('xi1', 'xi2', 'xi3'))
+    """
+    return (base,) if count == 1 else tuple(f"{base}{i + 1}" for i in range(count))
+
+
 def check_output_names(output, outputs, p: int) -> tuple[str, ...]:
     """The ``p`` output signal names from ``output=`` or ``outputs=``.
 
@@ -209,7 +232,7 @@ def check_output_names(output, outputs, p: int) -> tuple[str, ...]:
                 f"output={output!r} names one output but h has {p}; pass "
                 f"outputs=[...] with {p} names"
             )
-        return tuple(f"y{i + 1}" for i in range(p))
+        return indexed_names("y", p)
     names = tuple(as_sequence(outputs, "outputs"))
     if output != "y" and names != (output,):
         raise ModelError(

@@ -54,11 +54,12 @@ from ..exceptions import (
     ModelWarning,
     RelativeDegreeError,
 )
+from .arguments import indexed_names
 from .base import Model
 from .robot_coordinates import RobotCoordinates
 from .robot_design import RobotDesignInterface
 from .robot_dynamics import REDUNDANCY, PinocchioDynamics
-from .robot_names import output_names, robot_names
+from .robot_names import robot_names
 from .robot_records import DecouplingConditioning, DesignTerms
 from .urdf_source import RobotDescription, describe_robot, near_names, pinocchio
 
@@ -158,7 +159,7 @@ class RobotModel(RobotDesignInterface, PinocchioDynamics, RobotCoordinates, Mode
         self._names = robot_names(self.joints, description.continuous, p)
         self.states = tuple(sp.Symbol(n, real=True) for n in self._names.states)
         self.inputs = self._names.inputs
-        self.output_names = output_names(p)
+        self.output_names = indexed_names("y", p)
         self.null_damping = check_real(null_damping, "null_damping", low=0.0)
         mass = check_real(payload, "payload", low=0.0)
         self.params: dict = {PAYLOAD: mass}

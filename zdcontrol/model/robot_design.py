@@ -269,11 +269,17 @@ class RobotDesignInterface(PinocchioDynamics):
         Parameters
         ----------
         i : int
-            The output, from 0.
+            The output's index, ``0 .. p - 1``.
 
         Returns
         -------
         callable
+            ``x -> float`` at a state ``[q, v]``.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For ``i`` that is not an int or names no output.
         """
         self._check_term(i, 0, 0)
         return lambda x: float(self._output(_float(x))[i])

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import lapack
 
+from ..base.docstrings import shared
 from ..base.validation import (
     check_choice,
     check_real,
@@ -35,6 +36,22 @@ __all__ = ["REDUNDANCY", "PinocchioDynamics", "rank_tolerance"]
 REDUNDANCY = ("acceleration", "torque")
 
 _EPS = float(np.finfo(float).eps)
+
+# The docstring parts of the public methods (see zdcontrol.base.docstrings).
+_DOCS = {
+    "state": """Parameters
+----------
+x : array_like
+    State ``[q, v]``.""",
+    "positions": """Parameters
+----------
+x : array_like
+    State ``[q, v]`` (``v`` is not used).""",
+    "ur5": """>>> import numpy as np, zdcontrol as zd
+>>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))""",
+    "ur5_tool": """>>> import numpy as np, zdcontrol as zd
+>>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")""",
+}
 
 
 def rank_tolerance(A: np.ndarray) -> float:
@@ -230,14 +247,17 @@ class PinocchioDynamics(RobotCoordinates):
         tau = self._pin.rnea(self.pin_model, self._data(), q, v, qdd)
         return tau + self._damping * v if self._damped else tau.copy()
 
+    def _positions(self, x) -> np.ndarray:
+        """Pinocchio's ``q`` of a state, checked."""
+        q, _ = self._split(self._check_state(x))
+        return q
+
     # -- public evaluation ----------------------------------------------------
+    @shared(**_DOCS)
     def dynamics(self, x, u) -> np.ndarray:
         """The right-hand side ``dx/dt = f(x) + G(x) u`` (Pinocchio's ABA).
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
         u : array_like
             Joint torques, one per joint.
 
@@ -249,12 +269,11 @@ class PinocchioDynamics(RobotCoordinates):
         Raises
         ------
         ArgumentError, ArgumentTypeError
-            For a wrong length or a non-finite entry.
+            For a state or torques of the wrong length, or a non-finite entry.
 
         Examples
         --------
-        >>> import numpy as np, zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        %(ur5)s
         >>> x = arm.state([0, -1, 1, 0, 0, 0])
         >>> hold = arm.inverse_dynamics(x, np.zeros(6))  # gravity torque
         >>> bool(np.allclose(arm.dynamics(x, hold), 0, atol=1e-9))
@@ -264,34 +283,31 @@ class PinocchioDynamics(RobotCoordinates):
         torque = self._check_vector(u, "u", self.nv)
         return self._rhs(state, torque)
 
+    @shared(**_DOCS)
     def output(self, x) -> np.ndarray:
         """The outputs ``y = h(x)``: joint positions or the frame's world position.
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
 
         Returns
         -------
         numpy.ndarray
+            One value per output: joint angles (rad) or positions (m), or
+            the frame's ``x, y, z`` (m).
 
         Examples
         --------
-        >>> import zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        %(ur5_tool)s
         >>> arm.output(arm.state()).round(4)
         array([ 0.8173,  0.1914, -0.0055])
         """
         return self._output(self._check_state(x))
 
+    @shared(**_DOCS)
     def mass_matrix(self, x) -> np.ndarray:
         """The joint-space inertia matrix ``M(q)`` (Pinocchio's CRBA).
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]`` (``v`` is not used).
+        %(positions)s
 
         Returns
         -------
@@ -300,24 +316,19 @@ class PinocchioDynamics(RobotCoordinates):
 
         Examples
         --------
-        >>> import numpy as np, zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        %(ur5)s
         >>> M = arm.mass_matrix(arm.state([0, -1, 1, 0, 1, 0]))
         >>> bool(np.all(np.linalg.eigvalsh(M) > 0))
         True
         """
-        pin = self._pin
-        q, _ = self._split(self._check_state(x))
-        M = pin.crba(self.pin_model, self._data(), q)
+        M = self._pin.crba(self.pin_model, self._data(), self._positions(x))
         return np.triu(M) + np.triu(M, 1).T
 
+    @shared(**_DOCS)
     def gravity_torque(self, x) -> np.ndarray:
         """The torque ``g(q)`` that holds the arm still against gravity (RNEA).
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]`` (``v`` is not used).
+        %(positions)s
 
         Returns
         -------
@@ -326,47 +337,44 @@ class PinocchioDynamics(RobotCoordinates):
 
         Examples
         --------
-        >>> import zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"))
+        %(ur5)s
         >>> arm.gravity_torque(arm.state()).round(3)[:3]
         array([  0.   , -59.171, -15.684])
         """
-        pin = self._pin
-        q, _ = self._split(self._check_state(x))
-        return pin.computeGeneralizedGravity(self.pin_model, self._data(), q).copy()
+        q = self._positions(x)
+        return self._pin.computeGeneralizedGravity(
+            self.pin_model, self._data(), q
+        ).copy()
 
+    @shared(**_DOCS)
     def chain(self, x) -> np.ndarray:
         """The outputs and their rates at a state: ``[y, dy/dt]``, ``p x 2``.
 
         The first two terms of :meth:`design_terms`, without the drift and
         the decoupling matrix (cheaper: forward kinematics and ``J v`` only).
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
 
         Returns
         -------
         numpy.ndarray
+            ``p x 2``: the outputs in the first column, their rates in the
+            second.
 
         Examples
         --------
-        >>> import numpy as np, zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        %(ur5_tool)s
         >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
         >>> bool(np.array_equal(arm.chain(x), arm.design_terms(x).chain))
         True
         """
         return np.column_stack(self._chain(self._check_state(x)))
 
+    @shared(**_DOCS)
     def design_terms(self, x) -> DesignTerms:
         """The chain, drift and decoupling matrix at a state (see :class:`DesignTerms`).
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
 
         Returns
         -------
@@ -374,14 +382,14 @@ class PinocchioDynamics(RobotCoordinates):
 
         Examples
         --------
-        >>> import numpy as np, zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        %(ur5_tool)s
         >>> terms = arm.design_terms(arm.state([0, -1, 1, 0, 1, 0]))
         >>> terms.chain.shape, terms.drift.shape, terms.decoupling.shape
         ((3, 2), (3,), (3, 6))
         """
         return self._terms(self._check_state(x))
 
+    @shared(**_DOCS)
     def inverse_dynamics(
         self,
         x,
@@ -416,10 +424,7 @@ class PinocchioDynamics(RobotCoordinates):
           grows past 30 rad/s within 0.25 s, with ``k = 0`` or ``k = 1``
           (tested). Provided because it is the textbook minimum-norm solution.
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
         acceleration : array_like
             The wanted ``d2y/dt2``, one per output.
         redundancy : {"acceleration", "torque"}, default "acceleration"
@@ -443,8 +448,7 @@ class PinocchioDynamics(RobotCoordinates):
 
         Examples
         --------
-        >>> import numpy as np, zdcontrol as zd
-        >>> arm = zd.plants.from_urdf(zd.plants.example_urdf("ur5"), frame="tool0")
+        %(ur5_tool)s
         >>> x = arm.state([0, -1, 1, 0, 1, 0], [0.1] * 6)
         >>> terms = arm.design_terms(x)
         >>> for how in ("acceleration", "torque"):
@@ -461,6 +465,7 @@ class PinocchioDynamics(RobotCoordinates):
         k = check_real(null_damping, "null_damping", low=0.0)
         return self._inverse_dynamics(state, wanted, how, k)
 
+    @shared(**_DOCS)
     def conditioning(self, x) -> DecouplingConditioning:
         """Rank, singular values and condition number of ``A`` at a state.
 
@@ -474,10 +479,7 @@ class PinocchioDynamics(RobotCoordinates):
         the exact solve refuses reads as rank deficient) counts as zero.
         The verdict is numeric, at this state only.
 
-        Parameters
-        ----------
-        x : array_like
-            State ``[q, v]``.
+        %(state)s
 
         Returns
         -------

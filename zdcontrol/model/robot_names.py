@@ -25,8 +25,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..symbolic.parsing import RESERVED_NAMES
+from .arguments import indexed_names
 
-__all__ = ["RobotNames", "joint_identifier", "output_names", "robot_names"]
+__all__ = ["RobotNames", "joint_identifier", "robot_names"]
 
 #: Longest identifier made from a joint name (longer ones are numbered).
 MAX_IDENTIFIER = 60
@@ -65,26 +66,6 @@ def joint_identifier(name: str) -> str:
     ):
         ident = "j" + ident
     return ident
-
-
-def output_names(p: int) -> tuple[str, ...]:
-    """Output signal names: ``y`` for one output, ``y1 .. yp`` otherwise.
-
-    Parameters
-    ----------
-    p : int
-        Number of outputs.
-
-    Returns
-    -------
-    tuple of str
-
-    Examples
-    --------
-    >>> output_names(1), output_names(3)
-    (('y',), ('y1', 'y2', 'y3'))
-    """
-    return ("y",) if p == 1 else tuple(f"y{i + 1}" for i in range(p))
 
 
 @dataclass(frozen=True)
@@ -224,7 +205,7 @@ def robot_names(
     """
     idents = [joint_identifier(j) for j in joints]
     names = _named(idents, continuous, flexible)
-    every = names._all() + output_names(noutputs)
+    every = names._all() + indexed_names("y", noutputs)
     too_long = any(len(i) > MAX_IDENTIFIER for i in idents)
     if too_long or len(set(every)) != len(every):
         return _numbered(continuous, flexible)

@@ -34,7 +34,12 @@ from typing import Any
 
 import numpy as np
 
-from ..base.validation import check_mapping, check_real, check_real_array
+from ..base.validation import (
+    check_mapping,
+    check_names,
+    check_real,
+    check_real_array,
+)
 from ..exceptions import (
     ArgumentError,
     ArgumentTypeError,
@@ -145,6 +150,7 @@ def read_urdf(path: str | os.PathLike) -> str:
     Returns
     -------
     str
+        The file's text.
 
     Raises
     ------
@@ -352,11 +358,8 @@ def _kept_joints(full, joints, source: str) -> list[str]:
             f"{str(joints)[:80]!r}"
         )
     chosen = list(joints)
+    check_names(chosen, "the joint names in joints")
     for name in chosen:
-        if not isinstance(name, str):
-            raise ArgumentTypeError(
-                f"joints must be joint names (str), got {type(name).__name__} {name!r}"
-            )
         if name not in names:
             raise ArgumentError(
                 f"the URDF {source!r} has no movable joint {name!r}; "

@@ -162,6 +162,8 @@ def check_expression(expr, what: str = "the expression") -> sp.Expr:
     Returns
     -------
     sympy.Expr
+        ``expr`` as a sympy expression (a number becomes ``sympy.Float`` or
+        ``sympy.Integer``).
 
     Raises
     ------

@@ -138,6 +138,7 @@ def lie_step(expr: sp.Expr, field: Sequence, states: Sequence) -> sp.Expr:
     Returns
     -------
     sympy.Expr
+        The derivative of ``expr`` along ``field``.
 
     Examples
     --------
@@ -167,6 +168,7 @@ def check_order(k) -> int:
     Returns
     -------
     int
+        ``k`` as a Python int.
 
     Raises
     ------
@@ -315,10 +317,12 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     Parameters
     ----------
     expr : sympy.Expr
+        Any expression.
 
     Returns
     -------
     sympy.Expr
+        Equal to ``expr``, factored when that is cheap.
 
     Examples
     --------

@@ -420,6 +420,7 @@ def to_expression(item, symbols: Mapping[str, sp.Symbol], what: str) -> sp.Expr:
     Returns
     -------
     sympy.Expr
+        The item as a checked expression in those symbols.
 
     Raises
     ------
