@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 import zdcontrol as zd
+from zdcontrol.base.namespace import type_checking_homes
 
 ROOT = Path(zd.__file__).resolve().parent.parent
 # Imported only when a name needs them (optional extras, applications, sympy).
@@ -125,7 +126,8 @@ def test_type_checkers_see_every_name():
         if isinstance(node, ast.ImportFrom)
         for alias in node.names
     }
-    table = dict(zd._HOME) | {name: "." + name for name in zd._SUBPACKAGES}
+    homes, subpackages = type_checking_homes(zd.__file__)
+    table = homes | {name: "." + name for name in subpackages}
     assert seen == table
     # every imported name is public, but for the two applications
     assert set(seen) - set(zd.__all__) == {"digital", "paper"}

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .base.namespace import lazy_namespace, type_checking_homes
+from .base.namespace import lazy_namespace
 
 if TYPE_CHECKING:
     from . import digital as digital
@@ -221,12 +221,6 @@ __all__ = [
     "zgd_controller",
 ]
 
-
-# Where each public name lives, relative to this package, and the subpackages
-# reachable as attributes (``zd.plants``, ``zd.paper``, ``zd.digital``).
-_HOME, _SUBPACKAGES = type_checking_homes(__file__)
-
-# Hidden from type checkers, which see the names through the imports above and
-# so still report a misspelled ``zd.name``.
-if not TYPE_CHECKING:
-    __getattr__, __dir__ = lazy_namespace(__name__, _HOME, _SUBPACKAGES, __all__)
+# Each public name is imported, when used, from where the imports above say it
+# lives, and the subpackages (``zd.plants``, ``zd.paper``, ``zd.digital``) too.
+lazy_namespace(__name__, __file__, __all__)

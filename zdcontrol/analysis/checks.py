@@ -79,6 +79,7 @@ def check_named(value, name: str, kind: type, described: str) -> dict:
     Parameters
     ----------
     value : object
+        The argument as given: a mapping is expected.
     name : str
         The argument's name, for the message.
     kind : type or tuple of types
@@ -128,6 +129,7 @@ def check_sequence_of(value, name: str, kind: type, described: str) -> list:
     Parameters
     ----------
     value : object
+        The argument as given: a list or a tuple is expected.
     name : str
         The argument's name, for the message.
     kind : type

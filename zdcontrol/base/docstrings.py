@@ -13,7 +13,14 @@ import textwrap
 from collections.abc import Callable
 from typing import TypeVar
 
-__all__ = ["shared"]
+__all__ = ["FIELDS", "shared"]
+
+#: The opening of a record's (a dataclass's) parameter list: its parameters
+#: are its fields (``%(fields)s``, filled by ``@shared(fields=FIELDS)``).
+FIELDS = """Each parameter is kept as the attribute of the same name.
+
+Parameters
+----------"""
 
 F = TypeVar("F", bound=Callable)
 

@@ -2,9 +2,12 @@
 
 A package lists its public names as imports under ``if TYPE_CHECKING:`` (so
 type checkers and readers see them as imports) and hands its ``__init__``
-file to :func:`lazy_namespace`, which reads those imports and returns the
-package's ``__getattr__`` and ``__dir__``: a name is imported from its module
-the first time it is used, so importing the package loads none of them.
+file to :func:`lazy_namespace`, which reads those imports and gives the
+package its ``__getattr__`` and ``__dir__``: a name is imported from its
+module the first time it is used, so importing the package loads none of
+them. They are set on the module object, not written in the package, so
+type checkers see the names through the imports only and still report a
+misspelled one.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ import ast
 import importlib
 import sys
 import types
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from difflib import get_close_matches
 from pathlib import Path
 
@@ -80,35 +83,27 @@ def _unknown(package: str, name: str, names: Sequence[str]) -> AttributeError:
     )
 
 
-def lazy_namespace(
-    package: str,
-    homes: dict[str, str],
-    subpackages: Sequence[str],
-    public: Sequence[str],
-) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
-    """A package's ``__getattr__`` and ``__dir__``, importing names when used.
+def lazy_namespace(package: str, init_file: str, public: Sequence[str]) -> None:
+    """Give a package its ``__getattr__`` and ``__dir__``, importing names when used.
 
     Parameters
     ----------
     package : str
         The package's ``__name__``.
-    homes, subpackages
-        From :func:`type_checking_homes`.
+    init_file : str
+        The package's ``__init__.py``, whose ``if TYPE_CHECKING:`` imports
+        say where each name lives (:func:`type_checking_homes`).
     public : sequence of str
         The package's ``__all__``.
 
-    Returns
-    -------
-    getattr : callable
-        ``__getattr__(name)``: imports ``name`` from its module (or the
-        subpackage), keeps it in the package and returns it; an unknown name
-        raises :class:`~zdcontrol.UnknownNameError` (an ``AttributeError``)
-        naming the close matches.
-    dir : callable
-        ``__dir__()``: the public names, the subpackages and the package's own.
-
     Notes
     -----
+    The package's ``__getattr__(name)`` imports ``name`` from its module (or
+    the subpackage), keeps it in the package and returns it; an unknown name
+    raises :class:`~zdcontrol.UnknownNameError` (an ``AttributeError``)
+    naming the close matches. Its ``__dir__()`` lists the public names, the
+    subpackages and the package's own.
+
     Importing a submodule binds it in its package under its name, so a
     public name that is also the name of its module (``paper.reproduce``,
     the function of ``paper/reproduce.py``) would become the module once
@@ -128,6 +123,7 @@ def lazy_namespace(
     ...
     zdcontrol.exceptions.UnknownNameError: module 'zdcontrol.paper' has no attribute 'reproduc'; did you mean 'reproduce'?
     """  # noqa: E501
+    homes, subpackages = type_checking_homes(init_file)
     names = [*public, *subpackages]
     module = sys.modules[package]
     shadowed = {name for name, home in homes.items() if home == f".{name}"}
@@ -147,7 +143,8 @@ def lazy_namespace(
     def __dir__() -> list[str]:
         return sorted({*vars(sys.modules[package]), *names})
 
-    return __getattr__, __dir__
+    module.__getattr__ = __getattr__  # type: ignore[method-assign]
+    module.__dir__ = __dir__  # type: ignore[method-assign]
 
 
 def _keeping(shadowed: set[str]) -> type[types.ModuleType]:

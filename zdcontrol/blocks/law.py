@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..exceptions import ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
 from ..model.base import require_siso
@@ -22,14 +23,12 @@ from .controller_design import ControllerDesign
 __all__ = ["ControllerLaw", "controller_law", "reference_values"]
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class ControllerLaw:
     """A controller's law, as the digital tools use it.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     name : str
         The controller block's name.
     kind : str

@@ -44,6 +44,7 @@ import control as ct
 import numpy as np
 import scipy.linalg
 
+from ..base.docstrings import shared
 from ..base.validation import check_int, check_real, check_real_array
 from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.affine import AffineSystem
@@ -92,6 +93,16 @@ def _signals(plant: AffineSystem, measured: list[str]) -> dict:
     return {"inputs": [*measured, "u"], "outputs": estimate, "states": estimate}
 
 
+# The parameters both observers take first (see zdcontrol.base.docstrings).
+_ESTIMATED = """plant : AffineSystem
+    The model.
+measured : list of str
+    The measured states.
+gain : numpy.ndarray
+    The correction gain ``L`` (n x p)."""
+
+
+@shared(estimated=_ESTIMATED)
 class SampledObserver(ct.NonlinearIOSystem):
     """A sampled constant-gain extended Kalman observer (``dt = T``).
 
@@ -103,12 +114,7 @@ class SampledObserver(ct.NonlinearIOSystem):
 
     Parameters
     ----------
-    plant : AffineSystem
-        The model.
-    measured : list of str
-        The measured states.
-    gain : numpy.ndarray
-        The correction gain ``L`` (n x p).
+    %(estimated)s
     dt : float
         Sample period.
     substeps : int
@@ -223,6 +229,7 @@ def _sampled_observer(plant, measured, gain, dt, substeps, name) -> SampledObser
     )
 
 
+@shared(estimated=_ESTIMATED)
 class ContinuousObserver(ct.NonlinearIOSystem):
     """The continuous constant-gain extended Kalman observer (picklable).
 
@@ -231,12 +238,7 @@ class ContinuousObserver(ct.NonlinearIOSystem):
 
     Parameters
     ----------
-    plant : AffineSystem
-        The model.
-    measured : list of str
-        The measured states.
-    gain : numpy.ndarray
-        The correction gain ``L`` (n x p).
+    %(estimated)s
     name : str
         Block name.
     functions : PlantFunctions, optional

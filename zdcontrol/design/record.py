@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..base.validation import check_int
 from ..exceptions import ArgumentTypeError, DesignError
 from ..model.base import is_model
@@ -32,14 +33,12 @@ from .terms import integral_sum, model_terms, residual
 __all__ = ["MIMODesign", "OutputDesign", "ZDDesign", "mimo_design", "zd_design"]
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class OutputDesign:
     """One output's part of a ZD design.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     name : str
         The output signal name.
     degree : int

@@ -24,6 +24,7 @@ import sympy as sp
 from sympy.polys.domains import RR
 from sympy.polys.rings import ring
 
+from ..base.docstrings import FIELDS, shared
 from ..symbolic.lie import _SEED, is_zero, lie_step, tidy
 from ..symbolic.names import lambdify
 from ..symbolic.normalise import at_values
@@ -51,14 +52,12 @@ _POINTS = 6
 _FD_STEP = float(np.finfo(float).eps) ** (1 / 3)
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class CouplingDecision:
     """Whether a row ``L_G L_f^k h_i`` is zero, and what it really is.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     zero : bool
         True when every entry is zero at the model's values, exactly or
         relative to its data scale.

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..exceptions import ArgumentTypeError
 from ..symbolic.names import lambdify
 from .affine import AffineSystem
@@ -28,14 +29,12 @@ from .base import require_siso
 __all__ = ["PlantFunctions", "plant_functions"]
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class PlantFunctions:
     """Numeric functions of a plant ``dx/dt = f(x) + G(x) u, y = h(x)``.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     rhs : callable
         ``rhs(x, t, u) -> dx/dt`` (the argument order of
         :func:`scipy.integrate.odeint`, with the held input ``u`` as its

@@ -565,18 +565,17 @@ class RobotModel(RobotDesignInterface, PinocchioDynamics, RobotCoordinates, Mode
 
     # -- pickling and display -------------------------------------------------
     def __reduce__(self):
+        settings = {
+            "frame": self.frame,
+            "name": self.name,
+            "null_damping": self.null_damping,
+            "payload_frame": self.payload_frame,
+            "payload": self.param_values[PAYLOAD.name],
+        }
+        description = self.description
         return (
             _rebuild,
-            (
-                self.description.text,
-                self.description.source,
-                self.description.options(),
-                self.frame,
-                self.name,
-                self.null_damping,
-                self.payload_frame,
-                self.param_values[PAYLOAD.name],
-            ),
+            (description.text, description.source, description.options(), settings),
         )
 
     def __repr__(self) -> str:
@@ -606,24 +605,10 @@ def _given(limits) -> np.ndarray:
     return values
 
 
-def _rebuild(
-    text: str,
-    source: str,
-    options: dict,
-    frame,
-    name,
-    null_damping: float,
-    payload_frame: str,
-    payload: float,
-) -> RobotModel:
+def _rebuild(text: str, source: str, options: dict, settings: dict) -> RobotModel:
+    """The model pickled: its description's ``options`` and its own ``settings``
+    (the keyword arguments of :class:`RobotModel`)."""
     with warnings.catch_warnings():  # warned when the model was first built
         warnings.simplefilter("ignore", ModelWarning)
         description = describe_robot(text, source, **options)
-    return RobotModel(
-        description,
-        frame=frame,
-        name=name,
-        null_damping=null_damping,
-        payload_frame=payload_frame,
-        payload=payload,
-    )
+    return RobotModel(description, **settings)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..symbolic.display import shown
 from ..symbolic.lie import _SEED, is_zero
 from ..symbolic.names import lambdify
@@ -69,14 +70,12 @@ def continuous(expr: sp.Expr) -> bool:
     return True
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class Sample:
     """What an expression does at the sample states.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     count : int
         Sample states where it has a finite real value.
     low, high : float

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..exceptions import (
     ArgumentTypeError,
     DesignError,
@@ -47,16 +48,14 @@ __all__ = [
 ]
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class VectorRelativeDegree:
     """The relative degrees of a model and its decoupling matrix.
 
     Returned by :func:`vector_relative_degree` (and
     :meth:`AffineSystem.vector_relative_degree`) for any number of outputs.
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     degrees : tuple of int
         ``(r_1, ..., r_p)``: for each output the first ``r_i`` with ``L_G
         L_f^{r_i-1} h_i`` not zero at the model's parameter values.

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..base.namespace import lazy_namespace, type_checking_homes
+from ..base.namespace import lazy_namespace
 
 if TYPE_CHECKING:
     from .analysis import FigureAnalysis
@@ -88,9 +88,5 @@ __all__ = [
     "run_controller",
 ]
 
-
-# The names' modules, read from the ``if TYPE_CHECKING:`` imports above.
-_HOME, _SUBPACKAGES = type_checking_homes(__file__)
-
-if not TYPE_CHECKING:
-    __getattr__, __dir__ = lazy_namespace(__name__, _HOME, _SUBPACKAGES, __all__)
+# The names' modules are read from the ``if TYPE_CHECKING:`` imports above.
+lazy_namespace(__name__, __file__, __all__)

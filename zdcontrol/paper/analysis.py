@@ -22,6 +22,7 @@ import numpy as np
 import sympy as sp
 
 from ..analysis.metrics import convergence_time, tracking_metrics
+from ..base.docstrings import FIELDS, shared
 from ..exceptions import DesignError
 from ..model.affine import AffineSystem
 from ..symbolic.iosys import TIME
@@ -55,14 +56,12 @@ __all__ = [
 VERDICTS = ("reproduced", "better", "not reproduced")
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class FigureAnalysis:
     """The numbers and the verdict of one figure.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     measured : dict
         The measured numbers (JSON-ready apart from inf/nan).
     verdict : {"reproduced", "better", "not reproduced"}

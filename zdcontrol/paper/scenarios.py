@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 import control as ct
 import numpy as np
 
+from ..base.docstrings import FIELDS, shared
 from ..blocks.controllers import (
     ControllerBlock,
     gd_controller,
@@ -56,14 +57,12 @@ PATHS: dict[str, str] = {
 VARIANT_OFFSET, VARIANT_SCALE = 0.5, 0.25
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class SolverSettings:
     """Integration settings of a scenario.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     method : str, default "LSODA"
         :func:`~zdcontrol.simulate` method.
     rtol, atol : float, default 1e-9, 1e-11
@@ -85,14 +84,12 @@ class SolverSettings:
     dt: float = 0.01
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class ControllerSpec:
     """One controller of a scenario.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     kind : {"zd", "zgd", "gd"}
         Which law: :func:`~zdcontrol.zd_controller`,
         :func:`~zdcontrol.zgd_controller` or :func:`~zdcontrol.gd_controller`.

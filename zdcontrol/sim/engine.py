@@ -186,7 +186,8 @@ def run_batch(
     Raises
     ------
     ArgumentError, ArgumentTypeError
-        For bad arguments (those of every entry point).
+        For bad arguments: those of every entry point (checked by the run
+        plan), unknown ``outputs``, a ``store_states`` that is not a bool.
 
     Examples
     --------

@@ -39,6 +39,8 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike
 
+from ..base.docstrings import FIELDS, shared
+
 __all__ = [
     "TOLERANCE",
     "ULPS",
@@ -157,14 +159,12 @@ def perturbations(params: dict, floats: dict) -> list[dict]:
     return moves
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class Smallness:
     """How small a value is relative to its scale, over sample points.
 
-    Each parameter is kept as the attribute of the same name.
-
-    Parameters
-    ----------
+    %(fields)s
     value : float
         The largest ``|v|`` over the points.
     scale : float
