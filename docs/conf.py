@@ -269,5 +269,16 @@ def write_api_pages(directory: Path) -> None:
 write_api_pages(HERE / "api")
 
 
+def _skip_foreign_member(app, what, name, obj, skip, options):
+    """A class page lists the members zdcontrol defines, its bases' included
+    (``AffineSystem`` has its Lie derivatives from ``AffineStructure``), but
+    not those inherited from python-control or the standard library."""
+    if what != "class" or skip:
+        return None
+    module = getattr(getattr(obj, "fget", obj), "__module__", None) or ""
+    return True if module and not module.startswith("zdcontrol") else None
+
+
 def setup(app):
+    app.connect("autodoc-skip-member", _skip_foreign_member)
     return {"parallel_read_safe": True}

@@ -1,18 +1,26 @@
-"""The symbolic input-affine model ``dx/dt = f(x) + G(x) u, y = h(x)``."""
+"""The symbolic input-affine model ``dx/dt = f(x) + G(x) u, y = h(x)``.
+
+:class:`AffineSystem` holds the model (its states, ``f``, ``G``, ``h``,
+named parameters and signal names), its constructors and its copies with
+other outputs or parameter values; its structure (Lie chain, relative
+degrees, zero dynamics) is that of its base
+:class:`~zdcontrol.model.affine_structure.AffineStructure`, its plant block
+and Jacobians those of :class:`~zdcontrol.model.affine_plant.AffinePlant`.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import numpy as np
 import sympy as sp
 
-from ..base.validation import check_real_array, override_values
-from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
-from ..symbolic.iosys import TIME, SymbolicIOSystem
-from ..symbolic.lie import check_order, tidy
+from ..base.validation import override_values
+from ..exceptions import ArgumentTypeError, ModelError
+from ..symbolic.iosys import TIME
 from ..symbolic.names import check_distinct
 from ..symbolic.parsing import to_expression
+from .affine_plant import AffinePlant
+from .affine_structure import AffineStructure
 from .arguments import (
     as_sequence,
     as_symbol,
@@ -20,26 +28,18 @@ from .arguments import (
     check_params,
     check_signal_names,
 )
-from .base import Model, require_siso
-from .chain import LieChain
+from .base import require_siso
 from .expressions import (
     affine_split,
     check_free_symbols,
     parse_input_matrix,
     parse_outputs,
 )
-from .structure import (
-    RelativeDegree,
-    VectorRelativeDegree,
-    relative_degree,
-    vector_relative_degree,
-)
-from .zero_dynamics import zero_dynamics
 
 __all__ = ["AffineSystem", "require_siso"]
 
 
-class AffineSystem(Model):
+class AffineSystem(AffineStructure, AffinePlant):
     """A symbolic input-affine system ``dx/dt = f(x) + G(x) u, y = h(x)``.
 
     Strings (entries of ``f``, ``G`` and ``h``) are parsed by the whitelist
@@ -304,14 +304,6 @@ class AffineSystem(Model):
         """Number of outputs ``p``."""
         return len(self.outputs_h)
 
-    def _require_one_output(self, what: str) -> None:
-        if self.noutputs != 1:
-            raise ModelError(
-                f"{what} is defined for one output; {self.name} has {self.noutputs} "
-                "outputs: use vector_relative_degree() (zd_controller and "
-                "zgd_controller accept several outputs)"
-            )
-
     def _namespace(self) -> dict[str, sp.Symbol]:
         names = {s.name: s for s in (*self.states, *self.params)}
         names["t"] = TIME
@@ -448,207 +440,6 @@ class AffineSystem(Model):
             return matrix.xreplace(values)
         return to_expression(expr, self._namespace(), "expr").xreplace(values)
 
-    # -- design terms (the Model interface) ------------------------------------
-    def output_function(self, i: int) -> sp.Expr:
-        """``h_i``, the ``i``-th output expression, counted from 0 (parameters
-        symbolic; see :meth:`Model.output_function
-        <zdcontrol.model.base.Model.output_function>`).
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import flexible_joint
-        >>> flexible_joint(output="nonlinear").output_function(0)
-        x1**2 + x3**2
-        """
-        return self.outputs_h[i]
-
-    @property
-    def _chain(self) -> LieChain:
-        """The model's one Lie chain (made on first use)."""
-        if "_lie_chain" not in self.__dict__:
-            self.__dict__["_lie_chain"] = LieChain(
-                self.states, self.f, self.G, self.outputs_h
-            )
-        return self.__dict__["_lie_chain"]
-
-    def lie(self, i: int, k: int) -> sp.Expr:
-        """``L_f^k h_i``, eq. (6), exact (parameters symbolic), cached.
-
-        The one Lie chain of the model (:class:`~zdcontrol.model.chain.LieChain`):
-        every design and analysis reads it.
-
-        Parameters
-        ----------
-        i : int
-            The output, from 0.
-        k : int
-            The order, ``k >= 0``.
-
-        Returns
-        -------
-        sympy.Expr
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import two_link_arm
-        >>> two_link_arm().lie(1, 1)
-        dq2
-        """
-        return self._chain.lie(i, check_order(k))
-
-    def lie_coupling(self, i: int, k: int) -> sp.Matrix:
-        """``L_G L_f^k h_i``, the ``1 x m`` row of eq. (7), expanded.
-
-        Parameters
-        ----------
-        i : int
-            The output, from 0.
-        k : int
-            The order of the inner ``L_f`` derivative.
-
-        Returns
-        -------
-        sympy.Matrix
-            Shape ``(1, m)``.
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import pendulum
-        >>> pendulum().lie_coupling(0, 1)
-        Matrix([[1/(l**2*m)]])
-        """
-        return self._chain.coupling(i, check_order(k))
-
-    def lie_f(self, k: int) -> sp.Expr:
-        """``L_f^k h`` of the one output, eq. (6) (see :meth:`lie`).
-
-        Parameters
-        ----------
-        k : int
-            The order, ``k >= 0``.
-
-        Returns
-        -------
-        sympy.Expr
-
-        Raises
-        ------
-        ArgumentTypeError, ArgumentError
-            If ``k`` is not an integer ``>= 0``.
-        ModelError
-            For a model with several outputs (use :meth:`lie`).
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import pendulum
-        >>> pendulum().lie_f(1)
-        omega
-        """
-        k = check_order(k)
-        self._require_one_output("lie_f")
-        return self.lie(0, k)
-
-    def lie_g(self, k: int):
-        """``L_G L_f^k h`` of the one output, eq. (7), in a tidy (factored) form.
-
-        A term that a numeric zero test at seeded random points (of the states
-        and the parameters) finds zero is returned as ``0``; the test
-        evaluates in 30 and 60 digits, so an identically zero expression is
-        told from a non-zero one without any symbolic simplification.
-
-        Parameters
-        ----------
-        k : int
-            The order of the inner ``L_f`` derivative.
-
-        Returns
-        -------
-        sympy.Expr or sympy.Matrix
-            A scalar for one input, a ``1 x m`` row for ``m`` inputs.
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import flexible_joint
-        >>> flexible_joint(output="nonlinear").lie_g(1)
-        2*K_g*K_m*(x1 - x3)/(J_h*R_m)
-        """
-        self._require_one_output("lie_g")
-        row = self.lie_coupling(0, check_order(k)).applyfunc(tidy)
-        return row[0, 0] if self.ninputs == 1 else row
-
-    def relative_degree(self) -> RelativeDegree:
-        """The relative degree in the paper's sense, with its Case.
-
-        The one-output view of :meth:`vector_relative_degree` (see
-        :func:`~zdcontrol.model.structure.relative_degree`). "Identically
-        zero" is decided with the model's parameter values substituted, by a
-        numeric zero test at seeded random points: a coupling that vanishes at
-        the model's values makes the degree higher. The Case is decided on the
-        decoupling term with the values substituted.
-
-        Returns
-        -------
-        RelativeDegree
-            ``degree``, ``decoupling`` (``L_G L_f^{r-1} h``), ``case``,
-            ``dbz_set`` and ``statement``.
-
-        Raises
-        ------
-        ModelError
-            For a model with several outputs.
-        RelativeDegreeError
-            If ``L_G L_f^k h`` is zero for every ``k < n`` at the model's
-            values: the input never reaches the output.
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import flexible_joint
-        >>> flexible_joint(output="x1").relative_degree().degree
-        2
-        """
-        self._require_one_output("relative_degree()")
-        return relative_degree(self)
-
-    def vector_relative_degree(self) -> VectorRelativeDegree:
-        """The relative degrees and the decoupling matrix (any number of outputs).
-
-        See :func:`zdcontrol.model.structure.vector_relative_degree`.
-
-        Returns
-        -------
-        VectorRelativeDegree
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import two_link_arm
-        >>> two_link_arm().vector_relative_degree().degrees
-        (2, 2)
-        """
-        return vector_relative_degree(self)
-
-    def zero_dynamics(self, at=None):
-        """The zero dynamics: dimension, linearized eigenvalues, phase verdict.
-
-        See :func:`zdcontrol.model.zero_dynamics.zero_dynamics`.
-
-        Parameters
-        ----------
-        at : sequence of float, optional
-            The operating point (an equilibrium for some input); default the
-            origin.
-
-        Returns
-        -------
-        ZeroDynamics
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import flexible_joint
-        >>> flexible_joint().zero_dynamics().dimension
-        0
-        """
-        return zero_dynamics(self, at)
-
     def __eq__(self, other) -> bool:
         if not isinstance(other, AffineSystem):
             return NotImplemented
@@ -668,94 +459,6 @@ class AffineSystem(Model):
             self.name,
             self.inputs,
             self.output_names,
-        )
-
-    # -- linearization --------------------------------------------------------
-    def jacobians(self, xeq=None, ueq=None, params: Mapping | None = None):
-        """Exact Jacobians ``(A, B, C)`` of the model at an operating point.
-
-        Parameters
-        ----------
-        xeq : sequence of float, optional
-            State at which to linearize (default: origin).
-        ueq : sequence of float or float, optional
-            Input at which to linearize (default: zero).
-        params : mapping, optional
-            Parameter overrides, by name.
-
-        Returns
-        -------
-        A, B, C : sympy.Matrix
-            ``A = d(f + G u)/dx``, ``B = G(x)`` and ``C = dh/dx`` at the point.
-        """
-        n, m = self.nstates, self.ninputs
-        xeq = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").ravel()
-        ueq = np.zeros(m) if ueq is None else check_real_array(ueq, "ueq").ravel()
-        if xeq.size != n or ueq.size != m:
-            raise ArgumentError(
-                f"xeq needs {n} entries and ueq {m}; got {xeq.size} and {ueq.size}"
-            )
-        xeq, ueq = [sp.Float(v) for v in xeq], [sp.Float(v) for v in ueq]
-        usyms = sp.symbols(f"_u0:{m}")
-        rhs = self.f + self.G * sp.Matrix(usyms)
-        point = dict(zip(self.states, xeq, strict=True)) | dict(
-            zip(usyms, ueq, strict=True)
-        )
-        A = self.numeric(rhs.jacobian(self.states), params).subs(point)
-        B = self.numeric(self.G, params).subs(point)
-        hs = sp.Matrix(self.outputs_h)
-        C = self.numeric(hs.jacobian(self.states), params).subs(point)
-        return A, B, C
-
-    # -- blocks ---------------------------------------------------------------
-    def to_iosys(
-        self, params: Mapping | None = None, name: str | None = None
-    ) -> SymbolicIOSystem:
-        """Build the plant as a python-control nonlinear I/O system.
-
-        Parameters
-        ----------
-        params : mapping, optional
-            Overrides of the parameter defaults, by name. All parameters stay
-            overridable at simulation time through python-control's
-            ``params`` keyword.
-        name : str, optional
-            Block name (default: the system name).
-
-        Returns
-        -------
-        SymbolicIOSystem
-            States named after the state symbols, inputs named by
-            :attr:`inputs` (``u`` by default), outputs ``y`` (the output name)
-            followed by the states.
-
-        Raises
-        ------
-        ArgumentError, ArgumentTypeError
-            For an unknown parameter name, a bad value or a non-string name.
-
-        Examples
-        --------
-        >>> from zdcontrol.plants import pendulum
-        >>> block = pendulum().to_iosys()
-        >>> block.input_labels, block.output_labels
-        (['u'], ['y', 'theta', 'omega'])
-        """
-        if name is not None and not isinstance(name, str):
-            raise ArgumentTypeError(f"name must be a str, got {type(name).__name__}")
-        model = self if params is None else self.with_params(params)
-        usyms = [sp.Symbol(f"_in{j}", real=True) for j in range(self.ninputs)]
-        rhs = model.f + model.G * sp.Matrix(usyms)
-        return SymbolicIOSystem(
-            states=self.states,
-            inputs=usyms,
-            dynamics=list(rhs),
-            outputs=[*model.outputs_h, *self.states],
-            params=model.params,
-            state_names=self.state_names,
-            input_names=list(self.inputs),
-            output_names=[*self.output_names, *self.state_names],
-            name=name or self.name,
         )
 
     # -- display --------------------------------------------------------------
