@@ -22,28 +22,10 @@ from ..symbolic.parsing import (
     check_expression,
     parse_expression,
 )
+from ..symbolic.regularity import NONSMOOTH
 from ..symbolic.signals import reference_signal_names
 
 __all__ = ["parse_path", "reference", "smooth_step"]
-
-# Functions whose presence means sympy cannot certify smoothness.
-_NONSMOOTH = (
-    sp.Abs,
-    sp.atan2,
-    sp.re,
-    sp.im,
-    sp.arg,
-    sp.sign,
-    sp.Heaviside,
-    sp.DiracDelta,
-    sp.Piecewise,
-    sp.Max,
-    sp.Min,
-    sp.floor,
-    sp.ceiling,
-    sp.frac,
-    sp.Mod,
-)
 
 
 def _check_order(order) -> int:
@@ -180,7 +162,7 @@ def reference(expr, order, name: str = "ref") -> SymbolicIOSystem:
     path = parse_path(expr)
     derivs = _derivatives(path, order)
     for k, d in enumerate(derivs):
-        bad = sorted({type(a).__name__ for a in d.atoms(*_NONSMOOTH)})
+        bad = sorted({type(a).__name__ for a in d.atoms(*NONSMOOTH)})
         if bad:
             raise ReferenceSignalError(
                 f"the path {path} is not certifiably {order} times differentiable: "

@@ -21,24 +21,10 @@ from ..base.docstrings import FIELDS, shared
 from ..symbolic.display import shown
 from ..symbolic.lie import _SEED, is_zero
 from ..symbolic.names import lambdify
+from ..symbolic.regularity import CONTINUOUS
 from ..symbolic.scale import typical_size
 
 __all__ = ["Sample", "sample", "sample_zero"]
-
-# Functions continuous on the whole real line.
-_CONTINUOUS = (
-    sp.sin,
-    sp.cos,
-    sp.exp,
-    sp.sinh,
-    sp.cosh,
-    sp.tanh,
-    sp.atan,
-    sp.asinh,
-    sp.Abs,
-    sp.Max,
-    sp.Min,
-)
 
 
 def continuous(expr: sp.Expr) -> bool:
@@ -65,7 +51,7 @@ def continuous(expr: sp.Expr) -> bool:
         if isinstance(node, sp.Pow):
             if not (node.exp.is_Integer and node.exp >= 0):
                 return False
-        elif isinstance(node, sp.Function) and not isinstance(node, _CONTINUOUS):
+        elif isinstance(node, sp.Function) and not isinstance(node, CONTINUOUS):
             return False
     return True
 

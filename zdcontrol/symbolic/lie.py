@@ -21,24 +21,11 @@ from ..exceptions import (
 )
 from .names import lambdify
 from .parsing import MAX_ORDER, check_expression, to_expression
+from .regularity import PIECEWISE
 
 __all__ = ["is_zero", "lie_derivative", "lie_step"]
 
 _SEED = 20231605
-
-
-# Functions that are not analytic: an expression built with them can vanish on
-# an open set without vanishing identically.
-_PIECEWISE = (
-    sp.Abs,
-    sp.sign,
-    sp.Heaviside,
-    sp.Max,
-    sp.Min,
-    sp.floor,
-    sp.ceiling,
-    sp.Piecewise,
-)
 
 
 #: Expressions with more operations than this are not simplified for display.
@@ -248,7 +235,7 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     evaluate = _evaluator(expr, free)
     if evaluate is None:
         return None
-    if expr.has(*_PIECEWISE):
+    if expr.has(*PIECEWISE):
         points = max(points, 64)  # may vanish on an open set: look harder
     rng = random.Random(_SEED)
     valid = 0
