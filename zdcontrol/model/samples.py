@@ -61,6 +61,9 @@ def continuous(expr: sp.Expr) -> bool:
 class Sample:
     """What an expression does at the sample states.
 
+    Returned by :func:`sample`; its numbers decide the Case of a term too big
+    to decide symbolically (:mod:`zdcontrol.model.cases`).
+
     %(fields)s
     count : int
         Sample states where it has a finite real value.

@@ -164,6 +164,8 @@ def perturbations(params: dict, floats: dict) -> list[dict]:
 class Smallness:
     """How small a value is relative to its scale, over sample points.
 
+    Made by :func:`smallness`.
+
     %(fields)s
     value : float
         The largest ``|v|`` over the points.

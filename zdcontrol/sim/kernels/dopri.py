@@ -78,11 +78,34 @@ D1, D3 = -12715105075.0 / 11282082432.0, 87487479700.0 / 32700410799.0
 D4, D5 = -10690763975.0 / 1880347072.0, 701980252875.0 / 199316789632.0
 D6, D7 = -1453857185.0 / 822651844.0, 69997945.0 / 29380423.0
 
+# The tableau's rows of stages 3 to 7 (the last one the new point), each
+# weighing the stages before it (``K[j]``, j from 0; zeros pad the rows),
+# and their nodes; the weights of the error estimate and of the dense
+# output's last term.
+STAGES = (
+    (A31, A32, 0.0, 0.0, 0.0, 0.0),
+    (A41, A42, A43, 0.0, 0.0, 0.0),
+    (A51, A52, A53, A54, 0.0, 0.0),
+    (A61, A62, A63, A64, A65, 0.0),
+    (A71, 0.0, A73, A74, A75, A76),
+)
+NODES = (C3, C4, C5, 1.0, 1.0)
+ERROR = (E1, 0.0, E3, E4, E5, E6, E7)
+DENSE = (D1, 0.0, D3, D4, D5, D6, D7)
+
 # Step-size control (Hairer's defaults for DOPRI5).
 SAFE, FAC1, FAC2, BETA = 0.9, 0.2, 10.0, 0.04
 EXPO1 = 0.2 - BETA * 0.75
 EPS = 2.220446049250313e-16
 NSTIFF = 1000
+
+
+def weighted(row, K, i, count):
+    """``sum_{j < count} row[j] K[j, i]``, added from the first stage on."""
+    acc = row[0] * K[0, i]
+    for j in range(1, count):
+        acc += row[j] * K[j, i]
+    return acc
 
 
 def dopri_run(
@@ -182,70 +205,36 @@ def dopri_run(
         elif h < hmin:
             return halt(STEP_FAILURE, t, 1, steps, x, fail_x)
         steps += 1
-        # stages 2..6, then the new point and its derivative (FSAL)
+        # stages 2..6, then the new point and its derivative (FSAL), each
+        # argument in ``xs``
         for i in range(n):
             xs[i] = x[i] + h * A21 * K[0, i]
         tc = t + C2 * h
         code = call_rhs(tc, xs, p, T, U, K[1])
-        if code == 0:
+        s = 2
+        while code == 0 and s < 7:
+            row = STAGES[s - 2]
             for i in range(n):
-                xs[i] = x[i] + h * (A31 * K[0, i] + A32 * K[1, i])
-            tc = t + C3 * h
-            code = call_rhs(tc, xs, p, T, U, K[2])
-        if code == 0:
-            for i in range(n):
-                xs[i] = x[i] + h * (A41 * K[0, i] + A42 * K[1, i] + A43 * K[2, i])
-            tc = t + C4 * h
-            code = call_rhs(tc, xs, p, T, U, K[3])
-        if code == 0:
-            for i in range(n):
-                xs[i] = x[i] + h * (
-                    A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i]
-                )
-            tc = t + C5 * h
-            code = call_rhs(tc, xs, p, T, U, K[4])
-        if code == 0:
-            for i in range(n):
-                xsti[i] = x[i] + h * (
-                    A61 * K[0, i]
-                    + A62 * K[1, i]
-                    + A63 * K[2, i]
-                    + A64 * K[3, i]
-                    + A65 * K[4, i]
-                )
-                xs[i] = xsti[i]
-            tc = t + h
-            code = call_rhs(tc, xsti, p, T, U, K[5])
-        if code == 0:
-            for i in range(n):
-                x1[i] = x[i] + h * (
-                    A71 * K[0, i]
-                    + A73 * K[2, i]
-                    + A74 * K[3, i]
-                    + A75 * K[4, i]
-                    + A76 * K[5, i]
-                )
-                xs[i] = x1[i]
-            code = call_rhs(tc, x1, p, T, U, K[6])
+                xs[i] = x[i] + h * weighted(row, K, i, s)
+            tc = t + NODES[s - 2] * h
+            if s == 5:  # stage 6's argument, for the stiffness test
+                for i in range(n):
+                    xsti[i] = xs[i]
+            code = call_rhs(tc, xs, p, T, U, K[s])
+            s += 1
         if code != 0:
             # the stage that failed left its argument in ``xs``
             for i in range(n):
                 fail_x[i] = xs[i]
             c, d = rhs_code(code)
             return c, tc, d, steps
+        for i in range(n):  # the new point: stage 7's argument
+            x1[i] = xs[i]
 
         err = 0.0
         for i in range(n):
             sk = atol + rtol * max(abs(x[i]), abs(x1[i]))
-            e = h * (
-                E1 * K[0, i]
-                + E3 * K[2, i]
-                + E4 * K[3, i]
-                + E5 * K[4, i]
-                + E6 * K[5, i]
-                + E7 * K[6, i]
-            )
-            q = e / sk
+            q = h * weighted(ERROR, K, i, 7) / sk
             err += q * q
         err = math.sqrt(err / n)
         if not math.isfinite(err):
@@ -285,14 +274,7 @@ def dopri_run(
             r[1, i] = dx
             r[2, i] = bspl
             r[3, i] = dx - h * K[6, i] - bspl
-            r[4, i] = h * (
-                D1 * K[0, i]
-                + D3 * K[2, i]
-                + D4 * K[3, i]
-                + D5 * K[4, i]
-                + D6 * K[5, i]
-                + D7 * K[6, i]
-            )
+            r[4, i] = h * weighted(DENSE, K, i, 7)
         code, t_stop, detail, nxt = advance(
             DOPRI, r, 0, t, h, t, t_new, x1, ts, nxt, p, T, U, bound, store_x, sel,
             X, Y, y, g, xs, fail_x,
@@ -316,4 +298,4 @@ def dopri_run(
 
 
 #: The functions of this module that are bound into a loop's module.
-KERNEL_FUNCTIONS = (dopri_run,)
+KERNEL_FUNCTIONS = (weighted, dopri_run)

@@ -54,7 +54,7 @@ def _functions():
 
 
 def digest() -> str:
-    """A digest of the integrators' code (constants included).
+    """A digest of the integrators' code (constants and tableau rows included).
 
     Written into every generated module, so that a new version of the
     integrators gets new cache entries.
@@ -71,7 +71,7 @@ def digest() -> str:
         h.update(repr(code.co_consts).encode())
         for name in code.co_names:
             value = f.__globals__.get(name)
-            if isinstance(value, int | float):
+            if isinstance(value, int | float | tuple):
                 h.update(f"{name}={value!r}".encode())
     return h.hexdigest()[:16]
 
