@@ -17,27 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from ..base.docstrings import FIELDS, shared
 from ..symbolic.display import shown
 from ..symbolic.lie import _SEED, is_zero
 from ..symbolic.names import lambdify
+from ..symbolic.regularity import CONTINUOUS
 from ..symbolic.scale import typical_size
 
 __all__ = ["Sample", "sample", "sample_zero"]
-
-# Functions continuous on the whole real line.
-_CONTINUOUS = (
-    sp.sin,
-    sp.cos,
-    sp.exp,
-    sp.sinh,
-    sp.cosh,
-    sp.tanh,
-    sp.atan,
-    sp.asinh,
-    sp.Abs,
-    sp.Max,
-    sp.Min,
-)
 
 
 def continuous(expr: sp.Expr) -> bool:
@@ -64,19 +51,20 @@ def continuous(expr: sp.Expr) -> bool:
         if isinstance(node, sp.Pow):
             if not (node.exp.is_Integer and node.exp >= 0):
                 return False
-        elif isinstance(node, sp.Function) and not isinstance(node, _CONTINUOUS):
+        elif isinstance(node, sp.Function) and not isinstance(node, CONTINUOUS):
             return False
     return True
 
 
+@shared(fields=FIELDS)
 @dataclass(frozen=True)
 class Sample:
     """What an expression does at the sample states.
 
-    Each parameter is kept as the attribute of the same name.
+    Returned by :func:`sample`; its numbers decide the Case of a term too big
+    to decide symbolically (:mod:`zdcontrol.model.cases`).
 
-    Parameters
-    ----------
+    %(fields)s
     count : int
         Sample states where it has a finite real value.
     low, high : float
