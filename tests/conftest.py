@@ -2,14 +2,19 @@
 
 Under pytest-xdist every worker gets a numba cache of its own (a
 subdirectory of the user's cache, kept between runs), so that two workers
-never write the same cache file at the same time.
+never write the same cache file at the same time. An expensive result that
+several workers read (a quick ``zdcontrol reproduce`` run) is made once per
+session by :func:`made_once`, whichever worker asks first.
 """
 
 import os
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy as sp
+from filelock import FileLock
 
 from zdcontrol.plants import TABLE1, flexible_joint
 from zdcontrol.sim.loader import cache_dir
@@ -23,6 +28,27 @@ def _worker_cache() -> None:
 
 
 _worker_cache()
+
+
+def made_once(
+    factory: pytest.TempPathFactory, name: str, make: Callable[[Path], None]
+) -> Path:
+    """The directory ``name`` filled by ``make`` once for the whole session.
+
+    Under pytest-xdist the workers share their base temporary directory's
+    parent: the first worker to ask runs ``make(directory)`` under a file
+    lock, the others wait and read what it wrote. Without xdist it is a
+    plain temporary directory. A ``make`` that raises leaves nothing behind,
+    so the next worker runs it again (and fails the same way).
+    """
+    base = factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    directory, done = root / name, root / f"{name}.done"
+    with FileLock(str(root / f"{name}.lock")):
+        if not done.exists():
+            make(directory)
+            done.touch()
+    return directory
 
 
 @pytest.fixture(scope="session")

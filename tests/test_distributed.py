@@ -156,26 +156,36 @@ def test_ctrl_c_on_a_client_cancels_and_raises_once(fig4, client, monkeypatch, c
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-@pytest.mark.parametrize("backend", ["python", "control"])
-def test_a_backend_other_than_numba_never_runs_numba_on_a_client(fig4, backend):
-    # a fresh worker process: numba is imported there only if something runs it
-    def numba_loaded() -> bool:  # nested: pickled by value, not by this module
-        import sys
-
-        return "numba" in sys.modules
-
+@pytest.fixture(scope="module")
+def fresh_client():
+    """A worker process where nothing has run numba (both backends share it)."""
     with (
         distributed.LocalCluster(
             n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
         ) as cluster,
         distributed.Client(cluster) as c,
     ):
-        starts = [{"x1": 0.1 * k} for k in range(3)]
-        kw = {"initial_states": starts, "backend": backend, "progress": False}
-        assert set(c.run(numba_loaded).values()) == {False}
-        runs = zd.simulate_many(fig4, T[:51], executor=c, **kw)
-        table = zd.monte_carlo(fig4, T[:51], executor=c, **kw)
-        assert set(c.run(numba_loaded).values()) == {False}
+        yield c
+
+
+@pytest.mark.parametrize("backend", ["python", "control"])
+def test_a_backend_other_than_numba_never_runs_numba_on_a_client(
+    fig4, fresh_client, backend
+):
+    # numba is imported in the worker only if something runs it; the check
+    # before the runs also catches the other backend's runs in the same worker
+    def numba_loaded() -> bool:  # nested: pickled by value, not by this module
+        import sys
+
+        return "numba" in sys.modules
+
+    c = fresh_client
+    starts = [{"x1": 0.1 * k} for k in range(3)]
+    kw = {"initial_states": starts, "backend": backend, "progress": False}
+    assert set(c.run(numba_loaded).values()) == {False}
+    runs = zd.simulate_many(fig4, T[:51], executor=c, **kw)
+    table = zd.monte_carlo(fig4, T[:51], executor=c, **kw)
+    assert set(c.run(numba_loaded).values()) == {False}
     serial = zd.simulate_many(fig4, T[:51], **kw)
     assert {r.info.backend for r in runs} == {backend}
     for a, b in zip(runs, serial, strict=True):

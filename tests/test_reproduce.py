@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import made_once
 
 from zdcontrol import ArgumentError, ArgumentTypeError, FigureError
 from zdcontrol.cli import main
@@ -32,11 +33,15 @@ ENTRY_KEYS = {
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce") / "results"
+def _quick(out: Path) -> None:
     status = main(["reproduce", "--quick", "--jobs", "2", "--out", str(out)])
     assert status == 0
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    # one run per session, read by every xdist worker that runs these tests
+    out = made_once(tmp_path_factory, "reproduce-quick", _quick)
     return out, json.loads((out / "results.json").read_text())
 
 

@@ -2,8 +2,8 @@
 
 Expected values come from a second path: the same loop run by
 :func:`zdcontrol.digital.simulate_sampled` called directly, and the measured
-O(T) law of the zero-order hold in docs/digital.md (max |e| = 1.23e-3 at
-T = 1e-3 on [5, 11] s for ZD on path1).
+O(T) law of the zero-order hold in docs/digital.md (max |e| = 6.19e-3 at
+T = 5e-3 on [5, 11] s for ZD on path1).
 """
 
 import math
@@ -30,16 +30,16 @@ def _max_error(resp, t0):
 
 def test_zoh_scenario_matches_simulate_sampled_and_the_O_T_law(plant):
     ctrl = zd.zd_controller(plant, 10)
-    sc = Scenario("zoh", PATH1, t_final=11.0, t_transient=5.0, sample_time=1e-3)
+    sc = Scenario("zoh", PATH1, t_final=11.0, t_transient=5.0, sample_time=5e-3)
     table = compare({"ZD": ctrl}, [sc], plant, samples_per_second=100)
     row = table.iloc[0]
     assert row.status == "ok" and row.t_end == 11.0
     direct = simulate_sampled(
-        plant, ctrl, zd.reference(PATH1, 4), 1e-3, np.linspace(0, 11, 1101)
+        plant, ctrl, zd.reference(PATH1, 4), 5e-3, np.linspace(0, 11, 1101)
     )
     assert row.max_error == pytest.approx(_max_error(direct, 5.0), rel=1e-9)
-    # docs/digital.md: 1.23e-3 at T = 1e-3 (O(T), slope 1.00).
-    assert 1.23e-3 / 1.2 < row.max_error < 1.23e-3 * 1.2
+    # docs/digital.md: 6.19e-3 at T = 5e-3 (O(T), slope 1.00).
+    assert 6.19e-3 / 1.2 < row.max_error < 6.19e-3 * 1.2
     # the continuous, full-state loop tracks exactly (error far below O(T)).
     cont = compare(
         {"ZD": ctrl},
