@@ -465,3 +465,25 @@ def test_a_numeric_model_refuses_laws_written_as_expressions(arm):
         zd.controller_block(design, sp.Matrix([0, 0]))
     with pytest.raises(zd.DesignError, match="zero_dynamics for a numeric model"):
         zd.zero_dynamics(numeric)
+
+
+def test_numeric_jacobians_are_the_symbolic_ones(arm, fj_linear):
+    # the lambdified A, B, C against sympy's at the same point, input nonzero
+    rng = np.random.default_rng(7)
+    for plant in (arm, fj_linear):
+        numeric = LambdifiedModel(plant)
+        for _ in range(3):
+            x = rng.uniform(-1, 1, plant.nstates)
+            u = rng.uniform(-1, 1, plant.ninputs)
+            for ours, theirs in zip(
+                numeric.jacobians(x, u), plant.jacobians(x, u), strict=True
+            ):
+                np.testing.assert_allclose(
+                    ours, np.array(theirs, dtype=float), rtol=1e-12, atol=1e-12
+                )
+    heavy = {"K_s": 2.0}
+    ours = LambdifiedModel(fj_linear).jacobians(np.ones(4), [0.5], heavy)
+    theirs = fj_linear.jacobians(np.ones(4), [0.5], heavy)
+    np.testing.assert_allclose(ours[0], np.array(theirs[0], dtype=float))
+    with pytest.raises(zd.ArgumentError, match="xeq needs 4 entries"):
+        LambdifiedModel(fj_linear).jacobians(np.ones(3))

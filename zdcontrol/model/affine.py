@@ -671,6 +671,41 @@ class AffineSystem(Model):
         )
 
     # -- linearization --------------------------------------------------------
+    def operating_point(self, xeq=None, ueq=None) -> tuple[np.ndarray, np.ndarray]:
+        """A state and an input checked as an operating point (zeros by default).
+
+        Parameters
+        ----------
+        xeq : sequence of float, optional
+            The state (default: origin).
+        ueq : sequence of float or float, optional
+            The input (default: zero).
+
+        Returns
+        -------
+        xeq, ueq : numpy.ndarray
+            Flat float arrays of ``nstates`` and ``ninputs`` entries.
+
+        Raises
+        ------
+        ArgumentError, ArgumentTypeError
+            For a wrong number of entries or a value that is not a finite real.
+
+        Examples
+        --------
+        >>> from zdcontrol.plants import pendulum
+        >>> pendulum().operating_point([0.1, 0])
+        (array([0.1, 0. ]), array([0.]))
+        """
+        n, m = self.nstates, self.ninputs
+        xeq = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").ravel()
+        ueq = np.zeros(m) if ueq is None else check_real_array(ueq, "ueq").ravel()
+        if xeq.size != n or ueq.size != m:
+            raise ArgumentError(
+                f"xeq needs {n} entries and ueq {m}; got {xeq.size} and {ueq.size}"
+            )
+        return xeq, ueq
+
     def jacobians(self, xeq=None, ueq=None, params: Mapping | None = None):
         """Exact Jacobians ``(A, B, C)`` of the model at an operating point.
 
@@ -688,15 +723,9 @@ class AffineSystem(Model):
         A, B, C : sympy.Matrix
             ``A = d(f + G u)/dx``, ``B = G(x)`` and ``C = dh/dx`` at the point.
         """
-        n, m = self.nstates, self.ninputs
-        xeq = np.zeros(n) if xeq is None else check_real_array(xeq, "xeq").ravel()
-        ueq = np.zeros(m) if ueq is None else check_real_array(ueq, "ueq").ravel()
-        if xeq.size != n or ueq.size != m:
-            raise ArgumentError(
-                f"xeq needs {n} entries and ueq {m}; got {xeq.size} and {ueq.size}"
-            )
+        xeq, ueq = self.operating_point(xeq, ueq)
         xeq, ueq = [sp.Float(v) for v in xeq], [sp.Float(v) for v in ueq]
-        usyms = sp.symbols(f"_u0:{m}")
+        usyms = sp.symbols(f"_u0:{self.ninputs}")
         rhs = self.f + self.G * sp.Matrix(usyms)
         point = dict(zip(self.states, xeq, strict=True)) | dict(
             zip(usyms, ueq, strict=True)

@@ -110,10 +110,34 @@ class LambdifiedModel(Model):
         Returns
         -------
         A, B, C : numpy.ndarray
+
+        Examples
+        --------
+        The pendulum at 0.5 rad: ``-g cos(0.5) / l`` in ``A``:
+
+        >>> import zdcontrol as zd
+        >>> A, B, C = LambdifiedModel(zd.plants.pendulum()).jacobians([0.5, 0])
+        >>> A.round(3)
+        array([[ 0.   ,  1.   ],
+               [-8.609, -0.1  ]])
         """
-        return tuple(
-            np.array(M, dtype=float) for M in self.system.jacobians(xeq, ueq, params)
-        )
+        if params:
+            return tuple(
+                np.array(M, dtype=float)
+                for M in self.system.jacobians(xeq, ueq, params)
+            )
+        # lambdified once: A = df/dx + sum_j u_j dG_j/dx, B = G(x), C = dh/dx
+        x, u = self.system.operating_point(xeq, ueq)
+        system, states = self.system, list(self.states)
+        A = self._function(("df/dx",), system.f.jacobian(states))(x)
+        for j, uj in enumerate(u):
+            if uj:
+                dG = self._function(("dG/dx", j), system.G[:, j].jacobian(states))
+                A = A + uj * dG(x)
+        B = self._function(("G",), system.G)(x)
+        hs = sp.Matrix(system.outputs_h)
+        C = self._function(("dh/dx",), hs.jacobian(states))(x)
+        return A, B, C
 
     def decoupling_case(self) -> tuple[int, str] | None:
         """The Case of the symbolic twin, which is exact.
