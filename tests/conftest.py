@@ -7,6 +7,7 @@ several workers read (a quick ``zdcontrol reproduce`` run) is made once per
 session by :func:`made_once`, whichever worker asks first.
 """
 
+import gc
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -120,3 +121,14 @@ def eq23_bracket(s):
         + kb * x2 * x3
         + s["m"] * s["g"] * s["h"] / Jl * x3 * sp.sin(x1 + x3)
     )
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    # A doctest starts by checking linecache; sympy's lambdify removes its
+    # entries when a collected function is finalized, and a collection in the
+    # middle of that loop (Python 3.11's linecache.checkcache) raises
+    # KeyError. Collecting first leaves nothing to finalize there.
+    if isinstance(item, pytest.DoctestItem):
+        gc.collect()
+    return (yield)
