@@ -133,14 +133,18 @@ def test_diverging_run_matches_per_run_path(fig4, method):
 @INTEGRATORS
 def test_step_limit_falls_back_to_lsoda(fig4, method):
     x0 = np.array([[0.5, 0.0, 0.0, 0.0]])
-    auto = run_batch(fig4, T4, x0, max_steps=50)
-    # LSODA's step limit is per sample interval: it finishes
+    # the limit bounds the whole run for every method: 1000 steps are too
+    # few for the explicit methods over 10 s, enough for LSODA, to which
+    # "auto" falls back
+    auto = run_batch(fig4, T4, x0, max_steps=1000)
     assert auto.methods == ["LSODA"] and auto.status == ["ok"]
     _, _, ref = per_run(fig4, T4, x0[0])
     np.testing.assert_array_equal(auto.states[0], ref.states)
-    only = run_batch(fig4, T4, x0, max_steps=50, method=method)
+    only = run_batch(fig4, T4, x0, max_steps=1000, method=method)
     assert only.status == ["solver failure"]
-    assert "step limit (50 steps)" in str(only.errors[0])
+    assert "step limit (1000 steps)" in str(only.errors[0])
+    tight = run_batch(fig4, T4, x0, max_steps=300)
+    assert tight.methods == ["LSODA"] and tight.status == ["solver failure"]
 
 
 def test_stiff_zgd_loop_goes_to_lsoda():

@@ -95,8 +95,52 @@ def _driver_functions(ns, T, p, U, n):
 
 
 def _odeint(ns, T, x0, p, U, options: SolverOptions):
-    """ODEPACK's LSODA: the samples, how many are valid, and the stop (or None)."""
-    n, N = x0.size, T.size
+    """ODEPACK's LSODA within the run's step limit.
+
+    ``mxstep`` bounds the steps of one sample interval, ``max_steps`` those
+    of the whole run: when the steps counted from the start pass the limit in
+    an interval, ODEPACK runs again from that interval's sample with what is
+    left of the limit as its ``mxstep``, so it stops in that interval at the
+    step where the limit is reached (or meets the run's stop before it),
+    as the scipy driver and the batch kernels stop.
+
+    Returns
+    -------
+    X : numpy.ndarray
+        ``(n, N)`` samples, NaN after the valid ones.
+    valid : int
+        How many samples are valid.
+    stop : Stopped or None
+    spent : int
+        The steps taken to reach the last valid sample.
+    """
+    X = np.full((x0.size, T.size), np.nan)
+    X[:, 0] = x0
+    start, spent = 0, 0
+    while True:
+        left = options.max_steps - spent
+        if left == 0:
+            cap = Stopped(int(Code.STEP_CAP), float(T[start]), X[:, start].copy())
+            return X, start + 1, replace(cap, final=True), spent
+        Xs, valid, stop, nst = _odeint_call(
+            ns, T[start:], X[:, start], p, T, U, options, left
+        )
+        X[:, start : start + valid] = Xs[:, :valid]
+        over = np.flatnonzero(nst[: min(valid, T.size - start - 1)] > left)
+        if not over.size:
+            done = int(nst[valid - 2]) if valid > 1 else 0
+            return X, start + valid, stop, spent + done
+        # the interval after sample start + j passed the limit (the first
+        # interval cannot: ODEPACK stops it at left steps)
+        j = int(over[0])
+        spent += int(nst[j - 1])
+        start += j
+
+
+def _odeint_call(ns, times, x0, p, T, U, options: SolverOptions, mxstep: int):
+    """One call of ODEPACK from ``times[0]``: the samples, how many are valid,
+    the stop and ``nst`` (``T``, ``U``: the inputs' grid and values)."""
+    n, N = x0.size, times.size
     st = _status(n, options.divergence_bound)
     extra = {_ODEINT_KEYWORDS[k]: v for k, v in options.solver_kwargs.items()}
     if math.isinf(extra.get("hmax", 0.0)):
@@ -106,15 +150,15 @@ def _odeint(ns, T, x0, p, U, options: SolverOptions):
         X, info = odeint(
             ns["ode_rhs"],
             x0,
-            T,
+            times,
             args=(p, T, U, st),
             Dfun=ns["ode_jac"],
             tfirst=True,
             rtol=options.rtol,
             atol=options.atol,
             full_output=True,
-            mxstep=options.max_steps,
-            tcrit=T[-1:],
+            mxstep=mxstep,
+            tcrit=times[-1:],
             **extra,
         )
     X = np.ascontiguousarray(X.T)
@@ -123,10 +167,10 @@ def _odeint(ns, T, x0, p, U, options: SolverOptions):
     # a sample is valid when ODEPACK reached its time (to the round-off of
     # the time: at tcrit it may stop a few ulps short), before any stop, and
     # it is finite
-    slack = 1000.0 * np.finfo(float).eps * np.maximum(np.abs(T[1:]), 1.0)
+    slack = 1000.0 * np.finfo(float).eps * np.maximum(np.abs(times[1:]), 1.0)
     valid = 1
     while valid < N:
-        reached = tcur[valid - 1] >= T[valid] - slack[valid - 1]
+        reached = tcur[valid - 1] >= times[valid] - slack[valid - 1]
         before = not stopped or tcur[valid - 1] < st[ST_T]
         if not (reached and before and np.all(np.isfinite(X[:, valid]))):
             break
@@ -135,22 +179,23 @@ def _odeint(ns, T, x0, p, U, options: SolverOptions):
     X[:, valid:] = np.nan
     if stopped:
         x = st[ST_X:].copy()
-        return X, valid, Stopped(int(st[ST_CODE]), st[ST_T], x, int(st[ST_DETAIL]))
+        stop = Stopped(int(st[ST_CODE]), st[ST_T], x, int(st[ST_DETAIL]))
+        return X, valid, stop, nst
     if valid == N:
-        return X, valid, None
+        return X, valid, None, nst
     # ODEPACK gave up in the interval after the last valid sample: at the step
-    # limit (max_steps steps in that interval), or for another reason
+    # limit (mxstep steps in that interval), or for another reason
     # (the row of that interval holds the state where it gave up)
     k = valid - 1
     done = int(nst[k]) - (int(nst[k - 1]) if k else 0)
-    t, x = float(T[k]), X[:, k].copy()
+    t, x = float(times[k]), X[:, k].copy()
     reached = float(tcur[k])
     if failed_row is not None and np.all(np.isfinite(failed_row)):
-        if math.isfinite(reached) and T[k] <= reached <= T[-1]:
+        if math.isfinite(reached) and times[k] <= reached <= times[-1]:
             t, x = reached, failed_row
-    code = Code.STEP_CAP if done >= options.max_steps else Code.STEP_FAILURE
+    code = Code.STEP_CAP if done >= mxstep else Code.STEP_FAILURE
     message = "" if code == Code.STEP_CAP else f"LSODA: {info['message']}"
-    return X, valid, Stopped(int(code), t, x, -1, message, final=True)
+    return X, valid, Stopped(int(code), t, x, -1, message, final=True), nst
 
 
 def _samples(ns, ng, T, X, Y, p, U, bound, start, stop):
@@ -210,7 +255,7 @@ def run_scipy(
     steps = 0
     with np.errstate(all="ignore"):
         if options.method == "LSODA":
-            X, valid, stop = _odeint(ns, T, x0, p, U, options)
+            X, valid, stop, steps = _odeint(ns, T, x0, p, U, options)
         else:
             X, valid, stop = np.full((n, N), np.nan), 1, None
             X[:, 0] = x0
@@ -230,9 +275,9 @@ def run_scipy(
                 options.atol,
                 dict(options.solver_kwargs),
                 bound,
-                options.max_steps,
+                options.max_steps - steps,
             )
-            steps = res.steps
+            steps += res.steps
             reached = first + res.reached
             X[:, first + 1 : reached] = res.X[:, 1 : res.reached]
             X[:, reached:] = np.nan

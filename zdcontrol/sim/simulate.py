@@ -172,10 +172,12 @@ def simulate(
         solver's interpolant, as an event) or an output does at a sample
         time.
     max_steps : int, default 100000
-        The step limit of the run (of each sample interval for ODEPACK's
-        LSODA): a run that needs more stops as a solver failure instead of
-        running on (a horizon far too long for the loop's time scale, or a
-        stiff loop on an explicit method).
+        The step limit of the whole run, on every backend and method: a run
+        that needs more stops as a solver failure instead of running on (a
+        horizon far too long for the loop's time scale, or a stiff loop on
+        an explicit method). ODEPACK's own limit bounds one sample interval:
+        the fused LSODA integrates the interval in which the run passes the
+        limit again from its sample with the steps left, and stops there.
     on_failure : {"raise", "return"}, default "raise"
         On a failed run, raise its error, or return the response truncated
         to the samples before the failure, with ``resp.outcome`` saying what
