@@ -348,3 +348,37 @@ def _under(path, directory: str) -> bool:
         return os.path.abspath(os.fspath(path)).startswith(os.path.abspath(directory))
     except TypeError:
         return False
+
+
+def test_a_cache_that_cannot_be_saved_warns_once_and_runs(cache, monkeypatch):
+    # the directory is writable when numba's dispatcher is made and no longer
+    # when numba saves the machine code after compiling: the compiled code
+    # runs, with one CacheWarning (numba raised PermissionError)
+    directory = loader.cache_dir()
+    assert loader._numba_cache(directory)
+    path = os.path.join(directory, "zd_save_probe.py")
+    source = "def twice(x):\n    return 2.0 * x\n"
+    with open(path, "w") as fh:
+        fh.write(source)
+    namespace = {"__name__": "zd_save_probe", "__file__": path}
+    exec(compile(source, path, "exec"), namespace)
+    twice = loader._jit(numba, True, directory)(namespace["twice"])
+    pycache = cache / "__pycache__"
+    os.chmod(pycache, 0o500)  # read-only (a user other than root is refused)
+
+    def refuse(self, *args, **kwargs):  # and as root, where the mode is no bar
+        raise PermissionError(13, "Permission denied", str(pycache))
+
+    monkeypatch.setattr(numba.core.caching.IndexDataCacheFile, "save", refuse)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            assert twice(1.5) == 3.0
+            assert twice(2) == 4.0  # a second compilation, no second warning
+    finally:
+        os.chmod(pycache, 0o700)
+    messages = [str(w.message) for w in caught if w.category is zd.CacheWarning]
+    assert len(messages) == 1, messages
+    assert f"numba cannot save its cache in {str(pycache)!r}" in messages[0]
+    assert "Permission denied" in messages[0] and "ZDCONTROL_CACHE_DIR" in messages[0]
+    assert not glob.glob(str(pycache / "*.nbi"))

@@ -24,8 +24,9 @@ generated in this process (the file only tells numba where to keep its
 cache), and the file is rewritten when its content differs from that source
 (a truncated, empty, tampered or foreign entry, or a directory in its
 place). numba's cache entries are read by numba; an entry that fails to
-load (damaged) is removed and the function compiled again, with one
-:class:`~zdcontrol.CacheWarning`.
+load (damaged) is removed and the function compiled again, and an entry that
+cannot be saved after a compilation (the directory became read-only) is
+skipped, each with one :class:`~zdcontrol.CacheWarning`.
 """
 
 from __future__ import annotations
@@ -208,9 +209,10 @@ def _jit(numba, cache: bool, directory: str | None) -> Callable:
                     raise
                 dispatcher = None
         where = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None)
-        if isinstance(where, str) and os.path.dirname(where) == directory:
-            return dispatcher
         pycache = os.path.join(str(directory), "__pycache__")
+        if isinstance(where, str) and os.path.dirname(where) == directory:
+            _saving_warns(dispatcher._cache, pycache)
+            return dispatcher
         _warn_once(
             f"numba cannot write its cache in {pycache!r} (read-only or full); "
             "compiling in memory (numba then recompiles in "
@@ -220,6 +222,31 @@ def _jit(numba, cache: bool, directory: str | None) -> Callable:
         return numba.njit(**options)(fn)
 
     return jit
+
+
+def _saving_warns(cache, pycache: str) -> None:
+    """numba's cache ``cache`` warns instead of raising when it cannot save.
+
+    The directory was writable when the dispatcher was made; it may not be
+    when numba saves the machine code after a compilation (made read-only,
+    full, removed): the compiled code is used all the same, with one
+    :class:`~zdcontrol.CacheWarning`.
+    """
+    save = cache.save_overload
+
+    def save_overload(sig, data):
+        try:
+            save(sig, data)
+        except OSError as exc:
+            _warn_once(
+                f"numba cannot save its cache in {pycache!r} "
+                f"({exc.strerror or exc}); the code compiled in this process is "
+                "used, and compiled again in the next one. Make the directory "
+                "writable, or set ZDCONTROL_CACHE_DIR to a writable directory of "
+                "your own (mode 0700)."
+            )
+
+    cache.save_overload = save_overload
 
 
 def _deferred_jacobian(namespace: dict, make: Callable[[], str], filename: str):
