@@ -88,3 +88,81 @@ def test_reference_pole_only_at_a_pole():
 def test_a_nan_tolerance_names_the_fix():
     with pytest.raises(zd.ArgumentError, match=r"got nan .*pass a finite number > 0"):
         zd.simulate(_loop("sin(t)"), T, rtol=math.nan)
+
+
+# x2' = -1 - sqrt(x2) from x2 = 1 reaches 0 (and leaves the domain of sqrt)
+# at t = 2 - 2 ln 2 (by hand: dt = dx2 / (1 + sqrt(x2)) from 0 to 1); the
+# ZD law of y = x1 has no square root, so the plant's update is the culprit
+DOMAIN_EXIT = 2.0 - 2.0 * math.log(2.0)
+
+
+def _domain_loops():
+    plant = zd.AffineSystem(["x1", "x2"], ["-x1", "-1 - sqrt(x2)"], ["1", "0"], "x1")
+    in_plant = zd.closed_loop(
+        plant, zd.zd_controller(plant, [2]), zd.reference("sin(t)", 1)
+    )
+    # a log in the plant's drift of y = x1's second derivative goes into the
+    # ZD law: the controller's output u is the first to be NaN (x1 < 0)
+    logged = zd.AffineSystem(["x1", "x2"], ["x2", "-log(x1)"], ["0", "1"], "x1")
+    in_ctrl = zd.closed_loop(
+        logged, zd.zd_controller(logged, [2, 3]), zd.reference("1 - t", 2)
+    )
+    return in_plant, in_ctrl
+
+
+IN_PLANT, IN_CTRL = _domain_loops()
+
+
+@pytest.mark.parametrize("backend", ["control", "python", "numba"])
+def test_a_nan_in_a_block_names_the_block_on_every_backend(backend):
+    with pytest.raises(zd.SimulationError) as info:
+        zd.simulate(
+            IN_PLANT, T, initial_state=[0.0, 1.0], backend=backend, method="RK45"
+        )
+    message = str(info.value)
+    assert "non-finite state derivative d(x2)/dt of block 'plant' at t = " in message
+    assert "the update function of block 'plant' gives d(x2)/dt = " in message
+    assert "sqrt(x2)" in message and "which is nan there" in message
+    assert "(x = [" in message and "check the initial state" in message
+    # the stop is where x2 crosses 0, within the step RK45 took across it
+    assert info.value.t == pytest.approx(DOMAIN_EXIT, abs=0.02)
+    assert info.value.x[1] < 0 or info.value.t > DOMAIN_EXIT
+
+
+@pytest.mark.parametrize("method", ["RK45", "LSODA"])
+@pytest.mark.parametrize("backend", ["control", "python", "numba"])
+def test_a_nan_in_the_controller_names_the_controller(backend, method):
+    resp = zd.simulate(
+        IN_CTRL,
+        T,
+        initial_state=[1.0, 0.0],
+        backend=backend,
+        method=method,
+        on_failure="return",
+    )
+    assert resp.outcome.status == "solver failure"
+    assert "non-finite output u of block 'zd'" in resp.outcome.message
+    assert "log(x1), which is nan there" in resp.outcome.message
+    # x1 follows 1 - t and leaves log's domain just after t = 1 (the
+    # python-control blocks used to stop at t = 0, on the first pass of
+    # python-control through the loop, before the plant's output reached
+    # the controller)
+    assert 1.0 < resp.outcome.t_stop < 1.2
+
+
+def test_the_same_method_stops_at_the_same_time_on_every_backend():
+    stops = {
+        backend: zd.simulate(
+            IN_CTRL,
+            T,
+            initial_state=[1.0, 0.0],
+            backend=backend,
+            method="RK45",
+            on_failure="return",
+        ).outcome
+        for backend in ("control", "python", "numba")
+    }
+    t = stops["python"].t_stop
+    assert stops["numba"].t_stop == t
+    assert stops["control"].t_stop == pytest.approx(t, rel=1e-9)
+    assert stops["numba"].message == stops["python"].message

@@ -25,6 +25,7 @@ from ..base.outcome import (
 from ..exceptions import DivergenceError, SimulationError, SingularityError
 from ..symbolic.iosys import TIME
 from ..symbolic.names import lambdify
+from .culprit import culprit
 
 __all__ = ["GuardInfo", "LoopMeta", "Stopped", "describe", "explain", "reference_pole"]
 
@@ -241,13 +242,18 @@ def reference_pole(references: tuple, t: float, t0: float = 0.0) -> str | None:
     return None
 
 
-def explain(sig, outcome: RunOutcome, t0: float = 0.0) -> RunOutcome:
-    """A failed run's outcome, with the cause when a reference path has a pole.
+def explain(
+    sig, outcome: RunOutcome, t0: float = 0.0, params=None, u=None
+) -> RunOutcome:
+    """A failed run's outcome, with its cause: a pole of a reference, or a block.
 
     A run that blows up because its reference does (``tan(t)`` through
     ``t = pi/2``) stops as a divergence, a solver failure or a guard's
     singularity, whose messages point at the gains or the divisor; the
     outcome then becomes a divergence that names the reference and the pole.
+    A run that stops as a solver failure where a block's function is not
+    finite (a square root of a negative state) names the block, the signal
+    and its expression (:func:`~zdcontrol.sim.culprit.culprit`).
 
     Parameters
     ----------
@@ -257,20 +263,23 @@ def explain(sig, outcome: RunOutcome, t0: float = 0.0) -> RunOutcome:
         How the run ended.
     t0 : float, default 0.0
         The start of the run.
+    params : dict, optional
+        The run's parameter overrides.
+    u : array_like, optional
+        The loop's inputs at the stop.
 
     Returns
     -------
     RunOutcome
-        ``outcome`` itself when it is ``"ok"`` or the references are finite
-        where it stopped.
+        ``outcome`` itself when it is ``"ok"`` or no cause is found.
     """
     error = outcome.error
     if outcome.ok or not isinstance(error, SimulationError | SingularityError):
         return outcome
+    x = getattr(error, "x", None)
     cause = reference_pole(sig.references, outcome.t_stop, t0)
     if cause is None:
-        return outcome
-    x = getattr(error, "x", None)
+        return _block_cause(sig, outcome, x, params, u)
     stopped = str(error).split("; ")[0]  # what happened, not its advice
     return RunOutcome.from_error(
         DivergenceError(
@@ -278,6 +287,21 @@ def explain(sig, outcome: RunOutcome, t0: float = 0.0) -> RunOutcome:
             t=outcome.t_stop,
             x=x,
         )
+    )
+
+
+def _block_cause(sig, outcome: RunOutcome, x, params, u) -> RunOutcome:
+    """A solver failure where a block is not finite, described by that block."""
+    if outcome.status != "solver failure" or sig.wiring is None or x is None:
+        return outcome
+    values = dict(sig.param_values) | dict(params or {})
+    u = np.zeros(len(sig.input_labels)) if u is None else u
+    found = culprit(sig.wiring, values, outcome.t_stop, x, u)
+    if found is None:
+        return outcome
+    what, cause = found
+    return RunOutcome.from_error(
+        nonfinite_error(sig.name, what, outcome.t_stop, x, cause=cause)
     )
 
 

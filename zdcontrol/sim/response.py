@@ -266,6 +266,14 @@ def response(
     return resp
 
 
+def _inputs_at(runs: Runs, t: float) -> np.ndarray:
+    """The inputs at ``t``, interpolated as python-control does."""
+    U, T = np.asarray(runs.inputs, dtype=float), runs.timepts
+    if not U.size or not np.isfinite(t):
+        return np.zeros(U.shape[0] if U.ndim else 0)
+    return np.array([np.interp(t, T, row) for row in U.reshape(U.shape[0], -1)])
+
+
 def responses(sig, runs: Runs, params, compile_time: float = 0.0) -> list:
     """Every run of ``runs`` as a response (see :func:`response`).
 
@@ -288,7 +296,9 @@ def responses(sig, runs: Runs, params, compile_time: float = 0.0) -> list:
     out = []
     start = float(runs.timepts[0]) if runs.timepts.size else 0.0
     for i, outcome in enumerate(runs.outcomes):
-        outcome = explain(sig, outcome, start)
+        outcome = explain(
+            sig, outcome, start, params[i], _inputs_at(runs, outcome.t_stop)
+        )
         info = RunInfo(
             runs.backend, compile_time if i == 0 else 0.0, share, runs.methods[i]
         )

@@ -10,13 +10,14 @@ for them (by name or by position), the same way on every entry point.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 
 from ..base.validation import check_real, check_real_array, has_bool
 from ..exceptions import ArgumentError, ArgumentTypeError, ModelError
+from .culprit import Wiring, wiring_of
 
 __all__ = [
     "LoopSignature",
@@ -57,6 +58,10 @@ class LoopSignature:
         blocks), each ``(name, path, outputs, output_labels)`` with the sympy
         expressions of ``yd[0] .. yd[r]`` in ``t``: what a failed run's
         message checks for a pole of the path.
+    wiring : Wiring or None
+        The blocks as expressions (:func:`~zdcontrol.sim.culprit.wiring_of`):
+        what a failed run's message evaluates to name the block that made a
+        value non-finite.
     """
 
     name: str
@@ -70,6 +75,7 @@ class LoopSignature:
     param_values: dict
     delimiter: str = "_"
     references: tuple = ()
+    wiring: Wiring | None = field(default=None, compare=False, repr=False)
 
     @property
     def nstates(self) -> int:
@@ -184,6 +190,7 @@ def signature_of(loop) -> LoopSignature:
             for sub in blocks
             if hasattr(sub, "path") and hasattr(sub, "sym_outputs") and not sub.nstates
         ),
+        wiring=wiring_of(loop),
     )
 
 

@@ -194,7 +194,8 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         self.sym_params = dict(params or {})
         self.sym_time = TIME
         self.guards = tuple(guards)
-        self.singularity: SingularityError | None = None
+        #: a failing guard or a non-finite output, pending (see _output)
+        self.singularity: SingularityError | SimulationError | None = None
         self.guard_slice = guard_state_slice or slice(None)
         if len(self.sym_dynamics) != len(self.sym_states):
             raise ModelError(
@@ -302,27 +303,29 @@ class SymbolicIOSystem(ct.NonlinearIOSystem):
         )
 
     def _output(self, t, x, u, params):
-        p = self._pvec(params)
-        if self._guard_fun is not None and self._guard_trips(t, x, u, p):
-            return np.zeros(self.noutputs)
-        return self._finite(self._out_fun(t, x, u, p), "output", t)
-
-    def _guard_trips(self, t, x, u, p) -> bool:
         # python-control evaluates static blocks several times per step, the
         # first time with inputs that are not yet propagated (zeros). So a
-        # failing guard is only *pending* until the block is evaluated at the
-        # same time again: a later pass with valid inputs clears it, and a call
-        # at another time confirms it and raises.
+        # failing guard or a non-finite output is only *pending* until the
+        # block is evaluated at the same time again: a later pass with valid
+        # inputs clears it, and a call at another time confirms it and raises.
         pending = self.singularity
         if pending is not None and pending.t != t:
             self.singularity = None
             raise pending
-        failure = self._guard_failure(t, x, u, p)
-        if failure is not None:
-            self.singularity = failure
-            return True
-        self.singularity = None
-        return False
+        p = self._pvec(params)
+        failure = None
+        if self._guard_fun is not None:
+            failure = self._guard_failure(t, x, u, p)
+        if failure is None:
+            y = np.asarray(self._out_fun(t, x, u, p), dtype=float).reshape(-1)
+            if np.all(np.isfinite(y)):
+                self.singularity = None
+                return y
+            failure = SimulationError(
+                f"{self.name}: non-finite output at t = {t:.6g}: {y}", t=float(t)
+            )
+        self.singularity = failure
+        return np.zeros(self.noutputs)
 
     @property
     def expressions(self) -> dict:
