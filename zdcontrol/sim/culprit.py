@@ -52,7 +52,9 @@ def _linear(sub: ct.StateSpace) -> BlockExpressions:
     x = sp.symbols(f"x0:{sub.nstates}", real=True)
     u = sp.symbols(f"u0:{sub.ninputs}", real=True)
     xv, uv = sp.Matrix(x), sp.Matrix(u)
-    A, B, C, D = (sp.Matrix(np.asarray(m, dtype=float)) for m in sub.A_B_C_D)
+    A, B, C, D = (
+        sp.Matrix(np.asarray(m, dtype=float)) for m in (sub.A, sub.B, sub.C, sub.D)
+    )
     dyn = A * xv + B * uv if sub.nstates else sp.zeros(0, 1)
     out = (C * xv if sub.nstates else sp.zeros(sub.noutputs, 1)) + (
         D * uv if sub.ninputs else sp.zeros(sub.noutputs, 1)
@@ -104,7 +106,7 @@ def wiring_of(loop: ct.InputOutputSystem) -> Wiring | None:
     >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, [2, 3]),
     ...                       zd.reference("sin(t)", 2))
     >>> [b.name for b in wiring_of(loop).blocks]
-    ['plant', 'ref', 'zd']
+    ['pendulum', 'ref', 'zd']
     """
     if isinstance(loop, ct.InterconnectedSystem):
         blocks = tuple(_expressions(sub) for sub in loop.syslist)
@@ -167,13 +169,17 @@ def culprit(wiring: Wiring, params: dict, t: float, x, u) -> tuple[str, str] | N
 
     Examples
     --------
+    The plant's ``x2' = -1 - sqrt(x2)`` at ``x2 = -0.5`` (the ZD law of
+    ``y = x1`` has no square root):
+
     >>> import zdcontrol as zd
-    >>> plant = zd.AffineSystem(["x"], ["-sqrt(x)"], ["1"], "x")
-    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, [1]),
-    ...                       zd.reference("1 - t", 1))
-    >>> what, cause = culprit(wiring_of(loop), {}, 1.5, [-0.5], [])
+    >>> plant = zd.AffineSystem(["x1", "x2"], ["-x1", "-1 - sqrt(x2)"],
+    ...                         ["1", "0"], "x1")
+    >>> loop = zd.closed_loop(plant, zd.zd_controller(plant, [2]),
+    ...                       zd.reference("sin(t)", 1))
+    >>> what, cause = culprit(wiring_of(loop), {}, 1.0, [0.1, -0.5], [])
     >>> what
-    "state derivative d(x)/dt of block 'plant'"
+    "state derivative d(x2)/dt of block 'plant'"
     """
     x = np.asarray(x, dtype=float).reshape(-1)
     u = np.asarray(u, dtype=float).reshape(-1)
