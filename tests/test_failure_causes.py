@@ -166,3 +166,17 @@ def test_the_same_method_stops_at_the_same_time_on_every_backend():
     assert stops["numba"].t_stop == t
     assert stops["control"].t_stop == pytest.approx(t, rel=1e-9)
     assert stops["numba"].message == stops["python"].message
+
+
+def test_a_compiled_loop_names_the_block_and_the_pole_too():
+    compiled = zd.compile_loop(IN_CTRL, backend="python")
+    resp = compiled.simulate(T, [1.0, 0.0], method="RK45", on_failure="return")
+    assert "non-finite output u of block 'zd'" in resp.outcome.message
+    direct = zd.simulate(
+        IN_CTRL, T, initial_state=[1.0, 0.0], backend="python", method="RK45",
+        on_failure="return",
+    )  # fmt: skip
+    assert resp.outcome.message == direct.outcome.message
+    pole = zd.compile_loop(_loop("1/(t - 1)"), backend="python")
+    with pytest.raises(zd.DivergenceError, match=r"has a pole at t = "):
+        pole.simulate(T, [0.0, 0.0])

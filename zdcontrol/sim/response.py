@@ -211,6 +211,13 @@ def kept(T: np.ndarray, outcome: RunOutcome) -> int:
     return max(1, int(np.sum(T < outcome.t_stop)))
 
 
+def _inputs_at(T: np.ndarray, U: np.ndarray, t: float) -> np.ndarray:
+    """The inputs at ``t``, interpolated linearly as python-control does."""
+    if not U.size or not np.isfinite(t):
+        return np.zeros(U.shape[0] if U.ndim else 0)
+    return np.array([np.interp(t, T, row) for row in U])
+
+
 def response(
     sig,
     T: np.ndarray,
@@ -230,7 +237,9 @@ def response(
     T, X, Y, U : numpy.ndarray
         Sample times, states ``(n, N)``, outputs ``(ny, N)``, inputs.
     outcome : RunOutcome
-        How the run ended (``resp.outcome``).
+        How the run ended (``resp.outcome``; a failure with its cause, a pole
+        of a reference or the block that made a value non-finite, named by
+        :func:`~zdcontrol.sim.failures.explain`).
     info : RunInfo
         How it was computed (``resp.info``).
     params : mapping, optional
@@ -240,6 +249,10 @@ def response(
     -------
     control.TimeResponseData
     """
+    if not outcome.ok and T.size:
+        outcome = explain(
+            sig, outcome, float(T[0]), params, _inputs_at(T, U, outcome.t_stop)
+        )
     n = kept(T, outcome)
     resp = ct.TimeResponseData(
         T[:n],
@@ -266,14 +279,6 @@ def response(
     return resp
 
 
-def _inputs_at(runs: Runs, t: float) -> np.ndarray:
-    """The inputs at ``t``, interpolated as python-control does."""
-    U, T = np.asarray(runs.inputs, dtype=float), runs.timepts
-    if not U.size or not np.isfinite(t):
-        return np.zeros(U.shape[0] if U.ndim else 0)
-    return np.array([np.interp(t, T, row) for row in U.reshape(U.shape[0], -1)])
-
-
 def responses(sig, runs: Runs, params, compile_time: float = 0.0) -> list:
     """Every run of ``runs`` as a response (see :func:`response`).
 
@@ -294,11 +299,7 @@ def responses(sig, runs: Runs, params, compile_time: float = 0.0) -> list:
     """
     share = runs.integration_time / max(1, len(runs.outcomes))
     out = []
-    start = float(runs.timepts[0]) if runs.timepts.size else 0.0
     for i, outcome in enumerate(runs.outcomes):
-        outcome = explain(
-            sig, outcome, start, params[i], _inputs_at(runs, outcome.t_stop)
-        )
         info = RunInfo(
             runs.backend, compile_time if i == 0 else 0.0, share, runs.methods[i]
         )
