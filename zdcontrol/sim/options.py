@@ -97,7 +97,7 @@ class SolverOptions:
         A run stops as diverged when a state or output exceeds it in
         magnitude (``inf``: never).
     max_steps : int
-        The most steps of one run (ODEPACK's LSODA: of one sample interval).
+        The most steps of one run, on every method (see :func:`~zdcontrol.simulate`).
     """
 
     method: str = "LSODA"
