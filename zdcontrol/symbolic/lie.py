@@ -21,24 +21,11 @@ from ..exceptions import (
 )
 from .names import lambdify
 from .parsing import MAX_ORDER, check_expression, to_expression
+from .regularity import PIECEWISE
 
 __all__ = ["is_zero", "lie_derivative", "lie_step"]
 
 _SEED = 20231605
-
-
-# Functions that are not analytic: an expression built with them can vanish on
-# an open set without vanishing identically.
-_PIECEWISE = (
-    sp.Abs,
-    sp.sign,
-    sp.Heaviside,
-    sp.Max,
-    sp.Min,
-    sp.floor,
-    sp.ceiling,
-    sp.Piecewise,
-)
 
 
 #: Expressions with more operations than this are not simplified for display.
@@ -138,6 +125,7 @@ def lie_step(expr: sp.Expr, field: Sequence, states: Sequence) -> sp.Expr:
     Returns
     -------
     sympy.Expr
+        The derivative of ``expr`` along ``field``.
 
     Examples
     --------
@@ -167,6 +155,7 @@ def check_order(k) -> int:
     Returns
     -------
     int
+        ``k`` as a Python int.
 
     Raises
     ------
@@ -246,7 +235,7 @@ def is_zero(expr, values: dict | None = None, points: int = 4) -> bool | None:
     evaluate = _evaluator(expr, free)
     if evaluate is None:
         return None
-    if expr.has(*_PIECEWISE):
+    if expr.has(*PIECEWISE):
         points = max(points, 64)  # may vanish on an open set: look harder
     rng = random.Random(_SEED)
     valid = 0
@@ -315,10 +304,12 @@ def tidy(expr: sp.Expr) -> sp.Expr:
     Parameters
     ----------
     expr : sympy.Expr
+        Any expression.
 
     Returns
     -------
     sympy.Expr
+        Equal to ``expr``, factored when that is cheap.
 
     Examples
     --------
