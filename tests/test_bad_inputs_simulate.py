@@ -15,8 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import zdcontrol as zd
-from zdcontrol.sim import cache
-from zdcontrol.sim import compiled as compiled_module
+from zdcontrol.sim import cache, jit
 
 BACKENDS = ["control", "python", "numba"]
 T = np.linspace(0, 0.2, 5)
@@ -226,7 +225,7 @@ def test_other_entry_points(loop, call, error, fragment):
 
 
 def test_numba_backend_without_numba(loop, monkeypatch):
-    monkeypatch.setattr(compiled_module, "numba_available", lambda: False)
+    monkeypatch.setattr(jit, "numba_available", lambda: False)
     monkeypatch.setattr(cache, "numba_available", lambda: False)
     monkeypatch.setattr(cache, "_CACHE", type(cache._CACHE)())
     with pytest.raises(zd.ArgumentError, match="needs numba"):

@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 import zdcontrol as zd
-from zdcontrol.sim import cache, compiled
+from zdcontrol.sim import cache, compiled, jit
 from zdcontrol.sim.simulate import BACKENDS
 
 # Both backends integrate the same ODE with rtol=1e-8, atol=1e-10 (the
@@ -337,7 +337,7 @@ def test_jacobian_matches_finite_differences(fig3, rng):
 
 
 def test_without_numba_uses_python_code(fig3, monkeypatch):
-    monkeypatch.setattr(compiled, "numba_available", lambda: False)
+    monkeypatch.setattr(jit, "numba_available", lambda: False)
     loop = compiled.CompiledLoop(fig3)
     assert loop.backend == "python"
     with pytest.raises(zd.ArgumentError, match="needs numba"):

@@ -20,8 +20,9 @@ from typing import Literal
 import control as ct
 
 from ..exceptions import ModelError
-from .compiled import CompiledBackend, CompiledLoop, jit_for, numba_available
+from .compiled import CompiledLoop
 from .fusion import Unfusable, fingerprint
+from .jit import CompiledBackend, jit_for, numba_available
 from .loader import numba_cached
 from .signature import signature_of
 
