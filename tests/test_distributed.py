@@ -5,6 +5,7 @@ must give their arrays to the last bit).
 """
 
 import os
+from contextlib import contextmanager
 
 import distributed
 import numpy as np
@@ -28,16 +29,26 @@ def fig4():
     )
 
 
+@contextmanager
+def _local_client(n_workers: int):
+    """A Client on a local cluster of single-threaded worker processes."""
+    with (
+        distributed.LocalCluster(
+            n_workers=n_workers,
+            processes=True,
+            threads_per_worker=1,
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
 @pytest.fixture(scope="module")
 def client(fig4):
     # compiled here once: the workers load numba's disk cache
     zd.simulate(fig4, T[:3], backend="numba", method="auto")
-    with (
-        distributed.LocalCluster(
-            n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
-        ) as cluster,
-        distributed.Client(cluster) as c,
-    ):
+    with _local_client(2) as c:
         yield c
 
 
@@ -159,12 +170,7 @@ def test_ctrl_c_on_a_client_cancels_and_raises_once(fig4, client, monkeypatch, c
 @pytest.fixture(scope="module")
 def fresh_client():
     """A worker process where nothing has run numba (both backends share it)."""
-    with (
-        distributed.LocalCluster(
-            n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
-        ) as cluster,
-        distributed.Client(cluster) as c,
-    ):
+    with _local_client(1) as c:
         yield c
 
 
