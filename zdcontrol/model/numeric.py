@@ -13,7 +13,8 @@ through Pinocchio: implement the same methods from other numbers.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from functools import partial
 
 import control as ct
 import numpy as np
@@ -68,14 +69,18 @@ class LambdifiedModel(Model):
         self.output_names = system.output_names
         self.params: dict = {}
 
-    def _function(self, key: tuple, expr):
+    def _function(self, key: tuple, expr: Callable[[], sp.Basic]):
+        # expr builds the expression: derived only the first time key is used
         cache = self.__dict__.setdefault("_functions", {})
         if key not in cache:
             function = lambdify(
-                list(self.states), self.system.numeric(expr), modules="numpy"
+                list(self.states), self.system.numeric(expr()), modules="numpy"
             )
             cache[key] = lambda x: np.asarray(function(*np.ravel(x)), dtype=float)
         return cache[key]
+
+    def _dG_dx(self, j: int) -> sp.Matrix:
+        return self.system.G[:, j].jacobian(list(self.states))
 
     def __getstate__(self):
         # the lambdified functions do not pickle; they are made again on use
@@ -84,19 +89,21 @@ class LambdifiedModel(Model):
     def lie(self, i: int, k: int):
         """``x -> L_f^k h_i(x)`` (see :meth:`Model.lie
         <zdcontrol.model.base.Model.lie>`)."""
-        function = self._function(("lie", i, k), self.system.lie(i, k))
+        function = self._function(("lie", i, k), lambda: self.system.lie(i, k))
         return lambda x: float(function(x))
 
     def lie_coupling(self, i: int, k: int):
         """``x -> L_G L_f^k h_i(x)``, ``m`` numbers (see :meth:`Model.lie_coupling
         <zdcontrol.model.base.Model.lie_coupling>`)."""
-        function = self._function(("coupling", i, k), self.system.lie_coupling(i, k))
+        function = self._function(
+            ("coupling", i, k), lambda: self.system.lie_coupling(i, k)
+        )
         return lambda x: np.ravel(function(x))
 
     def output_function(self, i: int):
         """``x -> h_i(x)`` (see :meth:`Model.output_function
         <zdcontrol.model.base.Model.output_function>`)."""
-        function = self._function(("output", i), self.system.output_function(i))
+        function = self._function(("output", i), lambda: self.system.output_function(i))
         return lambda x: float(function(x))
 
     def jacobians(self, xeq=None, ueq=None, params: Mapping | None = None):
@@ -129,14 +136,15 @@ class LambdifiedModel(Model):
         # lambdified once: A = df/dx + sum_j u_j dG_j/dx, B = G(x), C = dh/dx
         x, u = self.system.operating_point(xeq, ueq)
         system, states = self.system, list(self.states)
-        A = self._function(("df/dx",), system.f.jacobian(states))(x)
+        A = self._function(("df/dx",), lambda: system.f.jacobian(states))(x)
         for j, uj in enumerate(u):
             if uj:
-                dG = self._function(("dG/dx", j), system.G[:, j].jacobian(states))
+                dG = self._function(("dG/dx", j), partial(self._dG_dx, j))
                 A = A + uj * dG(x)
-        B = self._function(("G",), system.G)(x)
-        hs = sp.Matrix(system.outputs_h)
-        C = self._function(("dh/dx",), hs.jacobian(states))(x)
+        B = self._function(("G",), lambda: system.G)(x)
+        C = self._function(
+            ("dh/dx",), lambda: sp.Matrix(system.outputs_h).jacobian(states)
+        )(x)
         return A, B, C
 
     def decoupling_case(self) -> tuple[int, str] | None:
