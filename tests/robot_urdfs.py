@@ -83,17 +83,31 @@ def robot(name: str, *parts: str) -> str:
 _YPR_INERTIA = (0.02, 0.001, 0.0, 0.03, 0.002, 0.025)
 
 
-def yaw_pitch_roll() -> str:
-    """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3."""
+def yaw_pitch_roll(turning: str = "continuous") -> str:
+    """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3.
+
+    ``turning="revolute"``: its twin with revolute yaw and roll joints
+    (limits +-100 rad, no effort limit reached), nq 3: the same dynamics in
+    the unwrapped angles.
+    """
+    limit = None if turning == "continuous" else (-100.0, 100.0, 1e9, 100.0)
     return robot(
         "yaw_pitch_roll",
         link("base"),
         link("turret", 2.0, (0.01, 0.0, 0.1), _YPR_INERTIA),
         link("upper", 1.5, (0.2, 0.01, 0.0), _YPR_INERTIA),
         link("hand", 0.8, (0.05, 0.02, 0.01), _YPR_INERTIA),
-        joint("yaw", "continuous", "base", "turret", limit=None),
+        joint("yaw", turning, "base", "turret", limit=limit),
         joint("pitch", "revolute", "turret", "upper", xyz=(0, 0, 0.2), axis=(0, 1, 0)),
-        joint("roll", "continuous", "upper", "hand", xyz=(0.4, 0, 0), axis=(1, 0, 0)),
+        joint(
+            "roll",
+            turning,
+            "upper",
+            "hand",
+            xyz=(0.4, 0, 0),
+            axis=(1, 0, 0),
+            limit=limit,
+        ),
     )
 
 

@@ -224,13 +224,20 @@ def _operating_inputs(system, xeq, ueq, params) -> tuple[np.ndarray, np.ndarray]
 
 
 def _feedforward(
-    system, F, orders, x, u, params, xd, ud, name, x_design=None
+    system, F, orders, x, u, params, xd, ud, name, design
 ) -> SymbolicIOSystem:
     """``[xd; ud] = [x; u] + F (yd - [y_eq, 0, ..])`` as a block on the paths.
 
-    ``x_design``: the operating point in the design's coordinates (default
-    ``x``; the tangent coordinates of a robot with continuous joints).
+    ``design``: the design's state names, its operating point (the tangent
+    coordinates of a robot with continuous joints, else ``x``) and its
+    output gradient ``C``. A wrapped output's reference value is taken
+    modulo ``2 pi`` nearest the linear output ``y_lin = y_eq + C_i (x -
+    x_eq)``: ``yd_i`` becomes ``y_lin - e_i`` with ``e_i`` the model's
+    :meth:`~zdcontrol.model.base.Model.output_error`, so that ``C_i (x -
+    x_ref)`` is that error and a path through ``+-pi`` is tracked the short
+    way round; the block then reads the design's states too.
     """
+    names, origin, C = design
     syms = reference_symbols(list(orders))
     flat = [s for group in syms for s in group]
     block = plant_block(system, params=params)
@@ -238,16 +245,32 @@ def _feedforward(
     shift = [
         y0[i] if k == 0 else 0.0 for i, g in enumerate(syms) for k in range(len(g))
     ]
-    origin = x if x_design is None else x_design
+    read = list(flat)
+    states = [sp.Symbol(n, real=True) for n in names]
+    wrapped = [i for i, w in enumerate(system.wrapped_outputs) if w]
+    for i in wrapped:
+        linear = y0[i] + sum(
+            (
+                float(c) * (s - float(o))
+                for c, s, o in zip(C[i], states, origin, strict=True)
+                if c != 0
+            ),
+            sp.Integer(0),
+        )
+        read[flat.index(syms[i][0])] = linear - system.output_error(
+            i, linear, syms[i][0]
+        )
     refs = sp.Matrix(np.r_[origin, u]) + sp.Matrix(F) * (
-        sp.Matrix(flat) - sp.Matrix(shift)
+        sp.Matrix(read) - sp.Matrix(shift)
     )
+    references = [nm for g in reference_names(list(orders)) for nm in g]
+    measured = states if wrapped else []
     return SymbolicIOSystem(
         states=[],
-        inputs=flat,
+        inputs=[*measured, *flat],
         dynamics=[],
         outputs=list(refs),
-        input_names=[nm for g in reference_names(list(orders)) for nm in g],
+        input_names=[*(s.name for s in measured), *references],
         output_names=[*xd, *ud],
         name=f"{name}_ff",
     )
@@ -338,6 +361,14 @@ def lqr_tracker(
     through the model's ``tangent_chart`` block (angles by Pinocchio's
     ``difference`` from the operating point), whose outputs ``t[k]`` are
     the states of ``design.linearization``.
+
+    An output that wraps modulo ``2 pi`` (``model.wrapped_outputs``: a
+    continuous joint's angle, or any model that says so) is compared with
+    its reference through the model's ``output_error``: the reference
+    value is taken modulo ``2 pi`` nearest the linear output ``y_eq + C (x
+    - x_eq)``, so a path through ``+-pi`` (or winding on) is tracked the
+    short way round, and a reference shifted by ``2 pi`` gives the same
+    torques.
 
     Parameters
     ----------
@@ -462,10 +493,13 @@ def lqr_tracker(
         F, orders = _flat_map(A, B, C), degrees
     else:
         F, orders = _static_map(A, B, C), (0,) * p
-    ff = _feedforward(system, F, orders, x, u, params, xd, ud, name, x_design)
+    ff = _feedforward(
+        system, F, orders, x, u, params, xd, ud, name, (names, x_design, C)
+    )
+    references = [s for s in ff.input_labels if s not in names]
     ctrl = ct.interconnect(
         [ff, feedback] if chart is None else [chart, ff, feedback],
-        inputs=[*system.state_names, *ff.input_labels],
+        inputs=[*system.state_names, *references],
         outputs=list(system.inputs),
         name=name,
     )
