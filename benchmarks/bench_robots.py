@@ -52,7 +52,7 @@ def uncached(model, fn):
     """
 
     def call():
-        model._local.key = None
+        model._local.kinematics = None
         return fn()
 
     return call

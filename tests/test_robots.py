@@ -587,7 +587,7 @@ def test_pickle_rebuilds_the_same_numbers(panda):
 
 def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
     """The per-state cache of the frame kinematics gives the numbers of a cold call."""
-    states = _random_states(ur5, 3, seed=16)
+    states = _random_states(ur5, 6, seed=16)  # more than the cache keeps
     cold = []
     for x in states:
         fresh = pickle.loads(pickle.dumps(ur5))  # its own, empty cache
@@ -603,6 +603,46 @@ def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
     first = ur5.output(x)
     x[0] += 0.1  # the same array, changed in place: not a cache hit
     assert not np.array_equal(ur5.output(x), first)
+
+
+class _CountingPinocchio:
+    """Pinocchio with its forward-kinematics passes counted."""
+
+    def __init__(self, pin):
+        self._pin, self.passes = pin, 0
+
+    def __getattr__(self, name):
+        found = getattr(self._pin, name)
+        if name != "forwardKinematics":
+            return found
+
+        def counted(*args):
+            self.passes += 1
+            return found(*args)
+
+        return counted
+
+
+def test_the_kinematics_cache_keeps_the_last_states(ur5):
+    """A loop evaluation sees a few states; each one's kinematics is one pass."""
+    from zdcontrol.model.robot_dynamics import KINEMATICS_CACHE
+
+    model = pickle.loads(pickle.dumps(ur5))
+    counter = model._pin = _CountingPinocchio(model._pin)
+    states = _random_states(model, KINEMATICS_CACHE + 1, seed=18)
+    for x in states[:KINEMATICS_CACHE]:
+        model.output(x)
+    assert counter.passes == KINEMATICS_CACHE
+    for x in reversed(states[:KINEMATICS_CACHE]):  # every one kept
+        model.design_terms(x)
+    assert counter.passes == KINEMATICS_CACHE
+    model.output(states[-1])  # one more evicts the first in
+    model.output(states[0])  # which is a miss, and evicts the second
+    assert counter.passes == KINEMATICS_CACHE + 2
+    kept = model.output(states[2])
+    kept[:] = 0.0  # the caller's copy, not the cached array
+    np.testing.assert_array_equal(model.output(states[2]), ur5.output(states[2]))
+    assert counter.passes == KINEMATICS_CACHE + 2
 
 
 def test_threads_give_the_serial_numbers(panda):

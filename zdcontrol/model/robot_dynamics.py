@@ -29,11 +29,14 @@ from ..exceptions import (
 from .robot_coordinates import RobotCoordinates
 from .robot_records import DecouplingConditioning, DesignTerms, FrameKinematics
 
-__all__ = ["REDUNDANCY", "PinocchioDynamics", "rank_tolerance"]
+__all__ = ["KINEMATICS_CACHE", "REDUNDANCY", "PinocchioDynamics", "rank_tolerance"]
 
 #: The solutions of the task-space ZD equation of a redundant arm
 #: (see :meth:`~zdcontrol.model.robot.RobotModel.inverse_dynamics`).
 REDUNDANCY = ("acceleration", "torque")
+
+#: How many states' frame kinematics a thread keeps (oldest evicted first).
+KINEMATICS_CACHE = 4
 
 _EPS = float(np.finfo(float).eps)
 #: The smallest Cholesky pivot of ``J J^T``, relative to its trace, at which
@@ -116,13 +119,19 @@ class PinocchioDynamics(RobotCoordinates):
 
         One pass of Pinocchio's forward kinematics (with zero acceleration, so
         that the frame's classical acceleration is ``Jdot v``) and one frame
-        Jacobian; the last state's result is kept per thread, so the chain
-        and the solve of one law evaluation share it.
+        Jacobian. The results of the last :data:`KINEMATICS_CACHE` states are
+        kept per thread, keyed by the state's bytes, so the chain and the
+        solve of one law evaluation share them, and so do the passes of one
+        loop evaluation (python-control's first pass with zero inputs, the
+        plant's output, the controller's law) and of the output samples.
         """
         key = x.tobytes()
-        local = self._local
-        if getattr(local, "key", None) == key:
-            return local.kinematics
+        cache = getattr(self._local, "kinematics", None)
+        if cache is None:
+            cache = self._local.kinematics = {}
+        kinematics = cache.get(key)
+        if kinematics is not None:
+            return kinematics
         pin, model, data = self._pin, self.pin_model, self._data()
         fid, world = self._frame_id, self._world
         q, v = self._split(x)
@@ -132,7 +141,9 @@ class PinocchioDynamics(RobotCoordinates):
         bias = pin.getFrameClassicalAcceleration(model, data, fid, world).linear
         J = pin.computeFrameJacobian(model, data, q, fid, world)[:3]
         kinematics = FrameKinematics(q.copy(), v.copy(), position, velocity, bias, J)
-        local.key, local.kinematics = key, kinematics
+        if len(cache) >= KINEMATICS_CACHE:
+            del cache[next(iter(cache))]
+        cache[key] = kinematics
         return kinematics
 
     def _rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -317,7 +328,7 @@ class PinocchioDynamics(RobotCoordinates):
         >>> arm.output(arm.state()).round(4)
         array([ 0.8173,  0.1914, -0.0055])
         """
-        return self._output(self._check_state(x))
+        return self._output(self._check_state(x)).copy()  # not the cached array
 
     @shared(**_DOCS)
     def mass_matrix(self, x) -> np.ndarray:

@@ -81,7 +81,7 @@ def _nearest(model, point, starts, low, high):
         return model._output(model.state(angles)) - point
 
     def jacobian(angles):
-        return model._kinematics(model.state(angles)).jacobian
+        return model._kinematics(model.state(angles)).jacobian.copy()  # cached
 
     best = None
     for start in starts:
