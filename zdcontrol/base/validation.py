@@ -231,8 +231,10 @@ def has_bool(value) -> bool:
     dtype = getattr(value, "dtype", None)
     if dtype is None:
         return False
-    if dtype.kind == "b" or str(dtype) == "boolean":
+    if dtype.kind == "b":
         return True
+    if not isinstance(dtype, np.dtype):  # an extension dtype (pandas')
+        return str(dtype) == "boolean"
     if dtype.kind == "O":
         return any(isinstance(v, bool | np.bool_) for v in np.ravel(np.asarray(value)))
     return False
