@@ -138,3 +138,23 @@ def test_zeros_are_no_state_of_a_continuous_arm(arm):
             zd.simulate(loop, [0, 0.1])
     with pytest.raises(zd.ArgumentError, match="operating point explicitly"):
         zd.lqr_tracker(model)
+
+
+def test_lqr_on_a_frame_that_cannot_move_in_3d_is_refused(arm):
+    """The hand's origin is on the roll axis: J has rank 2 at every pose.
+
+    Neither reference map exists (T and [[A, B], [C, 0]] are singular):
+    a DesignError names the problem, never numpy's LinAlgError (without
+    integral action, whose integrators of an unreachable error direction
+    make the LQR problem itself unsolvable, also a DesignError).
+    """
+    model = arm[1]
+    x0 = model.state(Q0)
+    assert model.conditioning(x0).rank == 2
+    with pytest.raises(zd.DesignError, match=r"singular at the operating point.*xeq"):
+        zd.lqr_tracker(model, xeq=x0, feedforward="flat", integral_action=False)
+    for mode in ("auto", "static"):
+        with pytest.raises(zd.DesignError, match=r"zero at s = 0.*condition number"):
+            zd.lqr_tracker(model, xeq=x0, feedforward=mode, integral_action=False)
+    with pytest.raises(zd.DesignError):
+        zd.lqr_tracker(model, xeq=x0)

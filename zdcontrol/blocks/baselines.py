@@ -57,6 +57,10 @@ __all__ = [
     "pid_controller",
 ]
 
+#: Machine epsilon: a matrix with a larger condition number than ``1 / _EPS``
+#: is singular to the working precision.
+_EPS = float(np.finfo(float).eps)
+
 
 def _flat_map(A, B, C) -> np.ndarray:
     n, m = B.shape
@@ -87,8 +91,8 @@ def _flat_map(A, B, C) -> np.ndarray:
         rows += chain[:r]
         last.append(chain[r])
         gains.append(chain[r - 1] @ B)
-    Tinv = np.linalg.inv(np.vstack(rows))
-    Linv = np.linalg.inv(np.vstack(gains))
+    Tinv = _inverse(np.vstack(rows), "T = [C_i A^k] (k < r_i)")
+    Linv = _inverse(np.vstack(gains), "the decoupling matrix [C_i A^(r_i-1) B]")
     low = [
         k + sum(d + 1 for d in degrees[:i])
         for i, r in enumerate(degrees)
@@ -100,6 +104,20 @@ def _flat_map(A, B, C) -> np.ndarray:
     F[n:, low] = -Linv @ np.vstack(last) @ Tinv
     F[n:, top] = Linv
     return F
+
+
+def _inverse(M: np.ndarray, what: str) -> np.ndarray:
+    """``M^-1``, refused (:class:`DesignError`) where ``M`` is numerically singular."""
+    cond = np.linalg.cond(M)
+    if not cond < 1 / _EPS:
+        raise DesignError(
+            f"{what} of the linear model is singular at the operating point "
+            f"(condition number {cond:.3g}): the outputs are not flat there, so the "
+            "state reference does not follow from yd (for a robot's frame: a "
+            "kinematic singularity, where J loses rank); choose another operating "
+            'point (xeq) or use feedforward="static"'
+        )
+    return np.linalg.inv(M)
 
 
 def flat_reference_map(lin: ct.StateSpace, noutputs: int = 1) -> np.ndarray:
@@ -157,12 +175,16 @@ def _static_map(A, B, C) -> np.ndarray:
     p = C.shape[0]
     M = np.block([[A, B], [C, np.zeros((p, m))]])
     rhs = np.vstack([np.zeros((n, p)), np.eye(p)])
-    try:
-        return np.linalg.solve(M, rhs) if m == p else np.linalg.lstsq(M, rhs)[0]
-    except np.linalg.LinAlgError as exc:
+    if m != p:
+        return np.linalg.lstsq(M, rhs)[0]
+    cond = np.linalg.cond(M)
+    if not cond < 1 / _EPS:
         raise DesignError(
-            "the linear model has a zero at s = 0: no static feed-forward exists"
-        ) from exc
+            "the linear model has a zero at s = 0 ([[A, B], [C, 0]] is singular, "
+            f"condition number {cond:.3g}): no static feed-forward exists; choose "
+            "another operating point (xeq) or other outputs"
+        )
+    return np.linalg.solve(M, rhs)
 
 
 def _default_q(C: np.ndarray, integral_action: bool) -> np.ndarray:
@@ -457,8 +479,14 @@ def lqr_tracker(
         x_design = np.asarray(chart.output(0.0, [], x), dtype=float)
     n, m, p = len(names), system.ninputs, system.noutputs
     degrees = linear_degrees(A, B, C)
+    flat = None
+    if mode == "auto" and degrees and sum(degrees) == n and m == p:
+        try:
+            flat = _flat_map(A, B, C)
+        except DesignError:  # singular at the operating point: the static map
+            pass
     if mode == "auto":
-        mode = "flat" if degrees and sum(degrees) == n and m == p else "static"
+        mode = "static" if flat is None else "flat"
     model = ct.ss(
         A, B, np.eye(n), 0, inputs=list(system.inputs), outputs=names, states=names
     )
@@ -490,7 +518,7 @@ def lqr_tracker(
         name=f"{name}_fb",
     )
     if mode == "flat":
-        F, orders = _flat_map(A, B, C), degrees
+        F, orders = _flat_map(A, B, C) if flat is None else flat, degrees
     else:
         F, orders = _static_map(A, B, C), (0,) * p
     ff = _feedforward(
