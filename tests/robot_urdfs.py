@@ -83,6 +83,16 @@ def robot(name: str, *parts: str) -> str:
 _YPR_INERTIA = (0.02, 0.001, 0.0, 0.03, 0.002, 0.025)
 
 
+#: A start and path of :func:`yaw_pitch_roll` through +-pi: the joints start at
+#: ``YPR_Q0`` with speeds ``YPR_V0``, the paths at ``YPR_Q0 - YPR_OFFSETS`` and
+#: move at ``YPR_RATES`` (yaw up through +pi at 0.06 s, roll down through -pi
+#: at 0.12 s).
+YPR_Q0 = np.array([3.0, -0.4, -3.0])
+YPR_V0 = np.array([1.0, -0.2, -1.0])
+YPR_OFFSETS = np.array([0.04, -0.03, 0.05])
+YPR_RATES = np.array([1.5, 0.2, -1.5])
+
+
 def yaw_pitch_roll(turning: str = "continuous") -> str:
     """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3.
 

@@ -17,15 +17,12 @@ import warnings
 
 import numpy as np
 import pytest
+import robot_urdfs as urdfs
 import sympy as sp
-from robot_urdfs import write, yaw_pitch_roll
 
 import zdcontrol as zd
 
-Q0 = np.array([3.0, -0.4, -3.0])  # yaw and roll near +-pi
-V0 = np.array([1.0, -0.2, -1.0])
-OFFSETS = np.array([0.04, -0.03, 0.05])
-RATES = np.array([1.5, 0.2, -1.5])  # yaw up through +pi, roll down through -pi
+Q0, V0, OFFSETS, RATES = urdfs.YPR_Q0, urdfs.YPR_V0, urdfs.YPR_OFFSETS, urdfs.YPR_RATES
 T = np.linspace(0.0, 0.6, 25)
 SHORT = np.linspace(0.0, 0.3, 13)  # both crossings (0.06 s, 0.12 s) inside
 TURN = np.array([2 * math.pi, 0.0, -2 * math.pi])
@@ -34,8 +31,10 @@ TURN = np.array([2 * math.pi, 0.0, -2 * math.pi])
 @pytest.fixture(scope="module")
 def arms(tmp_path_factory):
     folder = tmp_path_factory.mktemp("urdf")
-    continuous = zd.plants.from_urdf(write(folder, "ypr", yaw_pitch_roll()))
-    revolute = zd.plants.from_urdf(write(folder, "twin", yaw_pitch_roll("revolute")))
+    continuous = zd.plants.from_urdf(urdfs.write(folder, "ypr", urdfs.yaw_pitch_roll()))
+    revolute = zd.plants.from_urdf(
+        urdfs.write(folder, "twin", urdfs.yaw_pitch_roll("revolute"))
+    )
     assert continuous.wrapped_outputs == (True, False, True)
     assert revolute.wrapped_outputs == (False,) * 3 and revolute.nq == 3
     return continuous, revolute

@@ -17,15 +17,19 @@ import warnings
 import numpy as np
 import pytest
 import sympy as sp
-from robot_urdfs import write, yaw_pitch_roll
+from robot_urdfs import (
+    YPR_OFFSETS,
+    YPR_Q0,
+    YPR_RATES,
+    YPR_V0,
+    write,
+    yaw_pitch_roll,
+)
 
 import zdcontrol as zd
 
 LAM = 8.0
-Q0 = np.array([3.0, -0.4, -3.0])  # yaw and roll near +-pi
-V0 = np.array([1.0, -0.2, -1.0])
-OFFSETS = np.array([0.04, -0.03, 0.05])
-RATES = np.array([1.5, 0.2, -1.5])  # yaw up through +pi, roll down through -pi
+Q0, V0, OFFSETS, RATES = YPR_Q0, YPR_V0, YPR_OFFSETS, YPR_RATES
 T = np.linspace(0.0, 0.6, 25)
 SHORT = np.linspace(0.0, 0.3, 13)  # both crossings (0.06 s, 0.12 s) inside
 

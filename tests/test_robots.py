@@ -605,44 +605,29 @@ def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
     assert not np.array_equal(ur5.output(x), first)
 
 
-class _CountingPinocchio:
-    """Pinocchio with its forward-kinematics passes counted."""
-
-    def __init__(self, pin):
-        self._pin, self.passes = pin, 0
-
-    def __getattr__(self, name):
-        found = getattr(self._pin, name)
-        if name != "forwardKinematics":
-            return found
-
-        def counted(*args):
-            self.passes += 1
-            return found(*args)
-
-        return counted
-
-
 def test_the_kinematics_cache_keeps_the_last_states(ur5):
-    """A loop evaluation sees a few states; each one's kinematics is one pass."""
+    """A loop evaluation sees a few states; each one's kinematics is one pass.
+
+    A hit returns the record made by the pass (the same object), a miss
+    makes a new one.
+    """
     from zdcontrol.model.robot_dynamics import KINEMATICS_CACHE
 
     model = pickle.loads(pickle.dumps(ur5))
-    counter = model._pin = _CountingPinocchio(model._pin)
     states = _random_states(model, KINEMATICS_CACHE + 1, seed=18)
-    for x in states[:KINEMATICS_CACHE]:
-        model.output(x)
-    assert counter.passes == KINEMATICS_CACHE
-    for x in reversed(states[:KINEMATICS_CACHE]):  # every one kept
+    first = [model._kinematics(x) for x in states[:KINEMATICS_CACHE]]
+    for x, made in zip(states[:KINEMATICS_CACHE], first, strict=True):
         model.design_terms(x)
-    assert counter.passes == KINEMATICS_CACHE
+        assert model._kinematics(x) is made  # every one kept
     model.output(states[-1])  # one more evicts the first in
-    model.output(states[0])  # which is a miss, and evicts the second
-    assert counter.passes == KINEMATICS_CACHE + 2
+    assert model._kinematics(states[1]) is first[1]
+    again = model._kinematics(states[0])
+    assert again is not first[0]  # a miss, which evicts the second
+    np.testing.assert_array_equal(again.jacobian, first[0].jacobian)
+    assert model._kinematics(states[1]) is not first[1]
     kept = model.output(states[2])
     kept[:] = 0.0  # the caller's copy, not the cached array
     np.testing.assert_array_equal(model.output(states[2]), ur5.output(states[2]))
-    assert counter.passes == KINEMATICS_CACHE + 2
 
 
 def test_threads_give_the_serial_numbers(panda):
