@@ -22,6 +22,7 @@ A new ZD variant is written the same way (see the example of
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 import sympy as sp
@@ -363,116 +364,171 @@ def gradient_controller(
     )
 
 
-def zgd_controller(
-    system,
-    lambdas,
-    eta: float,
-    u0: float = 0.0,
-    name: str = "zgd",
-) -> ControllerBlock:
+class GradientController(Protocol):
+    """The signature of a gradient-dynamics controller (ZGD, GD, integral ZGD)."""
+
+    def __call__(
+        self, system, lambdas, eta: float, u0: float = 0.0, name: str = ...
+    ) -> ControllerBlock: ...
+
+
+def gradient_family(
+    public: str, module: str, kind: str, doc: str, *, integral: bool = False
+) -> GradientController:
+    """A public gradient-dynamics controller, its signature written once.
+
+    ZGD, GD and integral ZGD are one law family with the same parameters:
+    each public function is made here, with the explicit signature
+    ``(system, lambdas, eta, u0=0.0, name=kind)`` (a misspelled keyword is a
+    ``TypeError``; ``help()``, :func:`inspect.signature` and Sphinx show every
+    option), its own name, module and docstring.
+
+    Parameters
+    ----------
+    public : str
+        The function's public name.
+    module : str
+        The module it is published in (``__name__`` of the caller).
+    kind : {"zgd", "gd", "izgd"}
+        The law, also the default block name.
+    doc : str
+        Its docstring.
+    integral : bool, default False
+        Add the integrals of the error (integral ZGD).
+
+    Returns
+    -------
+    GradientController
+        ``controller(system, lambdas, eta, u0=0.0, name=kind)``, which calls
+        :func:`gradient_controller`.
+
+    Examples
+    --------
+    >>> import inspect
+    >>> zgd = gradient_family("zgd", __name__, "zgd", "ZGD.")
+    >>> zgd.__name__, list(inspect.signature(zgd).parameters)
+    ('zgd', ['system', 'lambdas', 'eta', 'u0', 'name'])
+    >>> inspect.signature(zgd).parameters["name"].default
+    'zgd'
+    """
+
+    def controller(
+        system, lambdas, eta: float, u0: float = 0.0, name: str = kind
+    ) -> ControllerBlock:
+        return gradient_controller(
+            system, lambdas, eta, u0, name, kind, integral=integral
+        )
+
+    controller.__name__ = controller.__qualname__ = public
+    controller.__module__ = module
+    controller.__doc__ = doc
+    return controller
+
+
+zgd_controller = gradient_family(
+    "zgd_controller",
+    __name__,
+    "zgd",
     """The ZGD tracking controller (eq. 16) as a block with one state per input.
 
-    ``du/dt = -eta a(x) (a(x) u + J(x, t))``: gradient dynamics on the energy
-    ``|a u + J|^2 / 2`` of the ZD equation (15). It never divides by
-    ``a(x)``, so it keeps running through the DBZ set; away from it ``u``
-    converges to the ZD law at the rate ``eta a(x)^2``, and the tracking
-    error is bounded as in Theorem 3. A model with several inputs or outputs
-    gets ``du/dt = -eta A^T (A u + J)``, ``lambdas`` one item per output and
-    ``u0`` one number or one per input.
+``du/dt = -eta a(x) (a(x) u + J(x, t))``: gradient dynamics on the energy
+``|a u + J|^2 / 2`` of the ZD equation (15). It never divides by
+``a(x)``, so it keeps running through the DBZ set; away from it ``u``
+converges to the ZD law at the rate ``eta a(x)^2``, and the tracking
+error is bounded as in Theorem 3. A model with several inputs or outputs
+gets ``du/dt = -eta A^T (A u + J)``, ``lambdas`` one item per output and
+``u0`` one number or one per input.
 
-    Parameters
-    ----------
-    system : Model
-        The model the controller is designed on.
-    lambdas : float or sequence
-        ZD design parameters (one per order, or one number repeated).
-    eta : float
-        Gradient gain, > 0. Large values make the loop stiff: use an
-        implicit solver (Radau/BDF).
-    u0 : float or sequence of float, default 0.0
-        Initial control value(s) (the default initial state of the block).
-    name : str, default "zgd"
-        Block name.
+Parameters
+----------
+system : Model
+    The model the controller is designed on.
+lambdas : float or sequence
+    ZD design parameters (one per order, or one number repeated).
+eta : float
+    Gradient gain, > 0. Large values make the loop stiff: use an
+    implicit solver (Radau/BDF).
+u0 : float or sequence of float, default 0.0
+    Initial control value(s) (the default initial state of the block).
+name : str, default "zgd"
+    Block name.
 
-    Returns
-    -------
-    ControllerBlock
-        Inputs as :func:`zd_controller`; states and outputs named like the
-        plant's inputs; ``design.dynamics`` holds ``du/dt``,
-        ``design.settings`` is ``{"eta": eta}``.
+Returns
+-------
+ControllerBlock
+    Inputs as :func:`zd_controller`; states and outputs named like the
+    plant's inputs; ``design.dynamics`` holds ``du/dt``,
+    ``design.settings`` is ``{"eta": eta}``.
 
-    Raises
-    ------
-    ArgumentTypeError
-        For lambdas, eta or u0 of the wrong type.
-    DesignError
-        On invalid lambdas or eta not finite and > 0.
-    ArgumentError
-        For a NaN or infinite ``u0``, or a wrong number of them.
+Raises
+------
+ArgumentTypeError
+    For lambdas, eta or u0 of the wrong type.
+DesignError
+    On invalid lambdas or eta not finite and > 0.
+ArgumentError
+    For a NaN or infinite ``u0``, or a wrong number of them.
 
-    See Also
-    --------
-    zd_controller : The static ZD law.
-    gd_controller : The same without the path's derivatives.
+See Also
+--------
+zd_controller : The static ZD law.
+gd_controller : The same without the path's derivatives.
 
-    Examples
-    --------
-    >>> from zdcontrol.plants import flexible_joint
-    >>> ctrl = zgd_controller(flexible_joint(output="nonlinear"), [5, 5], eta=1e3)
-    >>> ctrl.state_labels
-    ['u']
-    """
-    return gradient_controller(system, lambdas, eta, u0, name, "zgd")
+Examples
+--------
+>>> from zdcontrol.plants import flexible_joint
+>>> ctrl = zgd_controller(flexible_joint(output="nonlinear"), [5, 5], eta=1e3)
+>>> ctrl.state_labels
+['u']
+""",
+)
 
 
-def gd_controller(
-    system,
-    lambdas,
-    eta: float,
-    u0: float = 0.0,
-    name: str = "gd",
-) -> ControllerBlock:
+gd_controller = gradient_family(
+    "gd_controller",
+    __name__,
+    "gd",
     """The conventional gradient-dynamics (GD) controller of Figures 3e-f, 5e.
 
-    The paper compares ZD with a "GD controller" it does not define. In the
-    ZD literature (Zhang et al.), what separates zeroing dynamics from
-    conventional gradient dynamics on a time-varying problem is that GD uses
-    no time-derivative information of the time-varying target: it follows the
-    negative gradient of a squared residual in which the target is frozen at
-    each instant. Applied to the ZD equation (15), this gives::
+The paper compares ZD with a "GD controller" it does not define. In the
+ZD literature (Zhang et al.), what separates zeroing dynamics from
+conventional gradient dynamics on a time-varying problem is that GD uses
+no time-derivative information of the time-varying target: it follows the
+negative gradient of a squared residual in which the target is frozen at
+each instant. Applied to the ZD equation (15), this gives::
 
-        du/dt = -eta a(x) (a(x) u + J0(x, yd))
-        J0 = L_f^r h + sum_k c_k L_f^{r-k} h - c_r yd
+    du/dt = -eta a(x) (a(x) u + J0(x, yd))
+    J0 = L_f^r h + sum_k c_k L_f^{r-k} h - c_r yd
 
-    i.e. the ZGD law with the desired path's derivatives ``yd^{(1)} ..
-    yd^{(r)}`` left out. For a constant set point it converges like ZGD; for
-    a moving path it lags and its error keeps oscillating around zero, which
-    is the behaviour the paper reports for its GD runs. Several outputs: as
-    :func:`zgd_controller`.
+i.e. the ZGD law with the desired path's derivatives ``yd^{(1)} ..
+yd^{(r)}`` left out. For a constant set point it converges like ZGD; for
+a moving path it lags and its error keeps oscillating around zero, which
+is the behaviour the paper reports for its GD runs. Several outputs: as
+:func:`zgd_controller`.
 
-    Parameters
-    ----------
-    system, lambdas, eta, u0
-        As for :func:`zgd_controller`.
-    name : str, default "gd"
-        Block name.
+Parameters
+----------
+system, lambdas, eta, u0
+    As for :func:`zgd_controller`.
+name : str, default "gd"
+    Block name.
 
-    Returns
-    -------
-    ControllerBlock
-        Same inputs as :func:`zd_controller` (it reads only ``yd[0]`` of the
-        reference); states and outputs named like the plant's inputs.
+Returns
+-------
+ControllerBlock
+    Same inputs as :func:`zd_controller` (it reads only ``yd[0]`` of the
+    reference); states and outputs named like the plant's inputs.
 
-    Raises
-    ------
-    ArgumentTypeError, DesignError, ArgumentError
-        As :func:`zgd_controller`.
+Raises
+------
+ArgumentTypeError, DesignError, ArgumentError
+    As :func:`zgd_controller`.
 
-    Examples
-    --------
-    >>> from zdcontrol.plants import flexible_joint
-    >>> ctrl = gd_controller(flexible_joint(), 10, eta=1e-5)
-    >>> ctrl.design.kind
-    'gd'
-    """
-    return gradient_controller(system, lambdas, eta, u0, name, "gd")
+Examples
+--------
+>>> from zdcontrol.plants import flexible_joint
+>>> ctrl = gd_controller(flexible_joint(), 10, eta=1e-5)
+>>> ctrl.design.kind
+'gd'
+""",
+)

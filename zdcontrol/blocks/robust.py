@@ -53,7 +53,7 @@ from ..exceptions import DesignError
 from .block import ControllerBlock, controller_block
 from .controllers import (
     check_name,
-    gradient_controller,
+    gradient_family,
     initial_commands,
     own_symbols,
     positive,
@@ -270,53 +270,51 @@ def regularized_zd_controller(
     )
 
 
-def integral_zgd_controller(
-    system,
-    lambdas,
-    eta: float,
-    u0: float = 0.0,
-    name: str = "izgd",
-) -> ControllerBlock:
+integral_zgd_controller = gradient_family(
+    "integral_zgd_controller",
+    __name__,
+    "izgd",
     """Integral-enhanced ZGD: ZGD on the order ``r + 1`` ZD equation of ``xi``.
 
-    ``du/dt = -eta a (a u + J + c_{r+1} xi)``, ``dxi/dt = e``: the gradient
-    dynamics of :func:`~zdcontrol.zgd_controller` on the integral-enhanced
-    ZD equation, so it needs no division by ``a`` and rejects constant input
-    disturbances like ``zd_controller(..., integral=True)`` (when ``u``
-    reaches the ZD solution). Several outputs: ``du/dt = -eta A^T (A u + J +
-    C xi)`` with one ``xi_i`` per output.
+``du/dt = -eta a (a u + J + c_{r+1} xi)``, ``dxi/dt = e``: the gradient
+dynamics of :func:`~zdcontrol.zgd_controller` on the integral-enhanced
+ZD equation, so it needs no division by ``a`` and rejects constant input
+disturbances like ``zd_controller(..., integral=True)`` (when ``u``
+reaches the ZD solution). Several outputs: ``du/dt = -eta A^T (A u + J +
+C xi)`` with one ``xi_i`` per output.
 
-    Parameters
-    ----------
-    system : Model
-        The design model.
-    lambdas : float or sequence
-        ``r + 1`` ZD design parameters, or one number (one item per output).
-    eta : float
-        Gradient gain > 0.
-    u0 : float or sequence of float, default 0.0
-        Initial control value(s).
-    name : str, default "izgd"
-        Block name.
+Parameters
+----------
+system : Model
+    The design model.
+lambdas : float or sequence
+    ``r + 1`` ZD design parameters, or one number (one item per output).
+eta : float
+    Gradient gain > 0.
+u0 : float or sequence of float, default 0.0
+    Initial control value(s).
+name : str, default "izgd"
+    Block name.
 
-    Returns
-    -------
-    ControllerBlock
-        States ``u`` (named like the plant's inputs) and ``xi`` (``xi1 ..``
-        for several outputs); ``design.kind`` is ``"izgd"``.
+Returns
+-------
+ControllerBlock
+    States ``u`` (named like the plant's inputs) and ``xi`` (``xi1 ..``
+    for several outputs); ``design.kind`` is ``"izgd"``.
 
-    Raises
-    ------
-    DesignError
-        For wrong lambdas (``r + 1`` of them) or ``eta`` not finite and > 0.
-    ArgumentTypeError, ArgumentError
-        For values of the wrong type, or a NaN/infinite ``u0``.
+Raises
+------
+DesignError
+    For wrong lambdas (``r + 1`` of them) or ``eta`` not finite and > 0.
+ArgumentTypeError, ArgumentError
+    For values of the wrong type, or a NaN/infinite ``u0``.
 
-    Examples
-    --------
-    >>> import zdcontrol as zd
-    >>> c = zd.integral_zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
-    >>> c.state_labels, c.design.order
-    (['u', 'xi'], 5)
-    """
-    return gradient_controller(system, lambdas, eta, u0, name, "izgd", integral=True)
+Examples
+--------
+>>> import zdcontrol as zd
+>>> c = zd.integral_zgd_controller(zd.plants.flexible_joint(), 10, eta=1e-5)
+>>> c.state_labels, c.design.order
+(['u', 'xi'], 5)
+""",
+    integral=True,
+)
