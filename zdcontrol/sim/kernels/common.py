@@ -62,6 +62,9 @@ call_rhs: Callable = _unbound
 call_jac: Callable = _unbound
 call_outputs: Callable = _unbound
 call_guards: Callable = _unbound
+# The one-run integrator of an entry point (zdcontrol.sim.kernels.runs),
+# resolved per entry point by interface.bind.
+kernel_run: Callable = _unbound
 
 OK = int(Code.OK)
 DIVERGED = int(Code.DIVERGED)

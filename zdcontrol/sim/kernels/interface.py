@@ -53,6 +53,11 @@ def _functions():
     return [f for module in KERNEL_MODULES for f in module.KERNEL_FUNCTIONS]
 
 
+def _bound_functions():
+    """Every function bound into a loop's module (the runner once)."""
+    return [*_functions(), runs.run_chunk]
+
+
 def digest() -> str:
     """A digest of the integrators' code (constants and tableau rows included).
 
@@ -64,7 +69,7 @@ def digest() -> str:
     str
     """
     h = hashlib.sha256()
-    for f in _functions():
+    for f in _bound_functions():
         code = f.__code__
         h.update(f"{f.__module__}.{f.__name__}".encode())
         h.update(code.co_code)
@@ -110,7 +115,8 @@ def bind(namespace: dict, jit: Callable | None, filename: str) -> None:
         fn = namespace[name]
         namespace[alias] = fn if jit is not None else _python_safe(fn)
     own = {f.__name__ for f in _functions()} | set(LOOP_FUNCTIONS.values())
-    for f in _functions():
+    own |= {"kernel_run", *runs.ENTRY_POINTS}
+    for f in _bound_functions():
         for name in f.__code__.co_names:
             if name in own or name not in f.__globals__:
                 continue
@@ -119,11 +125,23 @@ def bind(namespace: dict, jit: Callable | None, filename: str) -> None:
                 raise RuntimeError(f"kernel global {name!r} bound twice")
             namespace[name] = value
     for f in _functions():
-        code = f.__code__.replace(co_filename=filename)
-        bound = types.FunctionType(code, namespace, f.__name__, f.__defaults__)
-        bound.__module__ = namespace.get("__name__", bound.__module__)
-        bound.__qualname__ = f.__name__
-        namespace[f.__name__] = bound if jit is None else jit(bound)
+        namespace[f.__name__] = _bound(f, namespace, f.__name__, jit, filename)
+    for entry, integrator in runs.ENTRY_POINTS.items():
+        own_globals = {**namespace, "kernel_run": namespace[integrator]}
+        namespace[entry] = _bound(runs.run_chunk, own_globals, entry, jit, filename)
+
+
+def _bound(f: Callable, namespace: dict, name: str, jit, filename: str) -> Callable:
+    """``f``'s code as the function ``name`` of the loop's module ``namespace``.
+
+    The code keeps its first line and takes the loop module's file name, so
+    numba caches it next to that module under ``name`` (its qualified name).
+    """
+    code = f.__code__.replace(co_filename=filename)
+    bound = types.FunctionType(code, namespace, name, f.__defaults__)
+    bound.__module__ = namespace.get("__name__", bound.__module__)
+    bound.__qualname__ = name
+    return bound if jit is None else jit(bound)
 
 
 def bind_python(rhs: Callable, outputs: Callable, jac=None, guards=None) -> dict:
