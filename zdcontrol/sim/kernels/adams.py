@@ -58,8 +58,7 @@ from .common import (
     advance,
     call_rhs,
     halt,
-    initial_step,
-    rhs_code,
+    rhs_halt,
     start,
     wrms,
 )
@@ -164,17 +163,12 @@ def adams_run(
     g = np.empty(ng)
     t = ts[0]
     t_end = ts[N - 1]
-    code, detail = start(ts, x0, p, T, U, bound, store_x, sel, X, Y, savf, y, g, fail_x)
+    code, detail, h = start(
+        2, ts, x0, p, T, U, rtol, atol, bound, h0, store_x, sel, X, Y, savf, acnew,
+        y, g, xs, fail_x,
+    )  # fmt: skip
     if code != OK:
         return code, t, detail, 0
-    code, h = initial_step(2, t, x0, savf, t_end - t, rtol, atol, xs, acnew, p, T, U)
-    if h0 > 0.0:
-        code, h = 0, min(h0, t_end - t)
-    if code != 0:
-        for i in range(n):
-            fail_x[i] = xs[i]
-        c, d = rhs_code(code)
-        return c, t, d, 0
     for i in range(n):
         yh[0, i] = x0[i]
         yh[1, i] = h * savf[i]
@@ -218,10 +212,7 @@ def adams_run(
         while True:
             code = call_rhs(t_new, xs, p, T, U, savf)
             if code != 0:
-                for i in range(n):
-                    fail_x[i] = xs[i]
-                c, d = rhs_code(code)
-                return c, t_new, d, steps
+                return rhs_halt(code, t_new, steps, xs, fail_x)
             for i in range(n):
                 acnew[i] = h * savf[i] - yh[1, i]
                 savf[i] = acnew[i] - acor[i]
@@ -259,8 +250,6 @@ def adams_run(
         ncf = 0
         dsm = wrms(acor, ewt) / tesco[nq, 1]
         if not math.isfinite(dsm):
-            for i in range(n):
-                fail_x[i] = xs[i]
             return halt(STEP_FAILURE, t_new, 0, steps, yh[0], fail_x)
         if dsm > 1.0:
             # error test failed: retract, and retry smaller (lower order later)
@@ -275,10 +264,7 @@ def adams_run(
                     nq = 1
                 code = call_rhs(t, yh[0], p, T, U, savf)
                 if code != 0:
-                    for i in range(n):
-                        fail_x[i] = yh[0, i]
-                    c, d = rhs_code(code)
-                    return c, t, d, steps
+                    return rhs_halt(code, t, steps, yh[0], fail_x)
                 h *= rh
                 for i in range(n):
                     yh[1, i] = h * savf[i]

@@ -43,6 +43,7 @@ __all__ = [
     "initial_step",
     "ode_jac",
     "ode_rhs",
+    "rhs_halt",
     "sample",
     "sample_all",
     "wrms",
@@ -112,6 +113,12 @@ def halt(code, t, detail, steps, x, fail_x):
     for i in range(x.shape[0]):
         fail_x[i] = x[i]
     return code, t, detail, steps
+
+
+def rhs_halt(code, t, steps, x, fail_x):
+    """A run stopped at ``(t, x)`` by a generated function's return ``code``."""
+    run_code, detail = rhs_code(code)
+    return halt(run_code, t, detail, steps, x, fail_x)
 
 
 def wrms(v, w):
@@ -291,8 +298,18 @@ def advance(
     return OK, t_new, -1, nxt
 
 
-def start(ts, x0, p, T, U, bound, store_x, sel, X, Y, f0, y, g, fail_x):
-    """The first sample of a run: ``(code, detail)`` (NaN-fills ``X``, ``Y``)."""
+def start(
+    order, ts, x0, p, T, U, rtol, atol, bound, h0, store_x, sel, X, Y, f0, f1, y,
+    g, xs, fail_x,
+):  # fmt: skip
+    """A run's first sample and first step: ``(code, detail, h)``.
+
+    NaN-fills ``X`` and ``Y``, samples ``ts[0]`` (``f0`` the derivative
+    there) and chooses the first step: ``h0`` if > 0, else Hairer's HINIT
+    for a method of local error order ``order`` (:func:`initial_step`, with
+    ``xs`` and ``f1`` its work arrays). A failure leaves its state in
+    ``fail_x``.
+    """
     n = x0.shape[0]
     for j in range(ts.shape[0]):
         for i in range(sel.shape[0]):
@@ -304,19 +321,28 @@ def start(ts, x0, p, T, U, bound, store_x, sel, X, Y, f0, y, g, fail_x):
         fail_x[i] = x0[i]
     bad = exceeds(x0, bound)
     if bad >= 0:
-        return bound_code(x0, bad), bad
+        return bound_code(x0, bad), bad, 0.0
     code, detail = rhs_code(call_rhs(ts[0], x0, p, T, U, f0))
     if code != OK:
-        return code, detail
+        return code, detail, 0.0
     code, detail = sample(ts[0], x0, p, T, U, bound, y, g)
     if code != OK:
-        return code, detail
+        return code, detail, 0.0
     if store_x:
         for i in range(n):
             X[i, 0] = x0[i]
     for i in range(sel.shape[0]):
         Y[i, 0] = y[sel[i]]
-    return OK, -1
+    span = ts[ts.shape[0] - 1] - ts[0]
+    if h0 > 0.0:
+        return OK, -1, min(h0, span)
+    code, h = initial_step(order, ts[0], x0, f0, span, rtol, atol, xs, f1, p, T, U)
+    if code != 0:
+        for i in range(n):
+            fail_x[i] = xs[i]
+        code, detail = rhs_code(code)
+        return code, detail, h
+    return OK, -1, h
 
 
 def ode_rhs(t, x, p, T, U, st):
@@ -388,6 +414,7 @@ def ode_jac(t, x, p, T, U, st):
 #: The functions of this module that are bound into a loop's module.
 KERNEL_FUNCTIONS = (
     halt,
+    rhs_halt,
     exceeds,
     bound_code,
     rhs_code,

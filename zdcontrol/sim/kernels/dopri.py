@@ -53,8 +53,7 @@ from .common import (
     advance,
     call_rhs,
     halt,
-    initial_step,
-    rhs_code,
+    rhs_halt,
     start,
 )
 
@@ -174,17 +173,12 @@ def dopri_run(
     g = np.empty(ng)
     t = ts[0]
     t_end = ts[N - 1]
-    code, detail = start(ts, x0, p, T, U, bound, store_x, sel, X, Y, K[0], y, g, fail_x)
+    code, detail, h = start(
+        5, ts, x0, p, T, U, rtol, atol, bound, h0, store_x, sel, X, Y, K[0], K[1], y,
+        g, xs, fail_x,
+    )  # fmt: skip
     if code != OK:
         return code, t, detail, 0
-    code, h = initial_step(5, t, x, K[0], t_end - t, rtol, atol, xs, K[1], p, T, U)
-    if h0 > 0.0:
-        code, h = 0, min(h0, t_end - t)
-    if code != 0:
-        for i in range(n):
-            fail_x[i] = xs[i]
-        c, d = rhs_code(code)
-        return c, t, d, 0
 
     nxt = 1
     steps = 0
@@ -222,12 +216,8 @@ def dopri_run(
                     xsti[i] = xs[i]
             code = call_rhs(tc, xs, p, T, U, K[s])
             s += 1
-        if code != 0:
-            # the stage that failed left its argument in ``xs``
-            for i in range(n):
-                fail_x[i] = xs[i]
-            c, d = rhs_code(code)
-            return c, tc, d, steps
+        if code != 0:  # the stage that failed left its argument in ``xs``
+            return rhs_halt(code, tc, steps, xs, fail_x)
         for i in range(n):  # the new point: stage 7's argument
             x1[i] = xs[i]
 
@@ -238,8 +228,6 @@ def dopri_run(
             err += q * q
         err = math.sqrt(err / n)
         if not math.isfinite(err):
-            for i in range(n):
-                fail_x[i] = x[i]
             return halt(STEP_FAILURE, t, 0, steps, x, fail_x)
         fac11 = math.pow(err, EXPO1)
         if err > 1.0:
