@@ -177,6 +177,7 @@ PAPER_MODULES = (
     "analysis",
     "feasibility",
     "report",
+    "comparison_report",
     "figures",
     "reproduce",
     "comparison",

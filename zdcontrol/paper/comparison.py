@@ -6,7 +6,7 @@ The flexible-joint study's choices (:data:`LAMBDA`, :data:`ETA`,
 :func:`arm_controllers`, :func:`arm_scenarios`) and :func:`run_comparison`,
 which runs both with the toolbox's :func:`~zdcontrol.compare` and writes the
 tables, the plots and the Markdown report (worded in
-:mod:`zdcontrol.paper.report`).
+:mod:`zdcontrol.paper.comparison_report`).
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from ..blocks.controllers import gd_controller, zd_controller, zgd_controller
 from ..blocks.robust import regularized_zd_controller, zg_controller
 from ..model.affine import AffineSystem
 from ..plants import flexible_joint, two_link_arm
+from .comparison_report import arm_report, comparison_report
 from .output import prepare_out
-from .report import arm_report, comparison_report
 from .settings import (
     ARM_ETA,
     ARM_LAMBDA,
