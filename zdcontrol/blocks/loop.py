@@ -24,12 +24,10 @@ y``; pass ``error_sign=-1`` to :func:`closed_loop` for those (see there).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Literal
 
 import control as ct
 import numpy as np
-import sympy as sp
 
 from ..base.validation import (
     check_choice,
@@ -45,9 +43,10 @@ from ..exceptions import (
 from ..model.base import is_model
 from ..symbolic.iosys import SymbolicIOSystem
 from ..symbolic.signals import signal_index
+from .loop_signals import ERRORS, LoopSignals, error_block, loop_signals
 from .ranges import check_path_range
 
-__all__ = ["LoopSignals", "closed_loop", "error_block", "loop_signals", "plant_block"]
+__all__ = ["closed_loop", "plant_block"]
 
 
 def plant_block(
@@ -137,76 +136,6 @@ def plant_block(
     return states
 
 
-@dataclass(frozen=True)
-class LoopSignals:
-    """The signal names of a tracking loop around one plant.
-
-    Built by :func:`loop_signals`; each parameter is kept as the attribute
-    of the same name.
-
-    Parameters
-    ----------
-    outputs : tuple of str
-        The plant's output signals (the loop's ``y`` names).
-    loop_outputs : tuple of str
-        Their names as loop outputs (``y``, or the plant's output names).
-    references : tuple of str
-        The loop's reference outputs (``yd``, or ``yd1 .. ydp``).
-    first : tuple of str
-        The reference signals they read (``yd[0]``, or ``yd<i>[0]``).
-    prefixes : tuple of str
-        The reference signal stems (``yd``, or ``yd1 .. ydp``).
-    errors : tuple of str
-        ``e``, or ``e1 .. ep``.
-    inputs : tuple of str
-        The plant's inputs (the controller's outputs, the loop's commands).
-    disturbances : tuple of str
-        ``d``, or ``d[0] .. d[m-1]``.
-    """
-
-    outputs: tuple
-    loop_outputs: tuple
-    references: tuple
-    first: tuple
-    prefixes: tuple
-    errors: tuple
-    inputs: tuple
-    disturbances: tuple
-
-
-def loop_signals(outputs, inputs) -> LoopSignals:
-    """The loop's names for a plant with these outputs and inputs.
-
-    Parameters
-    ----------
-    outputs : sequence of str
-        The plant's output names.
-    inputs : sequence of str
-        The plant's input names.
-
-    Returns
-    -------
-    LoopSignals
-
-    Examples
-    --------
-    >>> loop_signals(["y"], ["u"]).errors, loop_signals(["q1", "q2"], ["a"]).errors
-    (('e',), ('e1', 'e2'))
-    """
-    p, m = len(outputs), len(inputs)
-    prefixes = ("yd",) if p == 1 else tuple(f"yd{i + 1}" for i in range(p))
-    return LoopSignals(
-        outputs=tuple(outputs),
-        loop_outputs=("y",) if p == 1 else tuple(outputs),
-        references=prefixes,
-        first=tuple(f"{s}[0]" for s in prefixes),
-        prefixes=prefixes,
-        errors=("e",) if p == 1 else tuple(f"e{i + 1}" for i in range(p)),
-        inputs=tuple(inputs),
-        disturbances=("d",) if m == 1 else tuple(f"d[{j}]" for j in range(m)),
-    )
-
-
 def _plant(plant, params) -> tuple[ct.InputOutputSystem, LoopSignals]:
     if is_model(plant):
         block = plant_block(plant, params=params)
@@ -280,53 +209,6 @@ def _check_names(
 
 
 #: The name of the loop's error block (:func:`error_block`).
-ERRORS = "errors"
-
-
-def error_block(system, sig: LoopSignals) -> SymbolicIOSystem | None:
-    """The block of the tracking errors of a model with wrapped outputs.
-
-    Parameters
-    ----------
-    system : Model
-        The plant model.
-    sig : LoopSignals
-        Its loop's names.
-
-    Returns
-    -------
-    SymbolicIOSystem or None
-        Inputs the outputs then the references (loop names), outputs the
-        errors, each :meth:`~zdcontrol.model.base.Model.output_error` of
-        its pair; None when no output wraps (the loop subtracts).
-
-    Examples
-    --------
-    >>> import zdcontrol as zd
-    >>> kinova = zd.plants.from_urdf(zd.plants.example_urdf("kinova"))
-    >>> block = error_block(kinova, loop_signals(kinova.output_names, kinova.inputs))
-    >>> block.name, block.input_labels[:2], block.output_labels[:2]
-    ('errors', ['y1', 'y2'], ['e1', 'e2'])
-    >>> block.sym_outputs[0]
-    atan2(sin(y1 - yd1), cos(y1 - yd1))
-    """
-    if not any(system.wrapped_outputs):
-        return None
-    names = [*sig.loop_outputs, *sig.references]
-    symbols = [sp.Symbol(n, real=True) for n in names]
-    p = len(sig.errors)
-    errors = [system.output_error(i, symbols[i], symbols[p + i]) for i in range(p)]
-    return SymbolicIOSystem(
-        states=[],
-        inputs=symbols,
-        dynamics=[],
-        outputs=errors,
-        input_names=names,
-        output_names=list(sig.errors),
-        name=ERRORS,
-    )
-
-
 def _wire(pblock, sig, controller, reference, actuator, options, sign, name, errors):
     disturbance, noise = options
     P, C, R = pblock.name, controller.name, reference.name

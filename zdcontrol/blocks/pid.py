@@ -23,7 +23,7 @@ from ..exceptions import ArgumentError, ArgumentTypeError, DesignError
 from ..model.base import is_model, require_siso
 from .block import check_name
 from .linearization import check_outputs, linearize, point, system_jacobians
-from .loop import loop_signals
+from .loop_signals import loop_signals
 
 __all__ = ["PIDDesign", "decentralized_pid", "pid_controller"]
 
