@@ -15,7 +15,8 @@ of :func:`~zdcontrol.export_c`) goes through :class:`OutputDirectory`:
   its name (``os.replace``, which replaces a link itself and never follows
   it): the final name is never opened for writing, and a reader never sees
   half a file.
-- **The manifest** ``.zdcontrol-manifest.json`` lists the files zdcontrol
+- **The manifest** ``.zdcontrol-manifest.json``
+  (:mod:`zdcontrol.base.manifest`) lists the files zdcontrol
   wrote in the directory with the SHA-256 of their content. A file already
   there is replaced only when the manifest lists it with its current content
   (zdcontrol wrote it and nobody changed it since); anything else in the way
@@ -31,7 +32,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import io
-import json
 import os
 import secrets
 import stat
@@ -45,17 +45,19 @@ from ..exceptions import (
     OutputExistsError,
     UnsafeDirectoryError,
 )
+from .manifest import (
+    MANIFEST,
+    MAX_MANIFEST_BYTES,
+    digest,
+    manifest_bytes,
+    trusted,
+)
 
 __all__ = ["MANIFEST", "OutputDirectory", "figure_bytes", "output_directory"]
-
-#: The manifest's name in every directory zdcontrol writes into.
-MANIFEST = ".zdcontrol-manifest.json"
 
 #: Longest file name accepted (the temporary name adds about 30 characters).
 MAX_FILE_NAME = 200
 
-_MANIFEST_FORMAT = 1
-_MAX_MANIFEST_BYTES = 1 << 20
 _POSIX = os.name == "posix"
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)
@@ -81,10 +83,6 @@ def _check_file_name(name) -> str:
             "rename it (a scenario or controller name becomes part of a file name)"
         )
     return name
-
-
-def _digest(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
 
 
 def _unsafe(info: os.stat_result) -> str | None:
@@ -283,21 +281,21 @@ class OutputDirectory:
                 return info, b""
             if limit is not None:
                 return info, stream.read(limit + 1)
-            digest = hashlib.sha256()
+            sha = hashlib.sha256()
             for chunk in iter(lambda: stream.read(1 << 16), b""):
-                digest.update(chunk)
-            return info, digest.hexdigest()
+                sha.update(chunk)
+            return info, sha.hexdigest()
 
     def _manifest(self, fd: int | None) -> dict[str, str]:
         files: dict[str, str] | None = None
         problem: str | None = None
         try:
-            found = self._read(fd, MANIFEST, _MAX_MANIFEST_BYTES)
+            found = self._read(fd, MANIFEST, MAX_MANIFEST_BYTES)
         except OSError as exc:  # a link (ELOOP) or unreadable
             problem = f"cannot be read safely ({exc.strerror or exc})"
         else:
             if found is not None:
-                files, problem = _trusted(*found)
+                files, problem = trusted(*found)
         if problem is None:
             return files or {}
         if self.overwrite:
@@ -437,8 +435,8 @@ class OutputDirectory:
                 raise self._refuse(name, reason)
             try:
                 self._replace(fd, name, data)
-                manifest[name] = _digest(data)
-                self._replace(fd, MANIFEST, _manifest_bytes(manifest))
+                manifest[name] = digest(data)
+                self._replace(fd, MANIFEST, manifest_bytes(manifest))
             except OSError as exc:
                 raise OutputError(
                     f"cannot write {str(self.path / name)!r} "
@@ -526,44 +524,6 @@ def figure_bytes(figure, name: str, *, dpi: int = 110) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format=Path(name).suffix[1:] or "png", dpi=dpi)
     return buffer.getvalue()
-
-
-def _trusted(info: os.stat_result, data: bytes) -> tuple[dict | None, str | None]:
-    """The files a manifest lists, or why it cannot be trusted."""
-    if _POSIX and info.st_uid != os.getuid():
-        return None, f"is owned by another user (uid {info.st_uid})"
-    if not stat.S_ISREG(info.st_mode) or len(data) > _MAX_MANIFEST_BYTES:
-        return None, "is not a small regular file"
-    files = _parse_manifest(data)
-    return files, None if files is not None else "is not a zdcontrol manifest"
-
-
-def _parse_manifest(data: bytes) -> dict[str, str] | None:
-    try:
-        content = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError):
-        return None
-    if not isinstance(content, dict) or content.get("format") != _MANIFEST_FORMAT:
-        return None
-    files = content.get("files")
-    if not isinstance(files, dict) or not all(
-        isinstance(k, str)
-        and isinstance(v, str)
-        and len(v) == 64
-        and all(c in "0123456789abcdef" for c in v)
-        for k, v in files.items()
-    ):
-        return None
-    return dict(files)
-
-
-def _manifest_bytes(files: dict[str, str]) -> bytes:
-    content = {
-        "format": _MANIFEST_FORMAT,
-        "written_by": "zdcontrol",
-        "files": dict(sorted(files.items())),
-    }
-    return (json.dumps(content, indent=1) + "\n").encode("utf-8")
 
 
 def output_directory(
