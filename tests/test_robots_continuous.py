@@ -127,6 +127,25 @@ def test_the_chart_takes_angles_within_pi_of_the_pose(arm):
     assert revolute.tangent_chart(revolute.state()) is None
 
 
+def test_an_lqr_through_the_chart_pickles_and_computes_the_same(arm):
+    # process pools and dask workers receive the controller by pickle; the
+    # chart's functions were closures (and python-control's default update a
+    # lambda), so a continuous arm's LQR could not go to them
+    import pickle
+
+    model = arm[0]
+    lqr = zd.lqr_tracker(model, xeq=model.state(Q0))
+    copy = pickle.loads(pickle.dumps(lqr))
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        x = rng.normal(size=lqr.nstates)
+        u = rng.normal(size=lqr.ninputs)
+        np.testing.assert_array_equal(copy.output(0.0, x, u), lqr.output(0.0, x, u))
+        np.testing.assert_array_equal(
+            copy.updfcn(0.0, x, u, {}), lqr.updfcn(0.0, x, u, {})
+        )
+
+
 def test_zeros_are_no_state_of_a_continuous_arm(arm):
     model = arm[0]
     loop = zd.closed_loop(

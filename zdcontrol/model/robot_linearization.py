@@ -215,19 +215,40 @@ class RobotLinearization(PinocchioDynamics):
         """
         if not self._cos_q.size:
             return None
-        pin, model = self._pin, self.pin_model
         x0 = self._check_state(xeq, "xeq")
         q0, _ = self._split(x0)
-        angles0 = self._angles(q0)
-
-        def output(t, x, u, params):
-            q, v = self._split(np.asarray(u, dtype=float))
-            return np.concatenate([angles0 + pin.difference(model, q0, q), v])
-
+        chart = _ChartFunctions(self, q0)
         return ct.nlsys(
-            None,
-            output,
+            chart.update,
+            chart.output,
+            states=0,
             inputs=list(self.state_names),
             outputs=[f"t[{k}]" for k in range(2 * self.nv)],
             name=f"{self.name}_chart",
         )
+
+
+class _ChartFunctions:
+    """The tangent chart's functions, methods of a picklable object.
+
+    The output is ``(angles(q0) + difference(q0, q), v)`` for the state
+    ``(q, v)`` given as input. Methods rather than closures (and rather than
+    python-control's default update, a lambda) so that a controller holding
+    the chart goes to process pools and dask workers.
+    """
+
+    def __init__(self, robot: RobotLinearization, q0: np.ndarray):
+        self.robot = robot
+        self.q0 = q0
+        self.angles0 = robot._angles(q0)
+
+    def update(self, t, x, u, params) -> np.ndarray:
+        """No state: an empty derivative."""
+        return np.zeros(0)
+
+    def output(self, t, x, u, params) -> np.ndarray:
+        """The chart's coordinates of the state given as input."""
+        robot = self.robot
+        q, v = robot._split(np.asarray(u, dtype=float))
+        step = robot._pin.difference(robot.pin_model, self.q0, q)
+        return np.concatenate([self.angles0 + step, v])
