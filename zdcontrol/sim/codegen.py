@@ -330,6 +330,75 @@ def jacobian_printable(form: Form) -> bool:
     return all(issubclass(h, _PRINTABLE_DERIVATIVES) for h in heads)
 
 
+def _smooth_diff(expr, var):
+    """``d expr / d var`` with the DiracDelta terms of a non-smooth piece dropped.
+
+    A non-smooth right-hand side (sign, Abs, Heaviside: finite-time
+    activations, saturations) differentiates into DiracDelta terms, which no
+    code printer knows. They vanish away from the switching surface (a set
+    of measure zero, which the solver's Newton iterations never need), so
+    the Jacobian keeps the derivative of each smooth piece.
+    """
+    return sp.diff(expr, var).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
+
+
+def _chain_rule(dynamics, states):
+    """The Jacobian of ``dynamics`` by the chain rule through their subexpressions.
+
+    Differentiating a closed loop's expanded right-hand side entry by entry
+    repeats the derivative of the same large control law for every state
+    (seconds on an 8-state arm); the common subexpressions ``c_k`` of the
+    dynamics are instead differentiated once each, forward, as
+    ``dc_k/dx = de_k/dx + sum_m de_k/dc_m dc_m/dx``, each nonzero
+    derivative becoming an assignment of its own.
+
+    Parameters
+    ----------
+    dynamics : sequence of sympy.Expr
+        The right-hand side.
+    states : sequence of sympy.Symbol
+        The state symbols, in the order of the Jacobian's columns.
+
+    Returns
+    -------
+    steps : list of (sympy.Symbol, sympy.Expr)
+        Assignments, in the order they must run: the subexpressions and
+        their derivatives.
+    entries : list of sympy.Expr
+        The Jacobian, row by row, in the symbols of ``steps`` and the states.
+    """
+    repl, red = sp.cse(list(dynamics), symbols=sp.numbered_symbols("_c"))
+    rank = {x: j for j, x in enumerate(states)}
+    rank.update({s: len(rank) + k for k, (s, _) in enumerate(repl)})
+    column = {x: {j: sp.S.One} for j, x in enumerate(states)}
+    fresh = sp.numbered_symbols("_d")
+    steps = []
+
+    def gradient(expr) -> dict:
+        terms: dict = {}
+        for var in sorted(expr.free_symbols & rank.keys(), key=rank.__getitem__):
+            partial = _smooth_diff(expr, var)
+            if partial != 0:
+                for j, dvar in column[var].items():
+                    terms.setdefault(j, []).append(partial * dvar)
+        sums = {j: sp.Add(*t) for j, t in sorted(terms.items())}
+        return {j: d for j, d in sums.items() if d != 0}
+
+    for s, e in repl:
+        steps.append((s, e))
+        column[s] = {}
+        for j, d in gradient(e).items():
+            if not (d.is_Symbol or d.is_Number):
+                steps.append((sym := next(fresh), d))
+                d = sym
+            column[s][j] = d
+    entries = []
+    for r in red:
+        row = gradient(r)
+        entries += [row.get(j, sp.S.Zero) for j in range(len(states))]
+    return steps, entries
+
+
 def jacobian(form: Form, param_syms: list) -> str:
     """Python source of a fused loop's analytic Jacobian ``jac``.
 
@@ -348,19 +417,17 @@ def jacobian(form: Form, param_syms: list) -> str:
     """
     printer = Printer({"fully_qualified_modules": True, "strict": True})
     n = len(form.states)
-    # A non-smooth right-hand side (sign, Abs, Heaviside: finite-time
-    # activations, saturations) differentiates into DiracDelta terms, which no
-    # code printer knows. They vanish away from the switching surface (a set
-    # of measure zero, which the solver's Newton iterations never need), so
-    # the Jacobian keeps the derivative of each smooth piece.
-    jac = [
-        sp.diff(f, x).replace(sp.DiracDelta, lambda *_: sp.S.Zero)
-        for f in form.dynamics
-        for x in form.states
-    ]
-    lines, red, _ = cse_lines(printer, jac)
+    steps, entries = _chain_rule(form.dynamics, form.states)
+    used = set().union(*(e.free_symbols for e in entries))
+    for s, e in reversed(steps):
+        if s in used:
+            used |= e.free_symbols
+    steps = [(s, e) for s, e in steps if s in used]
+    lines = [f"    {s} = {printer.doprint(e)}" for s, e in steps]
+    red = [printer.doprint(e) for e in entries]
+    exprs = [e for _, e in steps] + entries
     src = ["", "", "def jac(t, x, p, T, U, out):"]
-    src += unpack_lines(form, param_syms, jac) + lines
+    src += unpack_lines(form, param_syms, exprs) + lines
     src += [f"    out[{k // n}, {k % n}] = {e}" for k, e in enumerate(red)]
     src += [
         f"    for i in range({n}):",
