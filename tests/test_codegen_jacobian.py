@@ -52,7 +52,8 @@ def test_shared_and_non_smooth_subexpressions_differentiate_like_sympy():
         sp.Heaviside(x1) * x0**3
         + sp.Piecewise((x2**2, x0 > 0), (x2, True))
         + sp.tanh(inner + x1)
-        + sp.sign(x2) * p0,
+        + sp.sign(x2) * p0
+        + sp.sign(inner + x2) * sp.Abs(inner + x2) ** 0.6,
     ]
     form = Form([x0, x1, x2], [u0], dynamics, [x0], [])
     rng = np.random.default_rng(7)

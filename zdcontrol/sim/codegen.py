@@ -367,7 +367,8 @@ def _chain_rule(dynamics, states):
     entries : list of sympy.Expr
         The Jacobian, row by row, in the symbols of ``steps`` and the states.
     """
-    repl, red = sp.cse(list(dynamics), symbols=sp.numbered_symbols("_c"))
+    # real, as the printed arithmetic is: d|c|/dc is then sign(c), not re/im
+    repl, red = sp.cse(list(dynamics), symbols=sp.numbered_symbols("_c", real=True))
     rank = {x: j for j, x in enumerate(states)}
     rank.update({s: len(rank) + k for k, (s, _) in enumerate(repl)})
     column = {x: {j: sp.S.One} for j, x in enumerate(states)}
