@@ -1,9 +1,10 @@
-"""The generated Jacobian against sympy's own, entry by entry.
+"""The generated code against sympy's own evaluation, entry by entry.
 
 :func:`zdcontrol.sim.codegen.jacobian` differentiates through the common
 subexpressions of the dynamics (the chain rule, forward); the reference here
 is ``sympy.Matrix.jacobian`` of the expanded dynamics, evaluated by sympy at
-the same points.
+the same points. The right-hand side's step functions (printed without
+sympy's rewrite) are checked against sympy's values, on the step too.
 """
 
 import numpy as np
@@ -81,3 +82,23 @@ def test_a_state_that_enters_only_through_a_power(power):
     form = Form([x0, x1], [], [x1, -(x0**power) - x1 * (x0**2 + x1**2)], [x0], [])
     points = [((0.7, -0.3), ()), ((-1.2, 0.5), ())]
     _check(form, [], points)
+
+
+@pytest.mark.parametrize("h0", [sp.S.Half, sp.S.Zero, sp.S.One])
+def test_step_functions_print_their_values(h0):
+    x0, x1 = sp.symbols("_x0 _x1", real=True)
+    dynamics = [
+        sp.Heaviside(x0 - 1, h0) + 2 * sp.Heaviside(3 * x1 - x0, h0),
+        sp.Heaviside(sp.Min(1.5, x0 + x1) - 1, h0) * x1,
+    ]
+    form = Form([x0, x1], [], dynamics, [x0], [])
+    namespace: dict = {}
+    exec(generate(form, []), namespace)
+    T, U = np.array([0.0, 1.0]), np.zeros((0, 2))
+    # on both sides of each step, and on it (0.5 and 1.5 make x0 + x1 = 2)
+    for x in [(0.3, 0.9), (1.0, 1 / 3), (2.0, -1.0), (1.0, 0.0), (0.5, 1.5)]:
+        out = np.full(2, np.nan)
+        assert namespace["rhs"](0.0, np.array(x), np.zeros(0), T, U, out) == 0
+        point = dict(zip(form.states, x, strict=True))
+        expected = [float(e.xreplace(point)) for e in dynamics]
+        np.testing.assert_array_equal(out, expected)

@@ -77,6 +77,20 @@ class Printer(PythonCodePrinter):
     def _print_Float(self, expr):
         return repr(float(expr))
 
+    def _print_Heaviside(self, expr):
+        # sympy's own route, a rewrite to Piecewise, rewrites and evaluates
+        # the whole argument first (tens of ms on the derivative of a
+        # saturated law); the same pieces, built unevaluated, print the same
+        arg = expr.args[0]
+        h0 = expr.args[1] if len(expr.args) > 1 else sp.S.Half
+        if h0 == 0:
+            pieces = [(0, arg <= 0), (1, True)]
+        elif h0 == 1:
+            pieces = [(0, arg < 0), (1, True)]
+        else:
+            pieces = [(0, arg < 0), (h0, sp.Eq(arg, 0)), (1, True)]
+        return f"({self._print(sp.Piecewise(*pieces, evaluate=False))})"
+
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.base, expr.exp
         if exp in (sp.S.Half, -sp.S.Half):
