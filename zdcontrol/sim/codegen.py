@@ -166,6 +166,15 @@ def unpack_lines(
     return lines
 
 
+def _needed(assignments, exprs) -> set:
+    """The symbols ``exprs`` need, through the ordered ``(symbol, expr)`` pairs."""
+    need = set().union(*(e.free_symbols for e in exprs))
+    for s, e in reversed(assignments):
+        if s in need:
+            need |= e.free_symbols
+    return need
+
+
 def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
     """Common subexpressions of ``exprs`` as assignments, and the reduced exprs.
 
@@ -191,10 +200,7 @@ def cse_lines(printer, exprs, indent: str = "    ", first: int = 0):
         How many of ``lines`` the first ``first`` expressions need.
     """
     repl, red = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"))
-    need = set().union(*(e.free_symbols for e in red[:first])) if first else set()
-    for s, e in reversed(repl):
-        if s in need:
-            need |= e.free_symbols
+    need = _needed(repl, red[:first])
     early = [(s, e) for s, e in repl if s in need]
     late = [(s, e) for s, e in repl if s not in need]
     lines = [f"{indent}{s} = {printer.doprint(e)}" for s, e in early + late]
@@ -433,10 +439,7 @@ def jacobian(form: Form, param_syms: list) -> str:
     printer = Printer({"fully_qualified_modules": True, "strict": True})
     n = len(form.states)
     steps, entries = _chain_rule(form.dynamics, form.states)
-    used = set().union(*(e.free_symbols for e in entries))
-    for s, e in reversed(steps):
-        if s in used:
-            used |= e.free_symbols
+    used = _needed(steps, entries)
     steps = [(s, e) for s, e in steps if s in used]
     lines = [f"    {s} = {printer.doprint(e)}" for s, e in steps]
     red = [printer.doprint(e) for e in entries]
