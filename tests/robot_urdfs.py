@@ -83,17 +83,41 @@ def robot(name: str, *parts: str) -> str:
 _YPR_INERTIA = (0.02, 0.001, 0.0, 0.03, 0.002, 0.025)
 
 
-def yaw_pitch_roll() -> str:
-    """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3."""
+#: A start and path of :func:`yaw_pitch_roll` through +-pi: the joints start at
+#: ``YPR_Q0`` with speeds ``YPR_V0``, the paths at ``YPR_Q0 - YPR_OFFSETS`` and
+#: move at ``YPR_RATES`` (yaw up through +pi at 0.06 s, roll down through -pi
+#: at 0.12 s).
+YPR_Q0 = np.array([3.0, -0.4, -3.0])
+YPR_V0 = np.array([1.0, -0.2, -1.0])
+YPR_OFFSETS = np.array([0.04, -0.03, 0.05])
+YPR_RATES = np.array([1.5, 0.2, -1.5])
+
+
+def yaw_pitch_roll(turning: str = "continuous") -> str:
+    """A continuous yaw joint, a revolute pitch, a continuous roll: nq 5, nv 3.
+
+    ``turning="revolute"``: its twin with revolute yaw and roll joints
+    (limits +-100 rad, no effort limit reached), nq 3: the same dynamics in
+    the unwrapped angles.
+    """
+    limit = None if turning == "continuous" else (-100.0, 100.0, 1e9, 100.0)
     return robot(
         "yaw_pitch_roll",
         link("base"),
         link("turret", 2.0, (0.01, 0.0, 0.1), _YPR_INERTIA),
         link("upper", 1.5, (0.2, 0.01, 0.0), _YPR_INERTIA),
         link("hand", 0.8, (0.05, 0.02, 0.01), _YPR_INERTIA),
-        joint("yaw", "continuous", "base", "turret", limit=None),
+        joint("yaw", turning, "base", "turret", limit=limit),
         joint("pitch", "revolute", "turret", "upper", xyz=(0, 0, 0.2), axis=(0, 1, 0)),
-        joint("roll", "continuous", "upper", "hand", xyz=(0.4, 0, 0), axis=(1, 0, 0)),
+        joint(
+            "roll",
+            turning,
+            "upper",
+            "hand",
+            xyz=(0.4, 0, 0),
+            axis=(1, 0, 0),
+            limit=limit,
+        ),
     )
 
 

@@ -587,7 +587,7 @@ def test_pickle_rebuilds_the_same_numbers(panda):
 
 def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
     """The per-state cache of the frame kinematics gives the numbers of a cold call."""
-    states = _random_states(ur5, 3, seed=16)
+    states = _random_states(ur5, 6, seed=16)  # more than the cache keeps
     cold = []
     for x in states:
         fresh = pickle.loads(pickle.dumps(ur5))  # its own, empty cache
@@ -603,6 +603,31 @@ def test_numbers_do_not_depend_on_the_kinematics_cache(ur5):
     first = ur5.output(x)
     x[0] += 0.1  # the same array, changed in place: not a cache hit
     assert not np.array_equal(ur5.output(x), first)
+
+
+def test_the_kinematics_cache_keeps_the_last_states(ur5):
+    """A loop evaluation sees a few states; each one's kinematics is one pass.
+
+    A hit returns the record made by the pass (the same object), a miss
+    makes a new one.
+    """
+    from zdcontrol.model.robot_dynamics import KINEMATICS_CACHE
+
+    model = pickle.loads(pickle.dumps(ur5))
+    states = _random_states(model, KINEMATICS_CACHE + 1, seed=18)
+    first = [model._kinematics(x) for x in states[:KINEMATICS_CACHE]]
+    for x, made in zip(states[:KINEMATICS_CACHE], first, strict=True):
+        model.design_terms(x)
+        assert model._kinematics(x) is made  # every one kept
+    model.output(states[-1])  # one more evicts the first in
+    assert model._kinematics(states[1]) is first[1]
+    again = model._kinematics(states[0])
+    assert again is not first[0]  # a miss, which evicts the second
+    np.testing.assert_array_equal(again.jacobian, first[0].jacobian)
+    assert model._kinematics(states[1]) is not first[1]
+    kept = model.output(states[2])
+    kept[:] = 0.0  # the caller's copy, not the cached array
+    np.testing.assert_array_equal(model.output(states[2]), ur5.output(states[2]))
 
 
 def test_threads_give_the_serial_numbers(panda):

@@ -44,6 +44,7 @@ from .linearization import (
 )
 from .loop import plant_block
 from .pid import PIDDesign, decentralized_pid, pid_controller
+from .reference_maps import _flat_map, _static_map, flat_reference_map
 
 __all__ = [
     "LQRDesign",
@@ -56,113 +57,6 @@ __all__ = [
     "operating_point",
     "pid_controller",
 ]
-
-
-def _flat_map(A, B, C) -> np.ndarray:
-    n, m = B.shape
-    p = C.shape[0]
-    degrees = linear_degrees(A, B, C)
-    total = sum(degrees) if degrees else 0
-    if degrees is None or total != n:
-        shown = (
-            f"relative degree {degrees[0] if degrees else None}"
-            if p == 1
-            else f"relative degrees {degrees}"
-        )
-        raise DesignError(
-            f"the linear model has {shown} < {n} states: y is not a flat output, "
-            "so the state reference does not follow from yd (the flat feed-forward "
-            "needs sum(r_i) = n; use feedforward='static')"
-        )
-    if m != p:
-        raise DesignError(
-            f"the flat feed-forward needs as many inputs as outputs (C_i A^(r_i-1) "
-            f"B square); the model has {m} and {p}: use feedforward='static'"
-        )
-    rows, last, gains = [], [], []
-    for c, r in zip(C, degrees, strict=True):
-        chain = [c[None, :]]
-        for _ in range(r):
-            chain.append(chain[-1] @ A)
-        rows += chain[:r]
-        last.append(chain[r])
-        gains.append(chain[r - 1] @ B)
-    Tinv = np.linalg.inv(np.vstack(rows))
-    Linv = np.linalg.inv(np.vstack(gains))
-    low = [
-        k + sum(d + 1 for d in degrees[:i])
-        for i, r in enumerate(degrees)
-        for k in range(r)
-    ]
-    top = [r + sum(d + 1 for d in degrees[:i]) for i, r in enumerate(degrees)]
-    F = np.zeros((n + m, n + p))
-    F[:n, low] = Tinv
-    F[n:, low] = -Linv @ np.vstack(last) @ Tinv
-    F[n:, top] = Linv
-    return F
-
-
-def flat_reference_map(lin: ct.StateSpace, noutputs: int = 1) -> np.ndarray:
-    """The state and input reference that make the linear model follow ``yd``.
-
-    For a linear model ``dx/dt = A x + B u``, ``y = C x`` whose outputs have
-    relative degrees ``r_i`` adding up to ``n`` (the number of states), ``y``
-    is a flat output: ``y_i^{(k)} = C_i A^k x`` for ``k < r_i`` and
-    ``y_i^{(r_i)} = C_i A^{r_i} x + C_i A^{r_i-1} B u``. With ``T`` the rows
-    ``C_i A^k`` and ``L`` the rows ``C_i A^{r_i-1} B``, the reference that
-    produces ``yd`` exactly is::
-
-        x_ref = T^{-1} [yd_i, yd_i', ..., yd_i^{(r_i-1)}]_i
-        u_ref = L^{-1} ([yd_i^{(r_i)}]_i - [C_i A^{r_i}]_i x_ref)
-
-    (one output: ``T`` is the observability matrix, ``L = C A^{n-1} B``).
-
-    Parameters
-    ----------
-    lin : control.StateSpace
-        The linear model; its first ``noutputs`` outputs are ``y`` (as
-        returned by :func:`linearize`).
-    noutputs : int, default 1
-        How many outputs are tracked.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``F`` of shape ``(n + m, n + p)`` with ``[dx_ref; du_ref] = F @
-        [dyd_1, yd_1', ..., yd_1^{(r_1)}, dyd_2, ...]`` in deviations from
-        the operating point.
-
-    Raises
-    ------
-    DesignError
-        If the relative degrees add up to less than ``n`` (then ``y`` is not a
-        flat output and ``x_ref`` is not determined by ``yd``), or there are
-        not as many inputs as outputs.
-
-    Examples
-    --------
-    A double integrator ``y'' = u``: ``x_ref = (yd, yd')`` and ``u_ref = yd''``.
-
-    >>> import control as ct
-    >>> F = flat_reference_map(ct.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0))
-    >>> bool(np.array_equal(F, np.eye(3)))
-    True
-    """
-    A, B = np.asarray(lin.A, dtype=float), np.asarray(lin.B, dtype=float)
-    return _flat_map(A, B, np.asarray(lin.C, dtype=float)[:noutputs])
-
-
-def _static_map(A, B, C) -> np.ndarray:
-    n, m = B.shape
-    p = C.shape[0]
-    M = np.block([[A, B], [C, np.zeros((p, m))]])
-    rhs = np.vstack([np.zeros((n, p)), np.eye(p)])
-    try:
-        return np.linalg.solve(M, rhs) if m == p else np.linalg.lstsq(M, rhs)[0]
-    except np.linalg.LinAlgError as exc:
-        raise DesignError(
-            "the linear model has a zero at s = 0: no static feed-forward exists"
-        ) from exc
 
 
 def _default_q(C: np.ndarray, integral_action: bool) -> np.ndarray:
@@ -224,13 +118,20 @@ def _operating_inputs(system, xeq, ueq, params) -> tuple[np.ndarray, np.ndarray]
 
 
 def _feedforward(
-    system, F, orders, x, u, params, xd, ud, name, x_design=None
+    system, F, orders, x, u, params, xd, ud, name, design
 ) -> SymbolicIOSystem:
     """``[xd; ud] = [x; u] + F (yd - [y_eq, 0, ..])`` as a block on the paths.
 
-    ``x_design``: the operating point in the design's coordinates (default
-    ``x``; the tangent coordinates of a robot with continuous joints).
+    ``design``: the design's state names, its operating point (the tangent
+    coordinates of a robot with continuous joints, else ``x``) and its
+    output gradient ``C``. A wrapped output's reference value is taken
+    modulo ``2 pi`` nearest the linear output ``y_lin = y_eq + C_i (x -
+    x_eq)``: ``yd_i`` becomes ``y_lin - e_i`` with ``e_i`` the model's
+    :meth:`~zdcontrol.model.base.Model.output_error`, so that ``C_i (x -
+    x_ref)`` is that error and a path through ``+-pi`` is tracked the short
+    way round; the block then reads the design's states too.
     """
+    names, origin, C = design
     syms = reference_symbols(list(orders))
     flat = [s for group in syms for s in group]
     block = plant_block(system, params=params)
@@ -238,16 +139,32 @@ def _feedforward(
     shift = [
         y0[i] if k == 0 else 0.0 for i, g in enumerate(syms) for k in range(len(g))
     ]
-    origin = x if x_design is None else x_design
+    read = list(flat)
+    states = [sp.Symbol(n, real=True) for n in names]
+    wrapped = [i for i, w in enumerate(system.wrapped_outputs) if w]
+    for i in wrapped:
+        linear = y0[i] + sum(
+            (
+                float(c) * (s - float(o))
+                for c, s, o in zip(C[i], states, origin, strict=True)
+                if c != 0
+            ),
+            sp.Integer(0),
+        )
+        read[flat.index(syms[i][0])] = linear - system.output_error(
+            i, linear, syms[i][0]
+        )
     refs = sp.Matrix(np.r_[origin, u]) + sp.Matrix(F) * (
-        sp.Matrix(flat) - sp.Matrix(shift)
+        sp.Matrix(read) - sp.Matrix(shift)
     )
+    references = [nm for g in reference_names(list(orders)) for nm in g]
+    measured = states if wrapped else []
     return SymbolicIOSystem(
         states=[],
-        inputs=flat,
+        inputs=[*measured, *flat],
         dynamics=[],
         outputs=list(refs),
-        input_names=[nm for g in reference_names(list(orders)) for nm in g],
+        input_names=[*(s.name for s in measured), *references],
         output_names=[*xd, *ud],
         name=f"{name}_ff",
     )
@@ -339,6 +256,14 @@ def lqr_tracker(
     ``difference`` from the operating point), whose outputs ``t[k]`` are
     the states of ``design.linearization``.
 
+    An output that wraps modulo ``2 pi`` (``model.wrapped_outputs``: a
+    continuous joint's angle, or any model that says so) is compared with
+    its reference through the model's ``output_error``: the reference
+    value is taken modulo ``2 pi`` nearest the linear output ``y_eq + C (x
+    - x_eq)``, so a path through ``+-pi`` (or winding on) is tracked the
+    short way round, and a reference shifted by ``2 pi`` gives the same
+    torques.
+
     Parameters
     ----------
     system : Model
@@ -426,8 +351,14 @@ def lqr_tracker(
         x_design = np.asarray(chart.output(0.0, [], x), dtype=float)
     n, m, p = len(names), system.ninputs, system.noutputs
     degrees = linear_degrees(A, B, C)
+    flat = None
+    if mode == "auto" and degrees and sum(degrees) == n and m == p:
+        try:
+            flat = _flat_map(A, B, C)
+        except DesignError:  # singular at the operating point: the static map
+            pass
     if mode == "auto":
-        mode = "flat" if degrees and sum(degrees) == n and m == p else "static"
+        mode = "static" if flat is None else "flat"
     model = ct.ss(
         A, B, np.eye(n), 0, inputs=list(system.inputs), outputs=names, states=names
     )
@@ -459,13 +390,16 @@ def lqr_tracker(
         name=f"{name}_fb",
     )
     if mode == "flat":
-        F, orders = _flat_map(A, B, C), degrees
+        F, orders = _flat_map(A, B, C) if flat is None else flat, degrees
     else:
         F, orders = _static_map(A, B, C), (0,) * p
-    ff = _feedforward(system, F, orders, x, u, params, xd, ud, name, x_design)
+    ff = _feedforward(
+        system, F, orders, x, u, params, xd, ud, name, (names, x_design, C)
+    )
+    references = [s for s in ff.input_labels if s not in names]
     ctrl = ct.interconnect(
         [ff, feedback] if chart is None else [chart, ff, feedback],
-        inputs=[*system.state_names, *ff.input_labels],
+        inputs=[*system.state_names, *references],
         outputs=list(system.inputs),
         name=name,
     )
