@@ -351,14 +351,6 @@ def lqr_tracker(
         x_design = np.asarray(chart.output(0.0, [], x), dtype=float)
     n, m, p = len(names), system.ninputs, system.noutputs
     degrees = linear_degrees(A, B, C)
-    flat = None
-    if mode == "auto" and degrees and sum(degrees) == n and m == p:
-        try:
-            flat = _flat_map(A, B, C)
-        except DesignError:  # singular at the operating point: the static map
-            pass
-    if mode == "auto":
-        mode = "static" if flat is None else "flat"
     model = ct.ss(
         A, B, np.eye(n), 0, inputs=list(system.inputs), outputs=names, states=names
     )
@@ -389,10 +381,17 @@ def lqr_tracker(
         else None,
         name=f"{name}_fb",
     )
-    if mode == "flat":
-        F, orders = _flat_map(A, B, C) if flat is None else flat, degrees
+    F = None
+    if mode == "flat" or (mode == "auto" and degrees and sum(degrees) == n and m == p):
+        try:
+            F = _flat_map(A, B, C)
+        except DesignError:  # auto: singular at the operating point, static
+            if mode == "flat":
+                raise
+    if F is None:
+        mode, F, orders = "static", _static_map(A, B, C), (0,) * p
     else:
-        F, orders = _static_map(A, B, C), (0,) * p
+        mode, orders = "flat", degrees
     ff = _feedforward(
         system, F, orders, x, u, params, xd, ud, name, (names, x_design, C)
     )
