@@ -16,11 +16,12 @@ from dataclasses import dataclass
 
 import control as ct
 import numpy as np
-import sympy as sp
 
 from ..base.outcome import format_state
+from ..exceptions import ModelError
 from ..symbolic.iosys import TIME
 from ..symbolic.names import lambdify
+from .fusion import Symbols, form_of
 
 __all__ = ["BlockExpressions", "Wiring", "culprit", "wiring_of"]
 
@@ -48,23 +49,17 @@ class Wiring:
     input_map: np.ndarray
 
 
-def _linear(sub: ct.StateSpace) -> BlockExpressions:
-    x = sp.symbols(f"x0:{sub.nstates}", real=True)
-    u = sp.symbols(f"u0:{sub.ninputs}", real=True)
-    xv, uv = sp.Matrix(x), sp.Matrix(u)
-    A, B, C, D = (
-        sp.Matrix(np.asarray(m, dtype=float)) for m in (sub.A, sub.B, sub.C, sub.D)
-    )
-    dyn = A * xv + B * uv if sub.nstates else sp.zeros(0, 1)
-    out = (C * xv if sub.nstates else sp.zeros(sub.noutputs, 1)) + (
-        D * uv if sub.ninputs else sp.zeros(sub.noutputs, 1)
-    )
+def _linear(sub: ct.StateSpace) -> BlockExpressions | None:
+    try:
+        form = form_of(sub, Symbols())  # the fused backends' expressions
+    except ModelError:  # discrete time, or non-finite matrices
+        return None
     return BlockExpressions(
         sub.name,
-        x,
-        u,
-        tuple(dyn),
-        tuple(out),
+        tuple(form.states),
+        tuple(form.inputs),
+        tuple(form.dynamics),
+        tuple(form.outputs),
         (),
         tuple(sub.state_labels),
         tuple(sub.output_labels),
