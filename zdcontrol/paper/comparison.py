@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable
-from typing import Literal, Protocol
+from typing import Literal
 
 import control as ct
 import numpy as np
@@ -43,12 +42,6 @@ from .settings import (
     SAMPLE_TIME,
     SAMPLED_CONTROLLERS,
 )
-
-#: Where a study writes its files.
-Out = str | os.PathLike | OutputDirectory
-
-#: The simulation backends of a study.
-Backend = Literal["auto", "compiled", "control"]
 
 __all__ = [
     "ARM_ETA",
@@ -395,61 +388,33 @@ def comparison_files(quick: bool = False) -> list[str]:
     return [*names, "arm_comparison.csv", *_plots(arm_scenarios(quick), "arm_")]
 
 
-class StudyWriter(Protocol):
-    """The signature of a study that writes its files into a directory."""
-
-    def __call__(
-        self, out: Out, quick: bool = False, backend: Backend = "auto",
-        progress: bool = False, *, overwrite: bool = False,
-    ) -> tuple: ...  # fmt: skip
-
-
-def study_writer(public: str, doc: str, run: Callable[..., tuple]) -> StudyWriter:
-    """A public study, its signature written once.
-
-    The flexible-joint and the two-link arm comparisons take the same
-    options with the same meaning: each public function is made here, with
-    the explicit signature ``(out, quick=False, backend="auto",
-    progress=False, *, overwrite=False)`` (a misspelled keyword is a
-    ``TypeError``; ``help()`` and Sphinx show every option), its own name
-    and docstring.
+def run_arm_comparison(
+    out: str | os.PathLike | OutputDirectory,
+    quick: bool = False,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    progress: bool = False,
+    *,
+    overwrite: bool = False,
+):
+    """Run the two-link arm study and write ``arm_comparison.csv`` and PNGs.
 
     Parameters
     ----------
-    public : str
-        The function's name (in this module).
-    doc : str
-        Its docstring.
-    run : callable
-        ``run(out, quick, backend, progress, overwrite)``, the study.
+    out, quick, backend, progress, overwrite
+        As for :func:`run_comparison`, which calls this function with its own.
 
     Returns
     -------
-    StudyWriter
+    table : pandas.DataFrame
+        :func:`~zdcontrol.compare`'s table (with the per-joint columns).
+    section : str
+        The arm section of ``comparison.md``.
 
-    Examples
-    --------
-    >>> import inspect
-    >>> write = study_writer("write", "A study.", lambda *args: args)
-    >>> write("out", overwrite=True)
-    ('out', False, 'auto', False, True)
-    >>> list(inspect.signature(write).parameters)
-    ['out', 'quick', 'backend', 'progress', 'overwrite']
+    Raises
+    ------
+    OutputError, OutputExistsError, UnsafeDirectoryError
+        As :func:`run_comparison` (the files are checked before the runs).
     """
-
-    def writer(
-        out: Out, quick: bool = False, backend: Backend = "auto",
-        progress: bool = False, *, overwrite: bool = False,
-    ) -> tuple:  # fmt: skip
-        return run(out, quick, backend, progress, overwrite)
-
-    writer.__name__ = writer.__qualname__ = public
-    writer.__module__ = __name__
-    writer.__doc__ = doc
-    return writer
-
-
-def _arm_comparison(out, quick, backend, progress, overwrite):
     scenarios = arm_scenarios(quick=quick)
     names = ["arm_comparison.csv", *_plots(scenarios, "arm_")]
     directory = prepare_out(out, names, overwrite=overwrite)
@@ -468,7 +433,68 @@ def _arm_comparison(out, quick, backend, progress, overwrite):
     return table, arm_report(controllers, scenarios, table)
 
 
-def _comparison(out, quick, backend, progress, overwrite):
+def run_comparison(
+    out: str | os.PathLike | OutputDirectory,
+    quick: bool = False,
+    backend: Literal["auto", "compiled", "control"] = "auto",
+    progress: bool = False,
+    *,
+    overwrite: bool = False,
+):
+    """Run the default study and write its files into ``out``.
+
+    Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table, with
+    the rows of :func:`sampled_scenarios` of ``path1`` for the
+    :data:`SAMPLED_CONTROLLERS` after the continuous ones),
+    ``step_info.csv`` (:func:`~zdcontrol.step_table` of the ``step``
+    scenario), ``comparison.md`` and one PNG per scenario of the
+    flexible-joint study, then the two-link arm study
+    (:func:`run_arm_comparison`: ``arm_comparison.csv``, ``arm_<scenario>.png``
+    and a last section of ``comparison.md``). Every file is checked
+    writable before anything is simulated, and written through
+    :class:`~zdcontrol.base.files.OutputDirectory` (never through a link,
+    replacing only files zdcontrol wrote).
+
+    Parameters
+    ----------
+    out : path or OutputDirectory
+        Output directory (created if needed; see
+        :class:`~zdcontrol.base.files.OutputDirectory`).
+    quick : bool, default False
+        6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
+    backend : {"auto", "compiled", "control"}, default "auto"
+        Simulation backend.
+    progress : bool, default False
+        Print one line per run to standard error.
+    overwrite : bool, default False
+        Replace files in ``out`` that zdcontrol did not write (``--force``
+        on the command line).
+
+    Returns
+    -------
+    table, steps : pandas.DataFrame
+        The metrics table and the step-response table of the flexible-joint
+        study (the arm's table is in ``arm_comparison.csv``).
+
+    Raises
+    ------
+    OutputError
+        If ``out`` cannot be created or written (the message names it).
+    OutputExistsError
+        If a file zdcontrol did not write is in the way, without
+        ``overwrite``.
+    UnsafeDirectoryError
+        If others can write into ``out``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile() as blocker:
+    ...     run_comparison(blocker.name + "/sub")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    zdcontrol.exceptions.OutputError: cannot write into '...sub': ...
+    """
     directory = prepare_out(out, comparison_files(quick), overwrite=overwrite)
     scenarios = default_scenarios(quick=quick)
     digital = _digital(scenarios)
@@ -506,91 +532,6 @@ def _comparison(out, quick, backend, progress, overwrite):
     )
     directory.write_text("step_info.csv", steps.to_csv(index=False))
     text = comparison_report(controllers, scenarios, table, steps, backend)
-    _, arm_text = _arm_comparison(directory, quick, backend, progress, False)
+    _, arm_text = run_arm_comparison(directory, quick, backend, progress)
     directory.write_text("comparison.md", text + "\n" + arm_text)
     return table, steps
-
-
-run_arm_comparison = study_writer(
-    "run_arm_comparison",
-    """Run the two-link arm study and write ``arm_comparison.csv`` and PNGs.
-
-Parameters
-----------
-out, quick, backend, progress, overwrite
-    As for :func:`run_comparison`, which calls this function with its own.
-
-Returns
--------
-table : pandas.DataFrame
-    :func:`~zdcontrol.compare`'s table (with the per-joint columns).
-section : str
-    The arm section of ``comparison.md``.
-
-Raises
-------
-OutputError, OutputExistsError, UnsafeDirectoryError
-    As :func:`run_comparison` (the files are checked before the runs).
-""",
-    _arm_comparison,
-)
-
-
-run_comparison = study_writer(
-    "run_comparison",
-    """Run the default study and write its files into ``out``.
-
-Writes ``comparison.csv`` (:func:`~zdcontrol.compare`'s table, with
-the rows of :func:`sampled_scenarios` of ``path1`` for the
-:data:`SAMPLED_CONTROLLERS` after the continuous ones),
-``step_info.csv`` (:func:`~zdcontrol.step_table` of the ``step``
-scenario), ``comparison.md`` and one PNG per scenario of the
-flexible-joint study, then the two-link arm study
-(:func:`run_arm_comparison`: ``arm_comparison.csv``, ``arm_<scenario>.png``
-and a last section of ``comparison.md``). Every file is checked
-writable before anything is simulated, and written through
-:class:`~zdcontrol.base.files.OutputDirectory` (never through a link,
-replacing only files zdcontrol wrote).
-
-Parameters
-----------
-out : path or OutputDirectory
-    Output directory (created if needed; see
-    :class:`~zdcontrol.base.files.OutputDirectory`).
-quick : bool, default False
-    6 s horizons and 50 samples/s instead of 20 s and 100 samples/s.
-backend : {"auto", "compiled", "control"}, default "auto"
-    Simulation backend.
-progress : bool, default False
-    Print one line per run to standard error.
-overwrite : bool, default False
-    Replace files in ``out`` that zdcontrol did not write (``--force``
-    on the command line).
-
-Returns
--------
-table, steps : pandas.DataFrame
-    The metrics table and the step-response table of the flexible-joint
-    study (the arm's table is in ``arm_comparison.csv``).
-
-Raises
-------
-OutputError
-    If ``out`` cannot be created or written (the message names it).
-OutputExistsError
-    If a file zdcontrol did not write is in the way, without
-    ``overwrite``.
-UnsafeDirectoryError
-    If others can write into ``out``.
-
-Examples
---------
->>> import tempfile
->>> with tempfile.NamedTemporaryFile() as blocker:
-...     run_comparison(blocker.name + "/sub")  # doctest: +ELLIPSIS
-Traceback (most recent call last):
-...
-zdcontrol.exceptions.OutputError: cannot write into '...sub': ...
-""",
-    _comparison,
-)
