@@ -375,13 +375,14 @@ class GradientController(Protocol):
 def gradient_family(
     public: str, module: str, kind: str, doc: str, *, integral: bool = False
 ) -> GradientController:
-    """A public gradient-dynamics controller, its signature written once.
+    """A public gradient-dynamics controller, from the family's one signature.
 
     ZGD, GD and integral ZGD are one law family with the same parameters:
     each public function is made here, with the explicit signature
     ``(system, lambdas, eta, u0=0.0, name=kind)`` (a misspelled keyword is a
     ``TypeError``; ``help()``, :func:`inspect.signature` and Sphinx show every
-    option), its own name, module and docstring.
+    option), its own name, module and docstring. :class:`GradientController`
+    states the same signature for type checkers.
 
     Parameters
     ----------
